@@ -17,8 +17,10 @@
 use num_complex::Complex64 as C64;
 use std::ops::{Add, Mul, Neg, Sub};
 
-/// Largest block the solver takes.
-pub const MAX: usize = 10;
+/// Largest block the solver takes: 9 is the largest block of the built-in models (the
+/// planar model with two planets, whose k = N/2 class holds the three planet slots and the
+/// three central translation pairs); larger blocks go to the dense solver.
+pub const MAX: usize = 9;
 
 /// The scalars of the blocks: `f64` or `Complex64`.
 pub trait Field:
@@ -141,216 +143,271 @@ fn idx(i: usize, j: usize) -> usize {
 /// Solves `H y = lambda M y` for Hermitian `H` and Hermitian positive definite `M` (only
 /// their lower triangles are read). Returns the eigenvalues (unsorted) in `values[..n]`
 /// and the eigenvectors as the ROWS of the returned block (row c holds the eigenvector of
-/// `values[c]`), with `Y^* M Y = I`.
+/// `values[c]`), with `Y^* M Y = I`. (The split solves its blocks together through
+/// [`Reduced`] and [`ql`]; this single-problem form serves the tests.)
+#[cfg(test)]
 pub fn hermitian_definite<S: Field>(
     h: &Block<S>,
     m: &Block<S>,
     values: &mut [f64; MAX],
 ) -> Result<Block<S>, SmallEigenError> {
-    let n = h.n;
-    debug_assert_eq!(m.n, n);
-    // Cholesky M = L L^*, L lower with a real positive diagonal; C = L^-1 H L^-*.
-    let mut l = Block::<S>::zeros(n);
-    let mut a = Block::<S>::zeros(n);
-    let mut inv_diag = [0.0; MAX];
-    let diagonal = (1..n).all(|i| (0..i).all(|j| m.a[idx(i, j)] == S::ZERO));
-    if diagonal {
-        // A diagonal mass block (every block of the planar model, the planet blocks of the
-        // paper models): C_ij = H_ij / sqrt(m_i m_j).
-        for i in 0..n {
-            let d = m.a[idx(i, i)].re();
-            if d.is_nan() || d <= 0.0 {
-                return Err(SmallEigenError::NotPositiveDefinite);
-            }
-            inv_diag[i] = 1.0 / d.sqrt();
-        }
-        for i in 0..n {
-            for j in 0..=i {
-                a.a[idx(i, j)] = h.a[idx(i, j)].scale(inv_diag[i] * inv_diag[j]);
-            }
-        }
-    } else {
-        for j in 0..n {
-            let mut d = m.a[idx(j, j)].re();
-            for k in 0..j {
-                d -= l.a[idx(j, k)].abs2();
-            }
-            if d.is_nan() || d <= 0.0 {
-                return Err(SmallEigenError::NotPositiveDefinite);
-            }
-            let ljj = d.sqrt();
-            l.a[idx(j, j)] = S::real(ljj);
-            let inv = 1.0 / ljj;
-            inv_diag[j] = inv;
-            for i in j + 1..n {
-                let mut s = m.a[idx(i, j)];
-                for k in 0..j {
-                    s = s - l.a[idx(i, k)] * l.a[idx(j, k)].conj();
-                }
-                l.a[idx(i, j)] = s.scale(inv);
-            }
-        }
-        // X = L^-1 H (full H from its lower triangle), then C = L^-1 X^*.
-        let mut x = Block::<S>::zeros(n);
-        for c in 0..n {
+    let mut r = Reduced::new(h, m)?;
+    ql(&mut [&mut r.ql])?;
+    r.finish();
+    values.copy_from_slice(&r.ql.d);
+    Ok(r.zt)
+}
+
+/// A problem `H y = lambda M y` reduced to a real symmetric tridiagonal, ready for the QL
+/// iteration ([`ql`], which can run several problems side by side) and then
+/// [`Reduced::finish`], which turns the QL rotations into the eigenvectors.
+pub struct Reduced<S: Field> {
+    /// The tridiagonal and its QL iteration; after [`ql`], `ql.d[..n]` holds the
+    /// eigenvalues (unsorted).
+    pub ql: Ql,
+    /// Rows: the transposed eigenvector matrix of the tridiagonal's similarity transform;
+    /// after [`Reduced::finish`], row c is the eigenvector of `ql.d[c]`.
+    pub zt: Block<S>,
+    /// The Cholesky factor of M (not formed for a diagonal M).
+    l: Block<S>,
+    /// `1 / L_ii`.
+    inv_diag: [f64; MAX],
+    /// Whether M is diagonal.
+    diagonal: bool,
+}
+
+impl<S: Field> Reduced<S> {
+    /// Cholesky `M = L L^*`, `C = L^-1 H L^-*`, and the unitary reduction of `C` to a real
+    /// symmetric tridiagonal.
+    pub fn new(h: &Block<S>, m: &Block<S>) -> Result<Reduced<S>, SmallEigenError> {
+        let n = h.n;
+        debug_assert_eq!(m.n, n);
+        // Cholesky M = L L^*, L lower with a real positive diagonal; C = L^-1 H L^-*.
+        let mut l = Block::<S>::zeros(n);
+        let mut a = Block::<S>::zeros(n);
+        let mut inv_diag = [0.0; MAX];
+        let diagonal = (1..n).all(|i| (0..i).all(|j| m.a[idx(i, j)] == S::ZERO));
+        if diagonal {
+            // A diagonal mass block (every block of the planar model, the planet blocks of the
+            // paper models): C_ij = H_ij / sqrt(m_i m_j).
             for i in 0..n {
-                let mut s = if i >= c {
-                    h.a[idx(i, c)]
-                } else {
-                    h.a[idx(c, i)].conj()
-                };
-                for k in 0..i {
-                    s = s - l.a[idx(i, k)] * x.a[idx(k, c)];
+                let d = m.a[idx(i, i)].re();
+                if d.is_nan() || d <= 0.0 {
+                    return Err(SmallEigenError::NotPositiveDefinite);
                 }
-                x.a[idx(i, c)] = s.scale(inv_diag[i]);
+                inv_diag[i] = 1.0 / d.sqrt();
             }
-        }
-        for c in 0..n {
             for i in 0..n {
-                let mut s = x.a[idx(c, i)].conj();
-                for k in 0..i {
-                    s = s - l.a[idx(i, k)] * a.a[idx(k, c)];
+                for j in 0..=i {
+                    a.a[idx(i, j)] = h.a[idx(i, j)].scale(inv_diag[i] * inv_diag[j]);
                 }
-                a.a[idx(i, c)] = s.scale(inv_diag[i]);
             }
-        }
-    }
-    // Hermitian against rounding (the diagonal path filled the lower triangle only).
-    for i in 0..n {
-        a.a[idx(i, i)] = S::real(a.a[idx(i, i)].re());
-        for j in 0..i {
-            let v = if diagonal {
-                a.a[idx(i, j)]
-            } else {
-                (a.a[idx(i, j)] + a.a[idx(j, i)].conj()).scale(0.5)
-            };
-            a.a[idx(i, j)] = v;
-            a.a[idx(j, i)] = v.conj();
-        }
-    }
-    // Householder reduction to tridiagonal form, A = Q T Q^*, with W = Q^T accumulated
-    // (the QL rotations then combine rows of W, contiguous in memory).
-    let mut w = Block::<S>::zeros(n);
-    for i in 0..n {
-        w.a[idx(i, i)] = S::real(1.0);
-    }
-    let mut v = [S::ZERO; MAX];
-    let mut p = [S::ZERO; MAX];
-    for k in 0..n.saturating_sub(2) {
-        let r = n - k - 1;
-        let tail: f64 = (k + 2..n).map(|i| a.a[idx(i, k)].abs2()).sum();
-        if tail == 0.0 {
-            continue;
-        }
-        let x0 = a.a[idx(k + 1, k)];
-        let norm = (x0.abs2() + tail).sqrt();
-        let a0 = x0.abs2().sqrt();
-        let phase = if a0 > 0.0 {
-            x0.scale(1.0 / a0)
         } else {
-            S::real(1.0)
-        };
-        let alpha = phase.scale(-norm);
-        v[0] = phase.scale(a0 + norm);
-        for i in 1..r {
-            v[i] = a.a[idx(k + 1 + i, k)];
-        }
-        let vv = 2.0 * norm * (norm + a0);
-        let beta = 2.0 / vv;
-        // p = beta B v over the trailing block B = A[k+1.., k+1..].
-        for i in 0..r {
-            let mut s = S::ZERO;
-            for j in 0..r {
-                s = s + a.a[idx(k + 1 + i, k + 1 + j)] * v[j];
-            }
-            p[i] = s.scale(beta);
-        }
-        let mut vp = 0.0;
-        for i in 0..r {
-            vp += (v[i].conj() * p[i]).re();
-        }
-        let kk = 0.5 * beta * vp;
-        for i in 0..r {
-            p[i] = p[i] - v[i].scale(kk);
-        }
-        for i in 0..r {
-            for j in 0..r {
-                let e = &mut a.a[idx(k + 1 + i, k + 1 + j)];
-                *e = *e - v[i] * p[j].conj() - p[i] * v[j].conj();
-            }
-        }
-        a.a[idx(k + 1, k)] = alpha;
-        a.a[idx(k, k + 1)] = alpha.conj();
-        for i in k + 2..n {
-            a.a[idx(i, k)] = S::ZERO;
-            a.a[idx(k, i)] = S::ZERO;
-        }
-        // Q <- Q (I - beta v v^*), i.e. W <- (I - beta conj(v) v^T) W on rows k+1..n.
-        for col in 0..n {
-            let mut s = S::ZERO;
-            for j in 0..r {
-                s = s + v[j] * w.a[idx(k + 1 + j, col)];
-            }
-            let s = s.scale(beta);
-            for i in 0..r {
-                let e = &mut w.a[idx(k + 1 + i, col)];
-                *e = *e - v[i].conj() * s;
-            }
-        }
-    }
-    // Real tridiagonal: T' = D^* T D with a diagonal of phases, Z = Q D (Z^T = D W).
-    let mut d = [0.0; MAX];
-    let mut e = [0.0; MAX];
-    let mut ph = S::real(1.0);
-    for j in 0..n {
-        d[j] = a.a[idx(j, j)].re();
-        if j > 0 {
-            let sub = a.a[idx(j, j - 1)];
-            let mag = sub.abs2().sqrt();
-            e[j - 1] = mag;
-            if mag > 0.0 {
-                ph = (sub * ph).scale(1.0 / mag);
-            }
-            if ph != S::real(1.0) {
-                for col in 0..n {
-                    w.a[idx(j, col)] = w.a[idx(j, col)] * ph;
+            for j in 0..n {
+                let mut d = m.a[idx(j, j)].re();
+                for k in 0..j {
+                    d -= l.a[idx(j, k)].abs2();
+                }
+                if d.is_nan() || d <= 0.0 {
+                    return Err(SmallEigenError::NotPositiveDefinite);
+                }
+                let ljj = d.sqrt();
+                l.a[idx(j, j)] = S::real(ljj);
+                let inv = 1.0 / ljj;
+                inv_diag[j] = inv;
+                for i in j + 1..n {
+                    let mut s = m.a[idx(i, j)];
+                    for k in 0..j {
+                        s = s - l.a[idx(i, k)] * l.a[idx(j, k)].conj();
+                    }
+                    l.a[idx(i, j)] = s.scale(inv);
                 }
             }
-        }
-    }
-    let mut zt = w;
-    // QL deflates from the top: when the top is the large end, run it on the reversed
-    // tridiagonal (that is QR on this one; LAPACK's dsteqr makes the same choice).
-    if n > 1 && d[n - 1].abs() < d[0].abs() {
-        d[..n].reverse();
-        e[..n - 1].reverse();
-        for i in 0..n / 2 {
+            // X = L^-1 H (full H from its lower triangle), then C = L^-1 X^*.
+            let mut x = Block::<S>::zeros(n);
             for c in 0..n {
-                zt.a.swap(idx(i, c), idx(n - 1 - i, c));
-            }
-        }
-    }
-    tql2(n, &mut d, &mut e, &mut zt)?;
-    // y = L^-* z, each eigenvector a row of zt.
-    if diagonal {
-        for c in 0..n {
-            for i in 0..n {
-                zt.a[idx(c, i)] = zt.a[idx(c, i)].scale(inv_diag[i]);
-            }
-        }
-    } else {
-        for c in 0..n {
-            for i in (0..n).rev() {
-                let mut s = zt.a[idx(c, i)];
-                for j in i + 1..n {
-                    s = s - l.a[idx(j, i)].conj() * zt.a[idx(c, j)];
+                for i in 0..n {
+                    let mut s = if i >= c {
+                        h.a[idx(i, c)]
+                    } else {
+                        h.a[idx(c, i)].conj()
+                    };
+                    for k in 0..i {
+                        s = s - l.a[idx(i, k)] * x.a[idx(k, c)];
+                    }
+                    x.a[idx(i, c)] = s.scale(inv_diag[i]);
                 }
-                zt.a[idx(c, i)] = s.scale(inv_diag[i]);
+            }
+            for c in 0..n {
+                for i in 0..n {
+                    let mut s = x.a[idx(c, i)].conj();
+                    for k in 0..i {
+                        s = s - l.a[idx(i, k)] * a.a[idx(k, c)];
+                    }
+                    a.a[idx(i, c)] = s.scale(inv_diag[i]);
+                }
+            }
+        }
+        // Hermitian against rounding (the diagonal path filled the lower triangle only).
+        for i in 0..n {
+            a.a[idx(i, i)] = S::real(a.a[idx(i, i)].re());
+            for j in 0..i {
+                let v = if diagonal {
+                    a.a[idx(i, j)]
+                } else {
+                    (a.a[idx(i, j)] + a.a[idx(j, i)].conj()).scale(0.5)
+                };
+                a.a[idx(i, j)] = v;
+                a.a[idx(j, i)] = v.conj();
+            }
+        }
+        // Householder reduction to tridiagonal form, A = Q T Q^*, with W = Q^T accumulated
+        // (the QL rotations then combine rows of W, contiguous in memory).
+        let mut w = Block::<S>::zeros(n);
+        for i in 0..n {
+            w.a[idx(i, i)] = S::real(1.0);
+        }
+        let mut v = [S::ZERO; MAX];
+        let mut p = [S::ZERO; MAX];
+        for k in 0..n.saturating_sub(2) {
+            let r = n - k - 1;
+            let tail: f64 = (k + 2..n).map(|i| a.a[idx(i, k)].abs2()).sum();
+            if tail == 0.0 {
+                continue;
+            }
+            let x0 = a.a[idx(k + 1, k)];
+            let norm = (x0.abs2() + tail).sqrt();
+            let a0 = x0.abs2().sqrt();
+            let phase = if a0 > 0.0 {
+                x0.scale(1.0 / a0)
+            } else {
+                S::real(1.0)
+            };
+            let alpha = phase.scale(-norm);
+            v[0] = phase.scale(a0 + norm);
+            for i in 1..r {
+                v[i] = a.a[idx(k + 1 + i, k)];
+            }
+            let vv = 2.0 * norm * (norm + a0);
+            let beta = 2.0 / vv;
+            // p = beta B v over the trailing block B = A[k+1.., k+1..].
+            for i in 0..r {
+                let mut s = S::ZERO;
+                for j in 0..r {
+                    s = s + a.a[idx(k + 1 + i, k + 1 + j)] * v[j];
+                }
+                p[i] = s.scale(beta);
+            }
+            let mut vp = 0.0;
+            for i in 0..r {
+                vp += (v[i].conj() * p[i]).re();
+            }
+            let kk = 0.5 * beta * vp;
+            for i in 0..r {
+                p[i] = p[i] - v[i].scale(kk);
+            }
+            for i in 0..r {
+                for j in 0..r {
+                    let e = &mut a.a[idx(k + 1 + i, k + 1 + j)];
+                    *e = *e - v[i] * p[j].conj() - p[i] * v[j].conj();
+                }
+            }
+            a.a[idx(k + 1, k)] = alpha;
+            a.a[idx(k, k + 1)] = alpha.conj();
+            for i in k + 2..n {
+                a.a[idx(i, k)] = S::ZERO;
+                a.a[idx(k, i)] = S::ZERO;
+            }
+            // Q <- Q (I - beta v v^*), i.e. W <- (I - beta conj(v) v^T) W on rows k+1..n.
+            for col in 0..n {
+                let mut s = S::ZERO;
+                for j in 0..r {
+                    s = s + v[j] * w.a[idx(k + 1 + j, col)];
+                }
+                let s = s.scale(beta);
+                for i in 0..r {
+                    let e = &mut w.a[idx(k + 1 + i, col)];
+                    *e = *e - v[i].conj() * s;
+                }
+            }
+        }
+        // Real tridiagonal: T' = D^* T D with a diagonal of phases, Z = Q D (Z^T = D W).
+        let mut d = [0.0; MAX];
+        let mut e = [0.0; MAX];
+        let mut ph = S::real(1.0);
+        for j in 0..n {
+            d[j] = a.a[idx(j, j)].re();
+            if j > 0 {
+                let sub = a.a[idx(j, j - 1)];
+                let mag = sub.abs2().sqrt();
+                e[j - 1] = mag;
+                if mag > 0.0 {
+                    ph = (sub * ph).scale(1.0 / mag);
+                }
+                if ph != S::real(1.0) {
+                    for col in 0..n {
+                        w.a[idx(j, col)] = w.a[idx(j, col)] * ph;
+                    }
+                }
+            }
+        }
+        let mut zt = w;
+        // QL deflates from the top: when the top is the large end, run it on the reversed
+        // tridiagonal (that is QR on this one; LAPACK's dsteqr makes the same choice).
+        if n > 1 && d[n - 1].abs() < d[0].abs() {
+            d[..n].reverse();
+            e[..n - 1].reverse();
+            for i in 0..n / 2 {
+                for c in 0..n {
+                    zt.a.swap(idx(i, c), idx(n - 1 - i, c));
+                }
+            }
+        }
+        Ok(Reduced {
+            ql: Ql::new(n, d, e),
+            zt,
+            l,
+            inv_diag,
+            diagonal,
+        })
+    }
+
+    /// Applies the QL rotations to the transform and maps back, `y = L^-* z`: row c of
+    /// `zt` becomes the M-orthonormal eigenvector of `ql.d[c]`.
+    pub fn finish(&mut self) {
+        let n = self.ql.n;
+        let zt = &mut self.zt;
+        for &(i, c, s) in &self.ql.log {
+            let (lo, hi) = zt.a.split_at_mut(idx(i as usize + 1, 0));
+            let (zi, zn) = (
+                &mut lo[idx(i as usize, 0)..idx(i as usize, 0) + n],
+                &mut hi[..n],
+            );
+            for (a, b) in zi.iter_mut().zip(zn.iter_mut()) {
+                let (x, f) = (*a, *b);
+                *b = x.scale(s) + f.scale(c);
+                *a = x.scale(c) - f.scale(s);
+            }
+        }
+        let (l, inv_diag) = (&self.l, &self.inv_diag);
+        if self.diagonal {
+            for c in 0..n {
+                for i in 0..n {
+                    zt.a[idx(c, i)] = zt.a[idx(c, i)].scale(inv_diag[i]);
+                }
+            }
+        } else {
+            for c in 0..n {
+                for i in (0..n).rev() {
+                    let mut s = zt.a[idx(c, i)];
+                    for j in i + 1..n {
+                        s = s - l.a[idx(j, i)].conj() * zt.a[idx(c, j)];
+                    }
+                    zt.a[idx(c, i)] = s.scale(inv_diag[i]);
+                }
             }
         }
     }
-    values[..n].copy_from_slice(&d[..n]);
-    Ok(zt)
 }
 
 /// `sqrt(a^2 + b^2)`: libm's `hypot` costs about as much as the rest of a QL sweep at
@@ -373,80 +430,230 @@ fn sign(a: f64, b: f64) -> f64 {
     }
 }
 
-/// Implicit QL with Wilkinson shifts on the symmetric tridiagonal `(d, e)` (`e[i]` couples
-/// `i` and `i + 1`), applying the rotations to the rows of `z` (the transposed eigenvector
-/// matrix; EISPACK `tql2`, Numerical Recipes `tqli`).
-fn tql2<S: Field>(
-    n: usize,
-    d: &mut [f64; MAX],
-    e: &mut [f64; MAX],
-    z: &mut Block<S>,
-) -> Result<(), SmallEigenError> {
-    if n == 0 {
-        return Ok(());
-    }
-    e[n - 1] = 0.0;
-    for l in 0..n {
-        let mut iter = 0;
-        loop {
-            let mut m = l;
-            while m + 1 < n {
-                let dd = d[m].abs() + d[m + 1].abs();
-                if e[m].abs() <= f64::EPSILON * dd {
-                    break;
-                }
-                m += 1;
-            }
-            if m == l {
-                break;
-            }
-            iter += 1;
-            if iter > 60 {
-                return Err(SmallEigenError::NoConvergence);
-            }
-            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
-            let mut r = hyp(g, 1.0);
-            g = d[m] - d[l] + e[l] / (g + sign(r, g));
-            let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
-            let mut i = m;
-            let mut early = false;
-            while i > l {
-                i -= 1;
-                let f = s * e[i];
-                let b = c * e[i];
-                r = hyp(f, g);
-                e[i + 1] = r;
-                if r == 0.0 {
-                    d[i + 1] -= p;
-                    e[m] = 0.0;
-                    early = true;
-                    break;
-                }
-                let inv = 1.0 / r;
-                s = f * inv;
-                c = g * inv;
-                g = d[i + 1] - p;
-                r = (d[i] - g) * s + 2.0 * c * b;
-                p = s * r;
-                d[i + 1] = g + p;
-                g = c * r - b;
-                let (lo, hi) = z.a.split_at_mut(idx(i + 1, 0));
-                let (zi, zn) = (&mut lo[idx(i, 0)..idx(i, 0) + n], &mut hi[..n]);
-                for (a, b) in zi.iter_mut().zip(zn.iter_mut()) {
-                    let (x, f) = (*a, *b);
-                    *b = x.scale(s) + f.scale(c);
-                    *a = x.scale(c) - f.scale(s);
-                }
-            }
-            if early {
-                continue;
-            }
-            d[l] -= p;
-            e[l] = g;
-            e[m] = 0.0;
+/// Largest number of QL sweeps per eigenvalue before giving up.
+const MAX_SWEEPS: usize = 60;
+
+/// The implicit QL iteration with Wilkinson shifts on a symmetric tridiagonal `(d, e)`
+/// (`e[i]` couples `i` and `i + 1`; EISPACK `tql2`, Numerical Recipes `tqli`), written as a
+/// state machine that advances one plane rotation per step, so that [`ql`] can run two
+/// independent problems side by side: each rotation waits on the square root and division
+/// of the one before, and interleaving two blocks of a split overlaps those waits. The
+/// rotations are logged and applied to the eigenvectors afterwards
+/// ([`Reduced::finish`]), off the critical path.
+pub struct Ql {
+    /// Order.
+    pub n: usize,
+    /// Diagonal; the eigenvalues when done.
+    pub d: [f64; MAX],
+    /// Off-diagonal.
+    pub e: [f64; MAX],
+    /// `(i, c, s)`: rows i and i + 1 of the transposed eigenvector matrix turn by
+    /// `(z_i, z_i+1) <- (c z_i - s z_i+1, s z_i + c z_i+1)`, in order.
+    pub log: Vec<(u32, f64, f64)>,
+}
+
+/// Where a QL iteration stands (kept in registers while it runs).
+#[derive(Clone, Copy)]
+struct Sweep {
+    /// The eigenvalue being isolated.
+    l: usize,
+    /// The sweep's lower end.
+    m: usize,
+    /// Sweeps spent on `l`.
+    sweeps: usize,
+    /// Next rotation of the sweep acts on rows `i - 1, i`; `i == l` when no sweep runs.
+    i: usize,
+    s: f64,
+    c: f64,
+    p: f64,
+    g: f64,
+}
+
+impl Ql {
+    fn new(n: usize, d: [f64; MAX], mut e: [f64; MAX]) -> Ql {
+        if n > 0 {
+            e[n - 1] = 0.0;
+        }
+        Ql {
+            n,
+            d,
+            e,
+            log: Vec::with_capacity(2 * n * n),
         }
     }
+
+    /// Advances by one rotation (after starting a sweep when none runs); `Ok(false)` when
+    /// every eigenvalue is isolated.
+    #[inline(always)]
+    fn step(&mut self, st: &mut Sweep) -> Result<bool, SmallEigenError> {
+        let n = self.n;
+        let (d, e) = (&mut self.d, &mut self.e);
+        if st.i == st.l {
+            // Start a sweep: find the unreduced block l..=m.
+            loop {
+                let l = st.l;
+                if l >= n {
+                    return Ok(false);
+                }
+                let mut m = l;
+                while m + 1 < n {
+                    let dd = d[m].abs() + d[m + 1].abs();
+                    if e[m].abs() <= f64::EPSILON * dd {
+                        break;
+                    }
+                    m += 1;
+                }
+                if m == l {
+                    st.l += 1;
+                    st.i = st.l;
+                    st.sweeps = 0;
+                    continue;
+                }
+                st.sweeps += 1;
+                if st.sweeps > MAX_SWEEPS {
+                    return Err(SmallEigenError::NoConvergence);
+                }
+                let g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+                let r = hyp(g, 1.0);
+                st.g = d[m] - d[l] + e[l] / (g + sign(r, g));
+                (st.s, st.c, st.p) = (1.0, 1.0, 0.0);
+                st.m = m;
+                st.i = m;
+                break;
+            }
+        }
+        let (l, m) = (st.l, st.m);
+        st.i -= 1;
+        let i = st.i;
+        let f = st.s * e[i];
+        let b = st.c * e[i];
+        let r = hyp(f, st.g);
+        e[i + 1] = r;
+        if r == 0.0 {
+            // Deflation inside the sweep: restart from l.
+            d[i + 1] -= st.p;
+            e[m] = 0.0;
+            st.i = l;
+            return Ok(true);
+        }
+        // Two divisions side by side: one step shorter than 1/r and two products.
+        let (s, c) = (f / r, st.g / r);
+        let g = d[i + 1] - st.p;
+        let r = (d[i] - g) * s + 2.0 * c * b;
+        let p = s * r;
+        d[i + 1] = g + p;
+        st.g = c * r - b;
+        (st.s, st.c, st.p) = (s, c, p);
+        self.log.push((i as u32, c, s));
+        if i == l {
+            d[l] -= p;
+            e[l] = st.g;
+            e[m] = 0.0;
+        }
+        Ok(true)
+    }
+}
+
+const START: Sweep = Sweep {
+    l: 0,
+    m: 0,
+    sweeps: 0,
+    i: 0,
+    s: 1.0,
+    c: 1.0,
+    p: 0.0,
+    g: 0.0,
+};
+
+/// Runs the QL iterations of independent problems: the larger ones two at a time side by
+/// side (the two largest together, and so on), one rotation of each in turn; a problem of
+/// order below [`PAIR_ORDER`] (a few rotations) runs alone, in a plain loop.
+pub fn ql(problems: &mut [&mut Ql]) -> Result<(), SmallEigenError> {
+    problems.sort_by_key(|q| std::cmp::Reverse(q.n));
+    let paired = problems.iter().filter(|q| q.n >= PAIR_ORDER).count() / 2 * 2;
+    let (pairs, singles) = problems.split_at_mut(paired);
+    for pair in pairs.chunks_exact_mut(2) {
+        let [a, b] = pair else {
+            unreachable!("chunks of two")
+        };
+        let (mut sa, mut sb) = (START, START);
+        let (mut live_a, mut live_b) = (true, true);
+        while live_a && live_b {
+            live_a = a.step(&mut sa)?;
+            live_b = b.step(&mut sb)?;
+        }
+        while live_a && a.step(&mut sa)? {}
+        while live_b && b.step(&mut sb)? {}
+    }
+    for q in singles {
+        q.run()?;
+    }
     Ok(())
+}
+
+/// Problems of at least this order are worth pairing.
+const PAIR_ORDER: usize = 4;
+
+impl Ql {
+    /// The whole iteration of one problem, sweep by sweep.
+    fn run(&mut self) -> Result<(), SmallEigenError> {
+        let n = self.n;
+        let (d, e) = (&mut self.d, &mut self.e);
+        for l in 0..n {
+            let mut sweeps = 0;
+            loop {
+                let mut m = l;
+                while m + 1 < n {
+                    let dd = d[m].abs() + d[m + 1].abs();
+                    if e[m].abs() <= f64::EPSILON * dd {
+                        break;
+                    }
+                    m += 1;
+                }
+                if m == l {
+                    break;
+                }
+                sweeps += 1;
+                if sweeps > MAX_SWEEPS {
+                    return Err(SmallEigenError::NoConvergence);
+                }
+                let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+                let mut r = hyp(g, 1.0);
+                g = d[m] - d[l] + e[l] / (g + sign(r, g));
+                let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
+                let mut i = m;
+                let mut early = false;
+                while i > l {
+                    i -= 1;
+                    let f = s * e[i];
+                    let b = c * e[i];
+                    r = hyp(f, g);
+                    e[i + 1] = r;
+                    if r == 0.0 {
+                        d[i + 1] -= p;
+                        e[m] = 0.0;
+                        early = true;
+                        break;
+                    }
+                    s = f / r;
+                    c = g / r;
+                    g = d[i + 1] - p;
+                    r = (d[i] - g) * s + 2.0 * c * b;
+                    p = s * r;
+                    d[i + 1] = g + p;
+                    g = c * r - b;
+                    self.log.push((i as u32, c, s));
+                }
+                if early {
+                    continue;
+                }
+                d[l] -= p;
+                e[l] = g;
+                e[m] = 0.0;
+            }
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -515,7 +722,7 @@ mod tests {
     #[test]
     fn random_real_and_complex_blocks() {
         let mut seed = 7u64;
-        for n in [1usize, 2, 3, 5, 6, 9, 10] {
+        for n in [9usize, 8, 6, 5, 3, 2, 1] {
             for _ in 0..4 {
                 // Real: H symmetric, M = B B^T + n I.
                 let mut h = Block::<f64>::zeros(n);

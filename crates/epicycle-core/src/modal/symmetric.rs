@@ -63,11 +63,11 @@ pub struct CyclicSymmetry {
     classes: Vec<Class>,
     /// `R e_c` per coordinate c.
     images: Vec<Image>,
-    /// `pi(c)` where `R e_c = e_pi(c)`, [`NOT_PERM`] for central translations.
-    pi: [u32; 8 * MAX],
+    /// Number of central coordinates (they come first).
+    central: usize,
+    /// Coordinates per planet (planet i's are `central + i p ..`, in slot order).
+    per_planet: usize,
 }
-
-const NOT_PERM: u32 = u32::MAX;
 
 /// The image of a unit vector under `R`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -157,6 +157,12 @@ impl CyclicSymmetry {
         if pending_x.is_some() || filled[..n].iter().any(|&f| f != p) {
             return None;
         }
+        // The crate's layout: the central coordinates first, then each planet's
+        // coordinates together, planet by planet (the commutation check relies on it).
+        let central = dof - p * n;
+        if (0..p).any(|j| (0..n).any(|i| slots[j * n + i] != central + i * p + j)) {
+            return None;
+        }
         // cos and sin of 2 pi m / N, the upper half mirrored from the lower (exactly
         // symmetric, and half the calls).
         let mut trig = vec![(1.0, 0.0); n];
@@ -217,14 +223,9 @@ impl CyclicSymmetry {
                 images[slots[j * n + i]] = Image::Perm(slots[j * n + (i + 1) % n]);
             }
         }
-        let mut pi = [NOT_PERM; 8 * MAX];
-        for (c, im) in images.iter().enumerate() {
-            if let Image::Perm(i) = im {
-                pi[c] = *i as u32;
-            }
-        }
         Some(CyclicSymmetry {
-            pi,
+            central,
+            per_planet: p,
             planets: n,
             dof,
             rotations,
@@ -255,45 +256,54 @@ impl CyclicSymmetry {
     /// [`SYMMETRY_TOLERANCE`] of `sqrt(|A_aa A_bb|)`, and A symmetric. False for
     /// non-finite entries.
     pub fn commutes(&self, a: MatRef<'_, f64>) -> bool {
-        let mut dense = Vec::new();
-        self.copy_dense(a, &mut dense) && self.commutes_dense(&dense)
+        let mut buf = Vec::new();
+        self.columns(a, &mut buf)
+            .is_some_and(|c| self.commutes_dense(&c) != Commutes::No)
     }
 
-    /// Appends `a` column-major to `out`; false if its size is not the model's.
-    fn copy_dense(&self, a: MatRef<'_, f64>, out: &mut Vec<f64>) -> bool {
+    /// The columns of `a` as slices: straight from `a` when it is column-major, else
+    /// through a copy in `buf`; `None` if its size is not the model's.
+    fn columns<'a>(&self, a: MatRef<'a, f64>, buf: &'a mut Vec<f64>) -> Option<Cols<'a>> {
         let n = self.dof;
-        if a.nrows() != n || a.ncols() != n {
-            return false;
+        if a.nrows() != n || a.ncols() != n || n > 8 * MAX {
+            return None;
         }
-        for j in 0..n {
-            match a.col(j).try_as_col_major() {
-                Some(c) => out.extend_from_slice(c.as_slice()),
-                None => out.extend((0..n).map(|i| a[(i, j)])),
+        let mut cols = Cols([&[]; 8 * MAX]);
+        if (0..n).all(|j| a.col(j).try_as_col_major().is_some()) {
+            for (j, c) in cols.0[..n].iter_mut().enumerate() {
+                *c = a.col(j).try_as_col_major().expect("checked").as_slice();
+            }
+        } else {
+            buf.clear();
+            buf.extend((0..n).flat_map(|j| (0..n).map(move |i| a[(i, j)])));
+            for (c, chunk) in cols.0.iter_mut().zip(buf.chunks(n)) {
+                *c = chunk;
             }
         }
-        true
+        Some(cols)
     }
 
-    /// [`CyclicSymmetry::commutes`] on a dense copy (either storage order: the test is
-    /// the same for `A` and `A^T`).
-    fn commutes_dense(&self, a: &[f64]) -> bool {
+    /// [`CyclicSymmetry::commutes`] on the columns (either storage order: the test is
+    /// the same for `A` and `A^T`), telling a diagonal `A` apart.
+    fn commutes_dense(&self, a: &Cols<'_>) -> Commutes {
         let n = self.dof;
         let mut root = [0.0; 8 * MAX];
         if n > root.len() {
-            return false;
+            return Commutes::No;
         }
-        for i in 0..n {
-            root[i] = a[i * n + i].abs().sqrt();
+        for (i, r) in root[..n].iter_mut().enumerate() {
+            *r = a.0[i][i].abs().sqrt();
         }
+        let col = |j: usize| a.0[j];
         // A diagonal matrix (the planar model's M): R^T A R = A when the diagonal entries
         // agree along every orbit of R (a turned pair needs equal x and y entries).
-        if (0..n).all(|i| {
-            a[i * n..i * n + n]
-                .iter()
-                .enumerate()
-                .all(|(j, &v)| v == 0.0 || j == i)
+        // (Zero test by bits without the sign, so that it vectorizes; NaN is not zero.)
+        let nonzero = |v: &[f64]| v.iter().fold(0u64, |acc, x| acc | (x.to_bits() << 1)) != 0;
+        if (0..n).all(|j| {
+            let c = col(j);
+            !nonzero(&c[..j]) && !nonzero(&c[j + 1..])
         }) {
-            return (0..n).all(|c| {
+            let orbits_agree = (0..n).all(|c| {
                 let other = match self.images[c] {
                     Image::Perm(p) => p,
                     Image::Turn(x, y, _) => {
@@ -304,79 +314,68 @@ impl CyclicSymmetry {
                         }
                     }
                 };
-                (a[c * n + c] - a[other * n + other]).abs()
-                    <= SYMMETRY_TOLERANCE * root[c] * root[other]
+                (a.0[c][c] - a.0[other][other]).abs() <= SYMMETRY_TOLERANCE * root[c] * root[other]
             });
+            return if orbits_agree {
+                Commutes::Diagonal
+            } else {
+                Commutes::No
+            };
         }
-        let (c1, s1) = self.trig[1 % self.planets];
+        // `<=` is false for NaN: non-finite entries fail. Branch-free inner loops: the
+        // flags are combined with `&` and tested once per column.
         let mut ok = true;
-        for ca in 0..n {
-            let row = &a[ca * n..ca * n + n];
-            let ra = root[ca];
-            let limit_row = SYMMETRY_TOLERANCE * ra;
-            match self.images[ca] {
-                // Planet coordinates and central rotations: R e_a = e_pi(a).
-                Image::Perm(pa) => {
-                    let prow = &a[pa * n..pa * n + n];
-                    for cb in 0..=ca {
-                        let pb = self.pi[cb];
-                        let rotated = if pb != NOT_PERM {
-                            prow[pb as usize]
-                        } else {
-                            match self.images[cb] {
-                                Image::Turn(x, y, false) => c1 * prow[x] + s1 * prow[y],
-                                Image::Turn(x, y, true) => c1 * prow[y] - s1 * prow[x],
-                                Image::Perm(q) => prow[q],
-                            }
-                        };
-                        let v = row[cb];
-                        let limit = limit_row * root[cb];
-                        // `<=` is false for NaN: non-finite entries fail.
-                        ok &=
-                            ((rotated - v).abs() <= limit) & ((v - a[cb * n + ca]).abs() <= limit);
+        // Column by column, on and below the diagonal (A and R^T A R are then symmetric
+        // too): column b of R^T A R is R^T v with v = A R e_b. R^T moves planet i + 1's
+        // entries to planet i (planet 0's to the last), keeps the central rotations and
+        // turns the central translations back. Each entry is also checked against its
+        // mirror A[b][a] (symmetry).
+        let (c1, s1) = self.trig[1 % self.planets];
+        let (c0, p) = (self.central, self.per_planet);
+        let mut turned = [0.0; 8 * MAX];
+        for b in 0..n {
+            let cb = col(b);
+            let lim = SYMMETRY_TOLERANCE * root[b];
+            let v: &[f64] = match self.images[b] {
+                Image::Perm(pb) => col(pb),
+                Image::Turn(x, y, turn_y) => {
+                    let (wx, wy) = if turn_y { (-s1, c1) } else { (c1, s1) };
+                    for ((t, &u), &w) in turned.iter_mut().zip(col(x)).zip(col(y)) {
+                        *t = wx * u + wy * w;
                     }
+                    &turned[..n]
                 }
-                Image::Turn(..) => {
-                    for cb in 0..=ca {
-                        let rotated = self.rotated_entry(a, ca, cb);
-                        let v = row[cb];
-                        let limit = limit_row * root[cb];
-                        ok &=
-                            ((rotated - v).abs() <= limit) & ((v - a[cb * n + ca]).abs() <= limit);
-                    }
+            };
+            let mut entry = |a: usize, rotated: f64| {
+                let (x, l) = (cb[a], lim * root[a]);
+                ok &= ((rotated - x).abs() <= l) & ((col(a)[b] - x).abs() <= l);
+            };
+            // Planet rows a >= b: planets 0 .. N-2 from the next planet, the last from
+            // planet 0.
+            let start = b.max(c0);
+            for a in start..n.saturating_sub(p).max(start) {
+                entry(a, v[a + p]);
+            }
+            for a in start.max(n - p)..n {
+                entry(a, v[a + p + c0 - n]);
+            }
+            for &r in self.rotations.iter().filter(|&&r| r >= b) {
+                entry(r, v[r]);
+            }
+            for &(x, y) in &self.translations {
+                // (R e_x)^T v = c v_x + s v_y; (R e_y)^T v = -s v_x + c v_y.
+                if x >= b {
+                    entry(x, c1 * v[x] + s1 * v[y]);
+                }
+                if y >= b {
+                    entry(y, c1 * v[y] - s1 * v[x]);
                 }
             }
             if !ok {
-                return false;
+                return Commutes::No;
             }
         }
-        true
-    }
-
-    /// `R e_c` as at most two `(index, weight)` entries and their count.
-    #[inline]
-    fn image(&self, c: usize) -> ([(usize, f64); 2], usize) {
-        let (cb, sb) = self.trig[1 % self.planets];
-        match self.images[c] {
-            Image::Perm(i) => ([(i, 1.0), (0, 0.0)], 1),
-            Image::Turn(x, y, false) => ([(x, cb), (y, sb)], 2),
-            Image::Turn(x, y, true) => ([(x, -sb), (y, cb)], 2),
-        }
-    }
-
-    /// `(R e_a)^T A (R e_b)` for general images.
-    #[inline]
-    fn rotated_entry(&self, a: &[f64], ca: usize, cb: usize) -> f64 {
-        let n = self.dof;
-        let (ia, la) = self.image(ca);
-        let (ib, lb) = self.image(cb);
-        let mut s = 0.0;
-        for &(ra, wa) in &ia[..la] {
-            for &(rb, wb) in &ib[..lb] {
-                s += wa * wb * a[ra * n + rb];
-            }
-        }
-        s
+        Commutes::Yes
     }
 
     /// The basis vectors of a class, as `(coordinate, weight)` entries appended to
@@ -418,19 +417,25 @@ impl CyclicSymmetry {
         }
     }
 
-    /// The block `B^* A B` of a class (lower triangle and diagonal), `a` dense symmetric.
-    fn block(
+    /// The block `B^* A B` of a class (lower triangle and diagonal), `a` symmetric.
+    fn block<S: Weight>(
         &self,
         cl: &Class,
-        a: &[f64],
+        a: &Cols<'_>,
         entries: &[(usize, C64)],
         starts: &[usize],
-        out: &mut Block<C64>,
+        out: &mut Block<S>,
     ) {
         let nn = self.planets;
-        let n = self.dof;
         let first_slot = cl.size - self.slots.len() / nn;
         out.n = cl.size;
+        // e^{i k th_d} for d = 0..N, once (the index is k d mod N).
+        let mut phase = [(1.0, 0.0); 64];
+        let mut m = 0;
+        for ph in phase[..nn].iter_mut() {
+            *ph = self.trig[m];
+            m = (m + cl.k) % nn;
+        }
         for r in 0..cl.size {
             let er = &entries[starts[r]..starts[r + 1]];
             for c in 0..=r {
@@ -441,30 +446,53 @@ impl CyclicSymmetry {
                     let (jr, jc) = (r - first_slot, c - first_slot);
                     let sc = &self.slots[jc * nn..jc * nn + nn];
                     let r0 = self.slots[jr * nn];
-                    let row = &a[r0 * n..r0 * n + n];
-                    let (mut re, mut im) = (0.0, 0.0);
-                    for (d, &q) in sc.iter().enumerate() {
-                        let m = (cl.k * d) % nn;
-                        let x = row[q];
-                        let (cm, sm) = self.trig[m];
-                        re += x * cm;
-                        im += x * sm;
+                    let row = a.0[r0];
+                    let mut acc = S::ZERO;
+                    for (&q, &ph) in sc.iter().zip(&phase[..nn]) {
+                        acc = acc + S::harmonic(row[q], ph);
                     }
-                    C64::new(re, im)
+                    acc
                 } else {
                     let ec = &entries[starts[c]..starts[c + 1]];
-                    let mut acc = C64::new(0.0, 0.0);
+                    let mut acc = S::ZERO;
                     for &(i, wi) in er {
-                        let row = &a[i * n..i * n + n];
-                        let mut inner = C64::new(0.0, 0.0);
+                        let row = a.0[i];
+                        let mut inner = S::ZERO;
                         for &(j, wj) in ec {
-                            inner += wj * row[j];
+                            inner = inner + S::weight(wj).scale(row[j]);
                         }
-                        acc += wi.conj() * inner;
+                        acc = acc + S::weight(wi).conj() * inner;
                     }
                     acc
                 };
                 out.set(r, c, v);
+            }
+        }
+    }
+
+    /// The block of the mass matrix: [`CyclicSymmetry::block`], or for a diagonal M its
+    /// diagonal `sum |w|^2 M_ii` (the basis vectors of a class have disjoint supports).
+    fn mass_block<S: Weight>(
+        &self,
+        cl: &Class,
+        m: &Cols<'_>,
+        diagonal: bool,
+        entries: &[(usize, C64)],
+        starts: &[usize],
+        out: &mut Block<S>,
+    ) {
+        if !diagonal {
+            return self.block(cl, m, entries, starts, out);
+        }
+        out.n = cl.size;
+        for r in 0..cl.size {
+            let d: f64 = entries[starts[r]..starts[r + 1]]
+                .iter()
+                .map(|&(i, w)| w.norm_sqr() * m.0[i][i])
+                .sum();
+            out.set(r, r, S::real(d));
+            for c in 0..r {
+                out.set(r, c, S::ZERO);
             }
         }
     }
@@ -474,24 +502,17 @@ impl CyclicSymmetry {
     /// reports the errors).
     pub fn solve(&self, k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Option<GeneralizedEigen> {
         let n = self.dof;
-        let mut dense = Vec::with_capacity(2 * n * n);
-        if !(self.copy_dense(k, &mut dense) && self.copy_dense(m, &mut dense)) {
+        let (mut kbuf, mut mbuf) = (Vec::new(), Vec::new());
+        let kd = self.columns(k, &mut kbuf)?;
+        let md = self.columns(m, &mut mbuf)?;
+        if self.commutes_dense(&kd) == Commutes::No {
             return None;
         }
-        let (kd, md) = dense.split_at(n * n);
-        if !(self.commutes_dense(kd) && self.commutes_dense(md)) {
-            return None;
-        }
-        // Per class: eigenvalues and the block eigenvectors (real or complex).
-        // A few blocks per solve, kept inline: boxing them would cost an allocation each.
-        #[allow(clippy::large_enum_variant)]
-        enum Vecs {
-            Real(Block<f64>),
-            Complex(Block<C64>),
-        }
-        let mut solved: Vec<([f64; MAX], Vecs)> = Vec::with_capacity(self.classes.len());
-        let mut hk = Block::<C64>::zeros(MAX);
-        let mut hm = Block::<C64>::zeros(MAX);
+        let mass_diagonal = match self.commutes_dense(&md) {
+            Commutes::No => return None,
+            Commutes::Yes => false,
+            Commutes::Diagonal => true,
+        };
         // Every class's basis, once: class ci's vectors start at starts[first[ci]..].
         let mut entries = Vec::with_capacity(self.planets * n);
         let mut starts = Vec::with_capacity(n + 1);
@@ -502,87 +523,174 @@ impl CyclicSymmetry {
             self.basis(cl, &mut entries, &mut starts);
         }
         starts.push(entries.len());
+        // Per class: the block reduced to a tridiagonal, real or complex.
+        let mut reduced: Vec<Reduced> = Vec::with_capacity(self.classes.len());
         for (ci, cl) in self.classes.iter().enumerate() {
             let st = &starts[first[ci]..first[ci] + cl.size + 1];
-            self.block(cl, kd, &entries, st, &mut hk);
-            self.block(cl, md, &entries, st, &mut hm);
-            let mut values = [0.0; MAX];
-            let real = cl.kind == ClassKind::Real || (is_real(&hk) && is_real(&hm));
-            let vecs = if real {
+            let r = if cl.kind == ClassKind::Real {
                 let mut rk = Block::<f64>::zeros(cl.size);
                 let mut rm = Block::<f64>::zeros(cl.size);
-                for r in 0..cl.size {
-                    for c in 0..=r {
-                        rk.set(r, c, hk.get(r, c).re);
-                        rm.set(r, c, hm.get(r, c).re);
-                    }
-                }
-                Vecs::Real(small::hermitian_definite(&rk, &rm, &mut values).ok()?)
+                self.block(cl, &kd, &entries, st, &mut rk);
+                self.mass_block(cl, &md, mass_diagonal, &entries, st, &mut rm);
+                Reduced::Real(small::Reduced::new(&rk, &rm).ok()?)
             } else {
-                Vecs::Complex(small::hermitian_definite(&hk, &hm, &mut values).ok()?)
+                let mut hk = Block::<C64>::zeros(cl.size);
+                let mut hm = Block::<C64>::zeros(cl.size);
+                self.block(cl, &kd, &entries, st, &mut hk);
+                self.mass_block(cl, &md, mass_diagonal, &entries, st, &mut hm);
+                if is_real(&hk) && is_real(&hm) {
+                    // No central translations (the paper models): a real solve.
+                    let (rk, rm) = (real_part(&hk), real_part(&hm));
+                    Reduced::Real(small::Reduced::new(&rk, &rm).ok()?)
+                } else {
+                    Reduced::Complex(small::Reduced::new(&hk, &hm).ok()?)
+                }
             };
-            solved.push((values, vecs));
+            reduced.push(r);
         }
-        // Eigenvalues in ascending order: (value, class, block column).
+        // The QL iterations of all blocks side by side, then the eigenvectors.
+        let mut qls: Vec<&mut small::Ql> = reduced
+            .iter_mut()
+            .map(|r| match r {
+                Reduced::Real(r) => &mut r.ql,
+                Reduced::Complex(r) => &mut r.ql,
+            })
+            .collect();
+        small::ql(&mut qls).ok()?;
+        for r in reduced.iter_mut() {
+            match r {
+                Reduced::Real(r) => r.finish(),
+                Reduced::Complex(r) => r.finish(),
+            }
+        }
+        // Eigenvalues in ascending order: (value, class, block row).
         let mut order_buf = [(0.0, 0usize, 0usize); 8 * MAX];
         let mut len = 0;
         for (ci, cl) in self.classes.iter().enumerate() {
-            for col in 0..cl.size {
-                order_buf[len] = (solved[ci].0[col], ci, col);
+            let d = match &reduced[ci] {
+                Reduced::Real(r) => &r.ql.d,
+                Reduced::Complex(r) => &r.ql.d,
+            };
+            for (row, &lambda) in d[..cl.size].iter().enumerate() {
+                order_buf[len] = (lambda, ci, row);
                 len += 1;
             }
         }
         let order = &mut order_buf[..len];
         order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Back to the model's coordinates: every coordinate is in exactly one basis vector
+        // of a class (and the other entries of the column are zero).
         let mut values = Vec::with_capacity(n);
         let mut vectors = Mat::<f64>::zeros(n, n);
-        let mut x_buf = [C64::new(0.0, 0.0); 8 * MAX];
-        let x = &mut x_buf[..n];
         let mut out = 0;
-        for &(lambda, ci, col) in order.iter() {
+        for &(lambda, ci, row) in order.iter() {
             let cl = &self.classes[ci];
-            let starts = &starts[first[ci]..first[ci] + cl.size + 1];
-            x.iter_mut().for_each(|v| *v = C64::new(0.0, 0.0));
-            for b in 0..cl.size {
-                let y = match &solved[ci].1 {
-                    Vecs::Real(v) => C64::new(v.get(col, b), 0.0),
-                    Vecs::Complex(v) => v.get(col, b),
-                };
-                for &(i, w) in &entries[starts[b]..starts[b + 1]] {
-                    x[i] += w * y;
+            let st = &starts[first[ci]..first[ci] + cl.size + 1];
+            let r = &reduced[ci];
+            // Real class: x; complex class: sqrt 2 Re x and sqrt 2 Im x; x = sum_b y_b
+            // (basis vector b), and every coordinate is in one basis vector of the class.
+            let (parts, scale) = match cl.kind {
+                ClassKind::Real => (1, 1.0),
+                ClassKind::Complex => (2, std::f64::consts::SQRT_2),
+            };
+            for part in 0..parts {
+                let col = column(&mut vectors, out + part);
+                for b in 0..cl.size {
+                    let y = r.entry(row, b).scale(scale);
+                    for &(i, w) in &entries[st[b]..st[b + 1]] {
+                        let v = w * y;
+                        col[i] = if part == 0 { v.re } else { v.im };
+                    }
                 }
+                values.push(lambda);
             }
-            match cl.kind {
-                ClassKind::Real => {
-                    write_column(&mut vectors, out, x.iter().map(|v| v.re));
-                    values.push(lambda);
-                    out += 1;
-                }
-                ClassKind::Complex => {
-                    let s = std::f64::consts::SQRT_2;
-                    write_column(&mut vectors, out, x.iter().map(|v| s * v.re));
-                    write_column(&mut vectors, out + 1, x.iter().map(|v| s * v.im));
-                    values.push(lambda);
-                    values.push(lambda);
-                    out += 2;
-                }
-            }
+            out += parts;
         }
         debug_assert_eq!(out, n);
         Some(GeneralizedEigen { values, vectors })
     }
 }
 
-/// Writes column `j` of `a` from an iterator of its entries.
-fn write_column(a: &mut Mat<f64>, j: usize, v: impl Iterator<Item = f64>) {
-    let col = a.col_mut(j);
-    match col.try_as_col_major_mut() {
-        Some(c) => c.as_slice_mut().iter_mut().zip(v).for_each(|(d, s)| *d = s),
-        None => {
-            for (i, s) in v.enumerate() {
-                a[(i, j)] = s;
-            }
+/// The columns of a matrix of at most `8 MAX` rows (only the first `dof` are set); by
+/// symmetry column `i` is also row `i`.
+struct Cols<'a>([&'a [f64]; 8 * MAX]);
+
+/// What [`CyclicSymmetry::commutes_dense`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Commutes {
+    /// Not symmetric, or not commuting with `R`, or not finite.
+    No,
+    /// Symmetric and commuting with `R`.
+    Yes,
+    /// Diagonal, and commuting with `R`.
+    Diagonal,
+}
+
+/// A block reduced for the QL iteration (a few per solve, kept inline: boxing them would
+/// cost an allocation each).
+#[allow(clippy::large_enum_variant)]
+enum Reduced {
+    Real(small::Reduced<f64>),
+    Complex(small::Reduced<C64>),
+}
+
+impl Reduced {
+    /// Entry `b` of the block eigenvector in row `row` (after `finish`).
+    #[inline(always)]
+    fn entry(&self, row: usize, b: usize) -> C64 {
+        match self {
+            Reduced::Real(r) => C64::new(r.zt.get(row, b), 0.0),
+            Reduced::Complex(r) => r.zt.get(row, b),
         }
+    }
+}
+
+/// Column `j` of an owned (column-major) matrix, as a slice.
+fn column(a: &mut Mat<f64>, j: usize) -> &mut [f64] {
+    a.col_mut(j)
+        .try_as_col_major_mut()
+        .expect("an owned matrix is column-major")
+        .as_slice_mut()
+}
+
+/// The real part of a block that [`is_real`] accepted.
+fn real_part(b: &Block<C64>) -> Block<f64> {
+    let mut r = Block::<f64>::zeros(b.n);
+    for i in 0..b.n {
+        for j in 0..=i {
+            r.set(i, j, b.get(i, j).re);
+        }
+    }
+    r
+}
+
+/// The scalars of the blocks, built from the complex basis weights.
+trait Weight: Field {
+    /// A basis weight (real classes have real weights: the real part).
+    fn weight(w: C64) -> Self;
+    /// `x e^{i phi}` from `(cos phi, sin phi)` (real classes: `phi` is 0 or pi).
+    fn harmonic(x: f64, trig: (f64, f64)) -> Self;
+}
+
+impl Weight for f64 {
+    #[inline(always)]
+    fn weight(w: C64) -> f64 {
+        w.re
+    }
+    #[inline(always)]
+    fn harmonic(x: f64, (c, _): (f64, f64)) -> f64 {
+        x * c
+    }
+}
+
+impl Weight for C64 {
+    #[inline(always)]
+    fn weight(w: C64) -> C64 {
+        w
+    }
+    #[inline(always)]
+    fn harmonic(x: f64, (c, s): (f64, f64)) -> C64 {
+        C64::new(x * c, x * s)
     }
 }
 
