@@ -152,21 +152,22 @@ pub fn hermitian_definite<S: Field>(
     values: &mut [f64; MAX],
 ) -> Result<Block<S>, SmallEigenError> {
     let mut r = Reduced::new(h, m)?;
-    ql(&mut [&mut r.ql])?;
+    r.ql_alone()?;
     r.finish();
     values.copy_from_slice(&r.ql.d);
     Ok(r.zt)
 }
 
 /// A problem `H y = lambda M y` reduced to a real symmetric tridiagonal, ready for the QL
-/// iteration ([`ql`], which can run several problems side by side) and then
-/// [`Reduced::finish`], which turns the QL rotations into the eigenvectors.
+/// iteration ([`Reduced::ql_alone`], or [`ql_pair`] for two problems side by side) and
+/// then [`Reduced::finish`], which maps the eigenvectors back.
 pub struct Reduced<S: Field> {
-    /// The tridiagonal and its QL iteration; after [`ql`], `ql.d[..n]` holds the
-    /// eigenvalues (unsorted).
+    /// The tridiagonal; after the QL iteration `ql.d[..n]` holds the eigenvalues
+    /// (unsorted).
     pub ql: Ql,
-    /// Rows: the transposed eigenvector matrix of the tridiagonal's similarity transform;
-    /// after [`Reduced::finish`], row c is the eigenvector of `ql.d[c]`.
+    /// Rows: the transposed eigenvector matrix of the tridiagonal's similarity transform,
+    /// turned by every QL rotation as it is made; after [`Reduced::finish`], row c is the
+    /// eigenvector of `ql.d[c]`.
     pub zt: Block<S>,
     /// The Cholesky factor of M (not formed for a diagonal M).
     l: Block<S>,
@@ -372,23 +373,39 @@ impl<S: Field> Reduced<S> {
         })
     }
 
-    /// Applies the QL rotations to the transform and maps back, `y = L^-* z`: row c of
-    /// `zt` becomes the M-orthonormal eigenvector of `ql.d[c]`.
+    /// The QL iteration of this problem alone.
+    pub fn ql_alone(&mut self) -> Result<(), SmallEigenError> {
+        let mut st = START;
+        while self.step(&mut st)? {}
+        Ok(())
+    }
+
+    /// One step of the QL iteration, its rotation applied to the rows of `zt`; false when
+    /// done.
+    #[inline(always)]
+    fn step(&mut self, st: &mut Sweep) -> Result<bool, SmallEigenError> {
+        match self.ql.step(st)? {
+            Step::Done => Ok(false),
+            Step::Restart => Ok(true),
+            Step::Rotation { i, c, s } => {
+                let n = self.ql.n;
+                let (lo, hi) = self.zt.a.split_at_mut(idx(i + 1, 0));
+                let (zi, zn) = (&mut lo[idx(i, 0)..idx(i, 0) + n], &mut hi[..n]);
+                for (a, b) in zi.iter_mut().zip(zn.iter_mut()) {
+                    let (x, f) = (*a, *b);
+                    *b = x.scale(s) + f.scale(c);
+                    *a = x.scale(c) - f.scale(s);
+                }
+                Ok(true)
+            }
+        }
+    }
+
+    /// Maps back, `y = L^-* z`: row c of `zt` becomes the M-orthonormal eigenvector of
+    /// `ql.d[c]`.
     pub fn finish(&mut self) {
         let n = self.ql.n;
         let zt = &mut self.zt;
-        for &(i, c, s) in &self.ql.log {
-            let (lo, hi) = zt.a.split_at_mut(idx(i as usize + 1, 0));
-            let (zi, zn) = (
-                &mut lo[idx(i as usize, 0)..idx(i as usize, 0) + n],
-                &mut hi[..n],
-            );
-            for (a, b) in zi.iter_mut().zip(zn.iter_mut()) {
-                let (x, f) = (*a, *b);
-                *b = x.scale(s) + f.scale(c);
-                *a = x.scale(c) - f.scale(s);
-            }
-        }
         let (l, inv_diag) = (&self.l, &self.inv_diag);
         if self.diagonal {
             for c in 0..n {
@@ -435,11 +452,10 @@ const MAX_SWEEPS: usize = 60;
 
 /// The implicit QL iteration with Wilkinson shifts on a symmetric tridiagonal `(d, e)`
 /// (`e[i]` couples `i` and `i + 1`; EISPACK `tql2`, Numerical Recipes `tqli`), written as a
-/// state machine that advances one plane rotation per step, so that [`ql`] can run two
-/// independent problems side by side: each rotation waits on the square root and division
-/// of the one before, and interleaving two blocks of a split overlaps those waits. The
-/// rotations are logged and applied to the eigenvectors afterwards
-/// ([`Reduced::finish`]), off the critical path.
+/// state machine that advances one plane rotation per step, so that [`ql_pair`] can run
+/// two independent problems side by side: each rotation waits on the square root and
+/// division of the one before, and interleaving two blocks of a split overlaps those waits
+/// (the eigenvector updates fill the rest of the wait).
 pub struct Ql {
     /// Order.
     pub n: usize,
@@ -447,9 +463,17 @@ pub struct Ql {
     pub d: [f64; MAX],
     /// Off-diagonal.
     pub e: [f64; MAX],
-    /// `(i, c, s)`: rows i and i + 1 of the transposed eigenvector matrix turn by
-    /// `(z_i, z_i+1) <- (c z_i - s z_i+1, s z_i + c z_i+1)`, in order.
-    pub log: Vec<(u32, f64, f64)>,
+}
+
+/// What one QL step did.
+enum Step {
+    /// Every eigenvalue is isolated.
+    Done,
+    /// An off-diagonal entry vanished inside a sweep: the sweep starts again.
+    Restart,
+    /// Rows i and i + 1 of the transposed eigenvector matrix turn by
+    /// `(z_i, z_i+1) <- (c z_i - s z_i+1, s z_i + c z_i+1)`.
+    Rotation { i: usize, c: f64, s: f64 },
 }
 
 /// Where a QL iteration stands (kept in registers while it runs).
@@ -474,18 +498,12 @@ impl Ql {
         if n > 0 {
             e[n - 1] = 0.0;
         }
-        Ql {
-            n,
-            d,
-            e,
-            log: Vec::with_capacity(2 * n * n),
-        }
+        Ql { n, d, e }
     }
 
-    /// Advances by one rotation (after starting a sweep when none runs); `Ok(false)` when
-    /// every eigenvalue is isolated.
+    /// Advances by one rotation (after starting a sweep when none runs).
     #[inline(always)]
-    fn step(&mut self, st: &mut Sweep) -> Result<bool, SmallEigenError> {
+    fn step(&mut self, st: &mut Sweep) -> Result<Step, SmallEigenError> {
         let n = self.n;
         let (d, e) = (&mut self.d, &mut self.e);
         if st.i == st.l {
@@ -493,7 +511,7 @@ impl Ql {
             loop {
                 let l = st.l;
                 if l >= n {
-                    return Ok(false);
+                    return Ok(Step::Done);
                 }
                 let mut m = l;
                 while m + 1 < n {
@@ -534,7 +552,7 @@ impl Ql {
             d[i + 1] -= st.p;
             e[m] = 0.0;
             st.i = l;
-            return Ok(true);
+            return Ok(Step::Restart);
         }
         // Two divisions side by side: one step shorter than 1/r and two products.
         let (s, c) = (f / r, st.g / r);
@@ -544,13 +562,12 @@ impl Ql {
         d[i + 1] = g + p;
         st.g = c * r - b;
         (st.s, st.c, st.p) = (s, c, p);
-        self.log.push((i as u32, c, s));
         if i == l {
             d[l] -= p;
             e[l] = st.g;
             e[m] = 0.0;
         }
-        Ok(true)
+        Ok(Step::Rotation { i, c, s })
     }
 }
 
@@ -565,95 +582,21 @@ const START: Sweep = Sweep {
     g: 0.0,
 };
 
-/// Runs the QL iterations of independent problems: the larger ones two at a time side by
-/// side (the two largest together, and so on), one rotation of each in turn; a problem of
-/// order below [`PAIR_ORDER`] (a few rotations) runs alone, in a plain loop.
-pub fn ql(problems: &mut [&mut Ql]) -> Result<(), SmallEigenError> {
-    problems.sort_by_key(|q| std::cmp::Reverse(q.n));
-    let paired = problems.iter().filter(|q| q.n >= PAIR_ORDER).count() / 2 * 2;
-    let (pairs, singles) = problems.split_at_mut(paired);
-    for pair in pairs.chunks_exact_mut(2) {
-        let [a, b] = pair else {
-            unreachable!("chunks of two")
-        };
-        let (mut sa, mut sb) = (START, START);
-        let (mut live_a, mut live_b) = (true, true);
-        while live_a && live_b {
-            live_a = a.step(&mut sa)?;
-            live_b = b.step(&mut sb)?;
-        }
-        while live_a && a.step(&mut sa)? {}
-        while live_b && b.step(&mut sb)? {}
+/// The QL iterations of two independent problems side by side, one rotation of each in
+/// turn, until both are done.
+pub fn ql_pair<A: Field, B: Field>(
+    a: &mut Reduced<A>,
+    b: &mut Reduced<B>,
+) -> Result<(), SmallEigenError> {
+    let (mut sa, mut sb) = (START, START);
+    let (mut live_a, mut live_b) = (true, true);
+    while live_a && live_b {
+        live_a = a.step(&mut sa)?;
+        live_b = b.step(&mut sb)?;
     }
-    for q in singles {
-        q.run()?;
-    }
+    while live_a && a.step(&mut sa)? {}
+    while live_b && b.step(&mut sb)? {}
     Ok(())
-}
-
-/// Problems of at least this order are worth pairing.
-const PAIR_ORDER: usize = 4;
-
-impl Ql {
-    /// The whole iteration of one problem, sweep by sweep.
-    fn run(&mut self) -> Result<(), SmallEigenError> {
-        let n = self.n;
-        let (d, e) = (&mut self.d, &mut self.e);
-        for l in 0..n {
-            let mut sweeps = 0;
-            loop {
-                let mut m = l;
-                while m + 1 < n {
-                    let dd = d[m].abs() + d[m + 1].abs();
-                    if e[m].abs() <= f64::EPSILON * dd {
-                        break;
-                    }
-                    m += 1;
-                }
-                if m == l {
-                    break;
-                }
-                sweeps += 1;
-                if sweeps > MAX_SWEEPS {
-                    return Err(SmallEigenError::NoConvergence);
-                }
-                let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
-                let mut r = hyp(g, 1.0);
-                g = d[m] - d[l] + e[l] / (g + sign(r, g));
-                let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
-                let mut i = m;
-                let mut early = false;
-                while i > l {
-                    i -= 1;
-                    let f = s * e[i];
-                    let b = c * e[i];
-                    r = hyp(f, g);
-                    e[i + 1] = r;
-                    if r == 0.0 {
-                        d[i + 1] -= p;
-                        e[m] = 0.0;
-                        early = true;
-                        break;
-                    }
-                    s = f / r;
-                    c = g / r;
-                    g = d[i + 1] - p;
-                    r = (d[i] - g) * s + 2.0 * c * b;
-                    p = s * r;
-                    d[i + 1] = g + p;
-                    g = c * r - b;
-                    self.log.push((i as u32, c, s));
-                }
-                if early {
-                    continue;
-                }
-                d[l] -= p;
-                e[l] = g;
-                e[m] = 0.0;
-            }
-        }
-        Ok(())
-    }
 }
 
 #[cfg(test)]

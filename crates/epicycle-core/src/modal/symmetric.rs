@@ -548,15 +548,39 @@ impl CyclicSymmetry {
             };
             reduced.push(r);
         }
-        // The QL iterations of all blocks side by side, then the eigenvectors.
-        let mut qls: Vec<&mut small::Ql> = reduced
-            .iter_mut()
-            .map(|r| match r {
-                Reduced::Real(r) => &mut r.ql,
-                Reduced::Complex(r) => &mut r.ql,
-            })
-            .collect();
-        small::ql(&mut qls).ok()?;
+        // The QL iterations: the larger blocks two at a time side by side (the two largest
+        // together, and so on), the small ones (a few rotations) alone; then the
+        // eigenvectors.
+        let mut by_size = [0usize; 40];
+        let count = reduced.len();
+        for (i, slot) in by_size[..count].iter_mut().enumerate() {
+            *slot = i;
+        }
+        by_size[..count].sort_by_key(|&i| std::cmp::Reverse(reduced[i].order()));
+        let paired = by_size[..count]
+            .iter()
+            .filter(|&&i| reduced[i].order() >= PAIR_ORDER)
+            .count()
+            / 2
+            * 2;
+        for pair in by_size[..paired].chunks_exact(2) {
+            let (i, j) = (pair[0].min(pair[1]), pair[0].max(pair[1]));
+            let (lo, hi) = reduced.split_at_mut(j);
+            let ok = match (&mut lo[i], &mut hi[0]) {
+                (Reduced::Real(a), Reduced::Real(b)) => small::ql_pair(a, b),
+                (Reduced::Real(a), Reduced::Complex(b)) => small::ql_pair(a, b),
+                (Reduced::Complex(a), Reduced::Real(b)) => small::ql_pair(a, b),
+                (Reduced::Complex(a), Reduced::Complex(b)) => small::ql_pair(a, b),
+            };
+            ok.ok()?;
+        }
+        for &i in &by_size[paired..count] {
+            match &mut reduced[i] {
+                Reduced::Real(r) => r.ql_alone(),
+                Reduced::Complex(r) => r.ql_alone(),
+            }
+            .ok()?;
+        }
         for r in reduced.iter_mut() {
             match r {
                 Reduced::Real(r) => r.finish(),
@@ -634,7 +658,18 @@ enum Reduced {
     Complex(small::Reduced<C64>),
 }
 
+/// Blocks of at least this order have their QL iterations paired.
+const PAIR_ORDER: usize = 4;
+
 impl Reduced {
+    /// The order of the block.
+    fn order(&self) -> usize {
+        match self {
+            Reduced::Real(r) => r.ql.n,
+            Reduced::Complex(r) => r.ql.n,
+        }
+    }
+
     /// Entry `b` of the block eigenvector in row `row` (after `finish`).
     #[inline(always)]
     fn entry(&self, row: usize, b: usize) -> C64 {
