@@ -51,23 +51,26 @@ const REAL_TOLERANCE: f64 = 1e-13;
 pub struct CyclicSymmetry {
     planets: usize,
     dof: usize,
-    /// Central coordinates that `R` leaves alone.
-    rotations: Vec<usize>,
-    /// Central `(x, y)` pairs that `R` turns by `beta`.
-    translations: Vec<(usize, usize)>,
-    /// `slots[j * N + i]`: the coordinate index of planet i's j-th coordinate.
-    slots: Vec<usize>,
+    /// Central coordinates that `R` leaves alone (`rotations[..n_rotations]`).
+    rotations: [usize; MAX_CENTRAL],
+    n_rotations: usize,
+    /// Central `(x, y)` pairs that `R` turns by `beta` (`translations[..n_translations]`).
+    translations: [(usize, usize); MAX_CENTRAL / 2],
+    n_translations: usize,
+    /// `R e_c` per central coordinate c (the planets' images follow from the layout).
+    central_images: [Image; MAX_CENTRAL],
     /// `(cos, sin)` of `2 pi m / N` for m = 0..N.
     trig: Vec<(f64, f64)>,
     /// The harmonic classes.
     classes: Vec<Class>,
-    /// `R e_c` per coordinate c.
-    images: Vec<Image>,
     /// Number of central coordinates (they come first).
     central: usize,
-    /// Coordinates per planet (planet i's are `central + i p ..`, in slot order).
+    /// Coordinates per planet: planet i's j-th coordinate (slot j) is `central + i p + j`.
     per_planet: usize,
 }
+
+/// Most central coordinates the split takes (the planar model has 9).
+const MAX_CENTRAL: usize = 16;
 
 /// The image of a unit vector under `R`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -110,57 +113,55 @@ impl CyclicSymmetry {
             return None;
         }
         let coords = &model.coordinates;
-        // Coordinates per planet (the slots): planet 0's count, then a flat table.
+        // The crate's layout: the central coordinates first, then each planet's
+        // coordinates together, planet by planet, the same kinds in the same order.
         let p = coords
             .iter()
             .filter(|c| c.body == Component::Planet(0))
             .count();
-        let mut slots = vec![usize::MAX; p * n];
-        let mut filled = [0usize; 64];
-        let mut rotations = Vec::new();
-        let mut translations = Vec::new();
+        let central = dof.checked_sub(p * n)?;
+        if p == 0 || central > MAX_CENTRAL || dof > 8 * MAX {
+            return None;
+        }
+        for (q, c) in coords.iter().enumerate().skip(central) {
+            let (i, j) = ((q - central) / p, (q - central) % p);
+            let first = &coords[central + j];
+            if c.body != Component::Planet(i)
+                || c.kind != first.kind
+                || c.rotation != first.rotation
+            {
+                return None;
+            }
+        }
+        let mut rotations = [0; MAX_CENTRAL];
+        let mut translations = [(0, 0); MAX_CENTRAL / 2];
+        let mut central_images = [Image::Perm(0); MAX_CENTRAL];
+        let (mut r, mut t) = (0, 0);
         let mut pending_x: Option<(usize, Component)> = None;
-        for (idx, c) in coords.iter().enumerate() {
+        for (q, c) in coords[..central].iter().enumerate() {
             match c.body {
-                Component::Planet(i) => {
-                    if i >= n || filled[i] >= p {
-                        return None;
-                    }
-                    let j = filled[i];
-                    let first = slots[j * n];
-                    // The same kind of coordinate in the same place for every planet.
-                    if i > 0
-                        && (first == usize::MAX
-                            || coords[first].kind != c.kind
-                            || coords[first].rotation != c.rotation)
-                    {
-                        return None;
-                    }
-                    slots[j * n + i] = idx;
-                    filled[i] += 1;
-                }
+                Component::Planet(_) => return None,
                 _ if c.rotation => {
                     if pending_x.is_some() {
                         return None;
                     }
-                    rotations.push(idx);
+                    rotations[r] = q;
+                    central_images[q] = Image::Perm(q);
+                    r += 1;
                 }
                 body => match pending_x.take() {
-                    None if c.name.starts_with('x') => pending_x = Some((idx, body)),
+                    None if c.name.starts_with('x') => pending_x = Some((q, body)),
                     Some((x, xb)) if xb == body && c.name.starts_with('y') => {
-                        translations.push((x, idx))
+                        translations[t] = (x, q);
+                        central_images[x] = Image::Turn(x, q, false);
+                        central_images[q] = Image::Turn(x, q, true);
+                        t += 1;
                     }
                     _ => return None,
                 },
             }
         }
-        if pending_x.is_some() || filled[..n].iter().any(|&f| f != p) {
-            return None;
-        }
-        // The crate's layout: the central coordinates first, then each planet's
-        // coordinates together, planet by planet (the commutation check relies on it).
-        let central = dof - p * n;
-        if (0..p).any(|j| (0..n).any(|i| slots[j * n + i] != central + i * p + j)) {
+        if pending_x.is_some() {
             return None;
         }
         // cos and sin of 2 pi m / N, the upper half mirrored from the lower (exactly
@@ -171,14 +172,13 @@ impl CyclicSymmetry {
             trig[m] = (cm, sm);
             trig[n - m] = (cm, -sm);
         }
-        let t = translations.len();
         let mut classes = Vec::with_capacity(n / 2 + 2);
         classes.push(Class {
             kind: ClassKind::Real,
             k: 0,
             rotations: true,
             translations: false,
-            size: rotations.len() + p,
+            size: r + p,
         });
         for k in 1..n.div_ceil(2) {
             classes.push(Class {
@@ -209,32 +209,45 @@ impl CyclicSymmetry {
             return None;
         }
         classes.retain(|c| c.size > 0);
-        // R e_c per coordinate.
-        let mut images = vec![Image::Perm(0); dof];
-        for &r in &rotations {
-            images[r] = Image::Perm(r);
-        }
-        for &(x, y) in &translations {
-            images[x] = Image::Turn(x, y, false);
-            images[y] = Image::Turn(x, y, true);
-        }
-        for j in 0..p {
-            for i in 0..n {
-                images[slots[j * n + i]] = Image::Perm(slots[j * n + (i + 1) % n]);
-            }
-        }
         Some(CyclicSymmetry {
             central,
             per_planet: p,
             planets: n,
             dof,
             rotations,
+            n_rotations: r,
             translations,
-            slots,
+            n_translations: t,
+            central_images,
             trig,
             classes,
-            images,
         })
+    }
+
+    /// The central rotations.
+    fn rotations(&self) -> &[usize] {
+        &self.rotations[..self.n_rotations]
+    }
+
+    /// The central translation pairs.
+    fn translations(&self) -> &[(usize, usize)] {
+        &self.translations[..self.n_translations]
+    }
+
+    /// `R e_c`.
+    fn image(&self, c: usize) -> Image {
+        match c.checked_sub(self.central) {
+            None => self.central_images[c],
+            // The same slot of the next planet (the last planet's goes to planet 0).
+            Some(q) => {
+                Image::Perm(self.central + (q + self.per_planet) % (self.dof - self.central))
+            }
+        }
+    }
+
+    /// Planet i's coordinate in slot j.
+    fn slot(&self, j: usize, i: usize) -> usize {
+        self.central + i * self.per_planet + j
     }
 
     /// Number of planets.
@@ -257,18 +270,17 @@ impl CyclicSymmetry {
     /// non-finite entries.
     pub fn commutes(&self, a: MatRef<'_, f64>) -> bool {
         let mut buf = Vec::new();
-        self.columns(a, &mut buf)
-            .is_some_and(|c| self.commutes_dense(&c) != Commutes::No)
+        let mut cols = Cols([&[]; 8 * MAX]);
+        self.columns(a, &mut buf, &mut cols) && self.commutes_dense(&cols) != Commutes::No
     }
 
-    /// The columns of `a` as slices: straight from `a` when it is column-major, else
-    /// through a copy in `buf`; `None` if its size is not the model's.
-    fn columns<'a>(&self, a: MatRef<'a, f64>, buf: &'a mut Vec<f64>) -> Option<Cols<'a>> {
+    /// The columns of `a` as slices into `cols`: straight from `a` when it is
+    /// column-major, else through a copy in `buf`; false if its size is not the model's.
+    fn columns<'a>(&self, a: MatRef<'a, f64>, buf: &'a mut Vec<f64>, cols: &mut Cols<'a>) -> bool {
         let n = self.dof;
         if a.nrows() != n || a.ncols() != n || n > 8 * MAX {
-            return None;
+            return false;
         }
-        let mut cols = Cols([&[]; 8 * MAX]);
         if (0..n).all(|j| a.col(j).try_as_col_major().is_some()) {
             for (j, c) in cols.0[..n].iter_mut().enumerate() {
                 *c = a.col(j).try_as_col_major().expect("checked").as_slice();
@@ -280,7 +292,7 @@ impl CyclicSymmetry {
                 *c = chunk;
             }
         }
-        Some(cols)
+        true
     }
 
     /// [`CyclicSymmetry::commutes`] on the columns (either storage order: the test is
@@ -304,7 +316,7 @@ impl CyclicSymmetry {
             !nonzero(&c[..j]) && !nonzero(&c[j + 1..])
         }) {
             let orbits_agree = (0..n).all(|c| {
-                let other = match self.images[c] {
+                let other = match self.image(c) {
                     Image::Perm(p) => p,
                     Image::Turn(x, y, _) => {
                         if c == x {
@@ -336,7 +348,7 @@ impl CyclicSymmetry {
         for b in 0..n {
             let cb = col(b);
             let lim = SYMMETRY_TOLERANCE * root[b];
-            let v: &[f64] = match self.images[b] {
+            let v: &[f64] = match self.image(b) {
                 Image::Perm(pb) => col(pb),
                 Image::Turn(x, y, turn_y) => {
                     let (wx, wy) = if turn_y { (-s1, c1) } else { (c1, s1) };
@@ -359,10 +371,10 @@ impl CyclicSymmetry {
             for a in start.max(n - p)..n {
                 entry(a, v[a + p + c0 - n]);
             }
-            for &r in self.rotations.iter().filter(|&&r| r >= b) {
+            for &r in self.rotations().iter().filter(|&&r| r >= b) {
                 entry(r, v[r]);
             }
-            for &(x, y) in &self.translations {
+            for &(x, y) in self.translations() {
                 // (R e_x)^T v = c v_x + s v_y; (R e_y)^T v = -s v_x + c v_y.
                 if x >= b {
                     entry(x, c1 * v[x] + s1 * v[y]);
@@ -384,14 +396,14 @@ impl CyclicSymmetry {
     fn basis(&self, cl: &Class, entries: &mut Vec<(usize, C64)>, starts: &mut Vec<usize>) {
         let nn = self.planets;
         if cl.rotations {
-            for &r in &self.rotations {
+            for &r in self.rotations() {
                 starts.push(entries.len());
                 entries.push((r, C64::new(1.0, 0.0)));
             }
         }
         if cl.translations {
             let h = std::f64::consts::FRAC_1_SQRT_2;
-            for &(x, y) in &self.translations {
+            for &(x, y) in self.translations() {
                 match cl.kind {
                     ClassKind::Complex => {
                         starts.push(entries.len());
@@ -408,11 +420,11 @@ impl CyclicSymmetry {
             }
         }
         let w = 1.0 / (nn as f64).sqrt();
-        for slot in self.slots.chunks(nn) {
+        for j in 0..self.per_planet {
             starts.push(entries.len());
-            for (i, &q) in slot.iter().enumerate() {
+            for i in 0..nn {
                 let (c, s) = self.trig[(cl.k * i) % nn];
-                entries.push((q, C64::new(w * c, w * s)));
+                entries.push((self.slot(j, i), C64::new(w * c, w * s)));
             }
         }
     }
@@ -427,7 +439,7 @@ impl CyclicSymmetry {
         out: &mut Block<S>,
     ) {
         let nn = self.planets;
-        let first_slot = cl.size - self.slots.len() / nn;
+        let first_slot = cl.size - self.per_planet;
         out.n = cl.size;
         // e^{i k th_d} for d = 0..N, once (the index is k d mod N).
         let mut phase = [(1.0, 0.0); 64];
@@ -444,12 +456,10 @@ impl CyclicSymmetry {
                     // planet's row suffices:
                     // sum_{i,i'} e^{-ik th_i} A[i][i'] e^{ik th_i'} / N = sum_d A[0][d] e^{ik th_d}.
                     let (jr, jc) = (r - first_slot, c - first_slot);
-                    let sc = &self.slots[jc * nn..jc * nn + nn];
-                    let r0 = self.slots[jr * nn];
-                    let row = a.0[r0];
+                    let row = a.0[self.slot(jr, 0)];
                     let mut acc = S::ZERO;
-                    for (&q, &ph) in sc.iter().zip(&phase[..nn]) {
-                        acc = acc + S::harmonic(row[q], ph);
+                    for (i, &ph) in phase[..nn].iter().enumerate() {
+                        acc = acc + S::harmonic(row[self.slot(jc, i)], ph);
                     }
                     acc
                 } else {
@@ -503,8 +513,10 @@ impl CyclicSymmetry {
     pub fn solve(&self, k: MatRef<'_, f64>, m: MatRef<'_, f64>) -> Option<GeneralizedEigen> {
         let n = self.dof;
         let (mut kbuf, mut mbuf) = (Vec::new(), Vec::new());
-        let kd = self.columns(k, &mut kbuf)?;
-        let md = self.columns(m, &mut mbuf)?;
+        let (mut kd, mut md) = (Cols([&[]; 8 * MAX]), Cols([&[]; 8 * MAX]));
+        if !(self.columns(k, &mut kbuf, &mut kd) && self.columns(m, &mut mbuf, &mut md)) {
+            return None;
+        }
         if self.commutes_dense(&kd) == Commutes::No {
             return None;
         }
@@ -525,28 +537,27 @@ impl CyclicSymmetry {
         starts.push(entries.len());
         // Per class: the block reduced to a tridiagonal, real or complex.
         let mut reduced: Vec<Reduced> = Vec::with_capacity(self.classes.len());
+        let (mut rk, mut rm) = (Block::<f64>::zeros(MAX), Block::<f64>::zeros(MAX));
+        let (mut hk, mut hm) = (Block::<C64>::zeros(MAX), Block::<C64>::zeros(MAX));
         for (ci, cl) in self.classes.iter().enumerate() {
             let st = &starts[first[ci]..first[ci] + cl.size + 1];
-            let r = if cl.kind == ClassKind::Real {
-                let mut rk = Block::<f64>::zeros(cl.size);
-                let mut rm = Block::<f64>::zeros(cl.size);
+            // (The blocks are reused: each class writes every entry it reads.)
+            if cl.kind == ClassKind::Real {
                 self.block(cl, &kd, &entries, st, &mut rk);
                 self.mass_block(cl, &md, mass_diagonal, &entries, st, &mut rm);
-                Reduced::Real(small::Reduced::new(&rk, &rm).ok()?)
+                reduced.push(Reduced::Real(small::Reduced::new(&rk, &rm).ok()?));
             } else {
-                let mut hk = Block::<C64>::zeros(cl.size);
-                let mut hm = Block::<C64>::zeros(cl.size);
                 self.block(cl, &kd, &entries, st, &mut hk);
                 self.mass_block(cl, &md, mass_diagonal, &entries, st, &mut hm);
                 if is_real(&hk) && is_real(&hm) {
                     // No central translations (the paper models): a real solve.
-                    let (rk, rm) = (real_part(&hk), real_part(&hm));
-                    Reduced::Real(small::Reduced::new(&rk, &rm).ok()?)
+                    real_part(&hk, &mut rk);
+                    real_part(&hm, &mut rm);
+                    reduced.push(Reduced::Real(small::Reduced::new(&rk, &rm).ok()?));
                 } else {
-                    Reduced::Complex(small::Reduced::new(&hk, &hm).ok()?)
+                    reduced.push(Reduced::Complex(small::Reduced::new(&hk, &hm).ok()?));
                 }
-            };
-            reduced.push(r);
+            }
         }
         // The QL iterations: the larger blocks two at a time side by side (the two largest
         // together, and so on), the small ones (a few rotations) alone; then the
@@ -688,15 +699,14 @@ fn column(a: &mut Mat<f64>, j: usize) -> &mut [f64] {
         .as_slice_mut()
 }
 
-/// The real part of a block that [`is_real`] accepted.
-fn real_part(b: &Block<C64>) -> Block<f64> {
-    let mut r = Block::<f64>::zeros(b.n);
+/// The real part of a block that [`is_real`] accepted (lower triangle), into `out`.
+fn real_part(b: &Block<C64>, out: &mut Block<f64>) {
+    out.n = b.n;
     for i in 0..b.n {
         for j in 0..=i {
-            r.set(i, j, b.get(i, j).re);
+            out.set(i, j, b.get(i, j).re);
         }
     }
-    r
 }
 
 /// The scalars of the blocks, built from the complex basis weights.
