@@ -94,35 +94,38 @@ impl Field for C64 {
     }
 }
 
-/// A square matrix of at most [`MAX`] rows, row-major with leading dimension [`MAX`].
+/// A square matrix of order at most `C` (the capacity), stored by rows. The capacity is a
+/// type parameter so that the blocks of the usual models (order 6 or less) take a quarter
+/// of the memory of the largest (the solve is bound by moving and clearing them as much
+/// as by the arithmetic).
 #[derive(Clone)]
-pub struct Block<S: Field> {
+pub struct Block<S: Field, const C: usize> {
     /// Order.
     pub n: usize,
-    /// Entries, `a[i * MAX + j]`.
-    pub a: [S; MAX * MAX],
+    /// Entries, `a[i][j]`.
+    pub a: [[S; C]; C],
 }
 
-impl<S: Field> Block<S> {
-    /// A zero matrix of order `n` (at most [`MAX`]).
+impl<S: Field, const C: usize> Block<S, C> {
+    /// A zero matrix of order `n` (at most `C`).
     pub fn zeros(n: usize) -> Self {
-        assert!(n <= MAX, "block of order {n} exceeds {MAX}");
+        assert!(n <= C, "block of order {n} exceeds {C}");
         Block {
             n,
-            a: [S::ZERO; MAX * MAX],
+            a: [[S::ZERO; C]; C],
         }
     }
 
     /// Entry `(i, j)`.
     #[inline(always)]
     pub fn get(&self, i: usize, j: usize) -> S {
-        self.a[i * MAX + j]
+        self.a[i][j]
     }
 
     /// Sets entry `(i, j)`.
     #[inline(always)]
     pub fn set(&mut self, i: usize, j: usize, v: S) {
-        self.a[i * MAX + j] = v;
+        self.a[i][j] = v;
     }
 }
 
@@ -135,22 +138,17 @@ pub enum SmallEigenError {
     NoConvergence,
 }
 
-#[inline(always)]
-fn idx(i: usize, j: usize) -> usize {
-    i * MAX + j
-}
-
 /// Solves `H y = lambda M y` for Hermitian `H` and Hermitian positive definite `M` (only
 /// their lower triangles are read). Returns the eigenvalues (unsorted) in `values[..n]`
 /// and the eigenvectors as the ROWS of the returned block (row c holds the eigenvector of
 /// `values[c]`), with `Y^* M Y = I`. (The split solves its blocks together through
 /// [`Reduced`] and [`ql`]; this single-problem form serves the tests.)
 #[cfg(test)]
-pub fn hermitian_definite<S: Field>(
-    h: &Block<S>,
-    m: &Block<S>,
-    values: &mut [f64; MAX],
-) -> Result<Block<S>, SmallEigenError> {
+pub fn hermitian_definite<S: Field, const C: usize>(
+    h: &Block<S, C>,
+    m: &Block<S, C>,
+    values: &mut [f64; C],
+) -> Result<Block<S, C>, SmallEigenError> {
     let mut r = Reduced::new(h, m)?;
     r.ql_alone()?;
     r.finish();
@@ -161,38 +159,38 @@ pub fn hermitian_definite<S: Field>(
 /// A problem `H y = lambda M y` reduced to a real symmetric tridiagonal, ready for the QL
 /// iteration ([`Reduced::ql_alone`], or [`ql_pair`] for two problems side by side) and
 /// then [`Reduced::finish`], which maps the eigenvectors back.
-pub struct Reduced<S: Field> {
+pub struct Reduced<S: Field, const C: usize> {
     /// The tridiagonal; after the QL iteration `ql.d[..n]` holds the eigenvalues
     /// (unsorted).
-    pub ql: Ql,
+    pub ql: Ql<C>,
     /// Rows: the transposed eigenvector matrix of the tridiagonal's similarity transform,
     /// turned by every QL rotation as it is made; after [`Reduced::finish`], row c is the
     /// eigenvector of `ql.d[c]`.
-    pub zt: Block<S>,
+    pub zt: Block<S, C>,
     /// The Cholesky factor of M (not formed for a diagonal M).
-    l: Block<S>,
+    l: Block<S, C>,
     /// `1 / L_ii`.
-    inv_diag: [f64; MAX],
+    inv_diag: [f64; C],
     /// Whether M is diagonal.
     diagonal: bool,
 }
 
-impl<S: Field> Reduced<S> {
+impl<S: Field, const C: usize> Reduced<S, C> {
     /// Cholesky `M = L L^*`, `C = L^-1 H L^-*`, and the unitary reduction of `C` to a real
     /// symmetric tridiagonal.
-    pub fn new(h: &Block<S>, m: &Block<S>) -> Result<Reduced<S>, SmallEigenError> {
+    pub fn new(h: &Block<S, C>, m: &Block<S, C>) -> Result<Reduced<S, C>, SmallEigenError> {
         let n = h.n;
         debug_assert_eq!(m.n, n);
         // Cholesky M = L L^*, L lower with a real positive diagonal; C = L^-1 H L^-*.
-        let mut l = Block::<S>::zeros(n);
-        let mut a = Block::<S>::zeros(n);
-        let mut inv_diag = [0.0; MAX];
-        let diagonal = (1..n).all(|i| (0..i).all(|j| m.a[idx(i, j)] == S::ZERO));
+        let mut l = Block::<S, C>::zeros(n);
+        let mut a = Block::<S, C>::zeros(n);
+        let mut inv_diag = [0.0; C];
+        let diagonal = (1..n).all(|i| (0..i).all(|j| m.a[i][j] == S::ZERO));
         if diagonal {
             // A diagonal mass block (every block of the planar model, the planet blocks of the
             // paper models): C_ij = H_ij / sqrt(m_i m_j).
             for i in 0..n {
-                let d = m.a[idx(i, i)].re();
+                let d = m.a[i][i].re();
                 if d.is_nan() || d <= 0.0 {
                     return Err(SmallEigenError::NotPositiveDefinite);
                 }
@@ -200,83 +198,79 @@ impl<S: Field> Reduced<S> {
             }
             for i in 0..n {
                 for j in 0..=i {
-                    a.a[idx(i, j)] = h.a[idx(i, j)].scale(inv_diag[i] * inv_diag[j]);
+                    a.a[i][j] = h.a[i][j].scale(inv_diag[i] * inv_diag[j]);
                 }
             }
         } else {
             for j in 0..n {
-                let mut d = m.a[idx(j, j)].re();
+                let mut d = m.a[j][j].re();
                 for k in 0..j {
-                    d -= l.a[idx(j, k)].abs2();
+                    d -= l.a[j][k].abs2();
                 }
                 if d.is_nan() || d <= 0.0 {
                     return Err(SmallEigenError::NotPositiveDefinite);
                 }
                 let ljj = d.sqrt();
-                l.a[idx(j, j)] = S::real(ljj);
+                l.a[j][j] = S::real(ljj);
                 let inv = 1.0 / ljj;
                 inv_diag[j] = inv;
                 for i in j + 1..n {
-                    let mut s = m.a[idx(i, j)];
+                    let mut s = m.a[i][j];
                     for k in 0..j {
-                        s = s - l.a[idx(i, k)] * l.a[idx(j, k)].conj();
+                        s = s - l.a[i][k] * l.a[j][k].conj();
                     }
-                    l.a[idx(i, j)] = s.scale(inv);
+                    l.a[i][j] = s.scale(inv);
                 }
             }
             // X = L^-1 H (full H from its lower triangle), then C = L^-1 X^*.
-            let mut x = Block::<S>::zeros(n);
+            let mut x = Block::<S, C>::zeros(n);
             for c in 0..n {
                 for i in 0..n {
-                    let mut s = if i >= c {
-                        h.a[idx(i, c)]
-                    } else {
-                        h.a[idx(c, i)].conj()
-                    };
+                    let mut s = if i >= c { h.a[i][c] } else { h.a[c][i].conj() };
                     for k in 0..i {
-                        s = s - l.a[idx(i, k)] * x.a[idx(k, c)];
+                        s = s - l.a[i][k] * x.a[k][c];
                     }
-                    x.a[idx(i, c)] = s.scale(inv_diag[i]);
+                    x.a[i][c] = s.scale(inv_diag[i]);
                 }
             }
             for c in 0..n {
                 for i in 0..n {
-                    let mut s = x.a[idx(c, i)].conj();
+                    let mut s = x.a[c][i].conj();
                     for k in 0..i {
-                        s = s - l.a[idx(i, k)] * a.a[idx(k, c)];
+                        s = s - l.a[i][k] * a.a[k][c];
                     }
-                    a.a[idx(i, c)] = s.scale(inv_diag[i]);
+                    a.a[i][c] = s.scale(inv_diag[i]);
                 }
             }
         }
         // Hermitian against rounding (the diagonal path filled the lower triangle only).
         for i in 0..n {
-            a.a[idx(i, i)] = S::real(a.a[idx(i, i)].re());
+            a.a[i][i] = S::real(a.a[i][i].re());
             for j in 0..i {
                 let v = if diagonal {
-                    a.a[idx(i, j)]
+                    a.a[i][j]
                 } else {
-                    (a.a[idx(i, j)] + a.a[idx(j, i)].conj()).scale(0.5)
+                    (a.a[i][j] + a.a[j][i].conj()).scale(0.5)
                 };
-                a.a[idx(i, j)] = v;
-                a.a[idx(j, i)] = v.conj();
+                a.a[i][j] = v;
+                a.a[j][i] = v.conj();
             }
         }
         // Householder reduction to tridiagonal form, A = Q T Q^*, with W = Q^T accumulated
         // (the QL rotations then combine rows of W, contiguous in memory).
-        let mut w = Block::<S>::zeros(n);
+        let mut w = Block::<S, C>::zeros(n);
         for i in 0..n {
-            w.a[idx(i, i)] = S::real(1.0);
+            w.a[i][i] = S::real(1.0);
         }
-        let mut v = [S::ZERO; MAX];
-        let mut p = [S::ZERO; MAX];
+        let mut v = [S::ZERO; C];
+        let mut p = [S::ZERO; C];
         for k in 0..n.saturating_sub(2) {
             let r = n - k - 1;
-            let tail: f64 = (k + 2..n).map(|i| a.a[idx(i, k)].abs2()).sum();
+            let tail: f64 = (k + 2..n).map(|i| a.a[i][k].abs2()).sum();
             if tail == 0.0 {
                 continue;
             }
-            let x0 = a.a[idx(k + 1, k)];
+            let x0 = a.a[k + 1][k];
             let norm = (x0.abs2() + tail).sqrt();
             let a0 = x0.abs2().sqrt();
             let phase = if a0 > 0.0 {
@@ -287,7 +281,7 @@ impl<S: Field> Reduced<S> {
             let alpha = phase.scale(-norm);
             v[0] = phase.scale(a0 + norm);
             for i in 1..r {
-                v[i] = a.a[idx(k + 1 + i, k)];
+                v[i] = a.a[k + 1 + i][k];
             }
             let vv = 2.0 * norm * (norm + a0);
             let beta = 2.0 / vv;
@@ -295,7 +289,7 @@ impl<S: Field> Reduced<S> {
             for i in 0..r {
                 let mut s = S::ZERO;
                 for j in 0..r {
-                    s = s + a.a[idx(k + 1 + i, k + 1 + j)] * v[j];
+                    s = s + a.a[k + 1 + i][k + 1 + j] * v[j];
                 }
                 p[i] = s.scale(beta);
             }
@@ -309,37 +303,37 @@ impl<S: Field> Reduced<S> {
             }
             for i in 0..r {
                 for j in 0..r {
-                    let e = &mut a.a[idx(k + 1 + i, k + 1 + j)];
+                    let e = &mut a.a[k + 1 + i][k + 1 + j];
                     *e = *e - v[i] * p[j].conj() - p[i] * v[j].conj();
                 }
             }
-            a.a[idx(k + 1, k)] = alpha;
-            a.a[idx(k, k + 1)] = alpha.conj();
+            a.a[k + 1][k] = alpha;
+            a.a[k][k + 1] = alpha.conj();
             for i in k + 2..n {
-                a.a[idx(i, k)] = S::ZERO;
-                a.a[idx(k, i)] = S::ZERO;
+                a.a[i][k] = S::ZERO;
+                a.a[k][i] = S::ZERO;
             }
             // Q <- Q (I - beta v v^*), i.e. W <- (I - beta conj(v) v^T) W on rows k+1..n.
             for col in 0..n {
                 let mut s = S::ZERO;
                 for j in 0..r {
-                    s = s + v[j] * w.a[idx(k + 1 + j, col)];
+                    s = s + v[j] * w.a[k + 1 + j][col];
                 }
                 let s = s.scale(beta);
                 for i in 0..r {
-                    let e = &mut w.a[idx(k + 1 + i, col)];
+                    let e = &mut w.a[k + 1 + i][col];
                     *e = *e - v[i].conj() * s;
                 }
             }
         }
         // Real tridiagonal: T' = D^* T D with a diagonal of phases, Z = Q D (Z^T = D W).
-        let mut d = [0.0; MAX];
-        let mut e = [0.0; MAX];
+        let mut d = [0.0; C];
+        let mut e = [0.0; C];
         let mut ph = S::real(1.0);
         for j in 0..n {
-            d[j] = a.a[idx(j, j)].re();
+            d[j] = a.a[j][j].re();
             if j > 0 {
-                let sub = a.a[idx(j, j - 1)];
+                let sub = a.a[j][j - 1];
                 let mag = sub.abs2().sqrt();
                 e[j - 1] = mag;
                 if mag > 0.0 {
@@ -347,7 +341,7 @@ impl<S: Field> Reduced<S> {
                 }
                 if ph != S::real(1.0) {
                     for col in 0..n {
-                        w.a[idx(j, col)] = w.a[idx(j, col)] * ph;
+                        w.a[j][col] = w.a[j][col] * ph;
                     }
                 }
             }
@@ -359,9 +353,7 @@ impl<S: Field> Reduced<S> {
             d[..n].reverse();
             e[..n - 1].reverse();
             for i in 0..n / 2 {
-                for c in 0..n {
-                    zt.a.swap(idx(i, c), idx(n - 1 - i, c));
-                }
+                zt.a.swap(i, n - 1 - i);
             }
         }
         Ok(Reduced {
@@ -389,8 +381,8 @@ impl<S: Field> Reduced<S> {
             Step::Restart => Ok(true),
             Step::Rotation { i, c, s } => {
                 let n = self.ql.n;
-                let (lo, hi) = self.zt.a.split_at_mut(idx(i + 1, 0));
-                let (zi, zn) = (&mut lo[idx(i, 0)..idx(i, 0) + n], &mut hi[..n]);
+                let (lo, hi) = self.zt.a.split_at_mut(i + 1);
+                let (zi, zn) = (&mut lo[i][..n], &mut hi[0][..n]);
                 for (a, b) in zi.iter_mut().zip(zn.iter_mut()) {
                     let (x, f) = (*a, *b);
                     *b = x.scale(s) + f.scale(c);
@@ -410,17 +402,17 @@ impl<S: Field> Reduced<S> {
         if self.diagonal {
             for c in 0..n {
                 for i in 0..n {
-                    zt.a[idx(c, i)] = zt.a[idx(c, i)].scale(inv_diag[i]);
+                    zt.a[c][i] = zt.a[c][i].scale(inv_diag[i]);
                 }
             }
         } else {
             for c in 0..n {
                 for i in (0..n).rev() {
-                    let mut s = zt.a[idx(c, i)];
+                    let mut s = zt.a[c][i];
                     for j in i + 1..n {
-                        s = s - l.a[idx(j, i)].conj() * zt.a[idx(c, j)];
+                        s = s - l.a[j][i].conj() * zt.a[c][j];
                     }
-                    zt.a[idx(c, i)] = s.scale(inv_diag[i]);
+                    zt.a[c][i] = s.scale(inv_diag[i]);
                 }
             }
         }
@@ -456,13 +448,13 @@ const MAX_SWEEPS: usize = 60;
 /// two independent problems side by side: each rotation waits on the square root and
 /// division of the one before, and interleaving two blocks of a split overlaps those waits
 /// (the eigenvector updates fill the rest of the wait).
-pub struct Ql {
+pub struct Ql<const C: usize> {
     /// Order.
     pub n: usize,
     /// Diagonal; the eigenvalues when done.
-    pub d: [f64; MAX],
+    pub d: [f64; C],
     /// Off-diagonal.
-    pub e: [f64; MAX],
+    pub e: [f64; C],
 }
 
 /// What one QL step did.
@@ -493,8 +485,8 @@ struct Sweep {
     g: f64,
 }
 
-impl Ql {
-    fn new(n: usize, d: [f64; MAX], mut e: [f64; MAX]) -> Ql {
+impl<const C: usize> Ql<C> {
+    fn new(n: usize, d: [f64; C], mut e: [f64; C]) -> Ql<C> {
         if n > 0 {
             e[n - 1] = 0.0;
         }
@@ -584,9 +576,9 @@ const START: Sweep = Sweep {
 
 /// The QL iterations of two independent problems side by side, one rotation of each in
 /// turn, until both are done.
-pub fn ql_pair<A: Field, B: Field>(
-    a: &mut Reduced<A>,
-    b: &mut Reduced<B>,
+pub fn ql_pair<A: Field, B: Field, const C: usize>(
+    a: &mut Reduced<A, C>,
+    b: &mut Reduced<B, C>,
 ) -> Result<(), SmallEigenError> {
     let (mut sa, mut sb) = (START, START);
     let (mut live_a, mut live_b) = (true, true);
@@ -613,7 +605,7 @@ mod tests {
 
     /// Residual, M-orthonormality and eigenvalues against faer (through the real
     /// 2n x 2n form of a complex problem).
-    fn check<S: Field>(h: &Block<S>, m: &Block<S>, to_c: impl Fn(S) -> C64) {
+    fn check<S: Field>(h: &Block<S, MAX>, m: &Block<S, MAX>, to_c: impl Fn(S) -> C64) {
         let n = h.n;
         let mut values = [0.0; MAX];
         let y = hermitian_definite(h, m, &mut values).expect("solves");
@@ -668,8 +660,8 @@ mod tests {
         for n in [9usize, 8, 6, 5, 3, 2, 1] {
             for _ in 0..4 {
                 // Real: H symmetric, M = B B^T + n I.
-                let mut h = Block::<f64>::zeros(n);
-                let mut m = Block::<f64>::zeros(n);
+                let mut h = Block::<f64, MAX>::zeros(n);
+                let mut m = Block::<f64, MAX>::zeros(n);
                 let b: Vec<f64> = (0..n * n).map(|_| rng(&mut seed)).collect();
                 for i in 0..n {
                     for j in 0..=i {
@@ -684,8 +676,8 @@ mod tests {
                 }
                 check(&h, &m, |x| C64::new(x, 0.0));
                 // Complex Hermitian.
-                let mut hc = Block::<C64>::zeros(n);
-                let mut mc = Block::<C64>::zeros(n);
+                let mut hc = Block::<C64, MAX>::zeros(n);
+                let mut mc = Block::<C64, MAX>::zeros(n);
                 let bc: Vec<C64> = (0..n * n)
                     .map(|_| C64::new(rng(&mut seed), rng(&mut seed)))
                     .collect();
@@ -737,8 +729,8 @@ mod tests {
             }
         }
         let diag = [0.0, 2.0, 2.0, 2.0, 5.0];
-        let mut h = Block::<f64>::zeros(n);
-        let mut m = Block::<f64>::zeros(n);
+        let mut h = Block::<f64, MAX>::zeros(n);
+        let mut m = Block::<f64, MAX>::zeros(n);
         for i in 0..n {
             m.set(i, i, 1.0);
             for j in 0..n {
@@ -757,8 +749,8 @@ mod tests {
 
     #[test]
     fn indefinite_mass_is_refused() {
-        let mut h = Block::<f64>::zeros(2);
-        let mut m = Block::<f64>::zeros(2);
+        let mut h = Block::<f64, MAX>::zeros(2);
+        let mut m = Block::<f64, MAX>::zeros(2);
         h.set(0, 0, 1.0);
         h.set(1, 1, 1.0);
         m.set(0, 0, 1.0);

@@ -430,13 +430,13 @@ impl CyclicSymmetry {
     }
 
     /// The block `B^* A B` of a class (lower triangle and diagonal), `a` symmetric.
-    fn block<S: Weight>(
+    fn block<S: Weight, const C: usize>(
         &self,
         cl: &Class,
         a: &Cols<'_>,
         entries: &[(usize, C64)],
         starts: &[usize],
-        out: &mut Block<S>,
+        out: &mut Block<S, C>,
     ) {
         let nn = self.planets;
         let first_slot = cl.size - self.per_planet;
@@ -482,14 +482,14 @@ impl CyclicSymmetry {
 
     /// The block of the mass matrix: [`CyclicSymmetry::block`], or for a diagonal M its
     /// diagonal `sum |w|^2 M_ii` (the basis vectors of a class have disjoint supports).
-    fn mass_block<S: Weight>(
+    fn mass_block<S: Weight, const C: usize>(
         &self,
         cl: &Class,
         m: &Cols<'_>,
         diagonal: bool,
         entries: &[(usize, C64)],
         starts: &[usize],
-        out: &mut Block<S>,
+        out: &mut Block<S, C>,
     ) {
         if !diagonal {
             return self.block(cl, m, entries, starts, out);
@@ -535,20 +535,44 @@ impl CyclicSymmetry {
             self.basis(cl, &mut entries, &mut starts);
         }
         starts.push(entries.len());
+        let basis = Basis {
+            entries: &entries,
+            starts: &starts,
+            first: &first,
+        };
+        // Blocks sized for the largest class (most models: order 6 or less).
+        if self.classes.iter().all(|c| c.size <= SMALL) {
+            self.solve_blocks::<SMALL>(&kd, &md, mass_diagonal, &basis)
+        } else {
+            self.solve_blocks::<MAX>(&kd, &md, mass_diagonal, &basis)
+        }
+    }
+
+    /// The blocks of the split, their eigenproblems and the eigenvectors in the model's
+    /// coordinates, with blocks of capacity `C`.
+    fn solve_blocks<const C: usize>(
+        &self,
+        kd: &Cols<'_>,
+        md: &Cols<'_>,
+        mass_diagonal: bool,
+        basis: &Basis<'_>,
+    ) -> Option<GeneralizedEigen> {
+        let n = self.dof;
+        let (entries, starts, first) = (basis.entries, basis.starts, basis.first);
         // Per class: the block reduced to a tridiagonal, real or complex.
-        let mut reduced: Vec<Reduced> = Vec::with_capacity(self.classes.len());
-        let (mut rk, mut rm) = (Block::<f64>::zeros(MAX), Block::<f64>::zeros(MAX));
-        let (mut hk, mut hm) = (Block::<C64>::zeros(MAX), Block::<C64>::zeros(MAX));
+        let mut reduced: Vec<Reduced<C>> = Vec::with_capacity(self.classes.len());
+        let (mut rk, mut rm) = (Block::<f64, C>::zeros(C), Block::<f64, C>::zeros(C));
+        let (mut hk, mut hm) = (Block::<C64, C>::zeros(C), Block::<C64, C>::zeros(C));
         for (ci, cl) in self.classes.iter().enumerate() {
             let st = &starts[first[ci]..first[ci] + cl.size + 1];
             // (The blocks are reused: each class writes every entry it reads.)
             if cl.kind == ClassKind::Real {
-                self.block(cl, &kd, &entries, st, &mut rk);
-                self.mass_block(cl, &md, mass_diagonal, &entries, st, &mut rm);
+                self.block(cl, kd, entries, st, &mut rk);
+                self.mass_block(cl, md, mass_diagonal, entries, st, &mut rm);
                 reduced.push(Reduced::Real(small::Reduced::new(&rk, &rm).ok()?));
             } else {
-                self.block(cl, &kd, &entries, st, &mut hk);
-                self.mass_block(cl, &md, mass_diagonal, &entries, st, &mut hm);
+                self.block(cl, kd, entries, st, &mut hk);
+                self.mass_block(cl, md, mass_diagonal, entries, st, &mut hm);
                 if is_real(&hk) && is_real(&hm) {
                     // No central translations (the paper models): a real solve.
                     real_part(&hk, &mut rk);
@@ -621,22 +645,54 @@ impl CyclicSymmetry {
         for &(lambda, ci, row) in order.iter() {
             let cl = &self.classes[ci];
             let st = &starts[first[ci]..first[ci] + cl.size + 1];
-            let r = &reduced[ci];
+            let basis = |b: usize| &entries[st[b]..st[b + 1]];
             // Real class: x; complex class: sqrt 2 Re x and sqrt 2 Im x; x = sum_b y_b
             // (basis vector b), and every coordinate is in one basis vector of the class.
-            let (parts, scale) = match cl.kind {
-                ClassKind::Real => (1, 1.0),
-                ClassKind::Complex => (2, std::f64::consts::SQRT_2),
-            };
-            for part in 0..parts {
-                let col = column(&mut vectors, out + part);
-                for b in 0..cl.size {
-                    let y = r.entry(row, b).scale(scale);
-                    for &(i, w) in &entries[st[b]..st[b + 1]] {
-                        let v = w * y;
-                        col[i] = if part == 0 { v.re } else { v.im };
+            let s2 = std::f64::consts::SQRT_2;
+            match (cl.kind, &reduced[ci]) {
+                (ClassKind::Real, Reduced::Real(r)) => {
+                    let col = column(&mut vectors, out);
+                    for b in 0..cl.size {
+                        let y = r.zt.get(row, b);
+                        for &(i, w) in basis(b) {
+                            col[i] = w.re * y;
+                        }
                     }
                 }
+                (ClassKind::Complex, Reduced::Real(r)) => {
+                    for (part, im) in [(0, false), (1, true)] {
+                        let col = column(&mut vectors, out + part);
+                        for b in 0..cl.size {
+                            let y = s2 * r.zt.get(row, b);
+                            for &(i, w) in basis(b) {
+                                col[i] = if im { w.im } else { w.re } * y;
+                            }
+                        }
+                    }
+                }
+                (ClassKind::Complex, Reduced::Complex(r)) => {
+                    for (part, im) in [(0, false), (1, true)] {
+                        let col = column(&mut vectors, out + part);
+                        for b in 0..cl.size {
+                            let y = r.zt.get(row, b).scale(s2);
+                            for &(i, w) in basis(b) {
+                                col[i] = if im {
+                                    w.re * y.im + w.im * y.re
+                                } else {
+                                    w.re * y.re - w.im * y.im
+                                };
+                            }
+                        }
+                    }
+                }
+                // Real classes are solved in real arithmetic: not reached.
+                (ClassKind::Real, Reduced::Complex(_)) => return None,
+            }
+            let parts = match cl.kind {
+                ClassKind::Real => 1,
+                ClassKind::Complex => 2,
+            };
+            for _ in 0..parts {
                 values.push(lambda);
             }
             out += parts;
@@ -645,6 +701,18 @@ impl CyclicSymmetry {
         Some(GeneralizedEigen { values, vectors })
     }
 }
+
+/// The basis vectors of every class: class ci's vectors start at
+/// `starts[first[ci]..]`, each vector's `(coordinate, weight)` entries run from its start
+/// to the next.
+struct Basis<'a> {
+    entries: &'a [(usize, C64)],
+    starts: &'a [usize],
+    first: &'a [usize],
+}
+
+/// The capacity of the blocks of the usual models (planar: 6, paper: 5, torsional: 4).
+const SMALL: usize = 6;
 
 /// The columns of a matrix of at most `8 MAX` rows (only the first `dof` are set); by
 /// symmetry column `i` is also row `i`.
@@ -664,29 +732,20 @@ enum Commutes {
 /// A block reduced for the QL iteration (a few per solve, kept inline: boxing them would
 /// cost an allocation each).
 #[allow(clippy::large_enum_variant)]
-enum Reduced {
-    Real(small::Reduced<f64>),
-    Complex(small::Reduced<C64>),
+enum Reduced<const C: usize> {
+    Real(small::Reduced<f64, C>),
+    Complex(small::Reduced<C64, C>),
 }
 
 /// Blocks of at least this order have their QL iterations paired.
 const PAIR_ORDER: usize = 4;
 
-impl Reduced {
+impl<const C: usize> Reduced<C> {
     /// The order of the block.
     fn order(&self) -> usize {
         match self {
             Reduced::Real(r) => r.ql.n,
             Reduced::Complex(r) => r.ql.n,
-        }
-    }
-
-    /// Entry `b` of the block eigenvector in row `row` (after `finish`).
-    #[inline(always)]
-    fn entry(&self, row: usize, b: usize) -> C64 {
-        match self {
-            Reduced::Real(r) => C64::new(r.zt.get(row, b), 0.0),
-            Reduced::Complex(r) => r.zt.get(row, b),
         }
     }
 }
@@ -700,7 +759,7 @@ fn column(a: &mut Mat<f64>, j: usize) -> &mut [f64] {
 }
 
 /// The real part of a block that [`is_real`] accepted (lower triangle), into `out`.
-fn real_part(b: &Block<C64>, out: &mut Block<f64>) {
+fn real_part<const C: usize>(b: &Block<C64, C>, out: &mut Block<f64, C>) {
     out.n = b.n;
     for i in 0..b.n {
         for j in 0..=i {
@@ -740,7 +799,7 @@ impl Weight for C64 {
 }
 
 /// Whether a Hermitian block's imaginary parts vanish to rounding.
-fn is_real(b: &Block<C64>) -> bool {
+fn is_real<const C: usize>(b: &Block<C64, C>) -> bool {
     let mut scale: f64 = 0.0;
     let mut imag: f64 = 0.0;
     for r in 0..b.n {
@@ -753,7 +812,7 @@ fn is_real(b: &Block<C64>) -> bool {
     imag <= REAL_TOLERANCE * scale
 }
 
-impl<S: Field> std::fmt::Debug for Block<S> {
+impl<S: Field, const C: usize> std::fmt::Debug for Block<S, C> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "Block({}x{})", self.n, self.n)
     }
