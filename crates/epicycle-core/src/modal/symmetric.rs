@@ -240,7 +240,8 @@ impl CyclicSymmetry {
             None => self.central_images[c],
             // The same slot of the next planet (the last planet's goes to planet 0).
             Some(q) => {
-                Image::Perm(self.central + (q + self.per_planet) % (self.dof - self.central))
+                let (next, span) = (q + self.per_planet, self.dof - self.central);
+                Image::Perm(self.central + if next >= span { next - span } else { next })
             }
         }
     }
@@ -281,15 +282,18 @@ impl CyclicSymmetry {
         if a.nrows() != n || a.ncols() != n || n > 8 * MAX {
             return false;
         }
-        if (0..n).all(|j| a.col(j).try_as_col_major().is_some()) {
-            for (j, c) in cols.0[..n].iter_mut().enumerate() {
-                *c = a.col(j).try_as_col_major().expect("checked").as_slice();
-            }
-        } else {
-            buf.clear();
-            buf.extend((0..n).flat_map(|j| (0..n).map(move |i| a[(i, j)])));
-            for (c, chunk) in cols.0.iter_mut().zip(buf.chunks(n)) {
-                *c = chunk;
+        for (j, c) in cols.0[..n].iter_mut().enumerate() {
+            match a.col(j).try_as_col_major() {
+                Some(v) => *c = v.as_slice(),
+                None => {
+                    // Not column-major (a transposed view, say): through a copy.
+                    buf.clear();
+                    buf.extend((0..n).flat_map(|j| (0..n).map(move |i| a[(i, j)])));
+                    for (c, chunk) in cols.0.iter_mut().zip(buf.chunks(n)) {
+                        *c = chunk;
+                    }
+                    break;
+                }
             }
         }
         true
