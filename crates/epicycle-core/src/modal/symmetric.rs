@@ -123,14 +123,15 @@ impl CyclicSymmetry {
         if p == 0 || central > MAX_CENTRAL || dof > 8 * MAX {
             return None;
         }
-        for (q, c) in coords.iter().enumerate().skip(central) {
-            let (i, j) = ((q - central) / p, (q - central) % p);
-            let first = &coords[central + j];
-            if c.body != Component::Planet(i)
-                || c.kind != first.kind
-                || c.rotation != first.rotation
-            {
-                return None;
+        // (Nested loops: an integer division per coordinate costs more than the check.)
+        for (i, planet) in coords[central..].chunks(p).enumerate() {
+            for (c, first) in planet.iter().zip(&coords[central..central + p]) {
+                if c.body != Component::Planet(i)
+                    || c.kind != first.kind
+                    || c.rotation != first.rotation
+                {
+                    return None;
+                }
             }
         }
         let mut rotations = [0; MAX_CENTRAL];
@@ -346,7 +347,7 @@ impl CyclicSymmetry {
         // entries to planet i (planet 0's to the last), keeps the central rotations and
         // turns the central translations back. Each entry is also checked against its
         // mirror A[b][a] (symmetry).
-        let (c1, s1) = self.trig[1 % self.planets];
+        let (c1, s1) = self.trig[usize::from(self.planets > 1)];
         let (c0, p) = (self.central, self.per_planet);
         let mut turned = [0.0; 8 * MAX];
         for b in 0..n {
@@ -426,9 +427,15 @@ impl CyclicSymmetry {
         let w = 1.0 / (nn as f64).sqrt();
         for j in 0..self.per_planet {
             starts.push(entries.len());
+            // The phase index k i mod N, stepped (no integer division).
+            let mut m = 0;
             for i in 0..nn {
-                let (c, s) = self.trig[(cl.k * i) % nn];
+                let (c, s) = self.trig[m];
                 entries.push((self.slot(j, i), C64::new(w * c, w * s)));
+                m += cl.k;
+                if m >= nn {
+                    m -= nn;
+                }
             }
         }
     }
@@ -450,7 +457,10 @@ impl CyclicSymmetry {
         let mut m = 0;
         for ph in phase[..nn].iter_mut() {
             *ph = self.trig[m];
-            m = (m + cl.k) % nn;
+            m += cl.k;
+            if m >= nn {
+                m -= nn;
+            }
         }
         for r in 0..cl.size {
             let er = &entries[starts[r]..starts[r + 1]];
