@@ -211,6 +211,53 @@ fn a_different_planet_breaks_the_symmetry() {
 }
 
 #[test]
+fn an_asymmetric_or_coupling_change_is_refused() {
+    for g in [common::paper(), common::lin_parker(5)] {
+        let model = Model::new(&g);
+        let sym = CyclicSymmetry::of(&model).unwrap();
+        let last = model.dof() - 1;
+        // One triangle only: K is no longer symmetric.
+        let mut mats = model.matrices();
+        let v = mats.stiffness[(last, 0)];
+        mats.stiffness[(last, 0)] = v + 1e-6 * mats.stiffness[(last, last)].abs();
+        assert!(sym
+            .solve(mats.stiffness.as_ref(), mats.mass.as_ref())
+            .is_none());
+        // Both triangles: symmetric, but the last planet couples to the first central
+        // coordinate differently from the others.
+        mats.stiffness[(0, last)] = mats.stiffness[(last, 0)];
+        assert!(sym
+            .solve(mats.stiffness.as_ref(), mats.mass.as_ref())
+            .is_none());
+    }
+}
+
+#[test]
+fn another_coordinate_order_goes_to_the_dense_solver() {
+    // The planar model with its coordinates reversed: the same gearbox, but not the
+    // crate's layout, so no split; the modal analysis gives the same frequencies.
+    let model = Model::new(&common::lin_parker(4));
+    let mats = model.matrices();
+    let n = model.dof();
+    let mut reversed = model.clone();
+    reversed.coordinates.reverse();
+    reversed.axis_rotation.reverse();
+    assert!(CyclicSymmetry::of(&reversed).is_none());
+    let k = Mat::from_fn(n, n, |i, j| mats.stiffness[(n - 1 - i, n - 1 - j)]);
+    let m = Mat::from_fn(n, n, |i, j| mats.mass[(n - 1 - i, n - 1 - j)]);
+    let used = modal::model_eigh(&reversed, k.as_ref(), m.as_ref()).unwrap();
+    let split = modal::model_eigh(&model, mats.stiffness.as_ref(), mats.mass.as_ref()).unwrap();
+    // Relative for the elastic modes; the rigid one is rounding noise of the largest.
+    let largest = split.values[n - 1];
+    for (a, b) in used.values.iter().zip(&split.values) {
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs() + 1e-12 * largest,
+            "{a} vs {b}"
+        );
+    }
+}
+
+#[test]
 fn one_planet_has_no_split() {
     let g = with(common::paper(), ModelKind::Paper, 1);
     assert!(CyclicSymmetry::of(&Model::new(&g)).is_none());

@@ -5,11 +5,12 @@
 //! faer's `self_adjoint_eigen` spends most of its time on set-up and allocation at these
 //! sizes (about 5 us at n = 11, where the arithmetic is well under 1 us), and faer has no
 //! generalized solver, so each block would also pay for its Cholesky and triangular
-//! solves as separate calls. Here everything runs on stack arrays of fixed capacity
-//! [`MAX`]: Cholesky `M = L L^*`, `C = L^-1 H L^-*`, Householder reduction of `C` to a
-//! Hermitian tridiagonal, a diagonal unitary that makes the tridiagonal real, the implicit
-//! QL iteration with Wilkinson shifts (EISPACK `tql2`), and the back-substitution
-//! `y = L^-* z`. One generic code serves `f64` and complex blocks.
+//! solves as separate calls. Here everything runs on arrays of a fixed capacity `C` (a
+//! type parameter, at most [`MAX`]): Cholesky `M = L L^*`, `C = L^-1 H L^-*`, Householder
+//! reduction of `C` to a Hermitian tridiagonal, a diagonal unitary that makes the
+//! tridiagonal real, the implicit QL iteration with Wilkinson shifts (EISPACK `tql2`, one
+//! rotation per step so that two problems can run side by side: [`ql_pair`]), and the
+//! back-substitution `y = L^-* z`. One generic code serves `f64` and complex blocks.
 
 // Dense linear algebra on fixed arrays reads best with explicit indices.
 #![allow(clippy::needless_range_loop)]
@@ -702,6 +703,60 @@ mod tests {
                 check(&hc, &mc, |x| x);
             }
         }
+    }
+
+    #[test]
+    fn paired_problems_give_what_each_gives_alone() {
+        // Each problem's arithmetic is the same in the pair and alone, so the results are
+        // identical to the bit; the pair only interleaves the two.
+        let mut seed = 11u64;
+        let mut spd = |n: usize| {
+            let mut h = Block::<f64, 6>::zeros(n);
+            let mut m = Block::<f64, 6>::zeros(n);
+            for i in 0..n {
+                m.set(i, i, 1.0 + rng(&mut seed).abs());
+                for j in 0..=i {
+                    h.set(i, j, rng(&mut seed));
+                }
+            }
+            (h, m)
+        };
+        let (h1, m1) = spd(6);
+        let (h2, m2) = spd(4);
+        let mut hc = Block::<C64, 6>::zeros(5);
+        let mut mc = Block::<C64, 6>::zeros(5);
+        for i in 0..5 {
+            mc.set(i, i, C64::new(2.0 + i as f64, 0.0));
+            hc.set(i, i, C64::new(h1.get(i, i), 0.0));
+            for j in 0..i {
+                hc.set(i, j, C64::new(h1.get(i, j), h2.get(i.min(3), j)));
+            }
+        }
+        let alone = |h: &Block<f64, 6>, m: &Block<f64, 6>| {
+            let mut r = Reduced::new(h, m).unwrap();
+            r.ql_alone().unwrap();
+            r.finish();
+            (r.ql.d, r.zt.a)
+        };
+        let mut a = Reduced::new(&h1, &m1).unwrap();
+        let mut b = Reduced::new(&h2, &m2).unwrap();
+        ql_pair(&mut a, &mut b).unwrap();
+        a.finish();
+        b.finish();
+        assert_eq!((a.ql.d, a.zt.a), alone(&h1, &m1));
+        assert_eq!((b.ql.d, b.zt.a), alone(&h2, &m2));
+        // A real and a complex problem side by side.
+        let mut a = Reduced::new(&h1, &m1).unwrap();
+        let mut c = Reduced::new(&hc, &mc).unwrap();
+        ql_pair(&mut a, &mut c).unwrap();
+        a.finish();
+        c.finish();
+        let mut c_alone = Reduced::new(&hc, &mc).unwrap();
+        c_alone.ql_alone().unwrap();
+        c_alone.finish();
+        assert_eq!((a.ql.d, a.zt.a), alone(&h1, &m1));
+        assert_eq!(c.ql.d, c_alone.ql.d);
+        assert_eq!(c.zt.a, c_alone.zt.a);
     }
 
     #[test]

@@ -19,12 +19,14 @@
 //!   the paper models), a real solve is used.
 //! - `k = N/2` for even N (real): the planets alternating.
 //!
-//! Applicability is detected from the model's coordinate layout (the same coordinates, in
-//! the same order, for every planet; central translations as `x`, `y` pairs) and then
-//! verified numerically on the given matrices: `K R = R K` and `M R = R M` to rounding,
-//! entry by entry relative to `sqrt(|A_aa A_bb|)`. Commutation with `R` is exactly the
-//! statement that the off-block entries of the transformed K and M vanish, and it costs
-//! `O(n^2)` instead of the `O(n^3)` of the full transform. Unequally spaced planets in the
+//! Applicability is detected from the model's coordinate layout (the crate's DOF order:
+//! the central coordinates first, with translations as `x`, `y` pairs, then each planet's
+//! coordinates together, the same kinds in the same order for every planet; any other
+//! layout goes to the dense solver) and then verified numerically on the given matrices:
+//! K and M symmetric, and `K R = R K`, `M R = R M`, to rounding, entry by entry relative
+//! to `sqrt(|A_aa A_bb|)`. Commutation with `R` is exactly the statement that the
+//! off-block entries of the transformed K and M vanish, and it costs `O(n^2)` instead of
+//! the `O(n^3)` of the full transform. Unequally spaced planets in the
 //! planar model, different planets, a mesh phasing or damage that breaks the symmetry of
 //! the mean stiffness: the check fails and the caller uses the dense solver. (The paper
 //! and torsional models' K and M do not depend on the planet angles, so the split is
@@ -32,6 +34,13 @@
 //!
 //! The result has the same meaning as [`super::generalized_eigh`]'s: every eigenvalue,
 //! ascending, with M-orthonormal eigenvectors in the model's coordinates.
+//!
+//! Speed (the solve is called for every modal analysis and inside sweeps): nothing of the
+//! layout goes on the heap, the blocks are built straight from the columns of K and M
+//! (diagonal mass blocks directly), their capacity is a type parameter (6 for the usual
+//! models), and the QL iterations of the two largest blocks run side by side
+//! ([`super::small::ql_pair`]), which overlaps the latency of their square roots and
+//! divisions. `benches/modal.rs` measures it against `scipy.linalg.eigh`.
 
 use faer::{Mat, MatRef};
 use num_complex::Complex64 as C64;
