@@ -449,83 +449,79 @@ impl CyclicSymmetry {
         }
     }
 
-    /// The block `B^* A B` of a class (lower triangle and diagonal), `a` symmetric.
-    fn block<S: Weight, const C: usize>(
+    /// The blocks `B^* K B` and `B^* M B` of a class (lower triangles and diagonals), K and
+    /// M symmetric, in one pass over the basis; for a diagonal M its block is the diagonal
+    /// `sum |w|^2 M_ii` (the basis vectors of a class have disjoint supports).
+    #[allow(clippy::too_many_arguments)]
+    fn blocks_of<S: Weight, const C: usize>(
         &self,
         cl: &Class,
-        a: &Cols<'_>,
+        k: &Cols<'_>,
+        m: &Cols<'_>,
+        mass_diagonal: bool,
         entries: &[(usize, C64)],
         starts: &[usize],
-        out: &mut Block<S, C>,
+        out_k: &mut Block<S, C>,
+        out_m: &mut Block<S, C>,
     ) {
         let nn = self.planets;
         let first_slot = cl.size - self.per_planet;
-        out.n = cl.size;
-        // e^{i k th_d} for d = 0..N, once (the index is k d mod N).
+        out_k.n = cl.size;
+        out_m.n = cl.size;
+        // e^{i k th_d} for d = 0..N, once (the index is k d mod N, stepped).
         let mut phase = [(1.0, 0.0); 64];
-        let mut m = 0;
+        let mut q = 0;
         for ph in phase[..nn].iter_mut() {
-            *ph = self.trig[m];
-            m += cl.k;
-            if m >= nn {
-                m -= nn;
+            *ph = self.trig[q];
+            q += cl.k;
+            if q >= nn {
+                q -= nn;
             }
         }
+        let both = !mass_diagonal;
         for r in 0..cl.size {
             let er = &entries[starts[r]..starts[r + 1]];
             for c in 0..=r {
-                let v = if c >= first_slot {
+                let (vk, vm) = if c >= first_slot {
                     // Planet slot against planet slot: A commutes with R (checked), so one
                     // planet's row suffices:
                     // sum_{i,i'} e^{-ik th_i} A[i][i'] e^{ik th_i'} / N = sum_d A[0][d] e^{ik th_d}.
                     let (jr, jc) = (r - first_slot, c - first_slot);
-                    let row = a.0[self.slot(jr, 0)];
-                    let mut acc = S::ZERO;
+                    let (rk, rm) = (k.0[self.slot(jr, 0)], m.0[self.slot(jr, 0)]);
+                    let (mut ak, mut am) = (S::ZERO, S::ZERO);
                     for (i, &ph) in phase[..nn].iter().enumerate() {
-                        acc = acc + S::harmonic(row[self.slot(jc, i)], ph);
+                        let q = self.slot(jc, i);
+                        ak = ak + S::harmonic(rk[q], ph);
+                        if both {
+                            am = am + S::harmonic(rm[q], ph);
+                        }
                     }
-                    acc
+                    (ak, am)
                 } else {
                     let ec = &entries[starts[c]..starts[c + 1]];
-                    let mut acc = S::ZERO;
+                    let (mut ak, mut am) = (S::ZERO, S::ZERO);
                     for &(i, wi) in er {
-                        let row = a.0[i];
-                        let mut inner = S::ZERO;
+                        let (rk, rm) = (k.0[i], m.0[i]);
+                        let (mut ik, mut im) = (S::ZERO, S::ZERO);
                         for &(j, wj) in ec {
-                            inner = inner + S::weight(wj).scale(row[j]);
+                            let w = S::weight(wj);
+                            ik = ik + w.scale(rk[j]);
+                            if both {
+                                im = im + w.scale(rm[j]);
+                            }
                         }
-                        acc = acc + S::weight(wi).conj() * inner;
+                        let wi = S::weight(wi).conj();
+                        ak = ak + wi * ik;
+                        am = am + wi * im;
                     }
-                    acc
+                    (ak, am)
                 };
-                out.set(r, c, v);
+                out_k.set(r, c, vk);
+                out_m.set(r, c, vm);
             }
-        }
-    }
-
-    /// The block of the mass matrix: [`CyclicSymmetry::block`], or for a diagonal M its
-    /// diagonal `sum |w|^2 M_ii` (the basis vectors of a class have disjoint supports).
-    fn mass_block<S: Weight, const C: usize>(
-        &self,
-        cl: &Class,
-        m: &Cols<'_>,
-        diagonal: bool,
-        entries: &[(usize, C64)],
-        starts: &[usize],
-        out: &mut Block<S, C>,
-    ) {
-        if !diagonal {
-            return self.block(cl, m, entries, starts, out);
-        }
-        out.n = cl.size;
-        for r in 0..cl.size {
-            let d: f64 = entries[starts[r]..starts[r + 1]]
-                .iter()
-                .map(|&(i, w)| w.norm_sqr() * m.0[i][i])
-                .sum();
-            out.set(r, r, S::real(d));
-            for c in 0..r {
-                out.set(r, c, S::ZERO);
+            if mass_diagonal {
+                let d: f64 = er.iter().map(|&(i, w)| w.norm_sqr() * m.0[i][i]).sum();
+                out_m.set(r, r, S::real(d));
             }
         }
     }
@@ -590,12 +586,10 @@ impl CyclicSymmetry {
             let st = &starts[first[ci]..first[ci] + cl.size + 1];
             // (The blocks are reused: each class writes every entry it reads.)
             if cl.kind == ClassKind::Real {
-                self.block(cl, kd, entries, st, &mut rk);
-                self.mass_block(cl, md, mass_diagonal, entries, st, &mut rm);
+                self.blocks_of(cl, kd, md, mass_diagonal, entries, st, &mut rk, &mut rm);
                 reduced.push(Reduced::Real(small::Reduced::new(&rk, &rm).ok()?));
             } else {
-                self.block(cl, kd, entries, st, &mut hk);
-                self.mass_block(cl, md, mass_diagonal, entries, st, &mut hm);
+                self.blocks_of(cl, kd, md, mass_diagonal, entries, st, &mut hk, &mut hm);
                 if is_real(&hk) && is_real(&hm) {
                     // No central translations (the paper models): a real solve.
                     real_part(&hk, &mut rk);
