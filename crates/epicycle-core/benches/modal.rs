@@ -27,13 +27,18 @@
 //! itself.
 
 mod common;
+// The gearboxes of the core's integration tests: the paper's Table 1 (2 + 3 * 3 = 11 DOF)
+// and Lin & Parker (1999) with five planets (3 * (5 + 3) = 24 DOF, the gear set of
+// `examples/lin_parker_1999_n5.toml`).
+#[path = "../tests/common.rs"]
+mod gearboxes;
 
 use common::*;
 use std::hint::black_box;
 
-use epicycle_core::gearbox::{Carrier, Gear, Gearbox, MeshStiffness, PlanetBearing, Support};
+use epicycle_core::gearbox::Gearbox;
 use epicycle_core::modal::{self, ModalOptions};
-use epicycle_core::model::{Matrices, Model, ModelKind};
+use epicycle_core::model::{Matrices, Model};
 use serde_json::{json, Value};
 
 /// Target: Rust solves per second over scipy's.
@@ -42,68 +47,6 @@ const TARGET_RATIO: f64 = 10.0;
 const EIGENVALUE_TOLERANCE: f64 = 1e-9;
 const BATCH_SECONDS: f64 = 0.02;
 const BATCHES: usize = 15;
-
-/// The paper's gearbox (Table 1), as in the crate's doc example: 2 + 3 * 3 = 11 DOF.
-fn paper_gearbox() -> Gearbox {
-    Gearbox::paper_table1()
-}
-
-/// Lin & Parker (1999), Table 1, five planets: 3 * (5 + 3) = 24 DOF. The same gearbox as
-/// `examples/lin_parker_1999_n5.toml` (module 2 mm, Z = 40 / 50 / 140, I/r^2 per base
-/// radius, carrier radius r_s + r_p).
-fn lin_parker_gearbox(planets: usize) -> Gearbox {
-    let module = 2e-3;
-    let alpha = 24.6f64.to_radians();
-    let pitch = |teeth: u32| module * f64::from(teeth) / 2.0;
-    let (r_s, r_p, r_r) = (pitch(40), pitch(50), pitch(140));
-    let r_c = r_s + r_p;
-    let base = |r: f64| r * alpha.cos();
-    let gear = |teeth, r, mass, i_over_r2: f64| Gear {
-        teeth,
-        pitch_radius: r,
-        mass,
-        inertia: i_over_r2 * base(r).powi(2),
-    };
-    let bearing = 1e8;
-    Gearbox {
-        name: format!("Lin & Parker, {planets} planets"),
-        model: ModelKind::Planar,
-        sun: gear(40, r_s, 0.4, 0.39),
-        planet: gear(50, r_p, 0.66, 0.61),
-        ring: gear(140, r_r, 2.35, 3.00),
-        carrier: Carrier {
-            radius: r_c,
-            mass: Some(5.43),
-            inertia: 6.29 * r_c * r_c,
-        },
-        planet_angles: Gearbox::equally_spaced(planets),
-        pressure_angle: alpha,
-        sun_planet_mesh: MeshStiffness::direct(5e8),
-        ring_planet_mesh: MeshStiffness::direct(5e8),
-        planet_bearing: PlanetBearing {
-            radial: bearing,
-            tangential: bearing,
-        },
-        bearing_geometry: None,
-        sun_support: Support {
-            translational: bearing,
-            torsional: 0.0,
-        },
-        // k_ru = 1e9 N/m referred to the ring's base radius.
-        ring_support: Support {
-            translational: bearing,
-            torsional: 1e9 * base(r_r).powi(2),
-        },
-        carrier_support: Support {
-            translational: bearing,
-            torsional: 0.0,
-        },
-        damping_ratio: 0.01,
-        speed: None,
-        mesh_variation: Default::default(),
-        perturbation: Default::default(),
-    }
-}
 
 struct Case {
     name: &'static str,
@@ -184,8 +127,8 @@ fn per_s(s: f64) -> f64 {
 
 fn main() {
     let cases = vec![
-        run_case("paper (3 planets)", paper_gearbox()),
-        run_case("planar, Lin & Parker N = 5", lin_parker_gearbox(5)),
+        run_case("paper (3 planets)", gearboxes::paper()),
+        run_case("planar, Lin & Parker N = 5", gearboxes::lin_parker(5)),
     ];
     for c in &cases {
         let hz: Vec<String> = c
