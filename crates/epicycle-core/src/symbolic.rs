@@ -89,6 +89,21 @@ pub struct Monomial {
     pub factors: Vec<(usize, i32)>,
 }
 
+/// `x^p` by repeated multiplication: the same bits in every build. (`f64::powi` does not
+/// promise that: its rounding may differ between an inlined and a called version, which
+/// moved the frequencies in the last digits between builds of the same source.)
+fn int_pow(x: f64, p: i32) -> f64 {
+    let mut r = 1.0;
+    for _ in 0..p.unsigned_abs() {
+        r *= x;
+    }
+    if p < 0 {
+        1.0 / r
+    } else {
+        r
+    }
+}
+
 impl Monomial {
     /// A pure number.
     pub fn number(coef: f64) -> Self {
@@ -118,7 +133,7 @@ impl Monomial {
     /// The monomial raised to an integer power.
     pub fn pow(&self, p: i32) -> Monomial {
         Monomial {
-            coef: self.coef.powi(p),
+            coef: int_pow(self.coef, p),
             factors: self.factors.iter().map(|&(id, q)| (id, q * p)).collect(),
         }
     }
@@ -134,7 +149,7 @@ impl Monomial {
     /// Numerical value.
     pub fn eval(&self, symbols: &Symbols) -> f64 {
         self.factors.iter().fold(self.coef, |acc, &(id, p)| {
-            acc * symbols.get(id).value.powi(p)
+            acc * int_pow(symbols.get(id).value, p)
         })
     }
 

@@ -91,6 +91,43 @@ impl PaperSymbols {
 
 /// The sun and carrier angles `[phi, psi]`, the first two coordinates of the paper-type
 /// models.
+/// The kinetic energy terms of the sun's and the carrier's rotations (paper and torsional
+/// models).
+pub(crate) fn push_central_rotations(
+    b: &mut TermBuilder,
+    p: &PaperSymbols,
+    phi: usize,
+    psi: usize,
+) {
+    let one = Monomial::number(1.0);
+    b.push(
+        EnergyKind::Kinetic,
+        p.i_s.clone(),
+        vec![(phi, one.clone())],
+        Component::Sun,
+        "sun rotation",
+    );
+    b.push(
+        EnergyKind::Kinetic,
+        p.i_c.clone(),
+        vec![(psi, one)],
+        Component::Carrier,
+        "carrier rotation",
+    );
+}
+
+/// The kinetic energy term of planet `i`'s rotation about its own centre, coordinate
+/// `theta`.
+pub(crate) fn push_planet_rotation(b: &mut TermBuilder, p: &PaperSymbols, i: usize, theta: usize) {
+    b.push(
+        EnergyKind::Kinetic,
+        p.i_p.clone(),
+        vec![(theta, Monomial::number(1.0))],
+        Component::Planet(i),
+        format!("planet {} rotation", i + 1),
+    );
+}
+
 pub(crate) fn sun_and_carrier(g: &Gearbox) -> Vec<super::Coordinate> {
     vec![
         coord(
@@ -159,29 +196,10 @@ pub fn build(g: &Gearbox, consistent: bool) -> Model {
     let one = Monomial::number(1.0);
     let mut b = TermBuilder::new(&p.symbols);
     use EnergyKind::{Kinetic, Strain};
-    b.push(
-        Kinetic,
-        p.i_s.clone(),
-        vec![(phi, one.clone())],
-        Component::Sun,
-        "sun rotation",
-    );
-    b.push(
-        Kinetic,
-        p.i_c.clone(),
-        vec![(psi, one.clone())],
-        Component::Carrier,
-        "carrier rotation",
-    );
+    push_central_rotations(&mut b, &p, phi, psi);
     for i in 0..n {
         let k = i + 1;
-        b.push(
-            Kinetic,
-            p.i_p.clone(),
-            vec![(theta(i), one.clone())],
-            Component::Planet(i),
-            format!("planet {k} rotation"),
-        );
+        push_planet_rotation(&mut b, &p, i, theta(i));
         b.push(
             Kinetic,
             p.m_p.clone(),

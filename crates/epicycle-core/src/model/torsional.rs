@@ -6,10 +6,9 @@
 //! `d_rp,i = -r_c cos(alpha) psi + r_p cos(alpha) theta_i`; the planets' mass moves with the
 //! carrier (`m_p r_c^2 psi'^2`).
 
-use super::paper::{sun_and_carrier, PaperSymbols};
+use super::paper::{push_central_rotations, push_planet_rotation, sun_and_carrier, PaperSymbols};
 use super::{coord, Component, CoordinateKind, EnergyKind, Model, ModelKind, TermBuilder};
 use crate::gearbox::Gearbox;
-use crate::symbolic::Monomial;
 
 /// Builds the torsional model.
 pub fn build(g: &Gearbox) -> Model {
@@ -29,35 +28,15 @@ pub fn build(g: &Gearbox) -> Model {
             g.planet.pitch_radius,
         ));
     }
-    let one = Monomial::number(1.0);
     let rbs = p.r_s.mul(&p.cos);
     let rbp = p.r_p.mul(&p.cos);
     let rcc = p.r_c.mul(&p.cos);
     let mut b = TermBuilder::new(&p.symbols);
     use EnergyKind::{Kinetic, Strain};
-    b.push(
-        Kinetic,
-        p.i_s.clone(),
-        vec![(phi, one.clone())],
-        Component::Sun,
-        "sun rotation",
-    );
-    b.push(
-        Kinetic,
-        p.i_c.clone(),
-        vec![(psi, one.clone())],
-        Component::Carrier,
-        "carrier rotation",
-    );
+    push_central_rotations(&mut b, &p, phi, psi);
     for i in 0..n {
         let k = i + 1;
-        b.push(
-            Kinetic,
-            p.i_p.clone(),
-            vec![(theta(i), one.clone())],
-            Component::Planet(i),
-            format!("planet {k} rotation"),
-        );
+        push_planet_rotation(&mut b, &p, i, theta(i));
         b.push(
             Kinetic,
             p.m_p.clone(),
