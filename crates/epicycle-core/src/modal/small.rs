@@ -142,8 +142,9 @@ pub enum SmallEigenError {
 /// Solves `H y = lambda M y` for Hermitian `H` and Hermitian positive definite `M` (only
 /// their lower triangles are read). Returns the eigenvalues (unsorted) in `values[..n]`
 /// and the eigenvectors as the ROWS of the returned block (row c holds the eigenvector of
-/// `values[c]`), with `Y^* M Y = I`. (The split solves its blocks together through
-/// [`Reduced`] and [`ql`]; this single-problem form serves the tests.)
+/// `values[c]`), with `Y^* M Y = I`. (The split solves its blocks through [`Reduced`],
+/// pairing their QL iterations with [`ql_pair`]; this single-problem form serves the
+/// tests.)
 #[cfg(test)]
 pub fn hermitian_definite<S: Field, const C: usize>(
     h: &Block<S, C>,

@@ -215,7 +215,7 @@ impl CyclicSymmetry {
                 ClassKind::Complex => 2 * c.size,
             })
             .sum();
-        if total != dof || dof > 8 * MAX || classes.iter().any(|c| c.size > MAX) {
+        if total != dof || classes.iter().any(|c| c.size > MAX) {
             return None;
         }
         classes.retain(|c| c.size > 0);
@@ -254,6 +254,20 @@ impl CyclicSymmetry {
                 Image::Perm(self.central + if next >= span { next - span } else { next })
             }
         }
+    }
+
+    /// `e^{i k theta_i}` as `(cos, sin)` for the planets i = 0..N (the index k i mod N is
+    /// stepped: no integer division).
+    fn harmonics(&self, k: usize) -> impl Iterator<Item = (f64, f64)> + '_ {
+        let n = self.planets;
+        (0..n).scan(0, move |m, _| {
+            let h = self.trig[*m];
+            *m += k;
+            if *m >= n {
+                *m -= n;
+            }
+            Some(h)
+        })
     }
 
     /// Planet i's coordinate in slot j.
@@ -436,15 +450,8 @@ impl CyclicSymmetry {
         let w = 1.0 / (nn as f64).sqrt();
         for j in 0..self.per_planet {
             starts.push(entries.len());
-            // The phase index k i mod N, stepped (no integer division).
-            let mut m = 0;
-            for i in 0..nn {
-                let (c, s) = self.trig[m];
+            for (i, (c, s)) in self.harmonics(cl.k).enumerate() {
                 entries.push((self.slot(j, i), C64::new(w * c, w * s)));
-                m += cl.k;
-                if m >= nn {
-                    m -= nn;
-                }
             }
         }
     }
@@ -468,15 +475,10 @@ impl CyclicSymmetry {
         let first_slot = cl.size - self.per_planet;
         out_k.n = cl.size;
         out_m.n = cl.size;
-        // e^{i k th_d} for d = 0..N, once (the index is k d mod N, stepped).
+        // e^{i k th_d} for d = 0..N, once.
         let mut phase = [(1.0, 0.0); 64];
-        let mut q = 0;
-        for ph in phase[..nn].iter_mut() {
-            *ph = self.trig[q];
-            q += cl.k;
-            if q >= nn {
-                q -= nn;
-            }
+        for (ph, h) in phase[..nn].iter_mut().zip(self.harmonics(cl.k)) {
+            *ph = h;
         }
         let both = !mass_diagonal;
         for r in 0..cl.size {
@@ -577,13 +579,13 @@ impl CyclicSymmetry {
         basis: &Basis<'_>,
     ) -> Option<GeneralizedEigen> {
         let n = self.dof;
-        let (entries, starts, first) = (basis.entries, basis.starts, basis.first);
+        let entries = basis.entries;
         // Per class: the block reduced to a tridiagonal, real or complex.
         let mut reduced: Vec<Reduced<C>> = Vec::with_capacity(self.classes.len());
         let (mut rk, mut rm) = (Block::<f64, C>::zeros(C), Block::<f64, C>::zeros(C));
         let (mut hk, mut hm) = (Block::<C64, C>::zeros(C), Block::<C64, C>::zeros(C));
         for (ci, cl) in self.classes.iter().enumerate() {
-            let st = &starts[first[ci]..first[ci] + cl.size + 1];
+            let st = basis.class(ci, cl);
             // (The blocks are reused: each class writes every entry it reads.)
             if cl.kind == ClassKind::Real {
                 self.blocks_of(cl, kd, md, mass_diagonal, entries, st, &mut rk, &mut rm);
@@ -661,8 +663,8 @@ impl CyclicSymmetry {
         let mut out = 0;
         for &(lambda, ci, row) in order.iter() {
             let cl = &self.classes[ci];
-            let st = &starts[first[ci]..first[ci] + cl.size + 1];
-            let basis = |b: usize| &entries[st[b]..st[b + 1]];
+            let st = basis.class(ci, cl);
+            let vector = |b: usize| &entries[st[b]..st[b + 1]];
             // Real class: x; complex class: sqrt 2 Re x and sqrt 2 Im x; x = sum_b y_b
             // (basis vector b), and every coordinate is in one basis vector of the class.
             let s2 = std::f64::consts::SQRT_2;
@@ -671,33 +673,19 @@ impl CyclicSymmetry {
                     let col = column(&mut vectors, out);
                     for b in 0..cl.size {
                         let y = r.zt.get(row, b);
-                        for &(i, w) in basis(b) {
+                        for &(i, w) in vector(b) {
                             col[i] = w.re * y;
                         }
                     }
                 }
-                (ClassKind::Complex, Reduced::Real(r)) => {
+                (ClassKind::Complex, r) => {
                     for (part, im) in [(0, false), (1, true)] {
                         let col = column(&mut vectors, out + part);
                         for b in 0..cl.size {
-                            let y = s2 * r.zt.get(row, b);
-                            for &(i, w) in basis(b) {
-                                col[i] = if im { w.im } else { w.re } * y;
-                            }
-                        }
-                    }
-                }
-                (ClassKind::Complex, Reduced::Complex(r)) => {
-                    for (part, im) in [(0, false), (1, true)] {
-                        let col = column(&mut vectors, out + part);
-                        for b in 0..cl.size {
-                            let y = r.zt.get(row, b).scale(s2);
-                            for &(i, w) in basis(b) {
-                                col[i] = if im {
-                                    w.re * y.im + w.im * y.re
-                                } else {
-                                    w.re * y.re - w.im * y.im
-                                };
+                            let y = r.entry(row, b).scale(s2);
+                            for &(i, w) in vector(b) {
+                                let v = w * y;
+                                col[i] = if im { v.im } else { v.re };
                             }
                         }
                     }
@@ -726,6 +714,13 @@ struct Basis<'a> {
     entries: &'a [(usize, C64)],
     starts: &'a [usize],
     first: &'a [usize],
+}
+
+impl Basis<'_> {
+    /// The starts of class `ci`'s vectors, and the end of its last.
+    fn class(&self, ci: usize, cl: &Class) -> &[usize] {
+        &self.starts[self.first[ci]..self.first[ci] + cl.size + 1]
+    }
 }
 
 /// The capacity of the blocks of the usual models (planar: 6, paper: 5, torsional: 4).
@@ -758,6 +753,15 @@ enum Reduced<const C: usize> {
 const PAIR_ORDER: usize = 4;
 
 impl<const C: usize> Reduced<C> {
+    /// Entry `b` of the block eigenvector in row `row` (after `finish`).
+    #[inline(always)]
+    fn entry(&self, row: usize, b: usize) -> C64 {
+        match self {
+            Reduced::Real(r) => C64::new(r.zt.get(row, b), 0.0),
+            Reduced::Complex(r) => r.zt.get(row, b),
+        }
+    }
+
     /// The order of the block.
     fn order(&self) -> usize {
         match self {
