@@ -126,7 +126,7 @@ fn per_s(s: f64) -> f64 {
 }
 
 fn main() {
-    let cases = vec![
+    let mut cases = vec![
         run_case("paper (3 planets)", gearboxes::paper()),
         run_case("planar, Lin & Parker N = 5", gearboxes::lin_parker(5)),
     ];
@@ -145,7 +145,6 @@ fn main() {
     }
     println!();
 
-    let mut cases = cases;
     let scipy = run_scipy(&cases);
     // The second round of the Rust solves (see the module docs).
     for c in cases.iter_mut() {

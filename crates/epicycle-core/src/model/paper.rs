@@ -89,8 +89,6 @@ impl PaperSymbols {
     }
 }
 
-/// The sun and carrier angles `[phi, psi]`, the first two coordinates of the paper-type
-/// models.
 /// The kinetic energy terms of the sun's and the carrier's rotations (paper and torsional
 /// models).
 pub(crate) fn push_central_rotations(
@@ -128,6 +126,8 @@ pub(crate) fn push_planet_rotation(b: &mut TermBuilder, p: &PaperSymbols, i: usi
     );
 }
 
+/// The sun and carrier angles `[phi, psi]`, the first two coordinates of the paper-type
+/// models.
 pub(crate) fn sun_and_carrier(g: &Gearbox) -> Vec<super::Coordinate> {
     vec![
         coord(
