@@ -713,16 +713,10 @@ fn run(cli: Cli) -> Result<()> {
                 OutFormat::Csv => out!("{}", dynamics::resonances_csv(&p, &r)),
             }
             if let Some(path) = response {
-                let top = r
-                    .resonances
-                    .iter()
-                    .filter(|x| x.realisable)
-                    .map(|x| x.excitation_hz)
-                    .fold(0.0, f64::max);
                 let grid = perturbation::response::grid(
                     &coupling,
                     &Kinematics::of(g),
-                    1.1 * top.max(1.0),
+                    r.response_max_hz(),
                     g.perturbation.grid_points,
                 );
                 write_file(Some(&path), force, &dynamics::response_csv(&p, &grid))?;

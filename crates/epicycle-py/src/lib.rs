@@ -617,16 +617,10 @@ impl GearboxCore {
                     g.perturbation.zeroth_order,
                 );
                 let r = perturbation::analyse_prepared(&g, &model, &prepared, &coupling);
-                let top = r
-                    .resonances
-                    .iter()
-                    .filter(|x| x.realisable)
-                    .map(|x| x.excitation_hz)
-                    .fold(0.0, f64::max);
                 let grid = perturbation::response::grid(
                     &coupling,
                     &Kinematics::of(&g),
-                    response_max_hz.unwrap_or(1.1 * top.max(1.0)),
+                    response_max_hz.unwrap_or(r.response_max_hz()),
                     response_points.unwrap_or(g.perturbation.grid_points),
                 );
                 Ok((r, grid))

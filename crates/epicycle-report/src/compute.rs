@@ -119,16 +119,10 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
         g.perturbation.zeroth_order,
     );
     let resonances = perturbation::analyse_prepared(g, &model, &prepared, &coupling);
-    let top = resonances
-        .resonances
-        .iter()
-        .filter(|x| x.realisable)
-        .map(|x| x.excitation_hz)
-        .fold(0.0, f64::max);
     let response = perturbation::response::grid(
         &coupling,
         &Kinematics::of(g),
-        1.1 * top.max(1.0),
+        resonances.response_max_hz(),
         g.perturbation.grid_points,
     );
 

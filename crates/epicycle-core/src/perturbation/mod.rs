@@ -248,6 +248,20 @@ pub struct ResonanceAnalysis {
     pub natural_hz: Vec<f64>,
 }
 
+impl ResonanceAnalysis {
+    /// The default top of a response grid ([`response::grid`]): 10 % above the highest
+    /// realisable resonance's excitation frequency, and at least 1.1 Hz.
+    pub fn response_max_hz(&self) -> f64 {
+        let top = self
+            .resonances
+            .iter()
+            .filter(|x| x.realisable)
+            .map(|x| x.excitation_hz)
+            .fold(0.0, f64::max);
+        1.1 * top.max(1.0)
+    }
+}
+
 /// Everything the first-order response needs, in elastic modal coordinates.
 #[derive(Debug, Clone)]
 pub struct Coupling {
