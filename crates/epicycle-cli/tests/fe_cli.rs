@@ -1,18 +1,10 @@
 //! `epicycle fe` end to end (needs `gmsh` and `ccx`: Debian packages `gmsh` and
 //! `calculix-ccx`; without them the run test fails, naming them).
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn epicycle() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_epicycle"))
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("epicycle-fe-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use common::{command as epicycle, temp_dir};
+use std::process::Output;
 
 fn text(o: &Output) -> (String, String) {
     (
@@ -23,7 +15,7 @@ fn text(o: &Output) -> (String, String) {
 
 #[test]
 fn fe_writes_its_files_and_the_tables() {
-    let dir = temp_dir("run");
+    let dir = temp_dir("fe-cli", "run");
     let o = epicycle()
         .args([
             "fe",
@@ -112,9 +104,9 @@ fn fe_bad_options_are_all_reported() {
 
 #[test]
 fn fe_without_the_programs_names_the_packages() {
-    let empty = temp_dir("nopath");
+    let empty = temp_dir("fe-cli", "nopath");
     std::fs::create_dir_all(&empty).unwrap();
-    let dir = temp_dir("nopath-out");
+    let dir = temp_dir("fe-cli", "nopath-out");
     let o = epicycle()
         .env("PATH", &empty)
         .args(["fe", "-o"])
@@ -125,7 +117,7 @@ fn fe_without_the_programs_names_the_packages() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("install the Debian package `gmsh`"), "{err}");
     // With gmsh found but not ccx, the message names calculix-ccx.
-    let gmsh_only = temp_dir("gmsh-only");
+    let gmsh_only = temp_dir("fe-cli", "gmsh-only");
     std::fs::create_dir_all(&gmsh_only).unwrap();
     std::os::unix::fs::symlink("/usr/bin/gmsh", gmsh_only.join("gmsh")).unwrap();
     let o = epicycle()

@@ -4,6 +4,8 @@
 //! and rendered with a non-zero size, and saves a screenshot. Without Chromium or
 //! ChromeDriver these tests fail, naming the packages.
 
+mod common;
+
 use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Path, PathBuf};
@@ -18,12 +20,9 @@ use serde_json::{json, Value};
 const CHROMIUM: &str = "/usr/bin/chromium";
 const PACKAGES: &str = "install the Debian packages `chromium` and `chromium-driver` (apt-get install -y chromium chromium-driver)";
 
+/// A fresh, existing folder for test `name`.
 fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "epicycle-report-test-{}-{name}",
-        std::process::id()
-    ));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = common::temp_dir("report-test", name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }

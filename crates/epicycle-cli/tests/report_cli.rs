@@ -1,20 +1,9 @@
 //! `epicycle report` end to end: output folders, --force, --quiet, --fe, bad options.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_epicycle"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("epicycle-report-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use common::{output as run, temp_dir};
+use std::process::Output;
 
 const QUICK: [&str; 4] = ["--grid", "8x6", "--duration", "0.1s"];
 
@@ -35,7 +24,7 @@ fn fails(o: &Output) -> String {
 
 #[test]
 fn creates_nested_folders_prints_the_page_and_is_quiet_off_a_terminal() {
-    let dir = temp_dir("nested");
+    let dir = temp_dir("report-cli", "nested");
     let out = dir.join("a/b/report");
     let o = report(out.to_str().unwrap(), &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -56,7 +45,7 @@ fn creates_nested_folders_prints_the_page_and_is_quiet_off_a_terminal() {
 
 #[test]
 fn never_writes_into_a_non_empty_folder_without_force() {
-    let dir = temp_dir("force");
+    let dir = temp_dir("report-cli", "force");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("report.html"), "the user's file").unwrap();
     let d = dir.to_str().unwrap();
@@ -81,7 +70,7 @@ fn never_writes_into_a_non_empty_folder_without_force() {
 
 #[test]
 fn every_bad_option_is_reported_at_once() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("report-cli", "bad");
     let err = fails(&run(&[
         "report",
         "-o",
@@ -114,7 +103,7 @@ fn every_bad_option_is_reported_at_once() {
 
 #[test]
 fn fe_results_become_a_table_and_a_missing_fe_folder_is_an_input_error() {
-    let dir = temp_dir("fe");
+    let dir = temp_dir("report-cli", "fe");
     let fe = dir.join("fe");
     let missing = fails(&report(
         dir.join("out1").to_str().unwrap(),

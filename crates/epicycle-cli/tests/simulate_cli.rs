@@ -1,20 +1,8 @@
 //! `epicycle simulate` and `epicycle frequencies` end to end.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_epicycle"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("epicycle-sim-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use common::{output as run, temp_dir};
 
 fn fails(args: &[&str]) -> String {
     let o = run(args);
@@ -31,7 +19,7 @@ fn fails(args: &[&str]) -> String {
 
 #[test]
 fn simulate_writes_every_file_and_labels_the_planet_pass() {
-    let dir = temp_dir("files");
+    let dir = temp_dir("sim-test", "files");
     let o = run(&[
         "simulate",
         "--speed",
@@ -104,7 +92,7 @@ fn simulate_writes_every_file_and_labels_the_planet_pass() {
 
 #[test]
 fn a_run_up_writes_an_order_spectrum() {
-    let dir = temp_dir("runup");
+    let dir = temp_dir("sim-test", "runup");
     let o = run(&[
         "simulate",
         "--run-up",
@@ -126,7 +114,7 @@ fn a_run_up_writes_an_order_spectrum() {
 
 #[test]
 fn simulate_refuses_bad_inputs_with_the_rule() {
-    let dir = temp_dir("bad");
+    let dir = temp_dir("sim-test", "bad");
     let d = dir.to_str().unwrap();
     let err = fails(&[
         "simulate",
@@ -232,7 +220,7 @@ fn frequencies_lists_the_kinematics_and_the_vulnerability_table() {
 
 #[test]
 fn simulation_settings_and_faults_can_come_from_the_file() {
-    let dir = temp_dir("file");
+    let dir = temp_dir("sim-test", "file");
     std::fs::create_dir_all(&dir).unwrap();
     let paper = run(&["example", "paper"]).stdout;
     let mut text = String::from_utf8(paper).unwrap();

@@ -3,7 +3,26 @@
 // Each test file uses part of this.
 #![allow(dead_code)]
 
+use std::path::PathBuf;
 use std::process::{Command, Output};
+
+/// The binary, ready for arguments.
+pub fn command() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_epicycle"))
+}
+
+/// Runs the binary with `args`; its output as it is.
+pub fn output(args: &[&str]) -> Output {
+    command().args(args).output().expect("the binary runs")
+}
+
+/// A folder for test `name` of the test file `group` under the temporary directory,
+/// removed if an earlier run left it (the process id keeps parallel runs apart).
+pub fn temp_dir(group: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("epicycle-{group}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
 
 /// What a run of the binary left.
 pub struct Run {
@@ -18,7 +37,7 @@ pub fn epicycle(args: &[&str]) -> Run {
         status,
         stdout,
         stderr,
-    } = Command::new(env!("CARGO_BIN_EXE_epicycle"))
+    } = command()
         .args(args)
         // Without RUST_BACKTRACE a panic prints "note: run with `RUST_BACKTRACE=1`".
         .env_remove("RUST_BACKTRACE")
