@@ -71,6 +71,11 @@ pub enum AnalysisError {
         /// Problem size.
         size: usize,
     },
+    /// The numbers are valid one by one but their combination cannot be resolved in
+    /// double precision: a self-check of the result failed, or a result is not finite.
+    /// The message says which check and where the extreme values are.
+    #[error("ill-conditioned: {0}")]
+    IllConditioned(String),
     /// A matrix contained NaN or infinite entries.
     #[error("the {matrix} matrix has a non-finite entry at ({row}, {col})")]
     NonFinite {

@@ -47,6 +47,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod finite;
 pub mod frequencies;
 pub mod gearbox;
 pub mod geometry;

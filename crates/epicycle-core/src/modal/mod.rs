@@ -16,7 +16,7 @@ use faer::{Mat, MatRef};
 use serde::Serialize;
 
 use crate::error::AnalysisError;
-use crate::model::{Matrices, Model, ModelKind};
+use crate::model::{EnergyKind, Matrices, Model, ModelKind};
 
 pub use classify::ModeClass;
 pub use eigen::{generalized_eigh, GeneralizedEigen};
@@ -178,6 +178,93 @@ fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// The largest residual and orthonormality error a solution may have: well-posed gearboxes
+/// give 1e-16 to 1e-13; a larger error means the masses and stiffnesses span more orders
+/// of magnitude than double precision resolves.
+pub const SELF_CHECK_TOLERANCE: f64 = 1e-8;
+
+/// Refuses a solution that double precision could not resolve, naming the check that failed
+/// and the extreme mass and stiffness entries.
+fn check_conditioning(
+    model: &Model,
+    eig: &GeneralizedEigen,
+    omega: &[f64],
+    relative_residual: f64,
+    orthonormality_error: f64,
+) -> Result<(), AnalysisError> {
+    let n = model.dof();
+    let finite = eig.values.iter().all(|v| v.is_finite())
+        && (0..n).all(|j| (0..n).all(|i| eig.vectors[(i, j)].is_finite()));
+    let expected_rigid = model.structural_rigid_body_modes();
+    let found_rigid = omega.iter().filter(|&&w| w == 0.0).count();
+    let finding = if !finite {
+        "the eigenvalues or mode shapes are not finite numbers (they overflow)".to_string()
+    } else if !(relative_residual <= SELF_CHECK_TOLERANCE) {
+        format!(
+            "the eigen solution's relative residual is {relative_residual:.2e} (at most {SELF_CHECK_TOLERANCE:e} is accepted)"
+        )
+    } else if !(orthonormality_error <= SELF_CHECK_TOLERANCE) {
+        format!(
+            "the mode shapes' orthonormality error |Phi^T M Phi - I| is {orthonormality_error:.2e} (at most {SELF_CHECK_TOLERANCE:e} is accepted)"
+        )
+    } else if found_rigid != expected_rigid {
+        format!(
+            "the solution has {found_rigid} zero frequencies but the model has {expected_rigid} rigid-body mode{} by its structure: frequencies below {:.0e} of the highest cannot be told from zero",
+            if expected_rigid == 1 { "" } else { "s" },
+            ModalOptions::default().rigid_tolerance.sqrt()
+        )
+    } else {
+        return Ok(());
+    };
+    Err(AnalysisError::IllConditioned(format!(
+        "{finding}. {}",
+        scale_spread(model)
+    )))
+}
+
+/// Where the extreme energy coefficients lie, for the ill-conditioning message: each term's
+/// coefficient per unit displacement (`c sum_j (a_j / r_j)^2`, rotations referred to their
+/// radius), the smallest and largest of the kinetic terms (kg) and of the strain terms (N/m).
+fn scale_spread(model: &Model) -> String {
+    let extremes = |kind: EnergyKind| {
+        let mut lo: Option<(f64, &str)> = None;
+        let mut hi: Option<(f64, &str)> = None;
+        for t in model.terms.iter().filter(|t| t.kind == kind) {
+            let c = t.coefficient.eval(&model.symbols);
+            let weight: f64 = model
+                .numeric_form(t)
+                .iter()
+                .map(|&(j, a)| (a / model.coordinates[j].radius).powi(2))
+                .sum();
+            // An overflowing coefficient is the extreme one: keep it as inf.
+            let v = c * weight;
+            if !(v > 0.0) {
+                continue;
+            }
+            if lo.is_none_or(|(x, _)| v < x) {
+                lo = Some((v, &t.label));
+            }
+            if hi.is_none_or(|(x, _)| v > x) {
+                hi = Some((v, &t.label));
+            }
+        }
+        match (lo, hi) {
+            (Some((l, a)), Some((h, b))) => {
+                format!(
+                    "from {l:.3e} ({a}) to {h:.3e} ({b}), a ratio of {:.1e}",
+                    h / l
+                )
+            }
+            _ => "with no positive finite value".into(),
+        }
+    };
+    format!(
+        "Per unit displacement the kinetic terms range {} kg and the strain terms {} N/m; values this far apart or this extreme leave double precision no digits for the modes: check the gearbox's masses, inertias and stiffnesses",
+        extremes(EnergyKind::Kinetic),
+        extremes(EnergyKind::Strain)
+    )
+}
+
 /// Runs the modal analysis of a model with the default tolerances.
 pub fn analyse(model: &Model) -> Result<Modes, AnalysisError> {
     analyse_with(model, &model.matrices(), ModalOptions::default())
@@ -240,12 +327,14 @@ pub fn analyse_with(
         }
     }
 
-    // Groups of equal frequencies.
     let omega: Vec<f64> = eig
         .values
         .iter()
         .map(|&l| if l <= rigid_limit { 0.0 } else { l.sqrt() })
         .collect();
+    check_conditioning(model, &eig, &omega, relative_residual, orthonormality_error)?;
+
+    // Groups of equal frequencies.
     let mut group_of = vec![0usize; n];
     let mut groups_idx: Vec<Vec<usize>> = Vec::new();
     for a in 0..n {

@@ -251,6 +251,55 @@ impl Model {
             .collect()
     }
 
+    /// The number of rigid-body modes the model has by its structure: the dimension of the
+    /// null space of `K = sum k e e^T`, which for positive coefficients is the nullity of the
+    /// matrix whose rows are the strain terms' linear forms `e`.
+    ///
+    /// The forms hold only geometry (radii, `cos` and `sin` of angles), so their rank is
+    /// well defined whatever the stiffness values: a modal analysis that finds a different
+    /// number of zero frequencies could not resolve the stiffnesses and masses in double
+    /// precision. Rows and columns are scaled to unit norm before the rank is taken
+    /// (singular values below `1e-9` of the largest count as zero), so a coordinate's unit
+    /// (rad or m) does not matter.
+    pub fn structural_rigid_body_modes(&self) -> usize {
+        let n = self.dof();
+        let rows: Vec<Vec<f64>> = self
+            .terms
+            .iter()
+            .filter(|t| t.kind == EnergyKind::Strain)
+            .map(|t| {
+                let mut row = vec![0.0; n];
+                for (j, a) in self.numeric_form(t) {
+                    row[j] += a;
+                }
+                let norm = row.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if norm > 0.0 && norm.is_finite() {
+                    row.iter_mut().for_each(|x| *x /= norm);
+                }
+                row
+            })
+            .collect();
+        if rows.is_empty() {
+            return n;
+        }
+        let column_norm: Vec<f64> = (0..n)
+            .map(|j| rows.iter().map(|r| r[j] * r[j]).sum::<f64>().sqrt())
+            .collect();
+        let e = faer::Mat::<f64>::from_fn(rows.len(), n, |i, j| {
+            if column_norm[j] > 0.0 {
+                rows[i][j] / column_norm[j]
+            } else {
+                0.0
+            }
+        });
+        let Ok(sv) = e.singular_values() else {
+            return n;
+        };
+        let top = sv.iter().cloned().fold(0.0, f64::max);
+        let rank = sv.iter().filter(|&&s| s > 1e-9 * top).count();
+        n - rank
+    }
+
     /// Components that own energy in this model, in a stable order.
     pub fn components(&self) -> Vec<Component> {
         let mut c: Vec<Component> = self.terms.iter().map(|t| t.component).collect();
