@@ -92,3 +92,17 @@ fn the_structural_rigid_body_count_matches_every_model_on_valid_gearboxes() {
     assert!(model.structural_rigid_body_modes() > 1);
     assert_eq!(modes.rigid_body_modes, model.structural_rigid_body_modes());
 }
+
+#[test]
+fn a_mass_matrix_broken_by_rounding_is_ill_conditioned_not_a_negative_mass() {
+    for inertia in [1e-308, 5e-324] {
+        let mut g = common::paper();
+        g.carrier.inertia = inertia;
+        let m = ill_conditioned(&g);
+        assert!(
+            m.contains("not positive definite in double precision"),
+            "{m}"
+        );
+        assert!(m.contains("carrier rotation"), "{m}");
+    }
+}

@@ -278,7 +278,18 @@ pub fn analyse_with(
 ) -> Result<Modes, AnalysisError> {
     let m = &matrices.mass;
     let k = &matrices.stiffness;
-    let eig = model_eigh(model, k.as_ref(), m.as_ref())?;
+    let eig = model_eigh(model, k.as_ref(), m.as_ref()).map_err(|e| match e {
+        // Every mass and inertia of a model is positive (the gearbox's rules), so a mass
+        // matrix that fails its Cholesky factorisation is one rounding has broken.
+        AnalysisError::MassNotPositiveDefinite { pivot } => {
+            AnalysisError::IllConditioned(format!(
+                "the mass matrix is not positive definite in double precision (at coordinate {}), although every mass and inertia is positive. {}",
+                model.coordinates.get(pivot).map_or("?", |c| c.name.as_str()),
+                scale_spread(model)
+            ))
+        }
+        other => other,
+    })?;
     let n = model.dof();
     let lambda_max = eig.values.iter().cloned().fold(0.0, f64::max);
     let rigid_limit = options.rigid_tolerance * lambda_max;
