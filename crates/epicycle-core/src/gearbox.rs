@@ -7,9 +7,34 @@
 use serde::Serialize;
 
 use crate::error::{FieldError, InvalidGearbox};
+use crate::geometry::ToothForm;
 use crate::model::ModelKind;
 use crate::perturbation::PerturbationSettings;
 use crate::stiffness::MeshVariation;
+
+/// The most teeth a gear may have. The largest gears built have a few thousand teeth; the
+/// bound also caps the size of the analyses, which grows with the tooth count of a damaged
+/// gear (its tooth period is that many mesh periods).
+pub const MAX_TEETH: u32 = 10_000;
+
+/// The rule message of [`MAX_TEETH`].
+pub const TEETH_RULE: &str = "at most 10000 teeth (no real gear has more than a few thousand)";
+
+/// The most planets a gearbox may have (built ones have 3 to about 12).
+pub const MAX_PLANETS: usize = 64;
+
+/// The rule message of [`MAX_PLANETS`].
+pub const PLANETS_RULE: &str = "at most 64 planets";
+
+/// A length in mm for messages: three decimals, or scientific notation far from 1 mm.
+fn mm(metres: f64) -> String {
+    let x = metres * 1e3;
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.3} mm")
+    } else {
+        format!("{x:.3e} mm")
+    }
+}
 
 /// One gear (sun, planet or ring): its teeth, size and inertia.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -239,8 +264,34 @@ impl Gearbox {
 
     /// Checks the rules every gearbox must obey and returns all violations at once.
     ///
-    /// The file reader in `epicycle-io` runs the same rules with the file's field paths.
+    /// The rules come in groups: values (finite, positive), counts (teeth, planets),
+    /// settings (pressure angle, damping), planet angles, the bearing's own geometry, the
+    /// gear geometry ([`Gearbox::geometry_errors`]), the operating speed and the model's
+    /// needs; then, when all of those hold, the mesh variation's and the perturbation
+    /// settings' rules. The file reader in `epicycle-io` runs the same rules with the
+    /// file's field paths.
     pub fn validate(&self) -> Result<(), InvalidGearbox> {
+        let mut errors = self.value_errors();
+        errors.extend(self.count_errors());
+        errors.extend(self.setting_errors());
+        errors.extend(self.planet_angle_errors());
+        errors.extend(self.bearing_errors());
+        errors.extend(self.geometry_errors());
+        errors.extend(self.operating_errors());
+        errors.extend(self.model_errors());
+        if errors.is_empty() {
+            errors.extend(self.mesh_variation.validate(self));
+            errors.extend(self.perturbation.validate());
+        }
+        if errors.is_empty() {
+            Ok(())
+        } else {
+            Err(InvalidGearbox { errors })
+        }
+    }
+
+    /// Radii, masses, inertias and stiffnesses: finite, and positive (supports: >= 0).
+    fn value_errors(&self) -> Vec<FieldError> {
         let mut errors = Vec::new();
         let mut positive = |path: &str, v: f64, unit: &str| {
             if !v.is_finite() {
@@ -304,6 +355,12 @@ impl Gearbox {
                 "N m/rad",
             );
         }
+        errors
+    }
+
+    /// Tooth counts from 1 to [`MAX_TEETH`], planets from 1 to [`MAX_PLANETS`].
+    fn count_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
         for (name, g) in [
             ("sun", &self.sun),
             ("planet", &self.planet),
@@ -315,8 +372,34 @@ impl Gearbox {
                     "0",
                     "must be a positive integer",
                 ));
+            } else if g.teeth > MAX_TEETH {
+                errors.push(FieldError::new(
+                    format!("{name}.teeth"),
+                    g.teeth.to_string(),
+                    TEETH_RULE,
+                ));
             }
         }
+        let n = self.planet_angles.len();
+        if n == 0 {
+            errors.push(FieldError::new(
+                "planets.count",
+                "0",
+                "a planetary gearbox needs at least one planet",
+            ));
+        } else if n > MAX_PLANETS {
+            errors.push(FieldError::new(
+                "planets.count",
+                n.to_string(),
+                PLANETS_RULE,
+            ));
+        }
+        errors
+    }
+
+    /// The pressure angle and the damping ratio.
+    fn setting_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
         let a = self.pressure_angle;
         if !(a.is_finite() && a > 0.0 && a < 45f64.to_radians()) {
             errors.push(FieldError::new(
@@ -332,55 +415,191 @@ impl Gearbox {
                 "must lie in [0, 1)",
             ));
         }
-        if self.planet_angles.is_empty() {
-            errors.push(FieldError::new(
-                "planets.count",
-                "0",
-                "a planetary gearbox needs at least one planet",
-            ));
-        }
-        for (i, psi) in self.planet_angles.iter().enumerate() {
-            if !psi.is_finite() {
-                errors.push(FieldError::new(
+        errors
+    }
+
+    /// Every planet angle is finite.
+    fn planet_angle_errors(&self) -> Vec<FieldError> {
+        self.planet_angles
+            .iter()
+            .enumerate()
+            .filter(|(_, psi)| !psi.is_finite())
+            .map(|(i, psi)| {
+                FieldError::new(
                     format!("planets.angles[{i}]"),
                     format!("{psi}"),
                     "must be a finite angle",
+                )
+            })
+            .collect()
+    }
+
+    /// The planet bearing's own geometry: rollers, diameters, contact angle.
+    fn bearing_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        let Some(b) = self.bearing_geometry else {
+            return errors;
+        };
+        if b.rollers < 3 {
+            errors.push(FieldError::new(
+                "planets.bearing.rollers",
+                b.rollers.to_string(),
+                "a rolling-element bearing has at least 3 rolling elements",
+            ));
+        }
+        if !(b.roller_diameter > 0.0
+            && b.pitch_diameter.is_finite()
+            && b.pitch_diameter > b.roller_diameter)
+        {
+            errors.push(FieldError::new(
+                "planets.bearing.roller_diameter",
+                format!(
+                    "{} mm with pitch diameter {} mm",
+                    b.roller_diameter * 1e3,
+                    b.pitch_diameter * 1e3
+                ),
+                "must be positive and smaller than the pitch diameter",
+            ));
+        }
+        if !(b.contact_angle >= 0.0 && b.contact_angle < std::f64::consts::FRAC_PI_2) {
+            errors.push(FieldError::new(
+                "planets.bearing.contact_angle",
+                format!("{} deg", b.contact_angle.to_degrees()),
+                "must lie in [0, 90) deg",
+            ));
+        }
+        errors
+    }
+
+    /// Gearboxes that cannot exist: planets that collide ([`Gearbox::collisions`]), that
+    /// overlap the sun or have their centres inside it, that are not smaller than the
+    /// ring or reach past it; a ring no larger than the sun; a planet bearing larger than
+    /// the planet.
+    ///
+    /// Two pitch circles that overlap by more than a tooth depth (addendum + dedendum,
+    /// of the mesh's larger module) cannot mesh: profile shifts move a centre distance
+    /// by about a module, and beyond a tooth depth one gear's tips would cut through the
+    /// other's roots. Less than that is only inconsistent ([`Gearbox::consistency`]).
+    /// Rules whose inputs are themselves invalid (a radius that is not a positive finite
+    /// number, a tooth count out of range) are left to the other rule groups.
+    pub fn geometry_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
+        let length_ok = |r: f64| r.is_finite() && r > 0.0;
+        if length_ok(self.planet.pitch_radius) && length_ok(self.carrier.radius) {
+            errors.extend(self.collisions());
+        }
+        let gears = [&self.sun, &self.planet, &self.ring];
+        if !gears
+            .iter()
+            .all(|g| length_ok(g.pitch_radius) && (1..=MAX_TEETH).contains(&g.teeth))
+            || !length_ok(self.carrier.radius)
+        {
+            return errors;
+        }
+        let (rs, rp, rr, rc) = (
+            self.sun.pitch_radius,
+            self.planet.pitch_radius,
+            self.ring.pitch_radius,
+            self.carrier.radius,
+        );
+        let form = self.tooth_form();
+        let depth = |a: &Gear, b: &Gear| {
+            let m = a.module().max(b.module());
+            (m, (form.addendum + form.dedendum) * m)
+        };
+        let depth_rule = |m: f64, h: f64| {
+            format!(
+                "a tooth depth ({} = (addendum + dedendum) x module {})",
+                mm(h),
+                mm(m)
+            )
+        };
+        if rc <= rs {
+            errors.push(FieldError::new(
+                "carrier.radius",
+                format!("{} (sun pitch radius {})", mm(rc), mm(rs)),
+                "the planet centres lie inside the sun: the carrier radius (centre distance sun-planet) must exceed the sun's pitch radius",
+            ));
+        } else {
+            let (m, h) = depth(&self.sun, &self.planet);
+            let overlap = rs + rp - rc;
+            if overlap > h {
+                errors.push(FieldError::new(
+                    "carrier.radius",
+                    format!("{} (r_s + r_p = {})", mm(rc), mm(rs + rp)),
+                    format!(
+                        "the planets overlap the sun: the pitch circles overlap by {}, more than {}, so the gears cannot mesh; the carrier radius is the centre distance sun-planet, about r_s + r_p",
+                        mm(overlap),
+                        depth_rule(m, h)
+                    ),
+                ));
+            }
+        }
+        if rr <= rs {
+            errors.push(FieldError::new(
+                "ring.pitch_radius",
+                format!("{} (sun pitch radius {})", mm(rr), mm(rs)),
+                "the ring must be larger than the sun it encloses",
+            ));
+        } else if rp >= rr {
+            errors.push(FieldError::new(
+                "planet.pitch_radius",
+                format!("{} (ring pitch radius {})", mm(rp), mm(rr)),
+                "a planet must be smaller than the ring it runs inside",
+            ));
+        } else {
+            let (m, h) = depth(&self.planet, &self.ring);
+            let reach = rc + rp - rr;
+            if reach > h {
+                errors.push(FieldError::new(
+                    "ring.pitch_radius",
+                    format!("{} (r_c + r_p = {})", mm(rr), mm(rc + rp)),
+                    format!(
+                        "the planets reach past the ring: their pitch circles lie {} outside the ring's, more than {}, so they cannot mesh with it",
+                        mm(reach),
+                        depth_rule(m, h)
+                    ),
                 ));
             }
         }
         if let Some(b) = self.bearing_geometry {
-            if b.rollers < 3 {
+            let outer = b.pitch_diameter + b.roller_diameter;
+            let tip = 2.0 * (rp + form.addendum * self.planet.module());
+            let own_ok = b.roller_diameter > 0.0 && b.pitch_diameter > b.roller_diameter;
+            if own_ok && outer.is_finite() && outer > tip {
                 errors.push(FieldError::new(
-                    "planets.bearing.rollers",
-                    b.rollers.to_string(),
-                    "a rolling-element bearing has at least 3 rolling elements",
-                ));
-            }
-            if !(b.roller_diameter > 0.0 && b.pitch_diameter > b.roller_diameter) {
-                errors.push(FieldError::new(
-                    "planets.bearing.roller_diameter",
+                    "planets.bearing.pitch_diameter",
                     format!(
-                        "{} mm with pitch diameter {} mm",
-                        b.roller_diameter * 1e3,
-                        b.pitch_diameter * 1e3
+                        "{} + roller diameter {} = {}",
+                        mm(b.pitch_diameter),
+                        mm(b.roller_diameter),
+                        mm(outer)
                     ),
-                    "must be positive and smaller than the pitch diameter",
-                ));
-            }
-            if !(b.contact_angle >= 0.0 && b.contact_angle < std::f64::consts::FRAC_PI_2) {
-                errors.push(FieldError::new(
-                    "planets.bearing.contact_angle",
-                    format!("{} deg", b.contact_angle.to_degrees()),
-                    "must lie in [0, 90) deg",
+                    format!(
+                        "the bearing must fit inside the planet: pitch diameter + roller diameter (the outer raceway) must not exceed the planet's tip diameter {} (2 (r_p + addendum x module))",
+                        mm(tip)
+                    ),
                 ));
             }
         }
-        let geometry_ok = [self.planet.pitch_radius, self.carrier.radius]
-            .iter()
-            .all(|r| r.is_finite() && *r > 0.0);
-        if geometry_ok {
-            errors.extend(self.collisions());
+        errors
+    }
+
+    /// The tooth form of the geometry rules: the mesh variation's, or the standard one
+    /// while that is invalid (its own rules report it).
+    fn tooth_form(&self) -> ToothForm {
+        let t = self.mesh_variation.tooth;
+        let ok = |x: f64| x.is_finite() && x > 0.0 && x < 3.0;
+        if ok(t.addendum) && ok(t.dedendum) {
+            t
+        } else {
+            ToothForm::default()
         }
+    }
+
+    /// The operating speed: positive, or a range `0 <= low < high`.
+    fn operating_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
         match self.speed {
             Some(Speed::Constant { sun }) if !(sun.is_finite() && sun > 0.0) => {
                 errors.push(FieldError::new(
@@ -404,6 +623,12 @@ impl Gearbox {
             }
             _ => {}
         }
+        errors
+    }
+
+    /// What the chosen model needs (the planar model: the carrier's mass).
+    fn model_errors(&self) -> Vec<FieldError> {
+        let mut errors = Vec::new();
         if self.model == ModelKind::Planar && self.carrier.mass.is_none() {
             errors.push(FieldError::new(
                 "carrier.mass",
@@ -411,15 +636,7 @@ impl Gearbox {
                 "the planar model needs the carrier's mass",
             ));
         }
-        if errors.is_empty() {
-            errors.extend(self.mesh_variation.validate(self));
-            errors.extend(self.perturbation.validate());
-        }
-        if errors.is_empty() {
-            Ok(())
-        } else {
-            Err(InvalidGearbox { errors })
-        }
+        errors
     }
 
     /// Pairs of neighbouring planets whose tip circles would overlap.
@@ -512,7 +729,12 @@ impl Gearbox {
                 message,
             })
         };
-        let (zs, zp, zr) = (self.sun.teeth, self.planet.teeth, self.ring.teeth);
+        // u64: no sum of tooth counts overflows, even on a gearbox not yet validated.
+        let (zs, zp, zr) = (
+            u64::from(self.sun.teeth),
+            u64::from(self.planet.teeth),
+            u64::from(self.ring.teeth),
+        );
         if zr != zs + 2 * zp {
             warn(
                 "ring.teeth",
@@ -575,7 +797,7 @@ impl Gearbox {
                 .iter()
                 .zip(&spacing)
                 .all(|(a, b)| (a - b - (self.planet_angles[0])).abs() < 1e-9);
-            if equal && (zs + zr) % n as u32 != 0 {
+            if equal && (zs + zr) % n as u64 != 0 {
                 warn(
                     "planets.count",
                     format!("(Z_s + Z_r) / n = {} / {n} is not an integer: {n} equally spaced planets cannot be assembled", zs + zr),

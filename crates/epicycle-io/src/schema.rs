@@ -12,6 +12,7 @@ use std::path::Path;
 
 use epicycle_core::gearbox::{
     BearingGeometry, Carrier, Gear, Gearbox, MeshStiffness, PlanetBearing, Speed, Support, Warning,
+    MAX_PLANETS, MAX_TEETH, PLANETS_RULE, TEETH_RULE,
 };
 use epicycle_core::geometry::ToothForm;
 use epicycle_core::perturbation::{PerturbationSettings, ZerothOrder};
@@ -101,13 +102,102 @@ impl LoadError {
     }
 }
 
+/// The largest gearbox file read, in bytes (1 MiB). The built-in examples are 2 to 3 kB
+/// and a file that sets every key with long comments stays under 20 kB; the limit is
+/// fifty times that, and keeps the time and memory of reading and parsing small.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
 /// Reads a gearbox file.
+///
+/// Only a regular file is opened: a FIFO, a directory, a socket or a device is refused
+/// from its metadata, before opening (opening a FIFO would block until a writer comes).
+/// Files over [`MAX_FILE_BYTES`] and text that is not UTF-8 are refused with a message.
 pub fn load_file(path: &Path) -> Result<Loaded, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+    let text = read_text_file(path).map_err(|source| LoadError::Io {
         path: path.display().to_string(),
         source,
     })?;
     load_str(&text, &path.display().to_string())
+}
+
+/// What a file that is not a regular file is, for messages.
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+fn refuse(message: String) -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::InvalidInput, message)
+}
+
+/// Checks that `meta` is a regular file no larger than [`MAX_FILE_BYTES`].
+fn check_file(meta: &std::fs::Metadata) -> std::io::Result<()> {
+    let t = meta.file_type();
+    if !t.is_file() {
+        return Err(refuse(format!(
+            "it is {}, not a regular file; give a gearbox file (TOML)",
+            file_kind(t)
+        )));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(refuse(format!(
+            "the file has {} bytes; a gearbox file is at most {MAX_FILE_BYTES} bytes (1 MiB)",
+            meta.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Reads a regular file of at most [`MAX_FILE_BYTES`] as UTF-8 text.
+fn read_text_file(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    // Looked at before opening: opening a FIFO blocks.
+    check_file(&std::fs::metadata(path)?)?;
+    let file = std::fs::File::open(path)?;
+    // Looked at again on the open file, in case the path changed in between.
+    check_file(&file.metadata()?)?;
+    let mut bytes = Vec::new();
+    // A file can grow, and some (in /proc) report no size: never read more than the limit.
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(refuse(format!(
+            "the file has more than {MAX_FILE_BYTES} bytes; a gearbox file is at most {MAX_FILE_BYTES} bytes (1 MiB)"
+        )));
+    }
+    if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "the file is UTF-16 text; save it as UTF-8",
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "the file is not UTF-8 text: byte {at} (line {line}) is 0x{:02X}; save it as UTF-8",
+                bytes[at]
+            ),
+        )
+    })
 }
 
 /// Reads a gearbox from TOML text; `source_name` names it in messages.
@@ -128,7 +218,14 @@ pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
     if !r.errors.is_empty() {
         return Err(invalid(r.errors));
     }
-    let gearbox = raw.expect("no errors means every field was read");
+    let Some(gearbox) = raw else {
+        // Every path that reads nothing reports an error; this is a bug if it happens.
+        return Err(invalid(vec![FieldError::new(
+            "(file)",
+            "no gearbox",
+            "internal error: the file was read without errors but no gearbox was built; please report this",
+        )]));
+    };
     gearbox.validate().map_err(|e| invalid(e.errors))?;
     Ok(Loaded {
         warnings: gearbox.consistency(),
@@ -151,12 +248,24 @@ fn join(path: &str, key: &str) -> String {
     }
 }
 
-/// A value as the file wrote it, for messages.
+/// The longest value quoted in a message, in characters; a longer one is cut there.
+const MAX_SHOWN_CHARS: usize = 200;
+
+/// A value as the file wrote it, for messages (cut after [`MAX_SHOWN_CHARS`] characters).
 fn show(v: &Value) -> String {
-    match v {
+    let text = match v {
         Value::String(s) => format!("\"{s}\""),
         other => other.to_string(),
+    };
+    if text.len() <= MAX_SHOWN_CHARS {
+        return text;
     }
+    let n = text.chars().count();
+    if n <= MAX_SHOWN_CHARS {
+        return text;
+    }
+    let head: String = text.chars().take(MAX_SHOWN_CHARS).collect();
+    format!("{head}... ({n} characters)")
 }
 
 /// A torsional stiffness as written: N m/rad, or N/m referred to the base radius.
@@ -278,11 +387,8 @@ impl Reader {
                 kind.describe()
             )),
         };
+        // `convert` returns only finite values.
         match q.and_then(|q| units::convert(&q, kind)) {
-            Ok(x) if !x.is_finite() => {
-                self.err(p, show(v), "must be a finite number");
-                None
-            }
             Ok(x) if sign == Sign::Positive && x <= 0.0 => {
                 self.err(p, show(v), "must be positive");
                 None
@@ -383,7 +489,7 @@ impl Reader {
 
     fn teeth(&mut self, path: &str, t: &Table) -> Option<u32> {
         let z = self.integer(path, t, "teeth", true)?;
-        if z <= 0 || z > 100_000 {
+        if z <= 0 {
             self.err(
                 join(path, "teeth"),
                 z.to_string(),
@@ -391,7 +497,13 @@ impl Reader {
             );
             return None;
         }
-        Some(z as u32)
+        match u32::try_from(z) {
+            Ok(z) if z <= MAX_TEETH => Some(z),
+            _ => {
+                self.err(join(path, "teeth"), z.to_string(), TEETH_RULE);
+                None
+            }
+        }
     }
 
     /// Reports `a` and `b` given together; returns which one is present.
@@ -432,7 +544,7 @@ impl Reader {
         let v = t.get("torsional_stiffness")?;
         if let Value::String(s) = v {
             if let Ok(q) = units::parse(s) {
-                if !q.bare && units::convert(&q, Kind::Stiffness).is_ok() {
+                if units::has_unit_of(&q, Kind::Stiffness) {
                     return self
                         .value(&p, v, Kind::Stiffness, Sign::NonNegative)
                         .map(Torsional::ReferredToRadius);
@@ -635,11 +747,11 @@ impl Reader {
                     "a planetary gearbox needs at least one planet",
                 );
                 None
-            } else if n > 64 {
-                self.err("planets.count", n.to_string(), "at most 64 planets");
+            } else if n > MAX_PLANETS as i64 {
+                self.err("planets.count", n.to_string(), PLANETS_RULE);
                 None
             } else {
-                Some(n as usize)
+                usize::try_from(n).ok()
             }
         });
         let angles = match t.get("angles") {
@@ -1152,7 +1264,19 @@ impl Reader {
                     Sign::Positive,
                 );
                 if let (Some(a), Some(b)) = (a, b) {
-                    d.run_up_rpm = Some((a * to_rpm, b * to_rpm));
+                    let (a, b) = (a * to_rpm, b * to_rpm);
+                    for (i, x) in [a, b].into_iter().enumerate() {
+                        if !x.is_finite() {
+                            self.err(
+                                format!("simulation.run_up[{i}]"),
+                                show(&items[i]),
+                                "must be a finite number: in rpm it overflows the largest double, about 1.8e308",
+                            );
+                        }
+                    }
+                    if a.is_finite() && b.is_finite() {
+                        d.run_up_rpm = Some((a, b));
+                    }
                 }
             }
             Some(v) => self.err(

@@ -10,8 +10,21 @@
 //! prefixes `G M k c m u µ n`; and `rad`, `deg` (`°`), `rev`, `rpm`, `min`, `h`.
 //! Angles are tracked as a dimension so that `rpm` and `rad/s` are speeds while `Hz` is
 //! not an angular speed.
+//!
+//! Limits: a quantity is at most [`MAX_QUANTITY_CHARS`] characters long, a power lies
+//! within `±`[`MAX_POWER`], and a value whose SI conversion is not a finite double is
+//! refused by [`convert`]. Parsing takes time linear in the length of the text.
 
 use std::f64::consts::PI;
+
+/// The longest quantity string read, in characters. The longest real one is a few dozen
+/// characters (`"0.000390 kg mm^2"`); 1000 leaves room for any spacing and digits while
+/// keeping every message that quotes the text short.
+pub const MAX_QUANTITY_CHARS: usize = 1000;
+
+/// The largest power of one unit factor, in absolute value (`m^10`). Gear data needs
+/// powers up to 3 (`kg m^2`, `N m/rad`, `m^3`).
+pub const MAX_POWER: i32 = 10;
 
 /// Exponents of kg, m, s and rad.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -31,17 +44,25 @@ impl Dim {
         Dim { kg, m, s, rad }
     }
 
-    fn add(self, o: Dim, sign: i32) -> Dim {
-        Dim::new(
-            self.kg + sign * o.kg,
-            self.m + sign * o.m,
-            self.s + sign * o.s,
-            self.rad + sign * o.rad,
-        )
+    /// `self + sign * o`, or `None` when an exponent overflows.
+    fn add(self, o: Dim, sign: i32) -> Option<Dim> {
+        let term = |a: i32, b: i32| a.checked_add(b.checked_mul(sign)?);
+        Some(Dim::new(
+            term(self.kg, o.kg)?,
+            term(self.m, o.m)?,
+            term(self.s, o.s)?,
+            term(self.rad, o.rad)?,
+        ))
     }
 
-    fn pow(self, p: i32) -> Dim {
-        Dim::new(self.kg * p, self.m * p, self.s * p, self.rad * p)
+    /// `self * p`, or `None` when an exponent overflows.
+    fn pow(self, p: i32) -> Option<Dim> {
+        Some(Dim::new(
+            self.kg.checked_mul(p)?,
+            self.m.checked_mul(p)?,
+            self.s.checked_mul(p)?,
+            self.rad.checked_mul(p)?,
+        ))
     }
 
     /// The same dimension without its angle exponent.
@@ -108,8 +129,9 @@ fn atom(name: &str) -> Result<(f64, Dim), String> {
     if let Some(u) = plain_unit(name).or_else(|| base_unit(name)) {
         return Ok(u);
     }
-    for (i, _) in name.char_indices().skip(1) {
-        let (p, rest) = name.split_at(i);
+    // Every prefix is one character.
+    if let Some(first) = name.chars().next() {
+        let (p, rest) = name.split_at(first.len_utf8());
         if let (Some(f), Some((v, d))) = (prefix(p), base_unit(rest)) {
             return Ok((f * v, d));
         }
@@ -119,10 +141,20 @@ fn atom(name: &str) -> Result<(f64, Dim), String> {
 
 fn factor(token: &str) -> Result<(f64, Dim), String> {
     let (name, power) = if let Some((n, p)) = token.split_once('^') {
-        let p: i32 = p
-            .parse()
-            .map_err(|_| format!("bad power '^{p}' in '{token}'"))?;
-        (n, p)
+        let digits = p.strip_prefix(['+', '-']).unwrap_or(p);
+        if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+            return Err(format!("bad power '^{p}' in '{token}'"));
+        }
+        let power = p
+            .parse::<i32>()
+            .ok()
+            .filter(|k| k.abs() <= MAX_POWER)
+            .ok_or_else(|| {
+                format!(
+                    "power '^{p}' in '{token}' is out of range: a unit's power lies from -{MAX_POWER} to {MAX_POWER}"
+                )
+            })?;
+        (n, power)
     } else if let Some(n) = token.strip_suffix('²') {
         (n, 2)
     } else if let Some(n) = token.strip_suffix('³') {
@@ -131,46 +163,112 @@ fn factor(token: &str) -> Result<(f64, Dim), String> {
         (token, 1)
     };
     let (v, d) = atom(name)?;
-    Ok((v.powi(power), d.pow(power)))
+    // |power| <= MAX_POWER keeps both finite: the largest factor is (1e9)^10.
+    let d = d
+        .pow(power)
+        .ok_or_else(|| format!("the power of '{token}' overflows"))?;
+    Ok((v.powi(power), d))
 }
 
-/// `Some(k)` when `v` is `10^k` (the SI prefixes, and g as 10^-3 kg).
+/// `Some(k)` when `v` is `10^k` (the SI prefixes and their powers, and g as 10^-3 kg).
+/// A factor lies within `(1e9)^±MAX_POWER`, so `|k| <= 90` here.
 fn power_of_ten(v: f64) -> Option<i32> {
     let k = v.log10().round();
-    (k.abs() < 40.0 && (10f64.powi(k as i32) - v).abs() <= 1e-12 * v).then_some(k as i32)
+    (k.abs() <= 300.0 && (10f64.powi(k as i32) - v).abs() <= 1e-12 * v).then_some(k as i32)
 }
 
 /// The number written as `text` times `10^exp10`, rounded once: `22.85 mm` is the double
-/// nearest 0.02285, which neither `22.85 * 0.001` nor `22.85 / 1000` gives.
+/// nearest 0.02285, which neither `22.85 * 0.001` nor `22.85 / 1000` gives. `None` when
+/// the exponent does not fit an `i32` (the caller then scales the parsed number).
 fn shifted(text: &str, exp10: i32) -> Option<f64> {
     let clean = text.replace('_', "");
     let (mantissa, exp) = match clean.find(['e', 'E']) {
         Some(i) => (&clean[..i], clean[i + 1..].parse::<i32>().ok()?),
         None => (&clean[..], 0),
     };
-    format!("{mantissa}e{}", exp + exp10).parse().ok()
+    format!("{mantissa}e{}", exp.checked_add(exp10)?)
+        .parse()
+        .ok()
+}
+
+/// The states of [`number_length`]'s scanner of Rust's float syntax
+/// `[+-]? (digits | digits '.' digits? | '.' digits) ([eE] [+-]? digits)?`.
+#[derive(Clone, Copy, PartialEq)]
+enum Scan {
+    Start,
+    Sign,
+    /// Digits before any point (accepting).
+    Integer,
+    /// A point with no digit before it.
+    LonePoint,
+    /// After the point (accepting).
+    Fraction,
+    /// After `e`.
+    Exponent,
+    /// After `e` and its sign.
+    ExponentSign,
+    /// Exponent digits (accepting).
+    ExponentDigits,
+}
+
+/// The length in bytes of the longest prefix of `text` that is a float once its `_` are
+/// removed (trailing `_` included), or `None`. One pass: linear in the text.
+fn number_length(text: &str) -> Option<usize> {
+    let mut state = Scan::Start;
+    let mut longest = None;
+    for (i, c) in text.char_indices() {
+        if c == '_' {
+            if longest.is_some_and(|end| end == i) {
+                longest = Some(i + 1);
+            }
+            continue;
+        }
+        state = match (state, c) {
+            (Scan::Start, '+' | '-') => Scan::Sign,
+            (Scan::Start | Scan::Sign | Scan::Integer, '0'..='9') => Scan::Integer,
+            (Scan::Start | Scan::Sign, '.') => Scan::LonePoint,
+            (Scan::Integer, '.') => Scan::Fraction,
+            (Scan::LonePoint | Scan::Fraction, '0'..='9') => Scan::Fraction,
+            (Scan::Integer | Scan::Fraction, 'e' | 'E') => Scan::Exponent,
+            (Scan::Exponent, '+' | '-') => Scan::ExponentSign,
+            (Scan::Exponent | Scan::ExponentSign | Scan::ExponentDigits, '0'..='9') => {
+                Scan::ExponentDigits
+            }
+            _ => break,
+        };
+        if matches!(state, Scan::Integer | Scan::Fraction | Scan::ExponentDigits) {
+            longest = Some(i + c.len_utf8());
+        }
+    }
+    longest
 }
 
 /// Splits a leading number off `text`: the longest prefix that parses as a float.
 fn split_number(text: &str) -> Option<(f64, &str, &str)> {
-    let end = text
-        .char_indices()
-        .take_while(|(_, c)| c.is_ascii_digit() || matches!(c, '.' | '+' | '-' | 'e' | 'E' | '_'))
-        .map(|(i, c)| i + c.len_utf8())
-        .last()?;
-    (1..=end).rev().find_map(|k| {
-        let head = text[..k].replace('_', "");
-        head.parse::<f64>()
-            .ok()
-            .map(|v| (v, &text[..k], &text[k..]))
-    })
+    let k = number_length(text)?;
+    let (head, rest) = text.split_at(k);
+    let v = head.replace('_', "").parse::<f64>().ok()?;
+    Some((v, head, rest))
 }
 
 /// Parses `"<number> <unit expression>"` into SI.
+///
+/// The value may overflow to infinity (`"1e400 m"`); [`convert`] refuses it.
 pub fn parse(text: &str) -> Result<Quantity, String> {
     let t = text.trim();
+    if t.len() > MAX_QUANTITY_CHARS {
+        let n = t.chars().count();
+        if n > MAX_QUANTITY_CHARS {
+            return Err(format!(
+                "a quantity is at most {MAX_QUANTITY_CHARS} characters long; this one has {n}"
+            ));
+        }
+    }
     let (number, number_text, rest) =
         split_number(t).ok_or_else(|| format!("'{text}' does not start with a number"))?;
+    if rest.starts_with('.') && rest[1..].starts_with(|c: char| c.is_ascii_digit()) {
+        return Err(format!("'{t}': a number has at most one decimal point"));
+    }
     let rest = rest.trim();
     if rest.is_empty() {
         return Ok(Quantity {
@@ -201,8 +299,9 @@ pub fn parse(text: &str) -> Result<Quantity, String> {
         }
         for tok in tokens {
             let (v, d) = factor(tok)?;
+            let overflow = || format!("'{rest}': the unit expression overflows");
             match power_of_ten(v) {
-                Some(k) => exp10 += sign * k,
+                Some(k) => exp10 = exp10.checked_add(sign * k).ok_or_else(overflow)?,
                 None => {
                     factor_product = if sign > 0 {
                         factor_product * v
@@ -211,10 +310,11 @@ pub fn parse(text: &str) -> Result<Quantity, String> {
                     }
                 }
             }
-            dim = dim.add(d, sign);
+            dim = dim.add(d, sign).ok_or_else(overflow)?;
         }
     }
-    let value = shifted(number_text, exp10).unwrap_or(number * 10f64.powi(exp10)) * factor_product;
+    let value =
+        shifted(number_text, exp10).unwrap_or_else(|| number * 10f64.powi(exp10)) * factor_product;
     Ok(Quantity {
         value,
         dim,
@@ -270,6 +370,24 @@ impl Kind {
         }
     }
 
+    /// The SI unit of the kind (`N m/rad`), `1` for a plain number.
+    pub fn si_unit(self) -> &'static str {
+        match self {
+            Kind::Length => "m",
+            Kind::Mass => "kg",
+            Kind::Inertia => "kg m^2",
+            Kind::Stiffness => "N/m",
+            Kind::Force => "N",
+            Kind::Torque => "N m",
+            Kind::Time => "s",
+            Kind::Frequency => "Hz",
+            Kind::TorsionalStiffness => "N m/rad",
+            Kind::Angle => "rad",
+            Kind::Speed => "rad/s",
+            Kind::Number => "1",
+        }
+    }
+
     fn dim(self) -> Dim {
         match self {
             Kind::Length => Dim::new(0, 1, 0, 0),
@@ -288,33 +406,44 @@ impl Kind {
     }
 }
 
+/// True when `q` has a unit (it is not a bare number) that [`convert`] accepts for `kind`.
+pub fn has_unit_of(q: &Quantity, kind: Kind) -> bool {
+    let want = kind.dim();
+    !q.bare
+        && match kind {
+            Kind::Speed => q.dim == want || q.dim == Dim::new(0, 0, -1, 0),
+            Kind::TorsionalStiffness => q.dim == want || q.dim == want.without_angle(),
+            _ => q.dim == want,
+        }
+}
+
 /// Converts a quantity to the SI value of a field of the given kind, or says why not.
 ///
 /// Angles count as a dimension: a length is not `mm deg`. A torsional stiffness may be
-/// written `N m/rad` or `N m`. A speed in `Hz` is read as revolutions per second.
+/// written `N m/rad` or `N m`. A speed in `Hz` is read as revolutions per second. The
+/// result is always finite: infinity, NaN and values that overflow in SI are refused.
 pub fn convert(q: &Quantity, kind: Kind) -> Result<f64, String> {
-    if q.bare {
-        return Ok(q.value);
-    }
-    let want = kind.dim();
-    let ok = match kind {
-        Kind::Angle => q.dim == want,
-        Kind::Speed => {
-            if q.dim == want {
-                true
-            } else if q.dim == Dim::new(0, 0, -1, 0) {
-                return Ok(q.value * 2.0 * PI);
-            } else {
-                false
-            }
-        }
-        Kind::TorsionalStiffness => q.dim == want || q.dim == want.without_angle(),
-        _ => q.dim == want,
-    };
-    if ok {
-        Ok(q.value)
+    let value = if q.bare {
+        q.value
     } else {
-        Err(format!("wrong unit: expected {}", kind.describe()))
+        if !has_unit_of(q, kind) {
+            return Err(format!("wrong unit: expected {}", kind.describe()));
+        }
+        if kind == Kind::Speed && q.dim != kind.dim() {
+            q.value * 2.0 * PI
+        } else {
+            q.value
+        }
+    };
+    if value.is_finite() {
+        Ok(value)
+    } else if q.bare {
+        Err("must be a finite number".into())
+    } else {
+        Err(format!(
+            "must be a finite number: in SI units ({}) it overflows the largest double, about 1.8e308",
+            kind.si_unit()
+        ))
     }
 }
 
@@ -376,6 +505,204 @@ mod tests {
             .contains("does not start with a number"));
         assert!(parse("3 N/m/s").is_err());
         assert!(parse("3 m^x").unwrap_err().contains("bad power"));
+    }
+
+    /// The splitter as first written (quadratic: it re-parses every prefix), kept as the
+    /// reference the linear one must agree with.
+    fn split_number_reference(text: &str) -> Option<(f64, &str, &str)> {
+        let end = text
+            .char_indices()
+            .take_while(|(_, c)| {
+                c.is_ascii_digit() || matches!(c, '.' | '+' | '-' | 'e' | 'E' | '_')
+            })
+            .map(|(i, c)| i + c.len_utf8())
+            .last()?;
+        (1..=end).rev().find_map(|k| {
+            let head = text[..k].replace('_', "");
+            head.parse::<f64>()
+                .ok()
+                .map(|v| (v, &text[..k], &text[k..]))
+        })
+    }
+
+    #[test]
+    fn the_linear_number_splitter_agrees_with_the_reference_on_every_short_string() {
+        // Every string of up to 5 characters over the characters a number is made of, plus
+        // one that ends it: about 100 000 strings.
+        let alphabet = ['1', '0', '.', '+', '-', 'e', 'E', '_', ' ', 'm'];
+        let mut count = 0;
+        for len in 0..=5u32 {
+            for code in 0..alphabet.len().pow(len) {
+                let mut c = code;
+                let text: String = (0..len)
+                    .map(|_| {
+                        let ch = alphabet[c % alphabet.len()];
+                        c /= alphabet.len();
+                        ch
+                    })
+                    .collect();
+                let got = split_number(&text);
+                let want = split_number_reference(&text);
+                match (got, want) {
+                    (None, None) => {}
+                    (Some((a, ah, ar)), Some((b, bh, br))) => {
+                        assert!(a == b || a.is_nan() && b.is_nan(), "'{text}': {a} vs {b}");
+                        assert_eq!((ah, ar), (bh, br), "'{text}'");
+                    }
+                    (got, want) => panic!("'{text}': {got:?} vs {want:?}"),
+                }
+                count += 1;
+            }
+        }
+        assert_eq!(count, 111_111);
+        // Forms the alphabet above does not reach.
+        for text in ["1.e5 m", "-.5e-3_ mm", "1_000.000_1e0_1 N", "007", "1e5e5"] {
+            assert_eq!(split_number(text), split_number_reference(text), "{text}");
+        }
+    }
+
+    #[test]
+    fn parsing_is_linear_in_the_length_of_the_text() {
+        // 1 MB of "1eee..." or "1.1.1...": refused at once by the length limit, and a
+        // value just under the limit is read in one pass (the reference splitter took
+        // 8.6 s on 400 kB).
+        for unit in ["e", ".1", "0"] {
+            let long = format!("1{} mm", unit.repeat(1_000_000));
+            let start = std::time::Instant::now();
+            let err = parse(&long).unwrap_err();
+            assert!(
+                err.contains("a quantity is at most 1000 characters long; this one has"),
+                "{err}"
+            );
+            assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
+        }
+        let start = std::time::Instant::now();
+        for _ in 0..1000 {
+            let just_under = format!("1{} mm", "0".repeat(MAX_QUANTITY_CHARS - 4));
+            assert_eq!(just_under.chars().count(), MAX_QUANTITY_CHARS);
+            assert!(parse(&just_under).is_ok());
+            let eee = format!("1{}", "e".repeat(MAX_QUANTITY_CHARS - 1));
+            assert!(parse(&eee).unwrap_err().contains("unknown unit"));
+        }
+        assert!(start.elapsed().as_secs_f64() < 5.0, "{:?}", start.elapsed());
+    }
+
+    #[test]
+    fn the_length_limit_counts_characters_after_trimming() {
+        let padded = format!(
+            "  {}  ",
+            format!("1{} mm", "0".repeat(MAX_QUANTITY_CHARS - 4))
+        );
+        assert!(parse(&padded).is_ok());
+        // 'µ' is two bytes: the limit is in characters.
+        let micro = format!("1 {}m", "µ".repeat(MAX_QUANTITY_CHARS - 3));
+        assert_eq!(micro.chars().count(), MAX_QUANTITY_CHARS);
+        assert!(parse(&micro).unwrap_err().contains("unknown unit"));
+        let over = format!("1{} mm", "0".repeat(MAX_QUANTITY_CHARS - 3));
+        assert_eq!(
+            parse(&over).unwrap_err(),
+            "a quantity is at most 1000 characters long; this one has 1001"
+        );
+    }
+
+    #[test]
+    fn a_decimal_exponent_that_overflows_is_refused_with_a_clear_message() {
+        for (text, kind, unit) in [
+            ("1e2147483647 km", Kind::Length, "m"),
+            ("1e2147483647 kN m", Kind::Torque, "N m"),
+            ("1e400 N/m", Kind::Stiffness, "N/m"),
+            ("1e99999999999999 g", Kind::Mass, "kg"),
+            ("1e308 Hz", Kind::Speed, "rad/s"),
+            ("1e300 GN m/rad", Kind::TorsionalStiffness, "N m/rad"),
+            ("-1e2147483647 mm", Kind::Length, "m"),
+        ] {
+            let err = convert(&parse(text).unwrap(), kind).unwrap_err();
+            assert_eq!(
+                err,
+                format!("must be a finite number: in SI units ({unit}) it overflows the largest double, about 1.8e308"),
+                "{text}"
+            );
+        }
+        // Underflow is zero, which the sign rules of the fields then judge.
+        assert_eq!(si("1e-2147483648 km", Kind::Length), 0.0);
+        assert_eq!(si("0e2147483647 km", Kind::Length), 0.0);
+        // Just inside the range.
+        close(si("1e305 km", Kind::Length), 1e308);
+        assert_eq!(si("1e-2147483645 mm", Kind::Length), 0.0);
+    }
+
+    #[test]
+    fn bare_non_finite_numbers_are_refused() {
+        for v in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let q = Quantity {
+                value: v,
+                dim: Dim::default(),
+                bare: true,
+            };
+            assert_eq!(
+                convert(&q, Kind::Mass).unwrap_err(),
+                "must be a finite number"
+            );
+        }
+    }
+
+    #[test]
+    fn powers_are_bounded() {
+        for text in [
+            "1 N^2000000000",
+            "1 N^2147483648",
+            "1 N^-99999999999999999999",
+            "0.02285 m^2147483647 m^2147483647 m^3",
+            "1 m^11",
+            "1 m^-11",
+        ] {
+            let err = parse(text).unwrap_err();
+            assert!(
+                err.contains("is out of range: a unit's power lies from -10 to 10"),
+                "{text}: {err}"
+            );
+        }
+        assert_eq!(
+            parse("1 N^2000000000").unwrap_err(),
+            "power '^2000000000' in 'N^2000000000' is out of range: a unit's power lies from -10 to 10"
+        );
+        close(si("1 m^10 m^-9", Kind::Length), 1.0);
+        close(si("1 Gm^10/Gm^9", Kind::Length), 1e9);
+        close(si("1 m^+2 kg", Kind::Inertia), 1.0);
+        assert!(parse("1 m^").unwrap_err().contains("bad power '^'"));
+        assert!(parse("1 m^+").unwrap_err().contains("bad power '^+'"));
+        assert!(parse("1 m^2x").unwrap_err().contains("bad power '^2x'"));
+    }
+
+    #[test]
+    fn many_factors_cannot_overflow_the_dimension() {
+        // Within the length limit, at most about 200 factors of power 10: far from i32.
+        let many = format!("1 {}", "m^10 ".repeat(190));
+        let q = parse(&many).unwrap();
+        assert_eq!(q.dim.m, 1900);
+        assert!(q.value == 1.0);
+        let err = convert(&q, Kind::Length).unwrap_err();
+        assert!(err.contains("wrong unit"), "{err}");
+        // Prefixed factors overflow the value, which convert refuses.
+        let big = format!("1 {}/{}", "Gs^10 ".repeat(40), "Gs^10 ".repeat(40));
+        close(si(&big, Kind::Number), 1.0);
+        let big = format!("1 {}", "Gm^10 ".repeat(100));
+        assert!(convert(&parse(&big).unwrap(), Kind::Number).is_err());
+    }
+
+    #[test]
+    fn a_second_decimal_point_is_refused() {
+        for text in ["1.1.1 mm", "1..5 mm", "22.85.1mm", "1.1.1.1.1"] {
+            assert!(
+                parse(text)
+                    .unwrap_err()
+                    .contains("a number has at most one decimal point"),
+                "{text}"
+            );
+        }
+        // A point between the number and a unit still separates factors.
+        close(si("0.39 kg.m^2", Kind::Inertia), 0.39);
+        close(si("2.kg", Kind::Mass), 2.0);
     }
 
     #[test]

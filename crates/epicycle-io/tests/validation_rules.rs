@@ -1173,13 +1173,28 @@ fn teeth_zero_or_negative() {
     only(&errors, "sun.teeth", "must be a positive integer", "0");
     let errors = paper_with(|t| set(t, "ring.teeth", -73));
     only(&errors, "ring.teeth", "must be a positive integer", "-73");
-    let errors = paper_with(|t| set(t, "planet.teeth", 200_000));
-    only(
-        &errors,
-        "planet.teeth",
-        "must be a positive integer",
-        "200000",
-    );
+}
+
+#[test]
+fn teeth_at_most_ten_thousand() {
+    for (path, z) in [
+        ("sun.teeth", 10_001),
+        ("sun.teeth", 100_001),
+        ("planet.teeth", 200_000),
+        ("ring.teeth", 4_294_967_297),
+        ("ring.teeth", i64::MAX),
+    ] {
+        let errors = paper_with(|t| set(t, path, z));
+        only(
+            &errors,
+            path,
+            "at most 10000 teeth (no real gear has more than a few thousand)",
+            &z.to_string(),
+        );
+    }
+    // The bound itself is allowed (the ring then only warns: Z_r != Z_s + 2 Z_p).
+    let loaded = paper_ok(|t| set(t, "ring.teeth", 10_000));
+    assert_eq!(loaded.gearbox.ring.teeth, 10_000);
 }
 
 #[test]
@@ -1328,6 +1343,170 @@ fn planets_that_just_fit_do_not_collide() {
     // Five planets: 2 r_c sin(36 deg) = 53.9 mm > 49.83 mm.
     let loaded = paper_ok(|t| set(t, "planets.count", 5));
     assert_eq!(loaded.gearbox.planet_count(), 5);
+}
+
+// ---------------------------------------------------------------------------------------
+// Gear geometry (Gearbox::geometry_errors): gearboxes that cannot exist
+// ---------------------------------------------------------------------------------------
+
+/// The paper's gears: r_s = 22.85 mm, r_p = 23 mm, r_r = 149 mm, r_c = 45.85 mm; modules
+/// 1.987 (sun), 1.917 (planet), 4.082 mm (ring); a tooth depth is 2.25 modules.
+const TOOTH_DEPTH_SUN_PLANET: &str =
+    "a tooth depth (4.471 mm = (addendum + dedendum) x module 1.987 mm)";
+
+#[test]
+fn impossible_geometry_is_an_error() {
+    let cases: [(&str, &str, &str, String, &str); 5] = [
+        (
+            "carrier.radius",
+            "40 mm",
+            "carrier.radius",
+            format!("the planets overlap the sun: the pitch circles overlap by 5.850 mm, more than {TOOTH_DEPTH_SUN_PLANET}, so the gears cannot mesh"),
+            "40.000 mm (r_s + r_p = 45.850 mm)",
+        ),
+        (
+            "carrier.radius",
+            "22.85 mm",
+            "carrier.radius",
+            "the planet centres lie inside the sun: the carrier radius (centre distance sun-planet) must exceed the sun's pitch radius".into(),
+            "22.850 mm (sun pitch radius 22.850 mm)",
+        ),
+        (
+            "ring.pitch_radius",
+            "22.85 mm",
+            "ring.pitch_radius",
+            "the ring must be larger than the sun it encloses".into(),
+            "22.850 mm (sun pitch radius 22.850 mm)",
+        ),
+        (
+            "ring.pitch_radius",
+            "23 mm",
+            "planet.pitch_radius",
+            "a planet must be smaller than the ring it runs inside".into(),
+            "23.000 mm (ring pitch radius 23.000 mm)",
+        ),
+        (
+            "ring.pitch_radius",
+            "60 mm",
+            "ring.pitch_radius",
+            // Ring module 120 / 73 = 1.644 mm, planet 1.917 mm: the larger counts.
+            "the planets reach past the ring: their pitch circles lie 8.850 mm outside the ring's, more than a tooth depth (4.312 mm = (addendum + dedendum) x module 1.917 mm), so they cannot mesh with it".into(),
+            "60.000 mm (r_c + r_p = 68.850 mm)",
+        ),
+    ];
+    for (key, value, path, rule, shown) in cases {
+        let errors = paper_with(|t| {
+            // One planet: no planet-planet collisions however small the carrier.
+            set(t, "planets.count", 1);
+            set(t, key, value);
+        });
+        only(&errors, path, &rule, shown);
+    }
+}
+
+#[test]
+fn a_planet_centre_inside_the_sun_is_one_error_besides_the_collisions() {
+    // Three planets on a 20 mm circle also collide with each other.
+    let errors = paper_with(|t| set(t, "carrier.radius", "20 mm"));
+    has(
+        &errors,
+        "carrier.radius",
+        "the planet centres lie inside the sun",
+        "20.000 mm (sun pitch radius 22.850 mm)",
+    );
+    let on_carrier: Vec<_> = errors
+        .iter()
+        .filter(|e| e.path == "carrier.radius")
+        .collect();
+    assert_eq!(on_carrier.len(), 1, "{}", list(&errors));
+    assert!(errors
+        .iter()
+        .all(|e| e.path == "carrier.radius" || e.rule.contains("planets would collide")));
+}
+
+#[test]
+fn overlaps_within_a_tooth_depth_are_only_inconsistent() {
+    // 45.85 - 42 = 3.85 mm < 4.471 mm: a profile-shifted pair can run at this distance.
+    let loaded = paper_ok(|t| set(t, "carrier.radius", "42 mm"));
+    assert!(warning(&loaded, "carrier.radius").is_some());
+    // 68.85 - 66 = 2.85 mm < 4.312 mm.
+    let loaded = paper_ok(|t| set(t, "ring.pitch_radius", "66 mm"));
+    assert!(warning(&loaded, "ring.pitch_radius").is_some());
+    // The planets' pitch circles exactly touching the ring's.
+    let loaded = paper_ok(|t| set(t, "ring.pitch_radius", "68.85 mm"));
+    assert!(warning(&loaded, "ring.pitch_radius").is_none());
+}
+
+#[test]
+fn the_tooth_depth_is_the_files_addendum_plus_dedendum() {
+    // Stub teeth, 0.8 + 1.0 modules: 1.8 x 1.987 = 3.577 mm < 3.85 mm of overlap.
+    let errors = paper_with(|t| {
+        set(t, "carrier.radius", "42 mm");
+        put(t, "mesh_variation.addendum", 0.8);
+        put(t, "mesh_variation.dedendum", 1.0);
+    });
+    only(
+        &errors,
+        "carrier.radius",
+        "overlap by 3.850 mm, more than a tooth depth (3.577 mm = (addendum + dedendum) x module 1.987 mm)",
+        "42.000 mm (r_s + r_p = 45.850 mm)",
+    );
+}
+
+#[test]
+fn the_planet_bearing_must_fit_inside_the_planet() {
+    let bearing = |pitch: &'static str| {
+        move |t: &mut Table| {
+            put(t, "planets.bearing.rollers", 10);
+            put(t, "planets.bearing.roller_diameter", "6 mm");
+            put(t, "planets.bearing.pitch_diameter", pitch);
+        }
+    };
+    // Planet tip diameter 2 (23 + 1.917) = 49.833 mm.
+    let errors = paper_with(bearing("60 mm"));
+    only(
+        &errors,
+        "planets.bearing.pitch_diameter",
+        "the bearing must fit inside the planet: pitch diameter + roller diameter (the outer raceway) must not exceed the planet's tip diameter 49.833 mm (2 (r_p + addendum x module))",
+        "60.000 mm + roller diameter 6.000 mm = 66.000 mm",
+    );
+    let errors = paper_with(bearing("44 mm"));
+    only(
+        &errors,
+        "planets.bearing.pitch_diameter",
+        "the bearing must fit inside the planet",
+        "44.000 mm + roller diameter 6.000 mm = 50.000 mm",
+    );
+    let loaded = paper_ok(bearing("43 mm"));
+    assert!(loaded.gearbox.bearing_geometry.is_some());
+}
+
+#[test]
+fn geometry_errors_come_with_the_other_errors() {
+    let errors = paper_with(|t| {
+        set(t, "planets.count", 1);
+        set(t, "carrier.radius", "40 mm");
+        set(t, "ring.pitch_radius", "60 mm");
+        put(t, "planets.bearing.rollers", 10);
+        put(t, "planets.bearing.roller_diameter", "6 mm");
+        put(t, "planets.bearing.pitch_diameter", "60 mm");
+    });
+    let paths: Vec<&str> = errors.iter().map(|e| e.path.as_str()).collect();
+    // r_c + r_p = 63 mm > 60 mm by 3 mm < 4.312 mm: the ring is no error here.
+    assert_eq!(
+        paths,
+        ["carrier.radius", "planets.bearing.pitch_diameter"],
+        "{}",
+        list(&errors)
+    );
+}
+
+#[test]
+fn every_example_passes_the_geometry_rules() {
+    for e in epicycle_io::examples::EXAMPLES {
+        let g = load_str(e.toml, e.name).unwrap().gearbox;
+        assert!(g.geometry_errors().is_empty(), "{}", e.name);
+    }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1606,6 +1785,55 @@ fn validate_no_planets() {
         "planets.count",
         "a planetary gearbox needs at least one planet",
         "0",
+    );
+}
+
+#[test]
+fn validate_too_many_teeth_or_planets() {
+    let errors = validate_errors(|g| g.sun.teeth = u32::MAX);
+    only(
+        &errors,
+        "sun.teeth",
+        "at most 10000 teeth (no real gear has more than a few thousand)",
+        "4294967295",
+    );
+    let errors = validate_errors(|g| g.planet_angles = epicycle_core::Gearbox::equally_spaced(65));
+    has(&errors, "planets.count", "at most 64 planets", "65");
+}
+
+#[test]
+fn validate_geometry_rules_on_a_gearbox_built_in_code() {
+    let errors = validate_errors(|g| {
+        g.planet_angles = vec![0.0];
+        g.carrier.radius = 0.01;
+    });
+    only(
+        &errors,
+        "carrier.radius",
+        "the planet centres lie inside the sun",
+        "10.000 mm (sun pitch radius 22.850 mm)",
+    );
+    let errors = validate_errors(|g| {
+        g.bearing_geometry = Some(epicycle_core::gearbox::BearingGeometry {
+            rollers: 12,
+            roller_diameter: 0.01,
+            pitch_diameter: 1.0,
+            contact_angle: 0.0,
+        })
+    });
+    only(
+        &errors,
+        "planets.bearing.pitch_diameter",
+        "the bearing must fit inside the planet",
+        "1000.000 mm + roller diameter 10.000 mm = 1010.000 mm",
+    );
+    // A bad radius is reported as such, without a geometry error on top.
+    let errors = validate_errors(|g| g.ring.pitch_radius = f64::NAN);
+    only(
+        &errors,
+        "ring.pitch_radius",
+        "must be a finite number",
+        "NaN",
     );
 }
 
