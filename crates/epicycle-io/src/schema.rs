@@ -206,7 +206,14 @@ pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
         .parse()
         .map_err(|e: toml::de::Error| LoadError::Syntax {
             source_name: source_name.to_string(),
-            message: e.to_string().trim().to_string(),
+            // The parser quotes the offending line; a very long one is cut.
+            message: e
+                .to_string()
+                .trim()
+                .lines()
+                .map(|l| cut(l.to_string()))
+                .collect::<Vec<_>>()
+                .join("\n"),
         })?;
     let invalid = |errors| LoadError::Invalid {
         source_name: source_name.to_string(),
@@ -253,10 +260,14 @@ const MAX_SHOWN_CHARS: usize = 200;
 
 /// A value as the file wrote it, for messages (cut after [`MAX_SHOWN_CHARS`] characters).
 fn show(v: &Value) -> String {
-    let text = match v {
+    cut(match v {
         Value::String(s) => format!("\"{s}\""),
         other => other.to_string(),
-    };
+    })
+}
+
+/// `text`, or its first [`MAX_SHOWN_CHARS`] characters and its length when longer.
+fn cut(text: String) -> String {
     if text.len() <= MAX_SHOWN_CHARS {
         return text;
     }
@@ -336,7 +347,7 @@ impl Reader {
         for k in t.keys() {
             if !allowed.contains(&k.as_str()) {
                 self.err(
-                    join(path, k),
+                    join(path, &cut(k.clone())),
                     show(&t[k]),
                     format!("unknown key; expected one of: {}", allowed.join(", ")),
                 );

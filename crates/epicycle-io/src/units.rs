@@ -148,7 +148,7 @@ fn factor(token: &str) -> Result<(f64, Dim), String> {
         let power = p
             .parse::<i32>()
             .ok()
-            .filter(|k| k.abs() <= MAX_POWER)
+            .filter(|k| (-MAX_POWER..=MAX_POWER).contains(k))
             .ok_or_else(|| {
                 format!(
                     "power '^{p}' in '{token}' is out of range: a unit's power lies from -{MAX_POWER} to {MAX_POWER}"
@@ -652,6 +652,7 @@ mod tests {
             "1 N^2000000000",
             "1 N^2147483648",
             "1 N^-99999999999999999999",
+            "1 kg^-2147483648",
             "0.02285 m^2147483647 m^2147483647 m^3",
             "1 m^11",
             "1 m^-11",
