@@ -843,3 +843,37 @@ impl Gearbox {
         w
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rule_messages_state_the_bounds() {
+        assert!(TEETH_RULE.contains(&format!("at most {MAX_TEETH} teeth")));
+        assert!(PLANETS_RULE.contains(&format!("at most {MAX_PLANETS} planets")));
+    }
+
+    #[test]
+    fn lengths_in_messages() {
+        assert_eq!(mm(0.02285), "22.850 mm");
+        assert_eq!(mm(0.0), "0.000 mm");
+        assert_eq!(mm(1e300), "1.000e303 mm");
+        assert_eq!(mm(1e-9), "1.000e-6 mm");
+    }
+
+    #[test]
+    fn consistency_does_not_overflow_on_huge_tooth_counts() {
+        let mut g = Gearbox::paper_table1();
+        g.sun.teeth = u32::MAX;
+        g.planet.teeth = u32::MAX;
+        g.ring.teeth = u32::MAX;
+        let w = g.consistency();
+        assert!(w.iter().any(|w| w.path == "ring.teeth"));
+    }
+
+    #[test]
+    fn the_paper_passes_the_geometry_rules() {
+        assert!(Gearbox::paper_table1().geometry_errors().is_empty());
+    }
+}
