@@ -1102,7 +1102,7 @@ impl Reader {
                     Some(_) => self.integer(dp, dt, "planet", false),
                 };
                 match (i, planets) {
-                    (Some(i), Some(n)) if i < 1 || i as usize > n => {
+                    (Some(i), Some(n)) if i < 1 || usize::try_from(i).map_or(true, |i| i > n) => {
                         self.err(
                             format!("{dp}.planet"),
                             i.to_string(),
@@ -1118,7 +1118,10 @@ impl Reader {
                         );
                         None
                     }
-                    (Some(i), _) => Some(DamagedGear::Planet(i as usize - 1)),
+                    // i >= 1; without a valid planet count (reported) any index will do.
+                    (Some(i), _) => Some(DamagedGear::Planet(
+                        usize::try_from(i - 1).unwrap_or(usize::MAX),
+                    )),
                     (None, _) => None,
                 }
             }

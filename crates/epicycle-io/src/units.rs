@@ -589,10 +589,7 @@ mod tests {
 
     #[test]
     fn the_length_limit_counts_characters_after_trimming() {
-        let padded = format!(
-            "  {}  ",
-            format!("1{} mm", "0".repeat(MAX_QUANTITY_CHARS - 4))
-        );
+        let padded = format!("  1{} mm  ", "0".repeat(MAX_QUANTITY_CHARS - 4));
         assert!(parse(&padded).is_ok());
         // 'µ' is two bytes: the limit is in characters.
         let micro = format!("1 {}m", "µ".repeat(MAX_QUANTITY_CHARS - 3));
