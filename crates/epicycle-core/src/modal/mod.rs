@@ -199,11 +199,11 @@ fn check_conditioning(
     let found_rigid = omega.iter().filter(|&&w| w == 0.0).count();
     let finding = if !finite {
         "the eigenvalues or mode shapes are not finite numbers (they overflow)".to_string()
-    } else if !(relative_residual <= SELF_CHECK_TOLERANCE) {
+    } else if relative_residual.is_nan() || relative_residual > SELF_CHECK_TOLERANCE {
         format!(
             "the eigen solution's relative residual is {relative_residual:.2e} (at most {SELF_CHECK_TOLERANCE:e} is accepted)"
         )
-    } else if !(orthonormality_error <= SELF_CHECK_TOLERANCE) {
+    } else if orthonormality_error.is_nan() || orthonormality_error > SELF_CHECK_TOLERANCE {
         format!(
             "the mode shapes' orthonormality error |Phi^T M Phi - I| is {orthonormality_error:.2e} (at most {SELF_CHECK_TOLERANCE:e} is accepted)"
         )
@@ -238,7 +238,7 @@ fn scale_spread(model: &Model) -> String {
                 .sum();
             // An overflowing coefficient is the extreme one: keep it as inf.
             let v = c * weight;
-            if !(v > 0.0) {
+            if v.is_nan() || v <= 0.0 {
                 continue;
             }
             if lo.is_none_or(|(x, _)| v < x) {
