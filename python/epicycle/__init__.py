@@ -379,25 +379,6 @@ class Simulation(_Result):
         return envelope_spectrum(self.acceleration, self.sample_rate, band)
 
 
-def _array1(x: ArrayLike, name: str) -> FloatArray:
-    """A 1-D float array from an array-like, or InputError."""
-    try:
-        a = np.ascontiguousarray(np.asarray(x, dtype=np.float64))
-    except (TypeError, ValueError) as e:
-        err = InputError(f"{name}: must be an array of numbers, got {x!r}")
-        err.errors = [(name, repr(x), "must be an array of numbers")]
-        err.field, err.value, err.rule = err.errors[0]
-        raise err from e
-    if a.ndim == 0:
-        a = a.reshape(1)
-    if a.ndim != 1:
-        err = InputError(f"{name}: must be one-dimensional, got shape {a.shape}")
-        err.errors = [(name, f"shape {a.shape}", "must be one-dimensional")]
-        err.field, err.value, err.rule = err.errors[0]
-        raise err
-    return a
-
-
 class Gearbox:
     """A validated planetary gearbox.
 
@@ -436,7 +417,7 @@ class Gearbox:
         cls, path: Union[str, "os.PathLike[str]"], model: Optional[str] = None
     ) -> "Gearbox":
         """Reads a gearbox file (TOML); ``model`` overrides the file's model."""
-        return cls._wrap(_epicycle.load_file(os.fspath(path), model))
+        return cls._wrap(_epicycle.load_file(path, model))
 
     @classmethod
     def from_toml(
@@ -522,7 +503,7 @@ class Gearbox:
         (rpm, positive) times ``eps`` values (in [0, 1)); the work runs without the GIL,
         in parallel."""
         return StabilityMap(
-            **self._core.stability(_array1(speeds_rpm, "speeds_rpm"), _array1(eps, "eps"))
+            **self._core.stability(speeds_rpm, eps)
         )
 
     def frequencies(
@@ -569,7 +550,7 @@ class Gearbox:
             duration,
             sample_rate,
             torque,
-            list(faults),
+            faults,
             snr_db,
             seed,
             damping,
@@ -616,6 +597,8 @@ def examples() -> Dict[str, str]:
 
 def example_toml(name: str = "paper") -> str:
     """A built-in example as its commented TOML file (``epicycle example NAME``)."""
+    if name is None:
+        name = "paper"  # as example(None)
     for n, _, text in _epicycle.examples_list():
         if n == name:
             return text
@@ -629,7 +612,7 @@ def amplitude_spectrum(
     """One-sided amplitude spectrum of ``x`` sampled at ``sample_rate`` Hz:
     ``(freq_hz, amplitude)`` (amplitude in the units of ``x``); ``window`` is ``"hann"``
     or ``"rectangular"``."""
-    return _epicycle.amplitude_spectrum(_array1(x, "x"), float(sample_rate), window)
+    return _epicycle.amplitude_spectrum(x, sample_rate, window)
 
 
 def envelope_spectrum(
@@ -637,4 +620,4 @@ def envelope_spectrum(
 ) -> Tuple[FloatArray, FloatArray]:
     """Envelope spectrum of ``x`` (band-passed to ``band`` Hz first when given):
     ``(freq_hz, amplitude)``."""
-    return _epicycle.envelope_spectrum(_array1(x, "x"), float(sample_rate), band)
+    return _epicycle.envelope_spectrum(x, sample_rate, band)

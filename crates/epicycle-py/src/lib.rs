@@ -50,6 +50,9 @@ type SpectrumPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
 
 const TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
 
+/// Most speeds, or eps values, of a stability map (the command line's `--grid` bound).
+const MAX_GRID: usize = 2000;
+
 /// An `InputError` with every field error and the full message.
 fn input_error(py: Python<'_>, message: &str, errors: &[FieldError]) -> PyErr {
     let err = PyErr::new::<InputError, _>(message.to_string());
@@ -96,14 +99,30 @@ fn check(py: Python<'_>, what: &str, errors: Vec<FieldError>) -> PyResult<()> {
     Err(input_error(py, &msg, &errors))
 }
 
+/// A TOML syntax error as a field error: the path is the file (or `<string>`), the value
+/// the place (`line 2, column 1`) and the rule the parser's reason (`duplicate key`).
+fn syntax_error(source_name: &str, message: &str) -> FieldError {
+    let first = message.lines().next().unwrap_or("");
+    let place = first
+        .split_once(" at ")
+        .map(|(_, at)| at.trim().to_string())
+        .unwrap_or_default();
+    let reason = message
+        .lines()
+        .map(str::trim)
+        .rfind(|l| !l.is_empty() && !l.starts_with('|') && !l.contains(" | "))
+        .filter(|l| *l != first.trim())
+        .unwrap_or(first.trim());
+    FieldError::new(source_name, place, format!("must be valid TOML: {reason}"))
+}
+
 fn load_error(py: Python<'_>, e: LoadError) -> PyErr {
     match &e {
         LoadError::Io { .. } => PyOSError::new_err(e.to_string()),
-        LoadError::Syntax { message, .. } => input_error(
-            py,
-            &e.to_string(),
-            &[FieldError::new("", "", message.clone())],
-        ),
+        LoadError::Syntax {
+            source_name,
+            message,
+        } => input_error(py, &e.to_string(), &[syntax_error(source_name, message)]),
         LoadError::Invalid { invalid, .. } => input_error(py, &e.to_string(), &invalid.errors),
     }
 }
@@ -169,20 +188,62 @@ fn join(path: &str, key: &str) -> String {
     }
 }
 
+/// A number as a value in a message: plain, or in scientific notation when very large or
+/// very small (`1e308`, not 309 digits).
+fn show_f64(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
+/// The `repr()` of a value, for messages (long ones shortened).
 fn show(v: &Bound<'_, PyAny>) -> String {
-    v.repr()
+    let r = v
+        .repr()
         .map(|r| r.to_string())
-        .unwrap_or_else(|_| "<unprintable>".into())
+        .unwrap_or_else(|_| "<unprintable>".into());
+    if r.chars().count() > 200 {
+        let head: String = r.chars().take(200).collect();
+        format!("{head}...")
+    } else {
+        r
+    }
 }
 
 /// Converts a Python value to a TOML value, collecting every unconvertible field.
 fn to_toml(v: &Bound<'_, PyAny>, path: &str, errors: &mut Vec<FieldError>) -> toml::Value {
     use toml::Value;
-    if v.is_instance_of::<PyBool>() {
-        return Value::Boolean(v.extract::<bool>().unwrap_or_default());
+    if is_bool(v) {
+        return Value::Boolean(v.is_truthy().unwrap_or_default());
     }
     if let Ok(s) = v.cast::<PyString>() {
-        return Value::String(s.to_string());
+        return match s.to_str() {
+            Ok(s) => Value::String(s.to_string()),
+            Err(_) => {
+                errors.push(FieldError::new(
+                    path,
+                    show(v),
+                    "must be a string of valid Unicode",
+                ));
+                Value::Boolean(false)
+            }
+        };
+    }
+    if is_ndarray(v) {
+        // A numpy array is taken as the (nested) list it holds; a 0-d one as its value.
+        return match v.call_method0("tolist") {
+            Ok(list) if !is_ndarray(&list) => to_toml(&list, path, errors),
+            _ => {
+                errors.push(FieldError::new(
+                    path,
+                    show(v),
+                    "a numpy array must convert to a list",
+                ));
+                Value::Boolean(false)
+            }
+        };
     }
     if let Ok(d) = v.cast::<PyDict>() {
         return Value::Table(dict_to_table(d, path, errors));
@@ -252,7 +313,304 @@ fn dict_to_table(d: &Bound<'_, PyDict>, path: &str, errors: &mut Vec<FieldError>
 }
 
 // ---------------------------------------------------------------------------------------
-// Quantities given to the analyses: a string with units or a bare SI number.
+// Arguments of the functions and methods. Every value is checked here and every problem
+// is an `InputError` naming the argument, the value given and the rule (never a
+// `TypeError` or an `OverflowError`); problems are collected, so that all are reported
+// at once. `None` means "not given" (the default) wherever an argument has a default.
+
+/// The argument, or `None` when it is absent or Python's `None`.
+fn given<'a, 'py>(v: Option<&'a Bound<'py, PyAny>>) -> Option<&'a Bound<'py, PyAny>> {
+    v.filter(|v| !v.is_none())
+}
+
+/// Whether `v` is a boolean (Python's or numpy's); a boolean is never taken as a number.
+fn is_bool(v: &Bound<'_, PyAny>) -> bool {
+    v.is_instance_of::<PyBool>()
+        || v.get_type()
+            .fully_qualified_name()
+            .map(|n| {
+                let n = n.to_string();
+                n == "numpy.bool" || n == "numpy.bool_"
+            })
+            .unwrap_or(false)
+}
+
+/// Whether `v` is a numpy array (of any shape or type).
+fn is_ndarray(v: &Bound<'_, PyAny>) -> bool {
+    v.cast::<numpy::PyUntypedArray>().is_ok()
+}
+
+/// An integer argument in `[min, max]`: a Python or numpy integer (not a boolean, a
+/// float or a string). `Some(None)`: not given; `None`: an error was recorded.
+fn integer(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    (min, max): (i128, i128),
+    errors: &mut Vec<FieldError>,
+) -> Option<Option<i128>> {
+    let Some(v) = given(v) else {
+        return Some(None);
+    };
+    let rule = format!("must be an integer from {min} to {max}");
+    let r = if is_bool(v) {
+        Err(format!("{rule}, not a boolean"))
+    } else {
+        match v.extract::<i128>() {
+            Ok(i) if (min..=max).contains(&i) => Ok(i),
+            _ => Err(rule),
+        }
+    };
+    match r {
+        Ok(i) => Some(Some(i)),
+        Err(rule) => {
+            errors.push(FieldError::new(name, show(v), rule));
+            None
+        }
+    }
+}
+
+/// A real-number argument in `unit`: a finite Python or numpy number (not a boolean or
+/// a string).
+fn real(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    unit: &str,
+    errors: &mut Vec<FieldError>,
+) -> Option<Option<f64>> {
+    let Some(v) = given(v) else {
+        return Some(None);
+    };
+    let x = if is_bool(v) || v.is_instance_of::<PyString>() {
+        None
+    } else {
+        v.extract::<f64>().ok()
+    };
+    match x {
+        Some(x) if x.is_finite() => Some(Some(x)),
+        _ => {
+            errors.push(FieldError::new(
+                name,
+                show(v),
+                format!("must be a finite number ({unit})"),
+            ));
+            None
+        }
+    }
+}
+
+/// A string argument; `expected` completes the rule (`": one of ..."`).
+fn text(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    expected: &str,
+    errors: &mut Vec<FieldError>,
+) -> Option<Option<String>> {
+    let Some(v) = given(v) else {
+        return Some(None);
+    };
+    match v.cast::<PyString>().map(|s| s.to_str().map(str::to_string)) {
+        Ok(Ok(s)) => Some(Some(s)),
+        Ok(Err(_)) => {
+            errors.push(FieldError::new(
+                name,
+                show(v),
+                "must be a string of valid Unicode",
+            ));
+            None
+        }
+        Err(_) => {
+            errors.push(FieldError::new(
+                name,
+                show(v),
+                format!("must be a string{expected}"),
+            ));
+            None
+        }
+    }
+}
+
+/// A boolean argument: `True` or `False` (Python's or numpy's).
+fn flag(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    errors: &mut Vec<FieldError>,
+) -> Option<Option<bool>> {
+    let Some(v) = given(v) else {
+        return Some(None);
+    };
+    if is_bool(v) {
+        if let Ok(b) = v.is_truthy() {
+            return Some(Some(b));
+        }
+    }
+    errors.push(FieldError::new(name, show(v), "must be True or False"));
+    None
+}
+
+/// A list of strings (a list, tuple or other iterable of `str`, not one string); the
+/// items that are not strings are recorded as `name[i]`.
+fn strings(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    what: &str,
+    errors: &mut Vec<FieldError>,
+) -> Vec<String> {
+    let Some(v) = given(v) else {
+        return Vec::new();
+    };
+    let rule = format!("must be a list of strings ({what})");
+    if v.is_instance_of::<PyString>() || v.is_instance_of::<pyo3::types::PyBytes>() {
+        errors.push(FieldError::new(
+            name,
+            show(v),
+            format!("{rule}, not one string"),
+        ));
+        return Vec::new();
+    }
+    let Ok(items) = v.try_iter() else {
+        errors.push(FieldError::new(name, show(v), rule));
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for (i, item) in items.enumerate() {
+        let path = format!("{name}[{i}]");
+        match item {
+            Ok(item) => {
+                if let Some(Some(s)) = text(Some(&item), &path, &format!(" ({what})"), errors) {
+                    out.push(s);
+                }
+            }
+            Err(e) => {
+                errors.push(FieldError::new(path, show(v), e.to_string()));
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The items of a pair argument `(low, high)` (a tuple, list, array or other iterable
+/// of two values, not a string).
+fn pair<'py>(
+    v: &Bound<'py, PyAny>,
+    name: &str,
+    errors: &mut Vec<FieldError>,
+) -> Option<[Bound<'py, PyAny>; 2]> {
+    let items: Option<Vec<Bound<'py, PyAny>>> = if v.is_instance_of::<PyString>() {
+        None
+    } else {
+        v.try_iter()
+            .ok()
+            .and_then(|it| it.take(3).collect::<PyResult<Vec<_>>>().ok())
+    };
+    match items.map(<[Bound<'py, PyAny>; 2]>::try_from) {
+        Some(Ok(p)) => Some(p),
+        _ => {
+            errors.push(FieldError::new(name, show(v), "must be a pair (low, high)"));
+            None
+        }
+    }
+}
+
+/// A pair of real numbers `(low, high)` in `unit`; `None` when not given.
+fn real_pair(
+    v: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    unit: &str,
+    errors: &mut Vec<FieldError>,
+) -> Option<Option<(f64, f64)>> {
+    let Some(v) = given(v) else {
+        return Some(None);
+    };
+    let [a, b] = pair(v, name, errors)?;
+    let a = real(Some(&a), &format!("{name}[0]"), unit, errors);
+    let b = real(Some(&b), &format!("{name}[1]"), unit, errors);
+    match (a, b) {
+        (Some(Some(a)), Some(Some(b))) => Some(Some((a, b))),
+        _ => None,
+    }
+}
+
+/// The rules of one axis of a stability map: not empty, at most [`MAX_GRID`] values,
+/// each `ok`.
+fn grid_axis(
+    (name, unit): (&str, &str),
+    values: &[f64],
+    ok: fn(f64) -> bool,
+    (empty, rule): (&str, &str),
+    errors: &mut Vec<FieldError>,
+) {
+    if values.is_empty() {
+        errors.push(FieldError::new(name, "[]", empty));
+    }
+    if values.len() > MAX_GRID {
+        errors.push(FieldError::new(
+            name,
+            format!("{} values", values.len()),
+            format!("at most {MAX_GRID} values (as the command line's --grid)"),
+        ));
+    }
+    if let Some(bad) = values.iter().find(|v| !ok(**v)) {
+        errors.push(FieldError::new(
+            name,
+            format!("{}{unit}", show_f64(*bad)),
+            rule,
+        ));
+    }
+}
+
+/// A one-dimensional array of real numbers: a numpy array, a list, a tuple or another
+/// array-like of Python or numpy integers and floats (a number is an array of one).
+/// Strings, booleans, `None` and complex numbers are refused, not converted.
+fn array1(v: &Bound<'_, PyAny>, name: &str, errors: &mut Vec<FieldError>) -> Option<Vec<f64>> {
+    let refuse = |errors: &mut Vec<FieldError>, value: String, rule: &str| {
+        errors.push(FieldError::new(name, value, rule));
+        None
+    };
+    let rule = "must be a number or a one-dimensional array of real numbers";
+    if v.is_none()
+        || v.is_instance_of::<PyString>()
+        || v.is_instance_of::<pyo3::types::PyBytes>()
+        || v.is_instance_of::<PyDict>()
+        || v.is_instance_of::<pyo3::types::PySet>()
+        || v.is_instance_of::<pyo3::types::PyFrozenSet>()
+    {
+        return refuse(errors, show(v), rule);
+    }
+    let converted = (|| -> PyResult<Option<Bound<'_, PyAny>>> {
+        let np = v.py().import("numpy")?;
+        let a = np.call_method1("asarray", (v,))?;
+        let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+        if !matches!(kind.as_str(), "i" | "u" | "f") {
+            return Ok(None);
+        }
+        Ok(Some(a))
+    })();
+    let a = match converted {
+        Ok(Some(a)) => a,
+        _ => return refuse(errors, show(v), rule),
+    };
+    let ndim: usize = a.getattr("ndim").and_then(|n| n.extract()).unwrap_or(0);
+    if ndim > 1 {
+        let shape = a
+            .getattr("shape")
+            .map(|s| show(&s))
+            .unwrap_or_else(|_| "?".into());
+        return refuse(errors, format!("shape {shape}"), "must be one-dimensional");
+    }
+    let as_f64 = (|| -> PyResult<Vec<f64>> {
+        let f = a
+            .call_method1("astype", ("float64",))?
+            .call_method1("reshape", (-1,))?;
+        Ok(f.extract::<PyReadonlyArray1<'_, f64>>()?
+            .as_array()
+            .to_vec())
+    })();
+    match as_f64 {
+        Ok(x) => Some(x),
+        Err(_) => refuse(errors, show(v), rule),
+    }
+}
 
 /// Reads a quantity argument: `"1500 rpm"` or a bare number in SI units.
 fn quantity(
@@ -261,34 +619,28 @@ fn quantity(
     kind: units::Kind,
     errors: &mut Vec<FieldError>,
 ) -> Option<f64> {
+    let rule = || {
+        format!(
+            "must be a finite number or a string with units ({})",
+            kind.describe()
+        )
+    };
     let r = if let Ok(s) = v.cast::<PyString>() {
-        let text = s.to_string();
-        units::parse(&text)
-            .and_then(|q| units::convert(&q, kind))
-            .map_err(|e| (format!("\"{text}\""), e))
-    } else if v.is_instance_of::<PyBool>() {
-        Err((
-            show(v),
-            format!(
-                "must be a number or a string with units ({})",
-                kind.describe()
-            ),
-        ))
+        match s.to_str() {
+            Ok(text) => units::parse(text)
+                .and_then(|q| units::convert(&q, kind))
+                .map_err(|e| (format!("\"{text}\""), e)),
+            Err(_) => Err((show(v), rule())),
+        }
+    } else if is_bool(v) {
+        Err((show(v), rule()))
     } else {
-        v.extract::<f64>().map_err(|_| {
-            (
-                show(v),
-                format!(
-                    "must be a number or a string with units ({})",
-                    kind.describe()
-                ),
-            )
-        })
+        v.extract::<f64>().map_err(|_| (show(v), rule()))
     };
     match r {
         Ok(x) if x.is_finite() => Some(x),
-        Ok(x) => {
-            errors.push(FieldError::new(name, x.to_string(), "must be finite"));
+        Ok(_) => {
+            errors.push(FieldError::new(name, show(v), "must be finite"));
             None
         }
         Err((value, rule)) => {
@@ -304,9 +656,8 @@ fn opt_quantity(
     kind: units::Kind,
     errors: &mut Vec<FieldError>,
 ) -> Option<Option<f64>> {
-    match v {
+    match given(v) {
         None => Some(None),
-        Some(v) if v.is_none() => Some(None),
         Some(v) => quantity(v, name, kind, errors).map(Some),
     }
 }
@@ -318,16 +669,9 @@ fn range(
     kind: units::Kind,
     errors: &mut Vec<FieldError>,
 ) -> Option<(f64, f64)> {
-    let items: Vec<Bound<'_, PyAny>> = match v.try_iter() {
-        Ok(it) if !v.is_instance_of::<PyString>() => it.filter_map(Result::ok).collect(),
-        _ => Vec::new(),
-    };
-    if items.len() != 2 {
-        errors.push(FieldError::new(name, show(v), "must be a pair (low, high)"));
-        return None;
-    }
-    let a = quantity(&items[0], &format!("{name}[0]"), kind, errors);
-    let b = quantity(&items[1], &format!("{name}[1]"), kind, errors);
+    let [a, b] = pair(v, name, errors)?;
+    let a = quantity(&a, &format!("{name}[0]"), kind, errors);
+    let b = quantity(&b, &format!("{name}[1]"), kind, errors);
     let (a, b) = (a?, b?);
     if b <= a {
         errors.push(FieldError::new(
@@ -337,7 +681,40 @@ fn range(
         ));
         return None;
     }
+    if kind == units::Kind::Speed && !(b * TO_RPM).is_finite() {
+        errors.push(FieldError::new(
+            name,
+            show(v),
+            "the speeds must be finite in rpm too",
+        ));
+        return None;
+    }
     Some((a, b))
+}
+
+/// The `model` argument: a model name (checked by [`with_model`]), or `None`.
+fn model_name(
+    model: Option<&Bound<'_, PyAny>>,
+    errors: &mut Vec<FieldError>,
+) -> Option<Option<String>> {
+    let names: Vec<&str> = ModelKind::ALL.iter().map(|m| m.name()).collect();
+    text(
+        model,
+        "model",
+        &format!(": one of {}", names.join(", ")),
+        errors,
+    )
+}
+
+/// Where a simulation setting came from.
+#[derive(Clone, Copy)]
+enum Origin {
+    /// The method's argument.
+    Argument,
+    /// The gearbox's `[simulation]` section.
+    File,
+    /// The default.
+    Default,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -386,12 +763,12 @@ impl GearboxCore {
             opt_quantity(speed, "speed", units::Kind::Speed, errors)?,
             self.g().speed,
         ) {
-            (Some(s), _) if s > 0.0 => Some(s * TO_RPM),
+            (Some(s), _) if s > 0.0 && (s * TO_RPM).is_finite() => Some(s * TO_RPM),
             (Some(s), _) => {
                 errors.push(FieldError::new(
                     "speed",
-                    format!("{s} rad/s"),
-                    "the sun speed must be positive",
+                    format!("{} rad/s", show_f64(s)),
+                    "the sun speed must be positive and finite (in rpm too)",
                 ));
                 None
             }
@@ -472,9 +849,21 @@ impl GearboxCore {
     }
 
     /// The same gearbox with another model.
-    fn with_model(&self, py: Python<'_>, model: &str) -> PyResult<GearboxCore> {
+    fn with_model(&self, py: Python<'_>, model: &Bound<'_, PyAny>) -> PyResult<GearboxCore> {
+        let mut errors = Vec::new();
+        let model = model_name(Some(model), &mut errors);
+        check(py, "the arguments", errors)?;
+        let model = model.flatten();
+        if model.is_none() {
+            return Err(field_error(
+                py,
+                "model",
+                "None",
+                "must be a model name (paper, paper-consistent, planar, torsional)",
+            ));
+        }
         Ok(GearboxCore {
-            loaded: with_model(py, self.loaded.clone(), Some(model))?,
+            loaded: with_model(py, self.loaded.clone(), model.as_deref())?,
         })
     }
 
@@ -582,29 +971,29 @@ impl GearboxCore {
     fn resonances<'py>(
         &self,
         py: Python<'py>,
-        response_points: Option<usize>,
-        response_max_hz: Option<f64>,
+        response_points: Option<&Bound<'py, PyAny>>,
+        response_max_hz: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut errors = Vec::new();
-        if let Some(p) = response_points {
-            if !(1..=1_000_000).contains(&p) {
-                errors.push(FieldError::new(
-                    "response_points",
-                    p.to_string(),
-                    "must be from 1 to 1000000",
-                ));
-            }
-        }
-        if let Some(h) = response_max_hz {
-            if !(h.is_finite() && h > 0.0) {
+        let points = integer(
+            response_points,
+            "response_points",
+            (1, 1_000_000),
+            &mut errors,
+        );
+        let max_hz = real(response_max_hz, "response_max_hz", "Hz", &mut errors);
+        if let Some(Some(h)) = max_hz {
+            if h <= 0.0 {
                 errors.push(FieldError::new(
                     "response_max_hz",
-                    h.to_string(),
-                    "must be positive and finite",
+                    show_f64(h),
+                    "must be positive",
                 ));
             }
         }
         check(py, "the resonance options", errors)?;
+        let response_points = points.flatten().map(|p| p as usize);
+        let response_max_hz = max_hz.flatten();
         let g = self.g().clone();
         let (r, grid) = py
             .detach(move || -> Result<_, CoreAnalysisError> {
@@ -722,40 +1111,35 @@ impl GearboxCore {
     fn stability<'py>(
         &self,
         py: Python<'py>,
-        speeds_rpm: PyReadonlyArray1<'py, f64>,
-        eps: PyReadonlyArray1<'py, f64>,
+        speeds_rpm: &Bound<'py, PyAny>,
+        eps: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let speeds = speeds_rpm.as_array().to_vec();
-        let epss = eps.as_array().to_vec();
         let mut errors = Vec::new();
-        if speeds.is_empty() {
-            errors.push(FieldError::new(
-                "speeds_rpm",
-                "[]",
-                "give at least one sun speed",
-            ));
+        let speeds = array1(speeds_rpm, "speeds_rpm", &mut errors);
+        let epss = array1(eps, "eps", &mut errors);
+        if let Some(v) = &speeds {
+            grid_axis(
+                ("speeds_rpm", " rpm"),
+                v,
+                |s| s.is_finite() && s > 0.0,
+                (
+                    "give at least one sun speed",
+                    "sun speeds must be positive and finite",
+                ),
+                &mut errors,
+            );
         }
-        if let Some(bad) = speeds.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-            errors.push(FieldError::new(
-                "speeds_rpm",
-                format!("{bad} rpm"),
-                "sun speeds must be positive and finite",
-            ));
-        }
-        if epss.is_empty() {
-            errors.push(FieldError::new("eps", "[]", "give at least one eps value"));
-        }
-        if let Some(bad) = epss
-            .iter()
-            .find(|e| !(e.is_finite() && (0.0..1.0).contains(*e)))
-        {
-            errors.push(FieldError::new(
-                "eps",
-                bad.to_string(),
-                "eps must lie in [0, 1)",
-            ));
+        if let Some(v) = &epss {
+            grid_axis(
+                ("eps", ""),
+                v,
+                |e| (0.0..1.0).contains(&e),
+                ("give at least one eps value", "eps must lie in [0, 1)"),
+                &mut errors,
+            );
         }
         check(py, "the stability options", errors)?;
+        let (speeds, epss) = (speeds.expect("checked"), epss.expect("checked"));
         let g = self.g().clone();
         let map = py
             .detach(move || stability::stability_map(&g, &speeds, &epss, &|_| {}))
@@ -780,33 +1164,21 @@ impl GearboxCore {
 
     /// Characteristic frequencies and the Campbell/vulnerability data (as
     /// `epicycle frequencies`).
-    #[pyo3(signature = (speed=None, speed_range=None, harmonics=5, sidebands=3))]
+    #[pyo3(signature = (speed=None, speed_range=None, harmonics=None, sidebands=None))]
     fn frequencies<'py>(
         &self,
         py: Python<'py>,
         speed: Option<&Bound<'py, PyAny>>,
         speed_range: Option<&Bound<'py, PyAny>>,
-        harmonics: i64,
-        sidebands: i64,
+        harmonics: Option<&Bound<'py, PyAny>>,
+        sidebands: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let g = self.g();
         let mut errors = Vec::new();
-        if !(1..=100).contains(&harmonics) {
-            errors.push(FieldError::new(
-                "harmonics",
-                harmonics.to_string(),
-                "must be from 1 to 100",
-            ));
-        }
-        if !(0..=20).contains(&sidebands) {
-            errors.push(FieldError::new(
-                "sidebands",
-                sidebands.to_string(),
-                "must be from 0 to 20",
-            ));
-        }
+        let harmonics = integer(harmonics, "harmonics", (1, 100), &mut errors);
+        let sidebands = integer(sidebands, "sidebands", (0, 20), &mut errors);
         let rpm = self.sun_rpm(speed, &mut errors);
-        let span = match speed_range.filter(|r| !r.is_none()) {
+        let span = match given(speed_range) {
             Some(r) => range(r, "speed_range", units::Kind::Speed, &mut errors)
                 .map(|(a, b)| (a * TO_RPM, b * TO_RPM)),
             None => match g.speed {
@@ -817,7 +1189,8 @@ impl GearboxCore {
         };
         check(py, "the frequency options", errors)?;
         let (rpm, span) = (rpm.expect("checked"), span.expect("checked"));
-        let (harmonics, sidebands) = (harmonics as usize, sidebands as usize);
+        let harmonics = harmonics.expect("checked").map_or(5, |h| h as usize);
+        let sidebands = sidebands.expect("checked").map_or(3, |s| s as usize);
         let c = frequencies::characteristic(g, rpm, harmonics, sidebands)
             .map_err(|e| frequency_error(py, e))?;
         let gc = g.clone();
@@ -916,8 +1289,8 @@ impl GearboxCore {
     /// Options left as `None` take the gearbox's `[simulation]` values, then the CLI's
     /// defaults.
     #[pyo3(signature = (speed=None, run_up=None, duration=None, sample_rate=None, torque=None,
-        faults=Vec::new(), snr_db=None, seed=None, damping=None, steps_per_sample=1,
-        sensor_angle=None, keep_coordinates=false))]
+        faults=None, snr_db=None, seed=None, damping=None, steps_per_sample=None,
+        sensor_angle=None, keep_coordinates=None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -927,42 +1300,51 @@ impl GearboxCore {
         duration: Option<&Bound<'py, PyAny>>,
         sample_rate: Option<&Bound<'py, PyAny>>,
         torque: Option<&Bound<'py, PyAny>>,
-        faults: Vec<String>,
-        snr_db: Option<f64>,
-        seed: Option<u64>,
-        damping: Option<String>,
-        steps_per_sample: usize,
+        faults: Option<&Bound<'py, PyAny>>,
+        snr_db: Option<&Bound<'py, PyAny>>,
+        seed: Option<&Bound<'py, PyAny>>,
+        damping: Option<&Bound<'py, PyAny>>,
+        steps_per_sample: Option<&Bound<'py, PyAny>>,
         sensor_angle: Option<&Bound<'py, PyAny>>,
-        keep_coordinates: bool,
+        keep_coordinates: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let g = self.g();
         let file = &self.loaded.simulation;
         let mut errors = Vec::new();
+        // Each setting with where it came from, so that the settings' own rules (checked
+        // by the simulation) name the argument, or the file's `[simulation]` key.
         let mut pick = |v: Option<&Bound<'py, PyAny>>,
                         name: &str,
                         kind,
                         from_file: Option<f64>,
                         default: f64| {
-            opt_quantity(v, name, kind, &mut errors).map(|x| x.or(from_file).unwrap_or(default))
+            let origin = match (given(v), from_file) {
+                (Some(_), _) => Origin::Argument,
+                (None, Some(_)) => Origin::File,
+                (None, None) => Origin::Default,
+            };
+            let x = opt_quantity(v, name, kind, &mut errors)
+                .map(|x| x.or(from_file).unwrap_or(default));
+            (x, origin)
         };
-        let dur = pick(duration, "duration", units::Kind::Time, file.duration, 1.0);
-        let fs = pick(
+        let (dur, o_dur) = pick(duration, "duration", units::Kind::Time, file.duration, 1.0);
+        let (fs, o_fs) = pick(
             sample_rate,
             "sample_rate",
             units::Kind::Frequency,
             file.sample_rate,
             51_200.0,
         );
-        let tq = pick(torque, "torque", units::Kind::Torque, file.torque, 100.0);
-        let angle = pick(
+        let (tq, o_tq) = pick(torque, "torque", units::Kind::Torque, file.torque, 100.0);
+        let (angle, o_angle) = pick(
             sensor_angle,
             "sensor_angle",
             units::Kind::Angle,
             file.sensor_angle,
             0.0,
         );
-        let run_up = run_up.filter(|r| !r.is_none());
-        let speed = speed.filter(|s| !s.is_none());
+        let run_up = given(run_up);
+        let speed = given(speed);
         if let (Some(r), Some(_)) = (run_up, speed) {
             errors.push(FieldError::new(
                 "run_up",
@@ -970,7 +1352,13 @@ impl GearboxCore {
                 "give either speed or run_up, not both",
             ));
         }
-        let profile = match (run_up, speed.is_none().then_some(file.run_up_rpm).flatten()) {
+        let file_run_up = speed.is_none().then_some(file.run_up_rpm).flatten();
+        let o_speed = match (run_up, file_run_up) {
+            (Some(_), _) => Origin::Argument,
+            (None, Some(_)) => Origin::File,
+            (None, None) => Origin::Default,
+        };
+        let profile = match (run_up, file_run_up) {
             (Some(r), _) => range(r, "run_up", units::Kind::Speed, &mut errors).map(|(a, b)| {
                 SpeedProfile::RunUp {
                     from_rpm: a * TO_RPM,
@@ -982,8 +1370,14 @@ impl GearboxCore {
                 .sun_rpm(speed, &mut errors)
                 .map(|sun_rpm| SpeedProfile::Constant { sun_rpm }),
         };
+        let fault_specs = strings(
+            faults,
+            "faults",
+            "in the --fault syntax, e.g. \"sun-tooth:depth=0.3\"",
+            &mut errors,
+        );
         let mut all_faults = file.faults.clone();
-        for (i, f) in faults.iter().enumerate() {
+        for (i, f) in fault_specs.iter().enumerate() {
             match epicycle_io::faults::parse(f) {
                 Ok(x) => all_faults.push(x),
                 Err(e) => errors.push(FieldError::new(
@@ -993,17 +1387,32 @@ impl GearboxCore {
                 )),
             }
         }
-        let damping = match damping.as_deref() {
-            None => {
+        let snr = real(snr_db, "snr_db", "dB", &mut errors);
+        let o_snr = if given(snr_db).is_some() {
+            Origin::Argument
+        } else {
+            Origin::File
+        };
+        let seed = integer(seed, "seed", (0, u64::MAX.into()), &mut errors);
+        let steps = integer(steps_per_sample, "steps_per_sample", (1, 64), &mut errors);
+        let keep = flag(keep_coordinates, "keep_coordinates", &mut errors);
+        let damping = match text(
+            damping,
+            "damping",
+            ": \"modal\" or \"rayleigh\"",
+            &mut errors,
+        ) {
+            None => None,
+            Some(None) => {
                 if file.rayleigh == Some(true) {
                     Some(Damping::Rayleigh)
                 } else {
                     Some(Damping::Modal)
                 }
             }
-            Some("modal") => Some(Damping::Modal),
-            Some("rayleigh") => Some(Damping::Rayleigh),
-            Some(other) => {
+            Some(Some(d)) if d == "modal" => Some(Damping::Modal),
+            Some(Some(d)) if d == "rayleigh" => Some(Damping::Rayleigh),
+            Some(Some(other)) => {
                 errors.push(FieldError::new(
                     "damping",
                     format!("\"{other}\""),
@@ -1016,22 +1425,60 @@ impl GearboxCore {
         let settings = SimulationSettings {
             duration: dur.expect("checked"),
             sample_rate: fs.expect("checked"),
-            steps_per_sample,
+            steps_per_sample: steps.expect("checked").map_or(1, |s| s as usize),
             speed: profile.expect("checked"),
             input_torque: tq.expect("checked"),
             damping: damping.expect("checked"),
             faults: all_faults,
-            snr_db: snr_db.or(file.snr_db),
-            seed: seed.or(file.seed).unwrap_or(1),
+            snr_db: snr.expect("checked").or(file.snr_db),
+            seed: seed
+                .expect("checked")
+                .map(|s| s as u64)
+                .or(file.seed)
+                .unwrap_or(1),
             sensor_angle: angle.expect("checked"),
             sensor_width: 0.0,
-            keep_coordinates,
+            keep_coordinates: keep.expect("checked").unwrap_or(false),
+        };
+        // The simulation's names of its settings (the command line's flags) to this
+        // method's arguments, or to the file's keys for the settings taken from it.
+        let faults_given = !fault_specs.is_empty();
+        let rename = |path: &str| -> String {
+            let named = |arg: &str, origin: Origin| match origin {
+                Origin::File => format!("simulation.{arg}"),
+                Origin::Argument | Origin::Default => arg.to_string(),
+            };
+            match path {
+                "duration" => named("duration", o_dur),
+                "sample_rate" => named("sample_rate", o_fs),
+                "torque" => named("torque", o_tq),
+                "sensor_angle" => named("sensor_angle", o_angle),
+                "snr" => named("snr_db", o_snr),
+                "fault" if faults_given => "faults".to_string(),
+                "fault" => "simulation.faults".to_string(),
+                "speed" if matches!(settings.speed, SpeedProfile::RunUp { .. }) => {
+                    named("run_up", o_speed)
+                }
+                other => other.to_string(),
+            }
         };
         let gc = g.clone();
         let st = settings.clone();
         let sim = py
             .detach(move || simulate::simulate(&gc, &st, &|_| {}))
-            .map_err(|e| analysis_error(py, e))?;
+            .map_err(|e| match e {
+                CoreAnalysisError::Invalid(i) => {
+                    let errors = i
+                        .errors
+                        .into_iter()
+                        .map(|e| FieldError::new(rename(&e.path), e.value, e.rule))
+                        .collect();
+                    check(py, "the simulation options", errors)
+                        .err()
+                        .unwrap_or_else(|| AnalysisError::new_err("invalid settings"))
+                }
+                other => analysis_error(py, other),
+            })?;
         let n = sim.time_s.len();
         let d = PyDict::new(py);
         d.set_item("model", sim.model.clone())?;
@@ -1067,34 +1514,74 @@ impl GearboxCore {
 #[pyo3(signature = (path, model=None))]
 fn load_file(
     py: Python<'_>,
-    path: std::path::PathBuf,
-    model: Option<&str>,
+    path: &Bound<'_, PyAny>,
+    model: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<GearboxCore> {
-    let loaded = epicycle_io::load_file(&path).map_err(|e| load_error(py, e))?;
+    let mut errors = Vec::new();
+    let file = if path.is_none() || is_bool(path) {
+        None
+    } else {
+        path.extract::<std::path::PathBuf>().ok()
+    };
+    if file.is_none() {
+        errors.push(FieldError::new(
+            "path",
+            show(path),
+            "must be a file path (a str or an os.PathLike)",
+        ));
+    }
+    let model = model_name(model, &mut errors);
+    check(py, "the arguments", errors)?;
+    let loaded = epicycle_io::load_file(&file.expect("checked")).map_err(|e| load_error(py, e))?;
     Ok(GearboxCore {
-        loaded: with_model(py, loaded, model)?,
+        loaded: with_model(py, loaded, model.flatten().as_deref())?,
     })
 }
 
 /// Reads a gearbox from TOML text.
 #[pyfunction]
-#[pyo3(signature = (text, source="<string>", model=None))]
+#[pyo3(signature = (text, source=None, model=None))]
 fn load_str(
     py: Python<'_>,
-    text: &str,
-    source: &str,
-    model: Option<&str>,
+    text: &Bound<'_, PyAny>,
+    source: Option<&Bound<'_, PyAny>>,
+    model: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<GearboxCore> {
-    let loaded = epicycle_io::load_str(text, source).map_err(|e| load_error(py, e))?;
+    let mut errors = Vec::new();
+    let body = match self::text(Some(text), "text", " (the TOML text)", &mut errors) {
+        Some(None) => {
+            errors.push(FieldError::new(
+                "text",
+                "None",
+                "must be a string (the TOML text)",
+            ));
+            None
+        }
+        t => t.flatten(),
+    };
+    let source = self::text(source, "source", " (a name for messages)", &mut errors);
+    let model = model_name(model, &mut errors);
+    check(py, "the arguments", errors)?;
+    let source = source.flatten().unwrap_or_else(|| "<string>".to_string());
+    let loaded =
+        epicycle_io::load_str(&body.expect("checked"), &source).map_err(|e| load_error(py, e))?;
     Ok(GearboxCore {
-        loaded: with_model(py, loaded, model)?,
+        loaded: with_model(py, loaded, model.flatten().as_deref())?,
     })
 }
 
 /// Builds a gearbox from the fields of a gearbox file given as a dict (values with
 /// units as strings, bare numbers SI); `schema_version` defaults to the current one.
 #[pyfunction]
-fn from_fields(py: Python<'_>, fields: &Bound<'_, PyDict>) -> PyResult<GearboxCore> {
+fn from_fields(py: Python<'_>, fields: &Bound<'_, PyAny>) -> PyResult<GearboxCore> {
+    let Ok(fields) = fields.cast::<PyDict>() else {
+        return Err(field_error(
+            py,
+            "fields",
+            show(fields),
+            "must be a dict of the gearbox file's fields",
+        ));
+    };
     let mut errors = Vec::new();
     let mut table = dict_to_table(fields, "", &mut errors);
     check(py, "the gearbox", errors)?;
@@ -1109,12 +1596,26 @@ fn from_fields(py: Python<'_>, fields: &Bound<'_, PyDict>) -> PyResult<GearboxCo
 
 /// A built-in example by name.
 #[pyfunction]
-#[pyo3(signature = (name="paper", model=None))]
-fn example(py: Python<'_>, name: &str, model: Option<&str>) -> PyResult<GearboxCore> {
-    let loaded = match examples::load(name) {
+#[pyo3(signature = (name=None, model=None))]
+fn example(
+    py: Python<'_>,
+    name: Option<&Bound<'_, PyAny>>,
+    model: Option<&Bound<'_, PyAny>>,
+) -> PyResult<GearboxCore> {
+    let names: Vec<&str> = examples::EXAMPLES.iter().map(|e| e.name).collect();
+    let mut errors = Vec::new();
+    let name = text(
+        name,
+        "example",
+        &format!(": one of {}", names.join(", ")),
+        &mut errors,
+    );
+    let model = model_name(model, &mut errors);
+    check(py, "the arguments", errors)?;
+    let name = name.flatten().unwrap_or_else(|| "paper".to_string());
+    let loaded = match examples::load(&name) {
         Some(r) => r.map_err(|e| load_error(py, e))?,
         None => {
-            let names: Vec<&str> = examples::EXAMPLES.iter().map(|e| e.name).collect();
             return Err(field_error(
                 py,
                 "example",
@@ -1124,7 +1625,7 @@ fn example(py: Python<'_>, name: &str, model: Option<&str>) -> PyResult<GearboxC
         }
     };
     Ok(GearboxCore {
-        loaded: with_model(py, loaded, model)?,
+        loaded: with_model(py, loaded, model.flatten().as_deref())?,
     })
 }
 
@@ -1137,33 +1638,108 @@ fn examples_list() -> Vec<(&'static str, &'static str, &'static str)> {
         .collect()
 }
 
+/// A signal and its sample rate, checked: every sample finite, the rate positive and
+/// finite (all problems at once; the spectra check them too, but one at a time).
+fn signal_args(
+    x: &Bound<'_, PyAny>,
+    sample_rate: &Bound<'_, PyAny>,
+    errors: &mut Vec<FieldError>,
+) -> (Option<Vec<f64>>, Option<f64>) {
+    let x = array1(x, "x", errors);
+    if let Some(x) = &x {
+        if x.is_empty() {
+            errors.push(FieldError::new("x", "[]", "must have at least one sample"));
+        }
+        if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            errors.push(FieldError::new(
+                format!("x[{i}]"),
+                v.to_string(),
+                "every sample must be finite",
+            ));
+        }
+    }
+    let fs = match real(Some(sample_rate), "sample_rate", "Hz", errors) {
+        Some(Some(fs)) if fs > 0.0 => Some(fs),
+        Some(Some(fs)) => {
+            errors.push(FieldError::new(
+                "sample_rate",
+                format!("{} Hz", show_f64(fs)),
+                "must be positive",
+            ));
+            None
+        }
+        Some(None) => {
+            errors.push(FieldError::new(
+                "sample_rate",
+                "None",
+                "must be a finite number (Hz)",
+            ));
+            None
+        }
+        None => None,
+    };
+    (x, fs)
+}
+
+/// A spectrum's error on checked arguments: the band's rules name `band`; anything else
+/// (a signal that overflowed on the way) is a numerical failure.
 fn signal_error(py: Python<'_>, e: signal::SignalError) -> PyErr {
-    field_error(py, "signal", "", e.to_string())
+    use signal::SignalError as E;
+    match e {
+        E::InvalidBand { low, high, nyquist } => field_error(
+            py,
+            "band",
+            format!("({} Hz, {} Hz)", show_f64(low), show_f64(high)),
+            format!("must satisfy 0 < low < high < sample_rate / 2 = {nyquist} Hz"),
+        ),
+        E::EmptyBand {
+            low,
+            high,
+            resolution,
+        } => field_error(
+            py,
+            "band",
+            format!("({} Hz, {} Hz)", show_f64(low), show_f64(high)),
+            format!("must hold a frequency bin: the bin spacing is {resolution} Hz"),
+        ),
+        other => AnalysisError::new_err(format!("the spectrum failed: {other}")),
+    }
 }
 
 /// One-sided amplitude spectrum of `x` sampled at `sample_rate` Hz.
 #[pyfunction]
-#[pyo3(signature = (x, sample_rate, window="hann"))]
+#[pyo3(signature = (x, sample_rate, window=None))]
 fn amplitude_spectrum<'py>(
     py: Python<'py>,
-    x: PyReadonlyArray1<'py, f64>,
-    sample_rate: f64,
-    window: &str,
+    x: &Bound<'py, PyAny>,
+    sample_rate: &Bound<'py, PyAny>,
+    window: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<SpectrumPair<'py>> {
-    let w = match window {
-        "hann" => signal::Window::Hann,
-        "rectangular" => signal::Window::Rectangular,
-        other => {
-            return Err(field_error(
-                py,
-                "window",
-                format!("\"{other}\""),
-                "must be \"hann\" or \"rectangular\"",
-            ))
+    let mut errors = Vec::new();
+    let (x, fs) = signal_args(x, sample_rate, &mut errors);
+    let rule = "must be \"hann\" or \"rectangular\"";
+    let w = match text(
+        window,
+        "window",
+        ": \"hann\" or \"rectangular\"",
+        &mut errors,
+    ) {
+        Some(None) => Some(signal::Window::Hann),
+        Some(Some(w)) if w == "hann" => Some(signal::Window::Hann),
+        Some(Some(w)) if w == "rectangular" => Some(signal::Window::Rectangular),
+        Some(Some(other)) => {
+            errors.push(FieldError::new("window", format!("\"{other}\""), rule));
+            None
         }
+        None => None,
     };
-    let x = x.as_array().to_vec();
-    let s = signal::amplitude_spectrum(&x, sample_rate, w).map_err(|e| signal_error(py, e))?;
+    check(py, "the spectrum's arguments", errors)?;
+    let (x, fs, w) = (
+        x.expect("checked"),
+        fs.expect("checked"),
+        w.expect("checked"),
+    );
+    let s = signal::amplitude_spectrum(&x, fs, w).map_err(|e| signal_error(py, e))?;
     Ok((arr1(py, s.freq_hz), arr1(py, s.amplitude)))
 }
 
@@ -1172,12 +1748,17 @@ fn amplitude_spectrum<'py>(
 #[pyo3(signature = (x, sample_rate, band=None))]
 fn envelope_spectrum<'py>(
     py: Python<'py>,
-    x: PyReadonlyArray1<'py, f64>,
-    sample_rate: f64,
-    band: Option<(f64, f64)>,
+    x: &Bound<'py, PyAny>,
+    sample_rate: &Bound<'py, PyAny>,
+    band: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<SpectrumPair<'py>> {
-    let x = x.as_array().to_vec();
-    let s = signal::envelope_spectrum(&x, sample_rate, band).map_err(|e| signal_error(py, e))?;
+    let mut errors = Vec::new();
+    let (x, fs) = signal_args(x, sample_rate, &mut errors);
+    let band = real_pair(band, "band", "Hz", &mut errors);
+    check(py, "the spectrum's arguments", errors)?;
+    let (x, fs) = (x.expect("checked"), fs.expect("checked"));
+    let s = signal::envelope_spectrum(&x, fs, band.expect("checked"))
+        .map_err(|e| signal_error(py, e))?;
     Ok((arr1(py, s.freq_hz), arr1(py, s.amplitude)))
 }
 
