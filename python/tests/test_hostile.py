@@ -39,6 +39,7 @@ import epicycle
 from epicycle import AnalysisError, Gearbox, InputError
 
 SEED = 11
+MODELS = ["paper", "paper-consistent", "planar", "torsional"]
 #: Seconds a single case may take in the child before the watchdog ends it.
 CASE_SECONDS = 10
 #: Address-space limit of the child (bytes): a runaway allocation fails instead of
@@ -95,6 +96,8 @@ def non_finite(value: Any, path: str = "") -> List[str]:
             out += non_finite(v, f"{path}[{k!r}]")
         return out
     if isinstance(value, (list, tuple)):
+        if all(isinstance(v, (str, bool, int, type(None))) for v in value):
+            return []
         out = []
         for i, v in enumerate(value):
             out += non_finite(v, f"{path}[{i}]")
@@ -127,6 +130,11 @@ def attempt(
     or starting with it followed by ``.`` or ``[``)."""
     if PROGRESS is not None:
         PROGRESS(label)
+    rec = attempt_(label, call, names)
+    return rec
+
+
+def attempt_(label: str, call: Callable[[], Any], names: Optional[Sequence[str]]) -> Record:
     try:
         result = call()
     except InputError as e:
@@ -289,16 +297,22 @@ def toml_value(v: Any) -> str:
     if isinstance(v, (list, tuple)):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
-        items = [f"{json.dumps(str(k))} = {toml_value(x)}" for k, x in v.items() if x is not None]
+        items = [f"{toml_key(k)} = {toml_value(x)}" for k, x in v.items() if x is not None]
         return "{ " + ", ".join(items) + " }" if items else "{}"
     raise NotToml(repr(v))
 
 
 def toml_text(fields: Dict[str, Any]) -> str:
     """A document with every field at the top level (sections as inline tables)."""
-    return "".join(
-        f"{json.dumps(k)} = {toml_value(v)}\n" for k, v in fields.items() if v is not None
-    )
+    return "".join(f"{toml_key(k)} = {toml_value(v)}\n" for k, v in fields.items() if v is not None)
+
+
+BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def toml_key(k: Any) -> str:
+    k = str(k)
+    return k if BARE_KEY.match(k) else json.dumps(k, ensure_ascii=False)
 
 
 # --- mutations -----------------------------------------------------------------------
@@ -325,15 +339,16 @@ def show_path(p: Path_) -> str:
     return out
 
 
-def with_value(d: Dict[str, Any], p: Path_, v: Any) -> Dict[str, Any]:
-    out = copy.deepcopy(d)
-    node: Any = out
-    for k in p[:-1]:
-        node = node[k]
-    if v is MISSING:
-        del node[p[-1]]
+def with_value(d: Any, p: Path_, v: Any) -> Any:
+    """``d`` with the field at ``p`` set to ``v`` (or removed): the tables and lists on
+    the way are copied, the rest is shared (nothing here changes a field dict)."""
+    out = copy.copy(d)
+    if len(p) > 1:
+        out[p[0]] = with_value(d[p[0]], p[1:], v)
+    elif v is MISSING:
+        del out[p[0]]
     else:
-        node[p[-1]] = v
+        out[p[0]] = v
     return out
 
 
@@ -534,6 +549,7 @@ def gearbox_case(
         path = folder / "mutated.toml"
         path.write_text(text, encoding="utf-8")
         from_file = attempt("epicycle.load", lambda: epicycle.load(path))
+        path.unlink()  # (rewriting a file in place is slow on some file systems)
         records.append(from_file)
         # One set of rules: the keyword gearbox and the file agree.
         why = None
@@ -581,7 +597,7 @@ def gearbox_cases(folder: Path) -> Iterator[Case]:
     names = list(all_bases)
     for k in range(60):
         base = rng.choice(names)
-        mutated = copy.deepcopy(all_bases[base])
+        mutated = all_bases[base]
         desc = []
         for _ in range(3):
             paths = [p for p, _ in leaves(mutated) if p != ("schema_version",)]
@@ -589,7 +605,7 @@ def gearbox_cases(folder: Path) -> Iterator[Case]:
             name, m = rng.choice(mutations(_get(mutated, p)))
             mutated = with_value(mutated, p, m)
             desc.append(f"{show_path(p)} {name}")
-        mutated["model"] = rng.choice(["paper", "paper-consistent", "planar", "torsional"])
+        mutated = with_value(mutated, ("model",), rng.choice(MODELS))
         desc.append(f"model {mutated['model']}")
         yield f"{base}: seeded {k}: " + ", ".join(desc), lambda f=mutated: gearbox_case(f, folder, seen)
 
@@ -747,6 +763,92 @@ def option_cases() -> Iterator[Case]:
         yield case(f"loads(source={v!r})", lambda v=v: epicycle.loads("schema_version = 1", source=v), ["source", "pressure_angle"])
     for v in ["abc", [1], 1, True, np.array([1.0])]:
         yield case(f"Gearbox(sun={v!r})", lambda v=v: Gearbox(**{**example_fields("paper"), "sun": v}), ["sun"])
+
+
+# --- direct checks -------------------------------------------------------------------
+
+
+def paths_of(call: Callable[[], Any]) -> List[str]:
+    with pytest.raises(InputError) as info:
+        call()
+    e = info.value
+    assert e.field == e.errors[0][0] and all(p and r for p, _, r in e.errors), e.errors
+    return sorted(p for p, _, _ in e.errors)
+
+
+def test_bad_arguments_are_input_errors_all_at_once() -> None:
+    g = epicycle.example("paper")
+    assert paths_of(
+        lambda: g.simulate(
+            speed="1500 rpm", seed=-1, steps_per_sample=2**70, snr_db="loud",
+            keep_coordinates="yes", damping=1, faults=[1], duration=True,
+        )
+    ) == ["damping", "duration", "faults[0]", "keep_coordinates", "seed", "snr_db", "steps_per_sample"]
+    assert paths_of(lambda: g.resonances(response_points=-1, response_max_hz="1 kHz")) == [
+        "response_max_hz", "response_points"]
+    assert paths_of(lambda: g.stability(None, [2.0])) == ["eps", "speeds_rpm"]
+    assert paths_of(lambda: g.frequencies(speed="fast", harmonics=1.5, sidebands=-1)) == [
+        "harmonics", "sidebands", "speed"]
+    assert paths_of(lambda: epicycle.amplitude_spectrum(None, "fast", 1)) == [
+        "sample_rate", "window", "x"]
+    assert paths_of(lambda: epicycle.envelope_spectrum([0.0, math.nan], -1.0, (1.0,))) == [
+        "band", "sample_rate", "x[1]"]
+    assert paths_of(lambda: epicycle.load(None, model=1)) == ["model", "path"]
+    assert paths_of(lambda: epicycle.loads(b"schema_version = 1", model=True)) == ["model", "text"]
+    # The messages name the value and the rule.
+    with pytest.raises(InputError) as info:
+        g.simulate(speed="1500 rpm", seed=-1)
+    assert (info.value.field, info.value.value) == ("seed", "-1")
+    assert "integer from 0 to 18446744073709551615" in info.value.rule
+    assert "seed" in str(info.value)
+
+
+def test_settings_rules_name_the_argument_or_the_file_key() -> None:
+    g = epicycle.example("paper")
+    base = {"speed": "1500 rpm", "duration": "5 ms", "sample_rate": "20 kHz"}
+    assert paths_of(lambda: g.simulate(**{**base, "sample_rate": "1 kHz", "duration": "0.1 s"})) == ["sample_rate"]
+    assert paths_of(lambda: g.simulate(**{**base, "faults": ["planet-tooth:planet=9,depth=0.3"]})) == ["faults"]
+    assert paths_of(lambda: g.simulate(speed=None, run_up=(-10.0, 100.0), duration="5 ms", sample_rate="20 kHz")) == ["run_up"]
+    fields = example_fields("paper")
+    fields["simulation"] = {"sample_rate": "1 kHz", "duration": "0.1 s"}
+    from_file = Gearbox(**fields)
+    assert paths_of(lambda: from_file.simulate(speed="1500 rpm")) == ["simulation.sample_rate"]
+
+
+def test_numpy_values_and_none_are_the_python_values_and_defaults() -> None:
+    g = epicycle.example("paper")
+    a = g.resonances(response_points=np.int64(12), response_max_hz=np.float32(3000.0))
+    b = g.resonances(response_points=12, response_max_hz=3000.0)
+    assert np.array_equal(a.response.amplitudes, b.response.amplitudes)
+    kw = {"duration": "5 ms", "sample_rate": "20 kHz", "snr_db": 10.0}
+    s1 = g.simulate(speed=np.float64(157.0), seed=np.uint64(7), steps_per_sample=np.int8(2), **kw)
+    s2 = g.simulate(speed=157.0, seed=7, steps_per_sample=2, **kw)
+    assert np.array_equal(s1.acceleration, s2.acceleration)
+    s3 = g.simulate(speed=157.0, faults=None, damping=None, keep_coordinates=None, steps_per_sample=None, **kw)
+    assert np.array_equal(s3.acceleration, g.simulate(speed=157.0, **kw).acceleration)
+    assert g.frequencies(speed=157.0, harmonics=None, sidebands=None).names == g.frequencies(speed=157.0).names
+    m1 = g.stability(np.array([1500], dtype=np.int32), np.float32(0.0625)).growth_rate
+    assert np.array_equal(m1, g.stability([1500.0], [0.0625]).growth_rate)
+    # A numpy array where the gearbox file takes a list; numpy scalars for numbers.
+    fields = example_fields("lin-parker-3")
+    fields["planets"]["angles"] = np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])
+    fields["planets"]["count"] = np.int64(3)
+    fields["sun"]["mass"] = np.float32(0.4)
+    plain = example_fields("lin-parker-3")
+    plain["planets"]["angles"] = [0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0]
+    plain["sun"]["mass"] = float(np.float32(0.4))
+    assert Gearbox(**fields) == Gearbox(**plain)
+    # Booleans are never numbers.
+    for call in (lambda: g.resonances(response_points=True), lambda: g.frequencies(speed=157.0, harmonics=np.True_)):
+        assert paths_of(call)
+
+
+def test_toml_syntax_errors_name_the_source_and_the_place() -> None:
+    with pytest.raises(InputError) as info:
+        epicycle.loads("schema_version = 1\nschema_version = 1\n", source="mine.toml")
+    e = info.value
+    assert (e.field, e.value) == ("mine.toml", "line 2, column 1")
+    assert e.rule == "must be valid TOML: duplicate key"
 
 
 # --- the child process and its checks -------------------------------------------------
