@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import copy
 import faulthandler
+import itertools
 import json
 import math
 import os
@@ -714,7 +715,7 @@ def option_cases() -> Iterator[Case]:
         ["planet-tooth:planet=1.5,depth=0.3"], ["ring-tooth:depth=0.3 kg"],
         ["bearing-outer"], ["bearing-outer:force=nan"], ["sun-tooth:depth=0.3", "sun-tooth:depth=0.3"],
         ["sun-tooth:depth=0.3,depth=0.5"], ("sun-tooth:depth=0.3",), np.array(["sun-tooth:depth=0.3"]),
-        {"sun-tooth:depth=0.3"}, 1, [b"sun-tooth:depth=0.3"],
+        {"sun-tooth:depth=0.3"}, 1, [b"sun-tooth:depth=0.3"], itertools.repeat("sun-tooth:depth=0.3"),
     ]
     for v in faults:
         yield case(f"simulate(faults={v!r:.60})", lambda v=v: sim(paper, faults=v), ["faults"])

@@ -53,6 +53,9 @@ const TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
 /// Most speeds, or eps values, of a stability map (the command line's `--grid` bound).
 const MAX_GRID: usize = 2000;
 
+/// Most strings of a list argument (faults): an endless iterator is refused, not read.
+const MAX_STRINGS: usize = 1000;
+
 /// An `InputError` with every field error and the full message.
 fn input_error(py: Python<'_>, message: &str, errors: &[FieldError]) -> PyErr {
     let err = PyErr::new::<InputError, _>(message.to_string());
@@ -473,6 +476,14 @@ fn strings(
     };
     let mut out = Vec::new();
     for (i, item) in items.enumerate() {
+        if i == MAX_STRINGS {
+            errors.push(FieldError::new(
+                name,
+                show(v),
+                format!("at most {MAX_STRINGS} strings"),
+            ));
+            break;
+        }
         let path = format!("{name}[{i}]");
         match item {
             Ok(item) => {
