@@ -21,7 +21,6 @@ import faulthandler
 import itertools
 import json
 import math
-import os
 import random
 import re
 import subprocess
