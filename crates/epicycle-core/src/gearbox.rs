@@ -26,6 +26,26 @@ pub const MAX_PLANETS: usize = 64;
 /// The rule message of [`MAX_PLANETS`].
 pub const PLANETS_RULE: &str = "at most 64 planets";
 
+/// The slowest sun speed an analysis takes, rpm (one turn in a thousand minutes): below it
+/// the shaft and mesh frequencies underflow into meaningless orders.
+pub const MIN_SUN_RPM: f64 = 1e-3;
+
+/// The fastest sun speed an analysis takes, rpm: ten times the fastest gear trains (turbine
+/// reduction gears run at up to about 1e5 rpm); beyond it the excitation frequencies
+/// reach the overflow of double precision long before they mean anything.
+pub const MAX_SUN_RPM: f64 = 1e6;
+
+/// The rule of [`MIN_SUN_RPM`] and [`MAX_SUN_RPM`], for messages.
+pub const SPEED_RULE: &str =
+    "a sun speed must lie from 0.001 rpm to 1e6 rpm (ten times the fastest gear trains)";
+
+/// `None` when `rpm` is a sun speed an analysis takes ([`MIN_SUN_RPM`] to [`MAX_SUN_RPM`]),
+/// otherwise the error for field `path`.
+pub fn speed_error(path: &str, rpm: f64) -> Option<FieldError> {
+    (!(MIN_SUN_RPM..=MAX_SUN_RPM).contains(&rpm))
+        .then(|| FieldError::new(path, format!("{rpm} rpm"), SPEED_RULE))
+}
+
 /// A length in mm for messages: three decimals, or scientific notation far from 1 mm.
 fn mm(metres: f64) -> String {
     let x = metres * 1e3;
@@ -600,28 +620,26 @@ impl Gearbox {
     /// The operating speed: positive, or a range `0 <= low < high`.
     fn operating_errors(&self) -> Vec<FieldError> {
         let mut errors = Vec::new();
+        let rpm = 60.0 / std::f64::consts::TAU;
         match self.speed {
-            Some(Speed::Constant { sun }) if !(sun.is_finite() && sun > 0.0) => {
-                errors.push(FieldError::new(
-                    "operating.speed",
-                    format!("{} rpm", sun * 60.0 / std::f64::consts::TAU),
-                    "must be a positive, finite speed",
-                ))
-            }
+            Some(Speed::Constant { sun }) => errors.extend(speed_error("operating.speed", sun * rpm)),
             Some(Speed::Range { min, max })
                 if !(min.is_finite() && max.is_finite() && min >= 0.0 && max > min) =>
             {
                 errors.push(FieldError::new(
                     "operating.speed_range",
-                    format!(
-                        "[{} rpm, {} rpm]",
-                        min * 60.0 / std::f64::consts::TAU,
-                        max * 60.0 / std::f64::consts::TAU
-                    ),
+                    format!("[{} rpm, {} rpm]", min * rpm, max * rpm),
                     "must be [low, high] with 0 <= low < high",
                 ))
             }
-            _ => {}
+            Some(Speed::Range { min, max }) => {
+                // The low end may be 0 (a run from standstill); both ends obey the limits.
+                if min > 0.0 {
+                    errors.extend(speed_error("operating.speed_range[0]", min * rpm));
+                }
+                errors.extend(speed_error("operating.speed_range[1]", max * rpm));
+            }
+            None => {}
         }
         errors
     }

@@ -150,14 +150,16 @@ pub struct CharacteristicFrequencies {
 /// Failures of the frequency computations.
 #[derive(Debug, Clone, PartialEq, Error, Serialize)]
 pub enum FrequencyError {
-    /// A sun speed that is zero, negative or not finite.
-    #[error("the sun speed must be a positive, finite number of rpm, got {rpm} rpm")]
+    /// A sun speed outside [`crate::gearbox::MIN_SUN_RPM`] to [`crate::gearbox::MAX_SUN_RPM`]
+    /// (zero, negative, not finite, or beyond any gear train).
+    #[error("speed: {}, got {rpm} rpm", crate::gearbox::SPEED_RULE)]
     InvalidSpeed {
         /// The speed given, rpm.
         rpm: f64,
     },
-    /// A speed range that is not `[low, high]` with `0 <= low < high`, both finite.
-    #[error("the speed range must be [low, high] with 0 <= low < high, both finite, got [{low} rpm, {high} rpm]")]
+    /// A speed range that is not `[low, high]` with `0 <= low < high`, the high end at most
+    /// [`crate::gearbox::MAX_SUN_RPM`].
+    #[error("range: the speed range must be [low, high] with 0 <= low < high <= 1e6 rpm, got [{low} rpm, {high} rpm]")]
     InvalidSpeedRange {
         /// Low end, rpm.
         low: f64,
@@ -470,7 +472,7 @@ pub fn characteristic(
     mesh_harmonics: usize,
     sidebands: usize,
 ) -> Result<CharacteristicFrequencies, FrequencyError> {
-    if !(sun_rpm.is_finite() && sun_rpm > 0.0) {
+    if crate::gearbox::speed_error("speed", sun_rpm).is_some() {
         return Err(FrequencyError::InvalidSpeed { rpm: sun_rpm });
     }
     check(g)?;

@@ -95,15 +95,11 @@ pub fn stability_map_with(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<StabilityMap, AnalysisError> {
     g.validate()?;
-    if let Some(bad) = speeds_rpm.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
-        return Err(crate::error::InvalidGearbox {
-            errors: vec![crate::error::FieldError::new(
-                "speed",
-                format!("{bad} rpm"),
-                "sun speeds must be positive and finite",
-            )],
-        }
-        .into());
+    if let Some(e) = speeds_rpm
+        .iter()
+        .find_map(|&s| crate::gearbox::speed_error("speed", s))
+    {
+        return Err(crate::error::InvalidGearbox { errors: vec![e] }.into());
     }
     if let Some(bad) = eps_values
         .iter()
