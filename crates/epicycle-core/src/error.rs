@@ -81,4 +81,11 @@ pub enum AnalysisError {
         /// Column.
         col: usize,
     },
+    /// A simulation left the range where its linear model holds, or a number in it
+    /// overflowed; the message names the cause.
+    #[error("the simulation failed: {cause}")]
+    SimulationFailed {
+        /// What went wrong, with the values that show it.
+        cause: String,
+    },
 }

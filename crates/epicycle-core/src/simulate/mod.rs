@@ -20,6 +20,7 @@
 // Index loops read as the formulas in the dense assembly below.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod newmark;
 mod rng;
 
@@ -33,6 +34,48 @@ use crate::model::{Component, Model};
 use crate::stiffness::{Damage, DamagedGear};
 
 pub use newmark::Newmark;
+
+/// The memory one simulation may take with the analyses of its signal
+/// ([`SimulationSettings::memory_bytes`]): 4 GiB. A longer run or a higher sample rate is
+/// refused up front, naming the memory it would need.
+pub const MEMORY_LIMIT_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+
+/// The signal-to-noise ratios accepted, dB. Below -100 dB the noise buries every line
+/// even in the longest run (the processing gain of 2e8 samples is 83 dB); above 300 dB
+/// the noise is below the rounding of the signal in double precision.
+pub const SNR_RANGE_DB: (f64, f64) = (-100.0, 300.0);
+
+/// Integration steps of one run, at most.
+pub const MAX_STEPS: f64 = 2e8;
+
+/// Longest run, s.
+pub const MAX_DURATION_S: f64 = 3600.0;
+
+/// A number for a message: plain when it reads well, in exponent form when it is very
+/// large or very small.
+pub(crate) fn num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e15).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A size in bytes for a message: `12.3 GB`, `640 MB`.
+pub fn bytes_text(b: f64) -> String {
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else {
+        format!("{:.0} MB", (b / 1e6).max(1.0))
+    }
+}
+
+/// The largest mesh deflection the linear model is run to: the smallest module of the
+/// gears, m (at a deflection of one module the teeth would have moved through half their
+/// working depth).
+pub fn deflection_limit(g: &Gearbox) -> f64 {
+    g.sun.module().min(g.planet.module()).min(g.ring.module())
+}
 
 const TAU: f64 = std::f64::consts::TAU;
 
@@ -55,6 +98,16 @@ pub enum BearingLocation {
 }
 
 impl BearingLocation {
+    /// The fault kind as written on the command line (`bearing-outer`, `bearing-inner`,
+    /// `bearing-roller`).
+    pub fn kind(self) -> &'static str {
+        match self {
+            BearingLocation::OuterRace => "bearing-outer",
+            BearingLocation::InnerRace => "bearing-inner",
+            BearingLocation::RollingElement => "bearing-roller",
+        }
+    }
+
     /// Impact frequency and load-zone modulation frequency per unit relative race speed
     /// `f_r` ([`crate::frequencies::bearing_defects`]): outer race BPFO modulated once per
     /// relative revolution; inner race (the pin, fixed to the load) BPFI unmodulated;
@@ -205,6 +258,68 @@ impl SimulationSettings {
             keep_coordinates: false,
         }
     }
+
+    /// Output samples of the run, `round(duration * sample_rate)`, as a float (a huge
+    /// product stays a number instead of wrapping).
+    pub fn sample_count(&self) -> f64 {
+        (self.duration * self.sample_rate).round()
+    }
+
+    /// Integration steps of the run.
+    pub fn step_count(&self) -> f64 {
+        self.sample_count() * self.steps_per_sample as f64
+    }
+
+    /// Sun revolutions over the run.
+    pub fn sun_revolutions(&self) -> f64 {
+        self.speed.revolutions(self.duration, self.duration)
+    }
+
+    /// Estimated peak memory, bytes, of [`simulate`] on `g` followed by
+    /// [`analysis::analyse`] of its signal (what `epicycle simulate` keeps; the report and
+    /// the Python package keep less). Per output sample: the time, speed, revolutions and
+    /// both accelerations, one ring-planet mesh force per planet, every coordinate when
+    /// kept, the signal with its mean removed, its spectrum, the envelope and its
+    /// spectrum, the spectrogram and the FFT work space (sized for the worst case, a
+    /// prime length); per order-spectrum point (run-up) the resampled signal and its
+    /// spectrum; one time per bearing impact; and the one-step maps kept for a
+    /// piecewise-constant stiffness. Measured against a counting allocator in
+    /// `tests/simulate_limits.rs`.
+    pub fn memory_bytes(&self, g: &Gearbox) -> f64 {
+        let n = g.planet_count() as f64;
+        let dof = Model::new(g).dof() as f64;
+        let samples = self.sample_count().max(0.0);
+        let series = 8.0 * (5.0 + n + if self.keep_coordinates { dof } else { 0.0 });
+        let per_sample = series + analysis::BYTES_PER_SAMPLE;
+        let order_points = match self.speed {
+            SpeedProfile::RunUp { .. } => {
+                self.sun_revolutions().abs() * analysis::ORDER_SAMPLES_PER_REV as f64
+            }
+            SpeedProfile::Constant { .. } => 0.0,
+        };
+        // Bearing impacts: at most one per fault and step, and about one per defect
+        // period (at most 1.5 with the slip).
+        let kin = Kinematics::of(g);
+        let rel_revs = self.sun_revolutions().abs() * kin.planet_relative_per_sun;
+        let impacts: f64 = self
+            .faults
+            .iter()
+            .map(|f| match (f, g.bearing_geometry) {
+                (Fault::Bearing { location, .. }, Some(b)) => {
+                    (1.5 * rel_revs * location.orders(&b).0 + 1.0).min(self.step_count())
+                }
+                _ => 0.0,
+            })
+            .sum();
+        // Vectors grow by doubling: twice the bytes of the impact times.
+        let impact_bytes = 16.0 * impacts;
+        let maps = MAX_CACHED_STATES as f64 * 8.0 * (3.0 * dof * dof + dof);
+        samples * per_sample
+            + order_points * analysis::BYTES_PER_ORDER_POINT
+            + impact_bytes
+            + maps
+            + analysis::FIXED_BYTES
+    }
 }
 
 /// A simulated run.
@@ -240,103 +355,171 @@ pub struct Simulation {
     pub static_sun_mesh_deflection_m: f64,
 }
 
-/// Checks simulation settings against the gearbox, all errors at once.
+/// Checks simulation settings against the gearbox, all errors at once. The paths are
+/// the settings' names (`duration`, `sample_rate`, `steps_per_sample`, `speed`, `torque`,
+/// `snr`, `sensor_angle`, `sensor_width`, `fault`). [`check`] adds the rules that need the
+/// static solution (the torque).
 pub fn validate(
     g: &Gearbox,
     s: &SimulationSettings,
     highest_natural_hz: f64,
 ) -> Result<(), InvalidGearbox> {
+    let e = settings_errors(g, s, highest_natural_hz);
+    if e.is_empty() {
+        Ok(())
+    } else {
+        Err(InvalidGearbox { errors: e })
+    }
+}
+
+fn settings_errors(
+    g: &Gearbox,
+    s: &SimulationSettings,
+    highest_natural_hz: f64,
+) -> Vec<FieldError> {
     let mut e = Vec::new();
-    if !(s.duration.is_finite() && s.duration > 0.0) {
+    let duration_ok = s.duration.is_finite() && s.duration > 0.0;
+    let rate_ok = s.sample_rate.is_finite() && s.sample_rate > 0.0;
+    if !duration_ok {
         e.push(FieldError::new(
             "duration",
-            format!("{} s", s.duration),
+            format!("{} s", num(s.duration)),
             "must be positive",
         ));
-    } else if s.duration > 3600.0 {
+    } else if s.duration > MAX_DURATION_S {
         e.push(FieldError::new(
             "duration",
-            format!("{} s", s.duration),
-            "at most 3600 s",
+            format!("{} s", num(s.duration)),
+            format!("at most {MAX_DURATION_S} s"),
         ));
     }
-    if !(s.sample_rate.is_finite() && s.sample_rate > 0.0) {
+    if !rate_ok {
         e.push(FieldError::new(
             "sample_rate",
-            format!("{} Hz", s.sample_rate),
+            format!("{} Hz", num(s.sample_rate)),
             "must be positive",
         ));
     } else if s.sample_rate < 2.0 * highest_natural_hz {
         e.push(FieldError::new(
             "sample_rate",
-            format!("{} Hz", s.sample_rate),
+            format!("{} Hz", num(s.sample_rate)),
             format!("must be at least twice the highest natural frequency ({highest_natural_hz:.1} Hz), i.e. {:.0} Hz", 2.0 * highest_natural_hz),
         ));
     }
-    if s.duration.is_finite()
-        && s.sample_rate.is_finite()
-        && s.duration * s.sample_rate * s.steps_per_sample as f64 > 2e8
-    {
-        e.push(FieldError::new(
-            "duration",
-            format!("{} s at {} Hz", s.duration, s.sample_rate),
-            "more than 2e8 integration steps",
-        ));
-    }
-    if s.duration.is_finite()
-        && s.sample_rate.is_finite()
-        && s.duration > 0.0
-        && s.sample_rate > 0.0
-        && s.duration * s.sample_rate < 64.0
-    {
-        e.push(FieldError::new(
-            "duration",
-            format!("{} s at {} Hz", s.duration, s.sample_rate),
-            "must give at least 64 samples",
-        ));
-    }
-    if s.steps_per_sample == 0 || s.steps_per_sample > 64 {
+    let steps_ok = (1..=64).contains(&s.steps_per_sample);
+    if !steps_ok {
         e.push(FieldError::new(
             "steps_per_sample",
             s.steps_per_sample.to_string(),
             "must be from 1 to 64",
         ));
     }
-    match s.speed {
-        SpeedProfile::Constant { sun_rpm } if !(sun_rpm.is_finite() && sun_rpm > 0.0) => e.push(
-            FieldError::new("speed", format!("{sun_rpm} rpm"), "must be positive"),
-        ),
+    if duration_ok && rate_ok && s.duration <= MAX_DURATION_S {
+        let at = format!("{} s at {} Hz", num(s.duration), num(s.sample_rate));
+        if s.sample_count() < 64.0 {
+            e.push(FieldError::new(
+                "duration",
+                at.clone(),
+                "must give at least 64 samples",
+            ));
+        }
+        if steps_ok && s.step_count() > MAX_STEPS {
+            e.push(FieldError::new(
+                "duration",
+                format!("{at} with {} steps per sample", s.steps_per_sample),
+                format!(
+                    "more than {MAX_STEPS:e} integration steps ({}): shorten the duration or lower the sample rate",
+                    num(s.step_count())
+                ),
+            ));
+        }
+        let need = s.memory_bytes(g);
+        if need > MEMORY_LIMIT_BYTES {
+            e.push(FieldError::new(
+                "duration",
+                at,
+                format!(
+                    "would need about {} of memory ({} samples), more than the limit of {}: shorten the duration or lower the sample rate",
+                    bytes_text(need),
+                    num(s.sample_count()),
+                    bytes_text(MEMORY_LIMIT_BYTES)
+                ),
+            ));
+        }
+    }
+    let speed_ok = match s.speed {
+        SpeedProfile::Constant { sun_rpm } if !(sun_rpm.is_finite() && sun_rpm > 0.0) => {
+            e.push(FieldError::new(
+                "speed",
+                format!("{} rpm", num(sun_rpm)),
+                "must be positive",
+            ));
+            false
+        }
         SpeedProfile::RunUp { from_rpm, to_rpm }
             if !(from_rpm.is_finite() && to_rpm.is_finite() && from_rpm >= 0.0 && to_rpm > 0.0) =>
         {
             e.push(FieldError::new(
                 "speed",
-                format!("{from_rpm}..{to_rpm} rpm"),
+                format!("{}..{} rpm", num(from_rpm), num(to_rpm)),
                 "a run-up needs finite speeds, from >= 0 and to > 0",
-            ))
+            ));
+            false
         }
-        _ => {}
+        _ => true,
+    };
+    if speed_ok && rate_ok && steps_ok {
+        // The stiffness is sampled at the integration step: a mesh period shorter than two
+        // steps is aliased and the run means nothing.
+        let rpm = s.speed.max_rpm();
+        let mesh_hz = Kinematics::of(g).mesh_hz(rpm);
+        let half_rate = 0.5 * s.sample_rate * s.steps_per_sample as f64;
+        if !(mesh_hz < half_rate) {
+            e.push(FieldError::new(
+                "speed",
+                format!("{} rpm", num(rpm)),
+                format!(
+                    "the mesh frequency there ({} Hz) must be below half the integration rate (sample rate x steps per sample / 2 = {} Hz): lower the speed or raise the sample rate",
+                    num(mesh_hz),
+                    num(half_rate)
+                ),
+            ));
+        }
     }
     if !s.input_torque.is_finite() {
         e.push(FieldError::new(
             "torque",
-            format!("{}", s.input_torque),
+            format!("{} N m", num(s.input_torque)),
             "must be finite",
         ));
     }
     if let Some(snr) = s.snr_db {
+        let (lo, hi) = SNR_RANGE_DB;
         if !snr.is_finite() {
             e.push(FieldError::new(
                 "snr",
-                format!("{snr} dB"),
+                format!("{} dB", num(snr)),
                 "must be finite",
             ));
+        } else if !(lo..=hi).contains(&snr) {
+            e.push(FieldError::new(
+                "snr",
+                format!("{} dB", num(snr)),
+                format!("must lie in [{lo}, {hi}] dB: below, the noise buries every line even in the longest run; above, it is below the rounding of the signal"),
+            ));
         }
+    }
+    if !(s.sensor_angle.is_finite() && s.sensor_angle.abs() <= TAU) {
+        e.push(FieldError::new(
+            "sensor_angle",
+            format!("{} deg", num(s.sensor_angle.to_degrees())),
+            "must lie in [-360, 360] deg (a position on the ring housing)",
+        ));
     }
     if !(s.sensor_width.is_finite() && s.sensor_width >= 0.0) {
         e.push(FieldError::new(
             "sensor_width",
-            format!("{}", s.sensor_width),
+            format!("{}", num(s.sensor_width)),
             "must be zero (default) or positive",
         ));
     }
@@ -353,6 +536,12 @@ pub fn validate(
             "at most one damaged tooth per run",
         ));
     }
+    let model = Model::new(g);
+    let has_planet_bearings = model
+        .terms
+        .iter()
+        .any(|t| matches!(t.component, Component::PlanetBearing(_)));
+    let limit = deflection_limit(g);
     for f in &s.faults {
         match *f {
             Fault::Tooth(d) => {
@@ -368,14 +557,14 @@ pub fn validate(
                 if !(0.0..1.0).contains(&d.depth) {
                     e.push(FieldError::new(
                         "fault",
-                        format!("depth={}", d.depth),
+                        format!("depth={}", num(d.depth)),
                         "the depth must lie in [0, 1)",
                     ));
                 }
                 if !(d.extent > 0.0 && d.extent.is_finite()) {
                     e.push(FieldError::new(
                         "fault",
-                        format!("extent={}", d.extent),
+                        format!("extent={}", num(d.extent)),
                         "the extent must be positive (mesh periods)",
                     ));
                 }
@@ -386,11 +575,22 @@ pub fn validate(
                 slip,
                 location,
             } => {
+                let what = format!("{} on planet {}", location.kind(), planet + 1);
                 if planet >= n {
                     e.push(FieldError::new(
                         "fault",
-                        format!("bearing {} on planet {}", location.name(), planet + 1),
+                        what.clone(),
                         format!("the gearbox has {n} planets"),
+                    ));
+                }
+                if !has_planet_bearings {
+                    e.push(FieldError::new(
+                        "fault",
+                        what.clone(),
+                        format!(
+                            "the {} model has no planet-bearing coordinates (its planet bearings are rigid): simulate bearing faults with the paper, paper-consistent or planar model",
+                            model.kind
+                        ),
                     ));
                 }
                 if g.bearing_geometry.is_none() {
@@ -399,25 +599,37 @@ pub fn validate(
                 if !(force.is_finite() && force > 0.0) {
                     e.push(FieldError::new(
                         "fault",
-                        format!("force={force} N"),
+                        format!("force={} N", num(force)),
                         "the impulse force must be positive",
                     ));
+                } else if has_planet_bearings {
+                    // A force that would deflect the bearing by more than a module
+                    // statically is beyond any defect the linear model describes.
+                    let k = g.planet_bearing.radial;
+                    if k > 0.0 && force > k * limit {
+                        e.push(FieldError::new(
+                            "fault",
+                            format!("force={} N", num(force)),
+                            format!(
+                                "the impulse force must be at most the radial bearing stiffness times the smallest module ({} N/m x {} mm = {} N): a larger force leaves the linear model",
+                                num(k),
+                                num(limit * 1e3),
+                                num(k * limit)
+                            ),
+                        ));
+                    }
                 }
                 if !(0.0..0.5).contains(&slip) {
                     e.push(FieldError::new(
                         "fault",
-                        format!("slip={slip}"),
+                        format!("slip={}", num(slip)),
                         "the slip must lie in [0, 0.5)",
                     ));
                 }
             }
         }
     }
-    if e.is_empty() {
-        Ok(())
-    } else {
-        Err(InvalidGearbox { errors: e })
-    }
+    e
 }
 
 /// Dense row-major copy of a faer matrix.
@@ -436,12 +648,80 @@ fn torque_force(model: &Model, body: Component, t: f64, f: &mut [f64]) {
     }
 }
 
-/// Runs a simulation; `progress` receives the fraction done (0 to 1) now and then.
-pub fn simulate(
-    g: &Gearbox,
-    settings: &SimulationSettings,
-    progress: &dyn Fn(f64),
-) -> Result<Simulation, AnalysisError> {
+/// The model, its modes and the static solution of a run whose settings passed every
+/// check.
+struct Setup {
+    /// The gearbox with the tooth fault as its damage.
+    g: Gearbox,
+    model: Model,
+    mats: crate::model::Matrices,
+    modes: modal::Modes,
+    highest: f64,
+    /// Generalized load of the input torque and its balancing carrier load.
+    load: Vec<f64>,
+    /// Static deflection under `load` in the elastic subspace.
+    x0: Vec<f64>,
+    /// Static deflection of the first sun-planet mesh, m.
+    static_sun: f64,
+}
+
+/// The load of `torque` on the sun with the balancing carrier load, its static
+/// deflection in the elastic subspace, and the first sun-planet mesh's static deflection
+/// (the signs turned so that it presses the teeth together).
+fn static_solution(model: &Model, modes: &modal::Modes, torque: f64) -> (Vec<f64>, Vec<f64>, f64) {
+    let n = model.dof();
+    let elastic: Vec<&modal::Mode> = modes
+        .modes
+        .iter()
+        .filter(|x| x.class != ModeClass::RigidBody)
+        .collect();
+    let mut f_sun = vec![0.0; n];
+    torque_force(model, Component::Sun, 1.0, &mut f_sun);
+    let mut f_car = vec![0.0; n];
+    torque_force(model, Component::Carrier, 1.0, &mut f_car);
+    let rigid: Vec<&modal::Mode> = modes
+        .modes
+        .iter()
+        .filter(|x| x.class == ModeClass::RigidBody)
+        .collect();
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let load_ratio = match rigid.first() {
+        Some(r) if dot(&r.shape, &f_car).abs() > 0.0 => {
+            -dot(&r.shape, &f_sun) / dot(&r.shape, &f_car)
+        }
+        _ => 0.0,
+    };
+    let mut load: Vec<f64> = (0..n)
+        .map(|i| torque * (f_sun[i] + load_ratio * f_car[i]))
+        .collect();
+    // Static deflection in the elastic subspace: x = sum phi phi^T F / w^2.
+    let mut x0 = vec![0.0; n];
+    for md in &elastic {
+        let p = dot(&md.shape, &load) / md.omega().powi(2);
+        for i in 0..n {
+            x0[i] += p * md.shape[i];
+        }
+    }
+    let first_mesh = model
+        .terms
+        .iter()
+        .find(|t| t.component == Component::SunPlanetMesh(0))
+        .map(|t| model.numeric_form(t))
+        .unwrap_or_default();
+    let mut static_sun = first_mesh.iter().map(|&(i, a)| a * x0[i]).sum::<f64>();
+    // The torque acts in the direction that presses the teeth together (a positive mesh
+    // deflection in the model's convention), whatever the sign convention of the angles.
+    if static_sun < 0.0 {
+        load.iter_mut().for_each(|f| *f = -*f);
+        x0.iter_mut().for_each(|x| *x = -*x);
+        static_sun = -static_sun;
+    }
+    (load, x0, static_sun)
+}
+
+/// Validates the gearbox and the settings (every error at once, including the torque's
+/// static deflection) and solves the modes and the static load.
+fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisError> {
     g.validate()?;
     let model = Model::new(g);
     let mats = model.matrices();
@@ -451,7 +731,23 @@ pub fn simulate(
         .iter()
         .map(|m| m.frequency_hz)
         .fold(0.0, f64::max);
-    validate(g, settings, highest)?;
+    let mut errors = settings_errors(g, settings, highest);
+    let (load, x0, static_sun) = static_solution(&model, &modes, settings.input_torque);
+    let limit = deflection_limit(g);
+    if settings.input_torque.is_finite() && !(static_sun <= limit) {
+        errors.push(FieldError::new(
+            "torque",
+            format!("{} N m", num(settings.input_torque)),
+            format!(
+                "the static sun-planet mesh deflection under it ({} mm) must be at most the smallest module ({} mm): the linear mesh model needs deflections well below a tooth's size",
+                num(static_sun * 1e3),
+                num(limit * 1e3)
+            ),
+        ));
+    }
+    if !errors.is_empty() {
+        return Err(InvalidGearbox { errors }.into());
+    }
     // A tooth fault is the mesh stiffness's damage window.
     let mut g = g.clone();
     for f in &settings.faults {
@@ -460,6 +756,48 @@ pub fn simulate(
         }
     }
     g.validate()?;
+    Ok(Setup {
+        g,
+        model,
+        mats,
+        modes,
+        highest,
+        load,
+        x0,
+        static_sun,
+    })
+}
+
+/// Checks a run without running it: the gearbox, every setting (all errors at once, as
+/// [`AnalysisError::Invalid`]), the memory it needs and the torque's static deflection.
+/// [`simulate`] runs the same checks first; a front end calls this to report the errors
+/// before other work.
+pub fn check(g: &Gearbox, settings: &SimulationSettings) -> Result<(), AnalysisError> {
+    setup(g, settings).map(|_| ())
+}
+
+/// Runs a simulation; `progress` receives the fraction done (0 to 1) now and then.
+///
+/// # Errors
+/// [`AnalysisError::Invalid`] for a gearbox or settings that break a rule (see
+/// [`check`]); [`AnalysisError::SimulationFailed`] when the response leaves the linear
+/// model's range (a mesh deflection beyond the smallest module: a parametric instability
+/// or a resonance driven too hard) or a value is not finite.
+pub fn simulate(
+    g: &Gearbox,
+    settings: &SimulationSettings,
+    progress: &dyn Fn(f64),
+) -> Result<Simulation, AnalysisError> {
+    let Setup {
+        g,
+        model,
+        mats,
+        modes,
+        highest,
+        load,
+        x0,
+        static_sun,
+    } = setup(g, settings)?;
     let n = model.dof();
     let schedule = g.mesh_variation.schedule(&g);
     let kin = Kinematics::of(&g);
@@ -523,42 +861,8 @@ pub fn simulate(
         }
     }
 
-    // Loads: input torque on the sun, the balancing load on the carrier.
-    let mut f_sun = vec![0.0; n];
-    torque_force(&model, Component::Sun, 1.0, &mut f_sun);
-    let mut f_car = vec![0.0; n];
-    torque_force(&model, Component::Carrier, 1.0, &mut f_car);
-    let rigid: Vec<&modal::Mode> = modes
-        .modes
-        .iter()
-        .filter(|x| x.class == ModeClass::RigidBody)
-        .collect();
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let load_ratio = match rigid.first() {
-        Some(r) if dot(&r.shape, &f_car).abs() > 0.0 => {
-            -dot(&r.shape, &f_sun) / dot(&r.shape, &f_car)
-        }
-        _ => 0.0,
-    };
-    let mut load: Vec<f64> = (0..n)
-        .map(|i| settings.input_torque * (f_sun[i] + load_ratio * f_car[i]))
-        .collect();
-    // Static deflection in the elastic subspace: x = sum phi phi^T F / w^2.
-    let mut x0 = vec![0.0; n];
-    for md in &elastic {
-        let p = dot(&md.shape, &load) / md.omega().powi(2);
-        for i in 0..n {
-            x0[i] += p * md.shape[i];
-        }
-    }
-    let mut static_sun = meshes[0].1.iter().map(|&(i, a)| a * x0[i]).sum::<f64>();
-    // The torque acts in the direction that presses the teeth together (a positive mesh
-    // deflection in the model's convention), whatever the sign convention of the angles.
-    if static_sun < 0.0 {
-        load.iter_mut().for_each(|f| *f = -*f);
-        x0.iter_mut().for_each(|x| *x = -*x);
-        static_sun = -static_sun;
-    }
+    // Loads (input torque on the sun, the balancing load on the carrier) and the static
+    // deflection were solved by `setup`.
 
     // Bearing faults: radial deflection forms and defect orders.
     let mut rng = rng::Rng::new(settings.seed);
@@ -579,7 +883,18 @@ pub fn simulate(
             slip,
         } = *f
         {
-            let geometry = g.bearing_geometry.expect("validated");
+            // `setup` refused bearing faults without a geometry or planet bearings; the
+            // errors below are for a model that would name its terms otherwise.
+            let what = format!("{} on planet {}", location.kind(), planet + 1);
+            let refuse = |rule: String| -> AnalysisError {
+                InvalidGearbox {
+                    errors: vec![FieldError::new("fault", what.clone(), rule)],
+                }
+                .into()
+            };
+            let geometry = g.bearing_geometry.ok_or_else(|| {
+                refuse("needs the bearing geometry: [planets.bearing] rollers, roller_diameter, pitch_diameter".into())
+            })?;
             let (order, modulation) = location.orders(&geometry);
             let term = model
                 .terms
@@ -587,7 +902,12 @@ pub fn simulate(
                 .find(|t| {
                     t.component == Component::PlanetBearing(planet) && t.label.contains("radial")
                 })
-                .expect("every model with planet bearings has a radial term");
+                .ok_or_else(|| {
+                    refuse(format!(
+                        "the {} model has no radial bearing coordinate for this planet",
+                        model.kind
+                    ))
+                })?;
             bearing_faults.push(BearingFault {
                 form: model.numeric_form(term),
                 force,
@@ -597,21 +917,6 @@ pub fn simulate(
                 next: 1.0 + slip * rng.symmetric(),
             });
         }
-    }
-    if !bearing_faults.is_empty()
-        && model
-            .terms
-            .iter()
-            .all(|t| !matches!(t.component, Component::PlanetBearing(_)))
-    {
-        return Err(InvalidGearbox {
-            errors: vec![FieldError::new(
-                "fault",
-                "bearing",
-                format!("the {} model has no planet bearings", model.kind),
-            )],
-        }
-        .into());
     }
 
     // Integration.
@@ -641,6 +946,9 @@ pub fn simulate(
     let bad =
         |e: newmark::NotPositiveDefinite| AnalysisError::MassNotPositiveDefinite { pivot: e.pivot };
     integ.init(&x0, &vec![0.0; n], &k, &load).map_err(bad)?;
+    let bad_step = |e: newmark::NotPositiveDefinite| AnalysisError::SimulationFailed {
+        cause: format!("{e} (a stiffness that is not finite)"),
+    };
     let mut force = load.clone();
     let np = g.planet_count();
     let rp_index: Vec<usize> = (0..meshes.len())
@@ -670,18 +978,30 @@ pub fn simulate(
         static_sun_mesh_deflection_m: static_sun,
     };
     let ring_mass = g.ring.mass;
-    let record = |t: f64, x: &[f64], s: &[f64], out: &mut Simulation| {
+    // Planet of each ring-planet mesh, by mesh index.
+    let mut rp_planet: Vec<Option<usize>> = vec![None; meshes.len()];
+    for (p, &mi) in rp_index.iter().enumerate() {
+        rp_planet[mi] = Some(p);
+    }
+    // Records a sample; returns the largest mesh deflection (NaN if any is NaN) and its
+    // mesh.
+    let record = |t: f64, x: &[f64], s: &[f64], out: &mut Simulation| -> (f64, usize) {
         let revs = settings.speed.revolutions(t, duration);
         let carrier_angle = TAU * revs * kin.carrier_per_sun;
         let mut acc = 0.0;
-        for (p, &mi) in rp_index.iter().enumerate() {
-            let (k0, form) = &meshes[mi];
+        let mut worst = (0.0f64, 0usize);
+        for (mi, (k0, form)) in meshes.iter().enumerate() {
             let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
-            let fmesh = k0 * s[mi] * d;
-            let ang = g.planet_angles[p] + carrier_angle - settings.sensor_angle;
-            let wrapped = ang - TAU * (ang / TAU).round();
-            acc += (-0.5 * (wrapped / sigma).powi(2)).exp() * fmesh;
-            out.ring_mesh_force[p].push(fmesh);
+            if !worst.0.is_nan() && !(d.abs() <= worst.0) {
+                worst = (d.abs(), mi);
+            }
+            if let Some(p) = rp_planet[mi] {
+                let fmesh = k0 * s[mi] * d;
+                let ang = g.planet_angles[p] + carrier_angle - settings.sensor_angle;
+                let wrapped = ang - TAU * (ang / TAU).round();
+                acc += (-0.5 * (wrapped / sigma).powi(2)).exp() * fmesh;
+                out.ring_mesh_force[p].push(fmesh);
+            }
         }
         out.time_s.push(t);
         out.sun_rpm.push(settings.speed.rpm(t, duration));
@@ -692,8 +1012,37 @@ pub fn simulate(
                 col.push(x[ci]);
             }
         }
+        worst
     };
-    record(0.0, &integ.x, &svals, &mut out);
+    // The linear model holds while every mesh deflection stays below a module; a run that
+    // leaves that range (an instability, a resonance driven too hard) stops there.
+    let limit = deflection_limit(&g);
+    let mesh_name = |mi: usize| match schedule.meshes[mi].component {
+        Component::SunPlanetMesh(i) => format!("sun-planet mesh {}", i + 1),
+        Component::RingPlanetMesh(i) => format!("ring-planet mesh {}", i + 1),
+        other => format!("{other:?}"),
+    };
+    let outside = |(d, mi): (f64, usize), t: f64| -> Option<AnalysisError> {
+        (!(d <= limit)).then(|| AnalysisError::SimulationFailed {
+            cause: if d.is_nan() {
+                format!(
+                    "the deflection of the {} is not a number at t = {t:.6} s (an input too large for double precision)",
+                    mesh_name(mi)
+                )
+            } else {
+                format!(
+                    "the deflection of the {} reaches {} mm at t = {t:.6} s, more than the smallest module ({} mm), where the linear mesh model ends: the operating point is parametrically unstable or a resonance or a bearing impulse drives it too hard (static deflection {} mm)",
+                    mesh_name(mi),
+                    num(d * 1e3),
+                    num(limit * 1e3),
+                    num(static_sun * 1e3)
+                )
+            },
+        })
+    };
+    if let Some(e) = outside(record(0.0, &integ.x, &svals, &mut out), 0.0) {
+        return Err(e);
+    }
     let total = samples.saturating_sub(1) * steps;
     let report_every = (total / 100).max(1);
     // A piecewise-constant stiffness only changes at the meshes' breakpoints: track the
@@ -776,7 +1125,7 @@ pub fn simulate(
                         if cache.len() >= MAX_CACHED_STATES {
                             cache.clear();
                         }
-                        cache.push((key.clone(), integ.propagator(&k, &load).map_err(bad)?));
+                        cache.push((key.clone(), integ.propagator(&k, &load).map_err(bad_step)?));
                         cache.len() - 1
                     }
                 });
@@ -788,10 +1137,12 @@ pub fn simulate(
             } else {
                 &force
             };
-            integ.step(&k, changed, f).map_err(bad)?;
+            integ.step(&k, changed, f).map_err(bad_step)?;
         }
         if step % steps == 0 {
-            record(t, &integ.x, &svals, &mut out);
+            if let Some(e) = outside(record(t, &integ.x, &svals, &mut out), t) {
+                return Err(e);
+            }
         }
         if step % report_every == 0 {
             progress(step as f64 / total as f64);
@@ -813,6 +1164,28 @@ pub fn simulate(
         let sd = rms / 10f64.powf(snr / 20.0);
         for a in out.acceleration.iter_mut() {
             *a += sd * rng.gaussian();
+        }
+    }
+    // Every mesh deflection stayed below a module, so the forces are finite; the
+    // acceleration divides them by the ring mass.
+    for (what, series) in [
+        ("acceleration without noise", &out.acceleration_clean),
+        ("acceleration with noise", &out.acceleration),
+    ] {
+        if let Some(i) = series.iter().position(|v| !v.is_finite()) {
+            let fmax = out
+                .ring_mesh_force
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, f| m.max(f.abs()));
+            return Err(AnalysisError::SimulationFailed {
+                cause: format!(
+                    "the {what} is not finite at t = {:.6} s: ring-planet mesh forces up to {} N over the ring mass {} kg overflow double precision",
+                    out.time_s.get(i).copied().unwrap_or(0.0),
+                    num(fmax),
+                    num(ring_mass)
+                ),
+            });
         }
     }
     Ok(out)
