@@ -8,7 +8,7 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use epicycle_core::geometry::Kinematics;
 use epicycle_core::model::equations;
-use epicycle_core::simulate::{self, Damping, SimulationSettings, SpeedProfile};
+use epicycle_core::simulate::{self, analysis, Damping, SimulationSettings, SpeedProfile};
 use epicycle_core::{frequencies, modal, perturbation, signal, stability, Model, ModelKind};
 use epicycle_io::output::{self, dynamics, frequencies as ofreq, signals, Format, Provenance};
 use epicycle_io::{examples, units, LoadError, Loaded};
@@ -80,9 +80,9 @@ enum Command {
         /// Output format.
         #[arg(long, value_enum, default_value_t = DataFormat::Csv)]
         format: DataFormat,
-        /// Samples per mesh period.
-        #[arg(long, default_value_t = 20)]
-        samples: usize,
+        /// Samples per mesh period (1 to 10000).
+        #[arg(long, default_value = "20", allow_hyphen_values = true)]
+        samples: String,
         #[command(flatten)]
         out: OutputFile,
     },
@@ -117,7 +117,7 @@ enum Command {
         #[arg(long, default_value = "0..0.3", allow_hyphen_values = true)]
         eps: String,
         /// Grid size, speeds x eps values.
-        #[arg(long, default_value = "200x200")]
+        #[arg(long, default_value = "200x200", allow_hyphen_values = true)]
         grid: String,
         /// Output format.
         #[arg(long, value_enum, default_value_t = DataFormat::Csv)]
@@ -135,18 +135,18 @@ enum Command {
         #[command(flatten)]
         input: Input,
         /// Sun speed (default: the file's operating speed, or the middle of its range).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         speed: Option<String>,
         /// Speed range of the vulnerability table (default: the file's range, or 0 to twice
         /// the operating speed, or 0..6000rpm).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         range: Option<String>,
-        /// Mesh harmonics to list.
-        #[arg(long, default_value_t = 5)]
-        harmonics: usize,
-        /// Sidebands on each side.
-        #[arg(long, default_value_t = 3)]
-        sidebands: usize,
+        /// Mesh harmonics to list (1 to 100).
+        #[arg(long, default_value = "5", allow_hyphen_values = true)]
+        harmonics: String,
+        /// Sidebands on each side (0 to 20).
+        #[arg(long, default_value = "3", allow_hyphen_values = true)]
+        sidebands: String,
         /// Output format.
         #[arg(long, value_enum, default_value_t = OutFormat::Table)]
         format: OutFormat,
@@ -168,13 +168,13 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         duration: Option<String>,
         /// Output sample rate (default: the file's, or 51.2 kHz).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         sample_rate: Option<String>,
         /// Constant sun speed (default: the file's operating speed).
-        #[arg(long, conflicts_with = "run_up")]
+        #[arg(long, conflicts_with = "run_up", allow_hyphen_values = true)]
         speed: Option<String>,
         /// A linear run-up of the sun speed over the duration, e.g. 500rpm..3000rpm.
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         run_up: Option<String>,
         /// Input torque on the sun (default: the file's, or 100 N m).
         #[arg(long, allow_hyphen_values = true)]
@@ -182,20 +182,21 @@ enum Command {
         /// A fault, repeatable: sun-tooth:depth=0.3, planet-tooth:planet=2,depth=0.3,
         /// ring-tooth:depth=0.5, bearing-outer:planet=1,force=500N, bearing-inner:...,
         /// bearing-roller:...
-        #[arg(long)]
-        fault: Vec<String>,
-        /// Measurement noise: signal-to-noise ratio in dB.
         #[arg(long, allow_hyphen_values = true)]
-        snr: Option<f64>,
-        /// Seed of the noise and bearing slip (default: the file's, or 1).
-        #[arg(long)]
-        seed: Option<u64>,
+        fault: Vec<String>,
+        /// Measurement noise: signal-to-noise ratio in dB, from -100 to 300.
+        #[arg(long, allow_hyphen_values = true)]
+        snr: Option<String>,
+        /// Seed of the noise and bearing slip, a whole number from 0 (default: the file's,
+        /// or 1).
+        #[arg(long, allow_hyphen_values = true)]
+        seed: Option<String>,
         /// Damping model (default: the file's, or modal).
         #[arg(long, value_enum)]
         damping: Option<DampingArg>,
-        /// Integration steps per output sample.
-        #[arg(long, default_value_t = 1)]
-        steps_per_sample: usize,
+        /// Integration steps per output sample (1 to 64).
+        #[arg(long, default_value = "1", allow_hyphen_values = true)]
+        steps_per_sample: String,
         /// Sensor angle on the ring housing (default: the file's, or 0 deg).
         #[arg(long, allow_hyphen_values = true)]
         sensor_angle: Option<String>,
@@ -206,8 +207,8 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Number of spectrum peaks to list.
-        #[arg(long, default_value_t = 15)]
-        peaks: usize,
+        #[arg(long, default_value = "15", allow_hyphen_values = true)]
+        peaks: String,
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
@@ -219,9 +220,9 @@ enum Command {
     Fe {
         #[command(flatten)]
         input: Input,
-        /// Number of modes.
-        #[arg(long, default_value_t = 12)]
-        modes: usize,
+        /// Number of modes (1 to 500).
+        #[arg(long, default_value = "12", allow_hyphen_values = true)]
+        modes: String,
         /// Element size away from the contacts.
         #[arg(long, default_value = "3mm", allow_hyphen_values = true)]
         size: String,
@@ -230,8 +231,8 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         contact_size: Option<String>,
         /// Element order: 1 (C3D4) or 2 (C3D10).
-        #[arg(long, default_value_t = 2)]
-        order: u8,
+        #[arg(long, default_value = "2", allow_hyphen_values = true)]
+        order: String,
         /// Module (default: the sun's, 2 r_s / Z_s).
         #[arg(long, allow_hyphen_values = true)]
         module: Option<String>,
@@ -249,8 +250,8 @@ enum Command {
         #[arg(long, conflicts_with = "no_carrier")]
         carrier_free: bool,
         /// Flank nodes closer than this many modules to the mating flank are bonded.
-        #[arg(long, default_value_t = 0.05)]
-        contact_tolerance: f64,
+        #[arg(long, default_value = "0.05", allow_hyphen_values = true)]
+        contact_tolerance: String,
         /// Output format of standard output (the folder always gets fe.json and fe.txt).
         #[arg(long, value_enum, default_value_t = OutFormat::Table)]
         format: OutFormat,
@@ -272,6 +273,7 @@ enum Command {
     /// a name, lists them.
     Example {
         /// Example name (`paper`, `lin-parker-3`, `lin-parker-4`, `lin-parker-5`).
+        #[arg(allow_hyphen_values = true)]
         name: Option<String>,
     },
 }
@@ -281,11 +283,11 @@ struct Input {
     /// Gearbox file (TOML). Default: the built-in example `paper`.
     file: Option<PathBuf>,
     /// Use a built-in example instead of a file.
-    #[arg(long, conflicts_with = "file")]
+    #[arg(long, conflicts_with = "file", allow_hyphen_values = true)]
     example: Option<String>,
     /// Run this model instead of the one the file names (paper, paper-consistent, planar,
     /// torsional).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     model: Option<String>,
 }
 
@@ -318,27 +320,146 @@ fn parse_value(flag: &str, text: &str, kind: units::Kind) -> Result<f64> {
     Ok(v)
 }
 
+/// The fastest sun speed a flag accepts, rpm: a shaft at 1e6 rpm turns at 16.7 kHz,
+/// faster than any gearbox runs; beyond it the characteristic frequencies and their
+/// harmonics leave the range any analysis here resolves (and at 1e308 rpm they overflow).
+const MAX_SUN_RPM: f64 = 1e6;
+
+const TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
+
+/// The error for a sun speed (rad/s) above [`MAX_SUN_RPM`].
+fn too_fast(flag: &str, text: &str, rad_s: f64) -> Option<InputError> {
+    (rad_s * TO_RPM > MAX_SUN_RPM).then(|| {
+        InputError(format!(
+            "--{flag} {text}: sun speeds must be at most {MAX_SUN_RPM:e} rpm (16.7 kHz, faster than any gearbox turns)"
+        ))
+    })
+}
+
 /// The sun speed (rpm) a command runs at: the flag, or the file's operating speed.
 fn sun_rpm(flag: Option<&str>, g: &epicycle_core::Gearbox) -> Result<f64> {
-    let to_rpm = 60.0 / std::f64::consts::TAU;
     match (flag, g.speed) {
         (Some(t), _) => {
-            let v = parse_value("speed", t, units::Kind::Speed)? * to_rpm;
+            let v = parse_value("speed", t, units::Kind::Speed)?;
             if v <= 0.0 {
                 bail!(InputError(format!(
                     "--speed {t}: the sun speed must be positive"
                 )));
             }
-            Ok(v)
+            if let Some(e) = too_fast("speed", t, v) {
+                bail!(e);
+            }
+            Ok(v * TO_RPM)
         }
-        (None, Some(epicycle_core::gearbox::Speed::Constant { sun })) => Ok(sun * to_rpm),
+        (None, Some(epicycle_core::gearbox::Speed::Constant { sun })) => Ok(sun * TO_RPM),
         (None, Some(epicycle_core::gearbox::Speed::Range { min, max })) => {
-            Ok(0.5 * (min + max) * to_rpm)
+            Ok(0.5 * (min + max) * TO_RPM)
         }
         (None, None) => bail!(InputError(
             "no sun speed: give --speed (e.g. --speed 1500rpm) or [operating] speed in the file"
                 .into()
         )),
+    }
+}
+
+/// A whole number for `--flag` from `lo` to `hi`.
+fn parse_count(flag: &str, text: &str, lo: u64, hi: u64) -> Result<u64> {
+    let bad = || {
+        InputError(format!(
+            "--{flag} {text}: must be a whole number from {lo} to {hi}"
+        ))
+    };
+    let v: u64 = text.trim().parse().map_err(|_| bad())?;
+    if !(lo..=hi).contains(&v) {
+        return Err(bad().into());
+    }
+    Ok(v)
+}
+
+/// A count that indexes memory (`usize`), from `lo` to `hi`.
+fn parse_usize(flag: &str, text: &str, lo: usize, hi: usize) -> Result<usize> {
+    // usize is 64 bits on every target this builds for; the bound keeps it exact.
+    parse_count(flag, text, lo as u64, hi as u64).map(|v| v as usize)
+}
+
+/// The input errors of one command, collected so that all are reported at once.
+#[derive(Default)]
+struct Problems(Vec<String>);
+
+impl Problems {
+    /// The value, or `None` with its error kept.
+    fn take<T>(&mut self, r: Result<T>) -> Option<T> {
+        match r {
+            Ok(v) => Some(v),
+            Err(e) => {
+                self.0.push(e.to_string());
+                None
+            }
+        }
+    }
+
+    fn push(&mut self, p: impl Into<String>) {
+        self.0.push(p.into());
+    }
+
+    /// An input error listing every problem (`N errors in the WHAT:` over a list when there
+    /// are several, or `header` asks for one), or nothing to report.
+    fn finish(self, what: &str, header: bool) -> Result<()> {
+        match self.0.len() {
+            0 => Ok(()),
+            1 if !header => bail!(InputError(self.0[0].clone())),
+            n => bail!(InputError(format!(
+                "{n} error{} in the {what}:\n  - {}",
+                if n == 1 { "" } else { "s" },
+                self.0.join("\n  - ")
+            ))),
+        }
+    }
+}
+
+/// The first folder above `path` that exists, when it is a file (nothing can be created
+/// under it).
+fn file_above(path: &std::path::Path) -> Option<&std::path::Path> {
+    path.ancestors()
+        .skip(1)
+        .filter(|a| !a.as_os_str().is_empty())
+        .find(|a| a.exists())
+        .filter(|a| !a.is_dir())
+}
+
+/// Why `dir` cannot be the output folder of `--output-dir`: it is a file, a folder above it
+/// is a file, or it is not empty and `force` is not given.
+fn output_dir_problem(dir: &std::path::Path, force: bool) -> Option<String> {
+    let d = dir.display();
+    if dir.exists() && !dir.is_dir() {
+        Some(format!(
+            "--output-dir {d}: is a file, not a folder (-o names the folder to write into)"
+        ))
+    } else if let Some(f) = file_above(dir) {
+        Some(format!(
+            "--output-dir {d}: {} is a file, so the folder cannot be created",
+            f.display()
+        ))
+    } else {
+        occupied_dir(dir, force)
+    }
+}
+
+/// Why `path` cannot be written as the output file of `--flag`: it is a folder, a folder
+/// above it is a file, or it exists and `force` is not given.
+fn output_file_problem(flag: &str, path: &std::path::Path, force: bool) -> Option<String> {
+    let p = path.display();
+    if path.is_dir() {
+        Some(format!("--{flag} {p}: is a folder, not a file"))
+    } else if let Some(f) = file_above(path) {
+        Some(format!(
+            "--{flag} {p}: {} is a file, so the folder cannot be created",
+            f.display()
+        ))
+    } else if path.exists() && !force {
+        Some(format!("{p} exists; use --force to overwrite it"))
+    } else {
+        None
     }
 }
 
@@ -360,7 +481,14 @@ struct OutputFile {
 
 impl OutputFile {
     fn write(&self, text: &str) -> Result<()> {
-        write_file(self.output.as_deref(), self.force, text)
+        write_file("output", self.output.as_deref(), self.force, text)
+    }
+
+    /// Why the output file cannot be written, checked before any work.
+    fn problem(&self) -> Option<String> {
+        self.output
+            .as_deref()
+            .and_then(|p| output_file_problem("output", p, self.force))
     }
 }
 
@@ -380,18 +508,15 @@ fn occupied_dir(dir: &std::path::Path, force: bool) -> Option<String> {
 }
 
 /// Writes to a file (never overwriting without `force`) or to standard output.
-fn write_file(path: Option<&std::path::Path>, force: bool, text: &str) -> Result<()> {
+fn write_file(flag: &str, path: Option<&std::path::Path>, force: bool, text: &str) -> Result<()> {
     match path {
         None => {
             out!("{text}");
             Ok(())
         }
         Some(p) => {
-            if p.exists() && !force {
-                bail!(InputError(format!(
-                    "{} exists; use --force to overwrite it",
-                    p.display()
-                )));
+            if let Some(problem) = output_file_problem(flag, p, force) {
+                bail!(InputError(problem));
             }
             if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
                 std::fs::create_dir_all(dir)
@@ -417,6 +542,20 @@ fn parse_range(flag: &str, text: &str, kind: units::Kind) -> Result<(f64, f64)> 
     let (lo, hi) = (conv(a)?, conv(b)?);
     if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
         return Err(bad("must be LOW..HIGH with LOW < HIGH".into()).into());
+    }
+    Ok((lo, hi))
+}
+
+/// A range of sun speeds, rad/s: `0 <= LOW < HIGH <= 1e6 rpm`.
+fn speed_range(flag: &str, text: &str) -> Result<(f64, f64)> {
+    let (lo, hi) = parse_range(flag, text, units::Kind::Speed)?;
+    if lo < 0.0 {
+        bail!(InputError(format!(
+            "--{flag} {text}: speeds must not be negative"
+        )));
+    }
+    if let Some(e) = too_fast(flag, text, hi) {
+        bail!(e);
     }
     Ok((lo, hi))
 }
@@ -540,55 +679,92 @@ fn run(cli: Cli) -> Result<()> {
             quiet,
         } => {
             let loaded = load(&input)?;
-            let mut problems = Vec::new();
-            let mut length = |flag: &str, v: Option<&String>| {
+            let mut pr = Problems::default();
+            let length = |pr: &mut Problems, flag: &str, v: Option<&String>| {
                 let t = v?;
                 match parse_value(flag, t, units::Kind::Length) {
                     Ok(x) if x > 0.0 => Some(x),
                     Ok(_) => {
-                        problems.push(format!("--{flag} {t}: must be a positive length"));
+                        pr.push(format!("--{flag} {t}: must be a positive length"));
                         None
                     }
                     Err(e) => {
-                        problems.push(e.to_string());
+                        pr.push(e.to_string());
                         None
                     }
                 }
             };
-            let size = length("size", Some(&size));
+            let (size_text, contact_text) = (size.clone(), contact_size.clone());
+            let size = length(&mut pr, "size", Some(&size));
+            let contact_size = length(&mut pr, "contact-size", contact_size.as_ref());
+            let module = length(&mut pr, "module", module.as_ref());
+            let face_width = length(&mut pr, "face-width", face_width.as_ref());
+            let modes = pr.take(parse_usize("modes", &modes, 1, 500));
+            let order = match order.trim() {
+                "1" => Some(1u8),
+                "2" => Some(2),
+                _ => {
+                    pr.push(format!("--order {order}: must be 1 (C3D4) or 2 (C3D10)"));
+                    None
+                }
+            };
+            let tolerance = pr.take(parse_value(
+                "contact-tolerance",
+                &contact_tolerance,
+                units::Kind::Number,
+            ));
+            let defaults = epicycle_fe::FeSettings::default();
             let settings = epicycle_fe::FeSettings {
-                modes,
-                size: size.unwrap_or(1.0),
-                contact_size: length("contact-size", contact_size.as_ref()),
-                order,
-                module: length("module", module.as_ref()),
-                face_width: length("face-width", face_width.as_ref()),
+                modes: modes.unwrap_or(defaults.modes),
+                size: size.unwrap_or(defaults.size),
+                contact_size,
+                order: order.unwrap_or(defaults.order),
+                module,
+                face_width,
                 carrier: !no_carrier,
                 carrier_free,
                 bond: match bond {
                     BondArg::Both => epicycle_fe::Bond::Both,
                     BondArg::Drive => epicycle_fe::Bond::Drive,
                 },
-                contact_tolerance,
+                contact_tolerance: tolerance.unwrap_or(defaults.contact_tolerance),
                 ..Default::default()
             };
-            // Lengths were checked above, as written.
+            // Lengths, modes and order were checked above, as written.
             for (f, v, r) in settings.validate() {
-                if !matches!(
+                if f == "contact-tolerance" && tolerance.is_some() {
+                    pr.push(format!("--{f} {contact_tolerance}: {r}"));
+                } else if !matches!(
                     f.as_str(),
-                    "size" | "contact-size" | "module" | "face-width"
+                    "size"
+                        | "contact-size"
+                        | "module"
+                        | "face-width"
+                        | "modes"
+                        | "order"
+                        | "contact-tolerance"
                 ) {
-                    problems.push(format!("--{f} {v}: {r}"));
+                    pr.push(format!("--{f} {v}: {r}"));
                 }
             }
-            if !problems.is_empty() {
-                bail!(InputError(problems.join("\n")));
+            if let Some(problem) = output_dir_problem(&output_dir, force) {
+                pr.push(problem);
+            }
+            pr.finish("FE options", false)?;
+            // The mesh the sizes would give, from the solid's volumes, before Gmsh runs.
+            if let Ok(geo) = epicycle_fe::FeGeometry::of(&loaded.gearbox, &settings) {
+                if let Some((f, v, r)) = epicycle_fe::pipeline::mesh_size_problem(&geo, &settings) {
+                    let given = match f.as_str() {
+                        "size" => size_text,
+                        _ => contact_text.unwrap_or(format!("{v} (a quarter of --size)")),
+                    };
+                    bail!(InputError(format!("--{f} {given}: {r}")));
+                }
             }
             fe::run(
                 &loaded.gearbox,
                 &settings,
                 &output_dir,
-                force,
                 matches!(format, OutFormat::Json),
                 quiet,
             )?;
@@ -648,11 +824,13 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let loaded = load(&input)?;
-            if !(1..=10_000).contains(&samples) {
-                bail!(InputError(format!(
-                    "--samples {samples}: must be from 1 to 10000"
-                )));
+            let mut pr = Problems::default();
+            let samples = pr.take(parse_usize("samples", &samples, 1, 10_000));
+            if let Some(p) = out.problem() {
+                pr.push(p);
             }
+            pr.finish("stiffness options", false)?;
+            let samples = samples.unwrap_or(20);
             let g = &loaded.gearbox;
             let model = Model::new(g);
             let p = Provenance::new(&g.name, &loaded.source, &model);
@@ -686,6 +864,12 @@ fn run(cli: Cli) -> Result<()> {
             force,
         } => {
             let loaded = load(&input)?;
+            if let Some(p) = response
+                .as_deref()
+                .and_then(|path| output_file_problem("response", path, force))
+            {
+                bail!(InputError(p));
+            }
             let g = &loaded.gearbox;
             let model = Model::new(g);
             let p = Provenance::new(&g.name, &loaded.source, &model);
@@ -719,7 +903,12 @@ fn run(cli: Cli) -> Result<()> {
                     r.response_max_hz(),
                     g.perturbation.grid_points,
                 );
-                write_file(Some(&path), force, &dynamics::response_csv(&p, &grid))?;
+                write_file(
+                    "response",
+                    Some(&path),
+                    force,
+                    &dynamics::response_csv(&p, &grid),
+                )?;
             }
         }
         Command::Stability {
@@ -733,18 +922,32 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let loaded = load(&input)?;
             let g = &loaded.gearbox;
-            let (lo, hi) = parse_range("speed", &speed, units::Kind::Speed)?;
-            if lo <= 0.0 {
-                bail!(InputError(format!(
-                    "--speed {speed}: sun speeds must be positive"
-                )));
+            let mut pr = Problems::default();
+            let range = match speed_range("speed", &speed) {
+                Ok((lo, _)) if lo <= 0.0 => {
+                    pr.push(format!("--speed {speed}: sun speeds must be positive"));
+                    None
+                }
+                other => pr.take(other),
+            };
+            let eps_range = match parse_range("eps", &eps, units::Kind::Number) {
+                Ok((elo, ehi)) if elo < 0.0 || ehi >= 1.0 => {
+                    pr.push(format!("--eps {eps}: eps must lie in [0, 1)"));
+                    None
+                }
+                other => pr.take(other),
+            };
+            let grid = pr.take(parse_grid(&grid));
+            if let Some(p) = out.problem() {
+                pr.push(p);
             }
-            let (elo, ehi) = parse_range("eps", &eps, units::Kind::Number)?;
-            if elo < 0.0 || ehi >= 1.0 {
-                bail!(InputError(format!("--eps {eps}: eps must lie in [0, 1)")));
-            }
-            let (ns, ne) = parse_grid(&grid)?;
-            let to_rpm = 60.0 / std::f64::consts::TAU;
+            pr.finish("stability options", false)?;
+            // Every value is there: a missing one was reported above.
+            let (Some((lo, hi)), Some((elo, ehi)), Some((ns, ne))) = (range, eps_range, grid)
+            else {
+                bail!(InputError("--speed, --eps, --grid: missing".into()));
+            };
+            let to_rpm = TO_RPM;
             let speeds = linspace(lo * to_rpm, hi * to_rpm, ns);
             let epss = linspace(elo, ehi, ne);
             let bar = indicatif::ProgressBar::with_draw_target(
@@ -797,37 +1000,38 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let loaded = load(&input)?;
             let g = &loaded.gearbox;
-            if harmonics == 0 || harmonics > 100 {
-                bail!(InputError(format!(
-                    "--harmonics {harmonics}: must be from 1 to 100"
-                )));
-            }
-            if sidebands > 20 {
-                bail!(InputError(format!("--sidebands {sidebands}: at most 20")));
-            }
-            let rpm = sun_rpm(speed.as_deref(), g)?;
-            let to_rpm = 60.0 / std::f64::consts::TAU;
+            let mut pr = Problems::default();
+            let harmonics = pr.take(parse_usize("harmonics", &harmonics, 1, 100));
+            let sidebands = pr.take(parse_usize("sidebands", &sidebands, 0, 20));
+            let rpm = pr.take(sun_rpm(speed.as_deref(), g));
+            let to_rpm = TO_RPM;
             let span = match (&range, g.speed) {
-                (Some(r), _) => {
-                    let (lo, hi) = parse_range("range", r, units::Kind::Speed)?;
-                    (lo * to_rpm, hi * to_rpm)
-                }
+                (Some(r), _) => pr
+                    .take(speed_range("range", r))
+                    .map(|(lo, hi)| (lo * to_rpm, hi * to_rpm)),
                 (None, Some(epicycle_core::gearbox::Speed::Range { min, max })) => {
-                    (min * to_rpm, max * to_rpm)
+                    Some((min * to_rpm, max * to_rpm))
                 }
                 (None, Some(epicycle_core::gearbox::Speed::Constant { sun })) => {
-                    (0.0, 2.0 * sun * to_rpm)
+                    Some((0.0, 2.0 * sun * to_rpm))
                 }
-                (None, None) => (0.0, rpm.max(6000.0)),
+                (None, None) => rpm.map(|r| (0.0, r.max(6000.0))),
             };
-            if let Some(path) = &campbell {
-                if path.exists() && !force {
-                    bail!(InputError(format!(
-                        "{} exists; use --force to overwrite it",
-                        path.display()
-                    )));
-                }
+            if let Some(p) = campbell
+                .as_deref()
+                .and_then(|path| output_file_problem("campbell", path, force))
+            {
+                pr.push(p);
             }
+            pr.finish("frequencies options", false)?;
+            // Every value is there: a missing one was reported above.
+            let (Some(harmonics), Some(sidebands), Some(rpm), Some(span)) =
+                (harmonics, sidebands, rpm, span)
+            else {
+                bail!(InputError(
+                    "--harmonics, --sidebands, --speed, --range: missing".into()
+                ));
+            };
             let model = Model::new(g);
             let p = Provenance::new(&g.name, &loaded.source, &model);
             let c = frequencies::characteristic(g, rpm, harmonics, sidebands)
@@ -854,7 +1058,12 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if let Some(path) = campbell {
-                write_file(Some(&path), force, &ofreq::campbell_lines_csv(&p, &v))?;
+                write_file(
+                    "campbell",
+                    Some(&path),
+                    force,
+                    &ofreq::campbell_lines_csv(&p, &v),
+                )?;
             }
         }
         Command::Simulate {
@@ -877,125 +1086,252 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             let loaded = load(&input)?;
             let g = &loaded.gearbox;
-            let mut problems = Vec::new();
-            let mut take = |r: Result<f64>| match r {
-                Ok(v) => Some(v),
-                Err(e) => {
-                    problems.push(e.to_string());
-                    None
-                }
-            };
             let file = &loaded.simulation;
-            let pick = |flag: &Option<String>,
-                        name: &str,
+            let mut pr = Problems::default();
+            // Each setting from its flag, else the file's [simulation] value, else the
+            // default; `name` is what an error about it calls it.
+            struct Source {
+                name: String,
+                parsed: bool,
+            }
+            let source = |flag: &str, text: &Option<String>, key: &str, in_file: bool| Source {
+                name: match (text, in_file) {
+                    (Some(t), _) => format!("--{flag} {t}"),
+                    (None, true) => format!("simulation.{key} (the file)"),
+                    (None, false) => format!("--{flag} (default)"),
+                },
+                parsed: true,
+            };
+            let pick = |pr: &mut Problems,
+                        flag: &str,
+                        text: &Option<String>,
                         kind: units::Kind,
                         from_file: Option<f64>,
-                        default: f64|
-             -> Result<f64> {
-                match flag {
-                    Some(t) => parse_value(name, t, kind),
-                    None => Ok(from_file.unwrap_or(default)),
+                        default: f64,
+                        src: &mut Source|
+             -> f64 {
+                match text {
+                    Some(t) => match pr.take(parse_value(flag, t, kind)) {
+                        Some(v) => v,
+                        None => {
+                            src.parsed = false;
+                            default
+                        }
+                    },
+                    None => from_file.unwrap_or(default),
                 }
             };
-            let duration = take(pick(
-                &duration,
+            let mut duration_src =
+                source("duration", &duration, "duration", file.duration.is_some());
+            let duration_v = pick(
+                &mut pr,
                 "duration",
+                &duration,
                 units::Kind::Time,
                 file.duration,
                 1.0,
-            ));
-            let fs = take(pick(
-                &sample_rate,
+                &mut duration_src,
+            );
+            let mut rate_src = source(
                 "sample-rate",
+                &sample_rate,
+                "sample_rate",
+                file.sample_rate.is_some(),
+            );
+            let fs = pick(
+                &mut pr,
+                "sample-rate",
+                &sample_rate,
                 units::Kind::Frequency,
                 file.sample_rate,
                 51_200.0,
-            ));
-            let sample_rate = fs.map(|f| format!("{f} Hz")).unwrap_or_default();
-            let torque = take(pick(
-                &torque,
+                &mut rate_src,
+            );
+            let mut torque_src = source("torque", &torque, "torque", file.torque.is_some());
+            let torque_v = pick(
+                &mut pr,
                 "torque",
+                &torque,
                 units::Kind::Torque,
                 file.torque,
                 100.0,
-            ));
-            let angle = take(pick(
-                &sensor_angle,
+                &mut torque_src,
+            );
+            let mut angle_src = source(
                 "sensor-angle",
+                &sensor_angle,
+                "sensor_angle",
+                file.sensor_angle.is_some(),
+            );
+            let angle = pick(
+                &mut pr,
+                "sensor-angle",
+                &sensor_angle,
                 units::Kind::Angle,
                 file.sensor_angle,
                 0.0,
-            ));
-            let snr = snr.or(file.snr_db);
-            let seed = seed.or(file.seed).unwrap_or(1);
+                &mut angle_src,
+            );
+            let mut snr_src = source("snr", &snr, "snr_db", file.snr_db.is_some());
+            let snr_v = match &snr {
+                Some(t) => {
+                    let v = pr.take(parse_value("snr", t, units::Kind::Number));
+                    snr_src.parsed = v.is_some();
+                    v
+                }
+                None => file.snr_db,
+            };
+            let seed_v = match &seed {
+                Some(t) => pr.take(parse_count("seed", t, 0, u64::MAX)),
+                None => file.seed,
+            }
+            .unwrap_or(1);
+            let mut steps_src = source(
+                "steps-per-sample",
+                &Some(steps_per_sample.clone()),
+                "",
+                false,
+            );
+            let steps = pr
+                .take(parse_usize("steps-per-sample", &steps_per_sample, 1, 64))
+                .unwrap_or_else(|| {
+                    steps_src.parsed = false;
+                    1
+                });
+            let peaks = pr
+                .take(parse_usize("peaks", &peaks, 0, usize::MAX))
+                .unwrap_or(0);
             let damping = damping.unwrap_or(if file.rayleigh == Some(true) {
                 DampingArg::Rayleigh
             } else {
                 DampingArg::Modal
             });
-            let profile = match (
-                &run_up,
-                speed.is_none().then_some(file.run_up_rpm).flatten(),
-            ) {
-                (Some(r), _) => match parse_range("run-up", r, units::Kind::Speed) {
-                    Ok((a, b)) => Some(SpeedProfile::RunUp {
-                        from_rpm: a * 60.0 / std::f64::consts::TAU,
-                        to_rpm: b * 60.0 / std::f64::consts::TAU,
-                    }),
-                    Err(e) => {
-                        problems.push(e.to_string());
-                        None
-                    }
+            let file_run_up = speed.is_none().then_some(file.run_up_rpm).flatten();
+            let mut speed_src = Source {
+                name: match (&run_up, &speed, file_run_up, g.speed) {
+                    (Some(r), _, _, _) => format!("--run-up {r}"),
+                    (None, Some(t), _, _) => format!("--speed {t}"),
+                    (None, None, Some(_), _) => "simulation.run_up (the file)".into(),
+                    _ => "operating.speed (the file)".into(),
                 },
+                parsed: true,
+            };
+            let profile = match (&run_up, file_run_up) {
+                (Some(r), _) => {
+                    pr.take(speed_range("run-up", r))
+                        .map(|(a, b)| SpeedProfile::RunUp {
+                            from_rpm: a * TO_RPM,
+                            to_rpm: b * TO_RPM,
+                        })
+                }
                 (None, Some((from_rpm, to_rpm))) => Some(SpeedProfile::RunUp { from_rpm, to_rpm }),
-                (None, None) => take(sun_rpm(speed.as_deref(), g))
+                (None, None) => pr
+                    .take(sun_rpm(speed.as_deref(), g))
                     .map(|sun_rpm| SpeedProfile::Constant { sun_rpm }),
             };
+            if profile.is_none() {
+                speed_src.parsed = false;
+            }
+            let file_faults = file.faults.len();
             let mut faults = file.faults.clone();
             for f in &fault {
                 match epicycle_io::faults::parse(f) {
                     Ok(x) => faults.push(x),
-                    Err(e) => problems.push(format!("--fault {e}")),
+                    Err(e) => pr.push(format!("--fault {e}")),
                 }
             }
-            if !problems.is_empty() {
-                bail!(InputError(format!(
-                    "{} error{} in the simulation options:\n  - {}",
-                    problems.len(),
-                    if problems.len() == 1 { "" } else { "s" },
-                    problems.join("\n  - ")
-                )));
-            }
-            let (duration, fs, torque, angle, profile) = (
-                duration.unwrap(),
-                fs.unwrap(),
-                torque.unwrap(),
-                angle.unwrap(),
-                profile.unwrap(),
-            );
-            if (fs - fs.round()).abs() > 1e-9 || fs < 1.0 {
-                bail!(InputError(format!("--sample-rate {sample_rate}: must be a whole number of Hz (the WAV header needs one)")));
-            }
-            if let Some(problem) = occupied_dir(&output_dir, force) {
-                bail!(InputError(problem));
+            let fault_name = match (file_faults, fault.len()) {
+                (0, _) => "--fault".to_string(),
+                (_, 0) => "simulation.faults (the file)".to_string(),
+                _ => "--fault or simulation.faults (the file)".to_string(),
+            };
+            if let Some(problem) = output_dir_problem(&output_dir, force) {
+                pr.push(problem);
             }
             let settings = SimulationSettings {
-                duration,
+                duration: duration_v,
                 sample_rate: fs,
-                steps_per_sample,
-                speed: profile,
-                input_torque: torque,
+                steps_per_sample: steps,
+                // A placeholder when the speed is missing: its own error is reported, and
+                // the rules about the speed are not.
+                speed: profile.unwrap_or(SpeedProfile::Constant { sun_rpm: 1500.0 }),
+                input_torque: torque_v,
                 damping: match damping {
                     DampingArg::Modal => Damping::Modal,
                     DampingArg::Rayleigh => Damping::Rayleigh,
                 },
                 faults,
-                snr_db: snr,
-                seed,
+                snr_db: snr_v,
+                seed: seed_v,
                 sensor_angle: angle,
                 sensor_width: 0.0,
                 keep_coordinates: false,
             };
+            // The rules of the core, with the settings' names turned into the flags (or
+            // file keys) they came from; rules about a value that did not parse are left
+            // out (its own error stands).
+            match simulate::check(g, &settings) {
+                Ok(()) => {}
+                Err(epicycle_core::AnalysisError::Invalid(i)) => {
+                    for e in i.errors {
+                        let src = match e.path.as_str() {
+                            "duration" => Some(&duration_src),
+                            "sample_rate" => Some(&rate_src),
+                            "steps_per_sample" => Some(&steps_src),
+                            "speed" => Some(&speed_src),
+                            "torque" => Some(&torque_src),
+                            "snr" => Some(&snr_src),
+                            "sensor_angle" => Some(&angle_src),
+                            _ => None,
+                        };
+                        // The run's length and rate together (samples, steps, memory).
+                        let both = e.path == "duration" && e.value.contains(" at ");
+                        match (src, e.path.as_str()) {
+                            (Some(s), _) if !s.parsed || (both && !rate_src.parsed) => {}
+                            (Some(s), _) if both => pr.push(format!(
+                                "{}, {}: {}, got {}",
+                                s.name, rate_src.name, e.rule, e.value
+                            )),
+                            (Some(s), _) => {
+                                pr.push(format!("{}: {}, got {}", s.name, e.rule, e.value))
+                            }
+                            (None, "fault") => {
+                                pr.push(format!("{fault_name}: {}, got {}", e.rule, e.value))
+                            }
+                            (None, _) => pr.push(e.to_string()),
+                        }
+                    }
+                }
+                Err(other) => return Err(anyhow::Error::new(other)),
+            }
+            // The files' own limits: the WAV header holds a whole number of Hz (its other
+            // limits are far beyond the memory limit, checked again when it is written),
+            // and an order spectrum needs two angular samples.
+            if rate_src.parsed && fs.is_finite() && fs >= 1.0 {
+                if signals::wav_problem(fs.round(), 0).is_none() {
+                    if signals::wav_problem(fs, 0).is_some() {
+                        pr.push(format!(
+                            "{}: must be a whole number of Hz (the WAV header needs one), got {fs} Hz",
+                            rate_src.name
+                        ));
+                    }
+                } else if let Some(why) = signals::wav_problem(fs.round(), 0) {
+                    pr.push(format!("{}: {why}", rate_src.name));
+                }
+            }
+            let run_up_profile = matches!(settings.speed, SpeedProfile::RunUp { .. });
+            if run_up_profile && speed_src.parsed && duration_src.parsed {
+                let revs = settings.sun_revolutions();
+                let need = 2.0 / analysis::ORDER_SAMPLES_PER_REV as f64;
+                if revs.is_nan() || revs < need {
+                    pr.push(format!(
+                        "{}: the run-up turns the sun {} revolutions in the duration; the order spectrum needs at least {need}",
+                        speed_src.name,
+                        revs
+                    ));
+                }
+            }
+            pr.finish("simulation options", true)?;
             let bar = indicatif::ProgressBar::with_draw_target(
                 Some(1000),
                 if quiet {
@@ -1010,15 +1346,28 @@ fn run(cli: Cli) -> Result<()> {
                     .progress_chars("=> "),
             );
             bar.set_message("simulating");
-            let sim = simulate::simulate(g, &settings, &|f| bar.set_position((f * 1000.0) as u64))
-                .map_err(|e| match e {
-                    epicycle_core::AnalysisError::Invalid(i) => {
-                        anyhow::Error::new(InputError(i.to_string()))
-                    }
-                    other => anyhow::Error::new(other),
-                })?;
+            let sim = simulate::simulate(g, &settings, &|f| {
+                bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64)
+            })
+            .map_err(|e| match e {
+                epicycle_core::AnalysisError::Invalid(i) => {
+                    anyhow::Error::new(InputError(i.to_string()))
+                }
+                other => anyhow::Error::new(other),
+            })?;
             bar.finish_and_clear();
-            write_simulation(g, &loaded, &settings, &sim, &output_dir, peaks, quiet)?;
+            // Every analysis is computed and checked finite before any file is written.
+            let analyses = analysis::analyse(&sim, run_up_profile)?;
+            write_simulation(
+                g,
+                &loaded,
+                &settings,
+                &sim,
+                &analyses,
+                &output_dir,
+                peaks,
+                quiet,
+            )?;
         }
         Command::Report(args) => report::run(args)?,
         Command::Example { name } => match name {
@@ -1043,12 +1392,15 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
-/// Writes a simulation's files and prints its peaks.
+/// Writes a simulation's files (streamed, never held whole in memory) and prints its
+/// peaks. The analyses were checked finite before.
+#[allow(clippy::too_many_arguments)]
 fn write_simulation(
     g: &epicycle_core::Gearbox,
     loaded: &Loaded,
     settings: &SimulationSettings,
     sim: &simulate::Simulation,
+    a: &analysis::SignalAnalyses,
     dir: &std::path::Path,
     count: usize,
     quiet: bool,
@@ -1073,38 +1425,39 @@ fn write_simulation(
         if faults.is_empty() { "none".into() } else { faults.join(" + ") },
         settings.snr_db.map(|s| format!("{s} dB")).unwrap_or_else(|| "no noise".into())
     );
-    let write = |name: &str, bytes: &[u8]| -> Result<()> {
+    // Each file through a buffer; `T` is what the writer returns.
+    fn write<T>(
+        dir: &std::path::Path,
+        name: &str,
+        body: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<T>,
+    ) -> Result<T> {
+        use std::io::Write;
         let path = dir.join(name);
-        std::fs::write(&path, bytes).with_context(|| format!("cannot write {}", path.display()))
-    };
-    write("signal.csv", signals::signal_csv(&p, sim, &desc).as_bytes())?;
-    let (wav, full_scale) = signals::wav_f32(x, fs.round() as u32);
-    write("signal.wav", &wav)?;
-    // Spectra of the signal with its mean (the static load) removed.
-    let mean = x.iter().sum::<f64>() / x.len() as f64;
-    let ac: Vec<f64> = x.iter().map(|v| v - mean).collect();
-    let spec = signal::amplitude_spectrum(&ac, fs, signal::Window::Hann).context("spectrum")?;
-    write(
-        "spectrum.csv",
-        signals::spectrum_csv(&p, "amplitude spectrum (Hann)", &spec, "m_per_s2").as_bytes(),
-    )?;
-    let seg = x.len().min(1 << 14);
-    let welch = signal::welch(x, fs, seg, 0.5).context("Welch")?;
-    write(
-        "welch.csv",
-        signals::psd_csv(&p, &welch, "m_per_s2").as_bytes(),
-    )?;
-    let env = signal::envelope_spectrum(x, fs, None).context("envelope")?;
-    write(
-        "envelope_spectrum.csv",
-        signals::spectrum_csv(&p, "envelope spectrum", &env, "m_per_s2").as_bytes(),
-    )?;
-    let sg_seg = x.len().min(4096);
-    let sg = signal::spectrogram(x, fs, sg_seg, 0.5).context("spectrogram")?;
-    write(
-        "spectrogram.csv",
-        signals::spectrogram_csv(&p, &sg, "m_per_s2").as_bytes(),
-    )?;
+        let f = std::fs::File::create(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        let mut w = std::io::BufWriter::new(f);
+        let out = body(&mut w).with_context(|| format!("cannot write {}", path.display()))?;
+        w.flush()
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(out)
+    }
+    let unit = "m_per_s2";
+    write(dir, "signal.csv", |w| {
+        signals::write_signal_csv(w, &p, sim, &desc)
+    })?;
+    let full_scale = write(dir, "signal.wav", |w| signals::write_wav_f32(w, x, fs))?;
+    write(dir, "spectrum.csv", |w| {
+        signals::write_spectrum_csv(w, &p, "amplitude spectrum (Hann)", &a.spectrum, unit)
+    })?;
+    write(dir, "welch.csv", |w| {
+        signals::write_psd_csv(w, &p, &a.welch, unit)
+    })?;
+    write(dir, "envelope_spectrum.csv", |w| {
+        signals::write_spectrum_csv(w, &p, "envelope spectrum", &a.envelope, unit)
+    })?;
+    write(dir, "spectrogram.csv", |w| {
+        signals::write_spectrogram_csv(w, &p, &a.spectrogram, unit)
+    })?;
     let mut files = vec![
         "signal.csv",
         "signal.wav",
@@ -1113,14 +1466,11 @@ fn write_simulation(
         "envelope_spectrum.csv",
         "spectrogram.csv",
     ];
-    let run_up = matches!(settings.speed, SpeedProfile::RunUp { .. });
-    let (peaks_table, peaks_csv) = if run_up {
-        let ord =
-            signal::order_spectrum(&ac, fs, &sim.sun_revolutions, 256).context("order spectrum")?;
-        write(
-            "order_spectrum.csv",
-            signals::order_csv(&p, &ord, "m_per_s2").as_bytes(),
-        )?;
+    let run_up = a.order.is_some();
+    let (peaks_table, peaks_csv) = if let Some(ord) = &a.order {
+        write(dir, "order_spectrum.csv", |w| {
+            signals::write_order_csv(w, &p, ord, unit)
+        })?;
         files.push("order_spectrum.csv");
         // Label order peaks with the characteristic orders (frequencies per sun revolution).
         let c =
@@ -1141,7 +1491,7 @@ fn write_simulation(
                     .map(|l| (l.name.clone(), l.order)),
             })
             .collect();
-        signals::peaks_text(&labelled, "order", "m_per_s2")
+        signals::peaks_text(&labelled, "order", unit)
     } else {
         let rpm = settings.speed.max_rpm();
         let c =
@@ -1149,7 +1499,7 @@ fn write_simulation(
         let list = frequencies::for_labelling(&c.frequencies, 5);
         // The refined peak frequencies are within a few hundredths of a bin (Hann).
         let df = fs / x.len() as f64;
-        let found = signal::peaks(&spec, count, 3.0 * df);
+        let found = signal::peaks(&a.spectrum, count, 3.0 * df);
         let labelled: Vec<signals::LabelledPeak> = found
             .iter()
             .map(|pk| signals::LabelledPeak {
@@ -1159,9 +1509,9 @@ fn write_simulation(
                     .map(|l| (l.name.clone(), l.hz)),
             })
             .collect();
-        signals::peaks_text(&labelled, "freq (Hz)", "m_per_s2")
+        signals::peaks_text(&labelled, "freq (Hz)", unit)
     };
-    write("peaks.csv", peaks_csv.as_bytes())?;
+    write(dir, "peaks.csv", |w| w.write_all(peaks_csv.as_bytes()))?;
     files.push("peaks.csv");
     let summary = serde_json::json!({
         "epicycle_version": env!("CARGO_PKG_VERSION"),
@@ -1180,10 +1530,10 @@ fn write_simulation(
         "rms_m_per_s2": signal::rms(x),
         "files": files,
     });
-    write(
-        "summary.json",
-        format!("{}\n", serde_json::to_string_pretty(&summary)?).as_bytes(),
-    )?;
+    let summary_text = format!("{}\n", serde_json::to_string_pretty(&summary)?);
+    write(dir, "summary.json", |w| {
+        w.write_all(summary_text.as_bytes())
+    })?;
     files.push("summary.json");
     outln!(
         "epicycle {} - simulated accelerometer signal on the ring housing",

@@ -9,7 +9,11 @@ use clap::Args;
 use epicycle_io::units;
 use epicycle_report::{ReportError, Settings};
 
-use crate::{load, parse_grid, parse_range, parse_value, Input, InputError};
+use crate::{
+    load, output_dir_problem, parse_grid, parse_range, parse_usize, parse_value, speed_range,
+    too_fast, Input, InputError, TO_RPM,
+};
+use epicycle_core::simulate;
 
 /// The options of `epicycle report`.
 #[derive(Args)]
@@ -36,24 +40,25 @@ pub struct ReportArgs {
     #[arg(long, default_value = "0..0.3", allow_hyphen_values = true)]
     eps: String,
     /// Stability grid, speeds x eps values.
-    #[arg(long, default_value = "60x60")]
+    #[arg(long, default_value = "60x60", allow_hyphen_values = true)]
     grid: String,
-    /// Mesh harmonics of the Campbell diagram.
-    #[arg(long, default_value_t = 5)]
-    harmonics: usize,
+    /// Mesh harmonics of the Campbell diagram (1 to 100).
+    #[arg(long, default_value = "5", allow_hyphen_values = true)]
+    harmonics: String,
     /// Duration of the simulated signal.
     #[arg(long, default_value = "1s", allow_hyphen_values = true)]
     duration: String,
     /// Sample rate of the simulated signal (default: the file's, or 51.2 kHz).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     sample_rate: Option<String>,
     /// A fault of the simulation, repeatable (the `simulate --fault` syntax); added to the
-    /// file's [simulation] faults.
-    #[arg(long)]
+    /// file's [simulation] faults. A fault the model cannot simulate (a bearing fault on
+    /// the torsional model) is an error, wherever it comes from.
+    #[arg(long, allow_hyphen_values = true)]
     fault: Vec<String>,
-    /// Spectrum peaks to label.
-    #[arg(long, default_value_t = 10)]
-    peaks: usize,
+    /// Spectrum peaks to label (0 to 100).
+    #[arg(long, default_value = "10", allow_hyphen_values = true)]
+    peaks: String,
     /// Write into an existing non-empty output folder, replacing its files.
     #[arg(long)]
     force: bool,
@@ -63,7 +68,7 @@ pub struct ReportArgs {
 }
 
 /// The value, or `None` with its error added to `problems`.
-fn take(problems: &mut Vec<String>, r: Result<f64>) -> Option<f64> {
+fn take<T>(problems: &mut Vec<String>, r: Result<T>) -> Option<T> {
     match r {
         Ok(v) => Some(v),
         Err(e) => {
@@ -77,7 +82,7 @@ fn take(problems: &mut Vec<String>, r: Result<f64>) -> Option<f64> {
 pub fn run(a: ReportArgs) -> Result<()> {
     let loaded = load(&a.input)?;
     let g = &loaded.gearbox;
-    let to_rpm = 60.0 / std::f64::consts::TAU;
+    let to_rpm = TO_RPM;
     let mut problems: Vec<String> = Vec::new();
     let fe = match &a.fe {
         None => None,
@@ -120,21 +125,22 @@ pub fn run(a: ReportArgs) -> Result<()> {
     let mut s = Settings::for_gearbox(g, fe);
     if let Some(t) = &a.speed {
         if let Some(v) = take(&mut problems, parse_value("speed", t, units::Kind::Speed)) {
-            if v > 0.0 {
+            if v <= 0.0 {
+                problems.push(format!("--speed {t}: the sun speed must be positive"));
+            } else if let Some(e) = too_fast("speed", t, v) {
+                problems.push(e.to_string());
+            } else {
                 s.speed_rpm = v * to_rpm;
                 s.speed_source = "--speed".into();
-            } else {
-                problems.push(format!("--speed {t}: the sun speed must be positive"));
             }
         }
     }
     if let Some(t) = &a.range {
-        match parse_range("range", t, units::Kind::Speed) {
-            Ok((lo, hi)) if lo >= 0.0 => {
+        match speed_range("range", t) {
+            Ok((lo, hi)) => {
                 s.range_rpm = (lo * to_rpm, hi * to_rpm);
                 s.stability_rpm = Settings::stability_range(s.range_rpm);
             }
-            Ok(_) => problems.push(format!("--range {t}: speeds must not be negative")),
             Err(e) => problems.push(e.to_string()),
         }
     }
@@ -149,8 +155,15 @@ pub fn run(a: ReportArgs) -> Result<()> {
         Ok(gr) => s.grid = gr,
         Err(e) => problems.push(e.to_string()),
     }
-    s.harmonics = a.harmonics;
-    s.peaks = a.peaks;
+    if let Some(h) = take(
+        &mut problems,
+        parse_usize("harmonics", &a.harmonics, 1, 100),
+    ) {
+        s.harmonics = h;
+    }
+    if let Some(p) = take(&mut problems, parse_usize("peaks", &a.peaks, 0, 100)) {
+        s.peaks = p;
+    }
     if let Some(d) = take(
         &mut problems,
         parse_value("duration", &a.duration, units::Kind::Time),
@@ -173,19 +186,60 @@ pub fn run(a: ReportArgs) -> Result<()> {
         }
     }
     if problems.is_empty() {
-        problems.extend(
-            s.validate()
-                .into_iter()
-                .map(|(f, v, r)| format!("--{f} {v}: {r}")),
-        );
+        // The value as the flag gave it, where it was given.
+        problems.extend(s.validate().into_iter().map(|(f, v, r)| {
+            let given = match f.as_str() {
+                "duration" => Some(a.duration.clone()),
+                "sample-rate" => a.sample_rate.clone(),
+                _ => None,
+            };
+            format!("--{f} {}: {r}", given.unwrap_or(v))
+        }));
+    }
+    if problems.is_empty() {
+        // The simulation's own rules (its memory, the faults the model can simulate), before
+        // the other analyses run.
+        let fault_name = match (loaded.simulation.faults.len(), a.fault.len()) {
+            (0, _) => "--fault",
+            (_, 0) => "simulation.faults (the file)",
+            _ => "--fault or simulation.faults (the file)",
+        };
+        match simulate::check(g, &s.simulation()) {
+            Ok(()) => {}
+            Err(epicycle_core::AnalysisError::Invalid(i)) => {
+                let duration = format!("--duration {}", a.duration);
+                let rate = match &a.sample_rate {
+                    Some(t) => format!("--sample-rate {t}"),
+                    None if loaded.simulation.sample_rate.is_some() => {
+                        "simulation.sample_rate (the file)".into()
+                    }
+                    None => "--sample-rate (default)".into(),
+                };
+                let speed = match &a.speed {
+                    Some(t) => format!("--speed {t}"),
+                    None => format!("--speed (default: {})", s.speed_source),
+                };
+                for e in i.errors {
+                    let name = match e.path.as_str() {
+                        // The run's length and rate together (samples, steps, memory).
+                        "duration" if e.value.contains(" at ") => format!("{duration}, {rate}"),
+                        "duration" => duration.clone(),
+                        "sample_rate" => rate.clone(),
+                        "speed" => speed.clone(),
+                        "fault" => fault_name.to_string(),
+                        _ => {
+                            problems.push(e.to_string());
+                            continue;
+                        }
+                    };
+                    problems.push(format!("{name}: {}, got {}", e.rule, e.value));
+                }
+            }
+            Err(other) => return Err(anyhow::Error::new(other).context("the simulation")),
+        }
     }
     let dir = &a.output_dir;
-    if dir.is_file() {
-        problems.push(format!(
-            "--output-dir {}: is a file, not a folder",
-            dir.display()
-        ));
-    } else if let Some(problem) = crate::occupied_dir(dir, a.force) {
+    if let Some(problem) = output_dir_problem(dir, a.force) {
         problems.push(problem);
     }
     if !problems.is_empty() {

@@ -140,7 +140,7 @@ fn simulate_refuses_bad_inputs_with_the_rule() {
         "{err}"
     );
     let err = fails(&["simulate", "--speed", "1500rpm", "--duration=-1s", "-o", d]);
-    assert!(err.contains("duration: must be positive"), "{err}");
+    assert!(err.contains("--duration -1s: must be positive"), "{err}");
     let err = fails(&[
         "simulate",
         "--speed",

@@ -264,7 +264,7 @@ fn loads_beyond_the_linear_model_are_refused_with_the_rule() {
         let e = invalid(&g, &s);
         assert!(
             e.contains("torque: the static sun-planet mesh deflection under it")
-                && e.contains("must be at most the smallest module (1.9166"),
+                && e.contains("must be at most the smallest module (1.917 mm)"),
             "{e}"
         );
     }
@@ -383,7 +383,7 @@ fn a_response_that_leaves_the_linear_range_fails_naming_the_cause() {
     match simulate::simulate(&g, &s, &|_| {}) {
         Err(AnalysisError::SimulationFailed { cause }) => assert!(
             cause.contains("mesh")
-                && cause.contains("more than the smallest module (1.9166")
+                && cause.contains("more than the smallest module (1.917 mm)")
                 && cause.contains("parametrically unstable"),
             "{cause}"
         ),

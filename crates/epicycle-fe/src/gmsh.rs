@@ -334,9 +334,57 @@ pub fn run(dir: &Path, geo_file: &str) -> Result<String, FeError> {
     run_program("gmsh", "gmsh", dir, &args, &[], "Error   :", "Error")
 }
 
+/// Why a program failed, for its error: how it ended (its exit code, or the signal that
+/// killed it, as the kernel's out-of-memory killer does), the first lines of its log
+/// containing `marker`, and the last lines of the log when none does.
+fn failure_reason(status: &std::process::ExitStatus, log: &str, marker: &str) -> String {
+    let ended = match status.code() {
+        Some(0) => "it reported an error".to_string(),
+        Some(c) => format!("exit status {c}"),
+        None => {
+            #[cfg(unix)]
+            {
+                use std::os::unix::process::ExitStatusExt;
+                match status.signal() {
+                    Some(9) => "killed by signal 9 (SIGKILL: the system was out of memory, or it was stopped)".to_string(),
+                    Some(sig) => format!("killed by signal {sig}"),
+                    None => "ended without an exit status".to_string(),
+                }
+            }
+            #[cfg(not(unix))]
+            {
+                "ended without an exit status".to_string()
+            }
+        }
+    };
+    let marked: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains(marker))
+        .map(str::trim)
+        .take(5)
+        .collect();
+    let said = if marked.is_empty() {
+        let tail: Vec<&str> = log
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect();
+        let tail = &tail[tail.len().saturating_sub(5)..];
+        if tail.is_empty() {
+            "it wrote nothing".to_string()
+        } else {
+            format!("the end of its log: {}", tail.join(" | "))
+        }
+    } else {
+        marked.join("; ")
+    };
+    format!("{ended}; {said}")
+}
+
 /// Runs `program` (from the Debian package `package`) in `dir` with `args` and `env`,
 /// keeps its combined output as `dir/<program>.log`, and fails when it exits non-zero or
-/// its log contains `failure`; the error quotes the first lines containing `marker`.
+/// its log contains `failure`; the error says how it ended and quotes the first lines
+/// containing `marker` (or, when there are none, the last lines of the log).
 pub fn run_program(
     program: &str,
     package: &str,
@@ -358,10 +406,13 @@ pub fn run_program(
     let log_file = dir.join(format!("{program}.log"));
     std::fs::write(&log_file, &log).map_err(|e| FeError::Io(e.to_string()))?;
     if !out.status.success() || log.contains(failure) {
-        let errors: Vec<&str> = log.lines().filter(|l| l.contains(marker)).take(5).collect();
         return Err(FeError::Tool {
             program: program.into(),
-            message: format!("{} (log: {})", errors.join("; "), log_file.display()),
+            message: format!(
+                "{} (log: {})",
+                failure_reason(&out.status, &log, marker),
+                log_file.display()
+            ),
         });
     }
     Ok(log)

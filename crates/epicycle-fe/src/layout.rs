@@ -469,6 +469,42 @@ impl FeGeometry {
         ]
     }
 
+    /// Solid volume of the bodies, m³, as annuli between the pitch circles and the bores
+    /// (the teeth fill about half of the addendum and dedendum on either side of the pitch
+    /// circle): sun, planets, ring, and the carrier plate with its pins.
+    pub fn volume(&self) -> f64 {
+        let [rs, rp, rr] = self.pitch_radius;
+        let b = self.face_width;
+        let annulus = |outer: f64, inner: f64| PI * (outer * outer - inner * inner).max(0.0);
+        let n = self.planets.len() as f64;
+        let gears = b
+            * (annulus(rs, self.sun_bore)
+                + n * annulus(rp, self.planet_bore)
+                + annulus(self.ring_outer, rr));
+        let carrier = self.carrier.map_or(0.0, |c| {
+            let pin = PI * self.planet_bore.powi(2) * (b + c.gap + 0.5 * c.thickness);
+            annulus(c.outer, c.inner) * c.thickness + n * pin
+        });
+        gears + carrier
+    }
+
+    /// The number of tetrahedra Gmsh makes with elements of `size` (m) in the bodies and
+    /// `contact_size` within three modules of every pitch point, estimated from the
+    /// volumes: a regular tetrahedron of edge `h` has the volume `h³ / (6 sqrt 2)`. The
+    /// surfaces (teeth finer than the size) add elements at coarse sizes: for Table 1 the
+    /// estimate is 0.6 times the 32,197 elements Gmsh makes at 8 mm / 2 mm and 1.3 times
+    /// the 160,369 at 3 mm / 1 mm. It is for refusing meshes far too fine, where the
+    /// volumes decide.
+    pub fn estimated_elements(&self, size: f64, contact_size: f64) -> f64 {
+        let per = |h: f64| 6.0 * std::f64::consts::SQRT_2 / (h * h * h);
+        let zone_radius = 3.0 * self.module;
+        let zones =
+            2.0 * self.planets.len() as f64 * PI * zone_radius * zone_radius * self.face_width;
+        let total = self.volume();
+        let zones = zones.min(total);
+        (total - zones) * per(size) + zones * per(contact_size.min(size))
+    }
+
     /// The two working pitch points of planet `i`: with the sun and with the ring.
     pub fn pitch_points(&self, i: usize) -> [[f64; 2]; 2] {
         let psi = self.planets[i].angle;

@@ -337,6 +337,55 @@ pub fn solve(dir: &Path, deck: &Deck) -> Result<(DatResults, FrdModes), FeError>
     ))
 }
 
+/// The most tetrahedra a mesh may have, estimated before Gmsh runs
+/// ([`FeGeometry::estimated_elements`]): 500,000. CalculiX needed 6.2 GB for the 832,000
+/// DOF of 160,369 quadratic elements (README, 3 mm / 1 mm; estimated 208,759); a mesh
+/// much finer than the limit makes Gmsh or CalculiX run out of memory on an ordinary
+/// machine after minutes of work.
+pub const MAX_ELEMENTS: f64 = 500_000.0;
+
+/// The element size at the contacts: the setting, or a quarter of `size`, at most half a
+/// module.
+pub fn contact_size(geo: &FeGeometry, s: &FeSettings) -> f64 {
+    s.contact_size
+        .unwrap_or((0.25 * s.size).min(0.5 * geo.module))
+}
+
+/// The setting that makes the mesh too fine, if any, as `(field, value, rule)`: the
+/// element count estimated from the bodies' volumes and the sizes above [`MAX_ELEMENTS`].
+pub fn mesh_size_problem(geo: &FeGeometry, s: &FeSettings) -> Option<(String, String, String)> {
+    let contact = contact_size(geo, s);
+    let n = geo.estimated_elements(s.size, contact);
+    (n.is_nan() || n > MAX_ELEMENTS).then(|| {
+        // Name the size that makes most of the elements.
+        let coarse_only = geo.estimated_elements(s.size, s.size);
+        let field = if s.contact_size.is_some() && coarse_only <= 0.5 * n {
+            "contact-size"
+        } else {
+            "size"
+        };
+        let value = if field == "size" { s.size } else { contact };
+        let mm = |x: f64| {
+            let v = x * 1e3;
+            if (0.01..1e4).contains(&v) {
+                format!("{v:.3} mm")
+            } else {
+                format!("{v:.1e} mm")
+            }
+        };
+        (
+            field.to_string(),
+            mm(value),
+            format!(
+                "the mesh would have about {n:.2e} elements (solid volume {:.0} cm^3, {} in the bodies, {} at the contacts), more than the limit of {MAX_ELEMENTS:.0}: Gmsh and CalculiX would run out of memory; use a larger size",
+                geo.volume() * 1e6,
+                mm(s.size),
+                mm(contact)
+            ),
+        )
+    })
+}
+
 /// Runs the FE modal analysis of `gearbox` in `dir` and compares it with the lumped models.
 pub fn run(
     gearbox: &Gearbox,
@@ -348,18 +397,19 @@ pub fn run(
     if !problems.is_empty() {
         return Err(FeError::Settings(problems));
     }
-    // Check the tools first, before any work.
+    // Check the tools and the mesh size first, before any work.
     gmsh::find_program("gmsh", "gmsh")?;
     gmsh::find_program("ccx", "calculix-ccx")?;
+    let geo = FeGeometry::of(gearbox, s)?;
+    if let Some(p) = mesh_size_problem(&geo, s) {
+        return Err(FeError::Settings(vec![p]));
+    }
     std::fs::create_dir_all(dir)
         .map_err(|e| FeError::Io(format!("cannot create {}: {e}", dir.display())))?;
-    let geo = FeGeometry::of(gearbox, s)?;
     for a in &geo.adjustments {
         progress(&format!("geometry: {a}"));
     }
-    let contact = s
-        .contact_size
-        .unwrap_or((0.25 * s.size).min(0.5 * geo.module));
+    let contact = contact_size(&geo, s);
     let mut timings = Timings::default();
     let t = Instant::now();
     progress(&format!(
@@ -586,5 +636,63 @@ impl FeReport {
             ff.join(", ")
         );
         t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper(size: f64, contact: Option<f64>) -> (FeGeometry, FeSettings) {
+        let g = Gearbox::paper_table1();
+        let s = FeSettings {
+            size,
+            contact_size: contact,
+            ..Default::default()
+        };
+        (FeGeometry::of(&g, &s).unwrap(), s)
+    }
+
+    #[test]
+    fn the_element_estimate_follows_gmsh() {
+        // Gmsh 4 on Table 1 (quadratic tetrahedra): 32,197 elements at 8 mm / 2 mm and
+        // 160,369 at 3 mm / 1 mm (`epicycle fe`'s mesh line). The estimate from the volumes
+        // is below at coarse sizes (the teeth's surfaces add elements) and closer at fine
+        // ones; it is meant for refusing meshes far too fine.
+        for (size, contact, gmsh) in [(8e-3, 2e-3, 32_197.0), (3e-3, 1e-3, 160_369.0)] {
+            let (geo, _) = paper(size, Some(contact));
+            let n = geo.estimated_elements(size, contact);
+            println!("{size} / {contact}: estimate {n:.0}, Gmsh {gmsh}");
+            assert!(n > 0.4 * gmsh && n < 2.0 * gmsh, "{n} vs {gmsh}");
+        }
+    }
+
+    #[test]
+    fn a_mesh_far_too_fine_is_refused_before_gmsh_runs() {
+        // The default (3 mm, contacts 0.75 mm) and the README's meshes pass.
+        for (size, contact) in [(3e-3, None), (3e-3, Some(1e-3)), (8e-3, Some(2e-3))] {
+            let (geo, s) = paper(size, contact);
+            assert!(mesh_size_problem(&geo, &s).is_none(), "{size} {contact:?}");
+        }
+        let (geo, s) = paper(1e-6, None);
+        let (field, _, rule) = mesh_size_problem(&geo, &s).expect("1 um is refused");
+        assert_eq!(field, "size");
+        assert!(
+            rule.contains("more than the limit of 500000") && rule.contains("e15 elements"),
+            "{rule}"
+        );
+        let (geo, s) = paper(3e-3, Some(1e-6));
+        let (field, _, _) = mesh_size_problem(&geo, &s).expect("1 um contacts are refused");
+        assert_eq!(field, "contact-size");
+        // The pipeline refuses it too, before creating the folder or running Gmsh.
+        let dir = std::env::temp_dir().join(format!("epicycle-fe-too-fine-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let (_, s) = paper(1e-6, None);
+        match run(&Gearbox::paper_table1(), &s, &dir, &|_| {}) {
+            Err(FeError::Settings(p)) => assert_eq!(p[0].0, "size"),
+            Err(FeError::MissingProgram { .. }) => {}
+            other => panic!("{other:?}"),
+        }
+        assert!(!dir.exists());
     }
 }

@@ -152,8 +152,20 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     let x = &sim.acceleration;
     let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
     let ac: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    // The simulation checked its signal finite; its spectrum can still overflow for a
+    // signal near the top of double precision: an analysis failure, not bad input.
+    let spectrum_failed = |cause: String| ReportError::Analysis {
+        what: "simulation",
+        source: AnalysisError::SimulationFailed { cause },
+    };
     let spectrum = signal::amplitude_spectrum(&ac, settings.sample_rate, signal::Window::Hann)
-        .map_err(|e| ReportError::Input(format!("spectrum: {e}")))?;
+        .map_err(|e| spectrum_failed(format!("spectrum: {e}")))?;
+    if let Some(i) = spectrum.amplitude.iter().position(|a| !a.is_finite()) {
+        return Err(spectrum_failed(format!(
+            "bin {i} of the spectrum is {}: the signal is too large for it in double precision",
+            spectrum.amplitude[i]
+        )));
+    }
     let list = frequencies::for_labelling(&c.frequencies, 5);
     let df = settings.sample_rate / x.len().max(1) as f64;
     // The lowest bins hold what is left of the static load after removing the mean.

@@ -7,7 +7,7 @@
 use crate::error::AnalysisError;
 use crate::signal::{self, OrderSpectrum, Psd, SignalError, Spectrogram, Spectrum};
 
-use super::{num, Simulation};
+use super::{sig, Simulation};
 
 /// Segment of the Welch PSD, samples (the whole signal when shorter).
 pub const WELCH_SEGMENT: usize = 1 << 14;
@@ -62,7 +62,7 @@ fn finite(what: &str, v: &[f64], peak: f64) -> Result<(), AnalysisError> {
             cause: format!(
                 "value {i} of the {what} is {}: the signal (up to {} m/s^2) is too large for it in double precision",
                 v[i],
-                num(peak)
+                sig(peak)
             ),
         }),
     }
@@ -84,7 +84,7 @@ pub fn analyse(sim: &Simulation, order: bool) -> Result<SignalAnalyses, Analysis
         return Err(AnalysisError::SimulationFailed {
             cause: format!(
                 "the mean of the signal overflows: the signal reaches {} m/s^2",
-                num(peak)
+                sig(peak)
             ),
         });
     }

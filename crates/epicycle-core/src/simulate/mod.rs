@@ -61,6 +61,18 @@ pub(crate) fn num(v: f64) -> String {
     }
 }
 
+/// A derived number for a message, to four significant digits.
+pub(crate) fn sig(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        format!("{v}")
+    } else if (1e-3..1e6).contains(&v.abs()) {
+        let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+        format!("{v:.digits$}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
 /// A size in bytes for a message: `12.3 GB`, `640 MB`.
 pub fn bytes_text(b: f64) -> String {
     if b >= 1e9 {
@@ -429,7 +441,7 @@ fn settings_errors(
                 format!("{at} with {} steps per sample", s.steps_per_sample),
                 format!(
                     "more than {MAX_STEPS:e} integration steps ({}): shorten the duration or lower the sample rate",
-                    num(s.step_count())
+                    sig(s.step_count())
                 ),
             ));
         }
@@ -474,14 +486,14 @@ fn settings_errors(
         let rpm = s.speed.max_rpm();
         let mesh_hz = Kinematics::of(g).mesh_hz(rpm);
         let half_rate = 0.5 * s.sample_rate * s.steps_per_sample as f64;
-        if !(mesh_hz < half_rate) {
+        if mesh_hz.is_nan() || mesh_hz >= half_rate {
             e.push(FieldError::new(
                 "speed",
                 format!("{} rpm", num(rpm)),
                 format!(
                     "the mesh frequency there ({} Hz) must be below half the integration rate (sample rate x steps per sample / 2 = {} Hz): lower the speed or raise the sample rate",
-                    num(mesh_hz),
-                    num(half_rate)
+                    sig(mesh_hz),
+                    sig(half_rate)
                 ),
             ));
         }
@@ -512,14 +524,14 @@ fn settings_errors(
     if !(s.sensor_angle.is_finite() && s.sensor_angle.abs() <= TAU) {
         e.push(FieldError::new(
             "sensor_angle",
-            format!("{} deg", num(s.sensor_angle.to_degrees())),
+            format!("{} deg", sig(s.sensor_angle.to_degrees())),
             "must lie in [-360, 360] deg (a position on the ring housing)",
         ));
     }
     if !(s.sensor_width.is_finite() && s.sensor_width >= 0.0) {
         e.push(FieldError::new(
             "sensor_width",
-            format!("{}", num(s.sensor_width)),
+            num(s.sensor_width),
             "must be zero (default) or positive",
         ));
     }
@@ -612,9 +624,9 @@ fn settings_errors(
                             format!("force={} N", num(force)),
                             format!(
                                 "the impulse force must be at most the radial bearing stiffness times the smallest module ({} N/m x {} mm = {} N): a larger force leaves the linear model",
-                                num(k),
-                                num(limit * 1e3),
-                                num(k * limit)
+                                sig(k),
+                                sig(limit * 1e3),
+                                sig(k * limit)
                             ),
                         ));
                     }
@@ -734,14 +746,14 @@ fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisEr
     let mut errors = settings_errors(g, settings, highest);
     let (load, x0, static_sun) = static_solution(&model, &modes, settings.input_torque);
     let limit = deflection_limit(g);
-    if settings.input_torque.is_finite() && !(static_sun <= limit) {
+    if settings.input_torque.is_finite() && (static_sun.is_nan() || static_sun > limit) {
         errors.push(FieldError::new(
             "torque",
             format!("{} N m", num(settings.input_torque)),
             format!(
                 "the static sun-planet mesh deflection under it ({} mm) must be at most the smallest module ({} mm): the linear mesh model needs deflections well below a tooth's size",
-                num(static_sun * 1e3),
-                num(limit * 1e3)
+                sig(static_sun * 1e3),
+                sig(limit * 1e3)
             ),
         ));
     }
@@ -992,7 +1004,7 @@ pub fn simulate(
         let mut worst = (0.0f64, 0usize);
         for (mi, (k0, form)) in meshes.iter().enumerate() {
             let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
-            if !worst.0.is_nan() && !(d.abs() <= worst.0) {
+            if !worst.0.is_nan() && (d.is_nan() || d.abs() > worst.0) {
                 worst = (d.abs(), mi);
             }
             if let Some(p) = rp_planet[mi] {
@@ -1023,7 +1035,7 @@ pub fn simulate(
         other => format!("{other:?}"),
     };
     let outside = |(d, mi): (f64, usize), t: f64| -> Option<AnalysisError> {
-        (!(d <= limit)).then(|| AnalysisError::SimulationFailed {
+        (d.is_nan() || d > limit).then(|| AnalysisError::SimulationFailed {
             cause: if d.is_nan() {
                 format!(
                     "the deflection of the {} is not a number at t = {t:.6} s (an input too large for double precision)",
@@ -1033,9 +1045,9 @@ pub fn simulate(
                 format!(
                     "the deflection of the {} reaches {} mm at t = {t:.6} s, more than the smallest module ({} mm), where the linear mesh model ends: the operating point is parametrically unstable or a resonance or a bearing impulse drives it too hard (static deflection {} mm)",
                     mesh_name(mi),
-                    num(d * 1e3),
-                    num(limit * 1e3),
-                    num(static_sun * 1e3)
+                    sig(d * 1e3),
+                    sig(limit * 1e3),
+                    sig(static_sun * 1e3)
                 )
             },
         })
@@ -1182,7 +1194,7 @@ pub fn simulate(
                 cause: format!(
                     "the {what} is not finite at t = {:.6} s: ring-planet mesh forces up to {} N over the ring mass {} kg overflow double precision",
                     out.time_s.get(i).copied().unwrap_or(0.0),
-                    num(fmax),
+                    sig(fmax),
                     num(ring_mass)
                 ),
             });

@@ -1,4 +1,7 @@
-//! Simulated signals and their spectra as CSV and WAV.
+//! Simulated signals and their spectra as CSV and WAV, written to any `Write` (the command
+//! line streams them to files, so the text is never held in memory whole).
+
+use std::io::{self, Write};
 
 use epicycle_core::signal::{OrderSpectrum, Psd, Spectrogram, Spectrum};
 use epicycle_core::simulate::Simulation;
@@ -13,10 +16,15 @@ fn header(kind: &str, p: &Provenance, extra: &str) -> String {
     h
 }
 
-/// The time series as CSV: time, sun speed, acceleration (noisy and clean), ring-planet
-/// mesh forces.
-pub fn signal_csv(p: &Provenance, sim: &Simulation, settings: &str) -> String {
-    let mut o = header("simulated signal", p, settings);
+/// Writes the time series as CSV: time, sun speed, acceleration (noisy and clean),
+/// ring-planet mesh forces.
+pub fn write_signal_csv<W: Write + ?Sized>(
+    w: &mut W,
+    p: &Provenance,
+    sim: &Simulation,
+    settings: &str,
+) -> io::Result<()> {
+    w.write_all(header("simulated signal", p, settings).as_bytes())?;
     let mut cols = vec![
         "time_s".to_string(),
         "sun_rpm".into(),
@@ -27,92 +35,154 @@ pub fn signal_csv(p: &Provenance, sim: &Simulation, settings: &str) -> String {
     cols.extend(
         (0..sim.ring_mesh_force.len()).map(|i| format!("ring_mesh_force_planet_{}_N", i + 1)),
     );
-    o.push_str(&cols.join(","));
-    o.push('\n');
+    writeln!(w, "{}", cols.join(","))?;
     for i in 0..sim.time_s.len() {
-        o.push_str(&format!(
+        write!(
+            w,
             "{:.8},{:.4},{:.8},{:.6e},{:.6e}",
             sim.time_s[i],
             sim.sun_rpm[i],
             sim.sun_revolutions[i],
             sim.acceleration[i],
             sim.acceleration_clean[i]
-        ));
+        )?;
         for f in &sim.ring_mesh_force {
-            o.push_str(&format!(",{:.6e}", f[i]));
+            write!(w, ",{:.6e}", f[i])?;
         }
-        o.push('\n');
+        w.write_all(b"\n")?;
     }
-    o
+    Ok(())
 }
 
-/// A mono 32-bit float WAV of `x` scaled to a peak of 0.9; returns the bytes and the
-/// full scale (the value that maps to 1.0), in the unit of `x`. The mean is removed first,
-/// so the static load does not become a DC offset.
-pub fn wav_f32(x: &[f64], sample_rate: u32) -> (Vec<u8>, f64) {
+/// The largest sample rate a WAV header holds, Hz: its byte rate (4 bytes per sample) is
+/// a 32-bit field.
+pub const MAX_WAV_SAMPLE_RATE: f64 = (u32::MAX / 4) as f64;
+
+/// The most samples a WAV file holds: its data size is a 32-bit field.
+pub const MAX_WAV_SAMPLES: usize = (u32::MAX as usize - 36) / 4;
+
+/// Why a signal of `samples` samples at `sample_rate` cannot be a WAV file, if it cannot:
+/// the header holds a whole number of Hz up to [`MAX_WAV_SAMPLE_RATE`] and at most
+/// [`MAX_WAV_SAMPLES`] samples.
+pub fn wav_problem(sample_rate: f64, samples: usize) -> Option<String> {
+    if !(sample_rate.is_finite()
+        && sample_rate >= 1.0
+        && (sample_rate - sample_rate.round()).abs() <= 1e-9)
+    {
+        Some(format!(
+            "a WAV file needs a whole number of Hz (at least 1), got {sample_rate} Hz"
+        ))
+    } else if sample_rate.round() > MAX_WAV_SAMPLE_RATE {
+        Some(format!(
+            "a WAV header holds at most {MAX_WAV_SAMPLE_RATE} Hz, got {sample_rate} Hz"
+        ))
+    } else if samples > MAX_WAV_SAMPLES {
+        Some(format!(
+            "a WAV file holds at most {MAX_WAV_SAMPLES} samples, got {samples}"
+        ))
+    } else {
+        None
+    }
+}
+
+/// Writes a mono 32-bit float WAV of `x` scaled to a peak of 0.9; returns the full scale
+/// (the value that maps to 1.0), in the unit of `x`. The mean is removed first, so the
+/// static load does not become a DC offset.
+///
+/// # Errors
+/// [`io::ErrorKind::InvalidInput`] when the header cannot hold the rate or the length
+/// ([`wav_problem`]), or the error of the writer.
+pub fn write_wav_f32<W: Write + ?Sized>(w: &mut W, x: &[f64], sample_rate: f64) -> io::Result<f64> {
+    if let Some(why) = wav_problem(sample_rate, x.len()) {
+        return Err(io::Error::new(io::ErrorKind::InvalidInput, why));
+    }
+    // Both fit a u32, checked above.
+    let rate = sample_rate.round() as u32;
+    let data_len = (x.len() * 4) as u32;
     let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
     let peak = x.iter().map(|v| (v - mean).abs()).fold(0.0, f64::max);
     let full_scale = if peak > 0.0 { peak / 0.9 } else { 1.0 };
-    let data_len = (x.len() * 4) as u32;
-    let mut b = Vec::with_capacity(44 + x.len() * 4);
+    let mut b = Vec::with_capacity(44);
     b.extend_from_slice(b"RIFF");
     b.extend_from_slice(&(36 + data_len).to_le_bytes());
     b.extend_from_slice(b"WAVEfmt ");
     b.extend_from_slice(&16u32.to_le_bytes());
     b.extend_from_slice(&3u16.to_le_bytes()); // IEEE float
     b.extend_from_slice(&1u16.to_le_bytes()); // mono
-    b.extend_from_slice(&sample_rate.to_le_bytes());
-    b.extend_from_slice(&(sample_rate * 4).to_le_bytes());
+    b.extend_from_slice(&rate.to_le_bytes());
+    b.extend_from_slice(&(rate * 4).to_le_bytes());
     b.extend_from_slice(&4u16.to_le_bytes());
     b.extend_from_slice(&32u16.to_le_bytes());
     b.extend_from_slice(b"data");
     b.extend_from_slice(&data_len.to_le_bytes());
+    w.write_all(&b)?;
     for v in x {
-        b.extend_from_slice(&(((v - mean) / full_scale) as f32).to_le_bytes());
+        w.write_all(&(((v - mean) / full_scale) as f32).to_le_bytes())?;
     }
-    (b, full_scale)
+    Ok(full_scale)
 }
 
-/// An amplitude spectrum as CSV.
-pub fn spectrum_csv(p: &Provenance, what: &str, s: &Spectrum, unit: &str) -> String {
-    let mut o = header(what, p, "");
-    o.push_str(&format!("freq_hz,amplitude_{unit}\n"));
+/// Writes an amplitude spectrum as CSV.
+pub fn write_spectrum_csv<W: Write + ?Sized>(
+    w: &mut W,
+    p: &Provenance,
+    what: &str,
+    s: &Spectrum,
+    unit: &str,
+) -> io::Result<()> {
+    w.write_all(header(what, p, "").as_bytes())?;
+    writeln!(w, "freq_hz,amplitude_{unit}")?;
     for (f, a) in s.freq_hz.iter().zip(&s.amplitude) {
-        o.push_str(&format!("{f:.6},{a:.6e}\n"));
+        writeln!(w, "{f:.6},{a:.6e}")?;
     }
-    o
+    Ok(())
 }
 
-/// A power spectral density as CSV.
-pub fn psd_csv(p: &Provenance, s: &Psd, unit: &str) -> String {
-    let mut o = header("Welch power spectral density", p, "");
-    o.push_str(&format!("freq_hz,psd_{unit}2_per_hz\n"));
+/// Writes a power spectral density as CSV.
+pub fn write_psd_csv<W: Write + ?Sized>(
+    w: &mut W,
+    p: &Provenance,
+    s: &Psd,
+    unit: &str,
+) -> io::Result<()> {
+    w.write_all(header("Welch power spectral density", p, "").as_bytes())?;
+    writeln!(w, "freq_hz,psd_{unit}2_per_hz")?;
     for (f, a) in s.freq_hz.iter().zip(&s.psd) {
-        o.push_str(&format!("{f:.6},{a:.6e}\n"));
+        writeln!(w, "{f:.6},{a:.6e}")?;
     }
-    o
+    Ok(())
 }
 
-/// An order spectrum as CSV (orders of the sun shaft).
-pub fn order_csv(p: &Provenance, s: &OrderSpectrum, unit: &str) -> String {
-    let mut o = header("order spectrum (orders of the sun shaft)", p, "");
-    o.push_str(&format!("order,amplitude_{unit}\n"));
+/// Writes an order spectrum as CSV (orders of the sun shaft).
+pub fn write_order_csv<W: Write + ?Sized>(
+    w: &mut W,
+    p: &Provenance,
+    s: &OrderSpectrum,
+    unit: &str,
+) -> io::Result<()> {
+    w.write_all(header("order spectrum (orders of the sun shaft)", p, "").as_bytes())?;
+    writeln!(w, "order,amplitude_{unit}")?;
     for (f, a) in s.order.iter().zip(&s.amplitude) {
-        o.push_str(&format!("{f:.6},{a:.6e}\n"));
+        writeln!(w, "{f:.6},{a:.6e}")?;
     }
-    o
+    Ok(())
 }
 
-/// A spectrogram as CSV in long format.
-pub fn spectrogram_csv(p: &Provenance, s: &Spectrogram, unit: &str) -> String {
-    let mut o = header("spectrogram (Hann)", p, "");
-    o.push_str(&format!("time_s,freq_hz,amplitude_{unit}\n"));
+/// Writes a spectrogram as CSV in long format.
+pub fn write_spectrogram_csv<W: Write + ?Sized>(
+    w: &mut W,
+    p: &Provenance,
+    s: &Spectrogram,
+    unit: &str,
+) -> io::Result<()> {
+    w.write_all(header("spectrogram (Hann)", p, "").as_bytes())?;
+    writeln!(w, "time_s,freq_hz,amplitude_{unit}")?;
     for (t, row) in s.time_s.iter().zip(&s.amplitude) {
         for (f, a) in s.freq_hz.iter().zip(row) {
-            o.push_str(&format!("{t:.6},{f:.3},{a:.4e}\n"));
+            writeln!(w, "{t:.6},{f:.3},{a:.4e}")?;
         }
     }
-    o
+    Ok(())
 }
 
 /// A labelled peak of a spectrum.
@@ -169,7 +239,8 @@ mod tests {
 
     #[test]
     fn wav_header_is_a_float_mono_riff() {
-        let (b, fs) = wav_f32(&[0.0, 1.0, -1.0, 0.5], 51200);
+        let mut b = Vec::new();
+        let fs = write_wav_f32(&mut b, &[0.0, 1.0, -1.0, 0.5], 51200.0).unwrap();
         assert_eq!(&b[0..4], b"RIFF");
         assert_eq!(&b[8..16], b"WAVEfmt ");
         assert_eq!(u16::from_le_bytes([b[20], b[21]]), 3);
@@ -187,5 +258,34 @@ mod tests {
         };
         assert!((sample(2) + 0.9).abs() < 1e-6);
         assert!((sample(0) + 0.125 / fs).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_rate_the_header_cannot_hold_is_refused_not_wrapped() {
+        let x = [0.0, 1.0];
+        // The largest rate: its byte rate is exactly the largest 32-bit multiple of 4.
+        let mut b = Vec::new();
+        write_wav_f32(&mut b, &x, MAX_WAV_SAMPLE_RATE).unwrap();
+        let byte_rate = u32::from_le_bytes([b[28], b[29], b[30], b[31]]);
+        assert_eq!(f64::from(byte_rate), 4.0 * MAX_WAV_SAMPLE_RATE);
+        for fs in [
+            MAX_WAV_SAMPLE_RATE + 1.0,
+            4294967296.0,
+            1e30,
+            f64::INFINITY,
+            f64::NAN,
+            0.0,
+            -51200.0,
+            51200.5,
+        ] {
+            let mut b = Vec::new();
+            let e = write_wav_f32(&mut b, &x, fs).unwrap_err();
+            assert_eq!(e.kind(), io::ErrorKind::InvalidInput, "{fs}");
+            assert!(b.is_empty(), "nothing written for {fs}");
+            assert!(wav_problem(fs, 2).is_some());
+        }
+        assert!(wav_problem(51200.0, MAX_WAV_SAMPLES + 1)
+            .unwrap()
+            .contains("at most"));
     }
 }
