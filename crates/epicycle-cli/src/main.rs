@@ -1220,8 +1220,9 @@ fn run(cli: Cli) -> Result<()> {
                 (Some(r), _) => {
                     pr.take(speed_range("run-up", r))
                         .map(|(a, b)| SpeedProfile::RunUp {
-                            from_rpm: a * TO_RPM,
-                            to_rpm: b * TO_RPM,
+                            // As before TO_RPM: the same rounding, so a run-up does not move.
+                            from_rpm: a * 60.0 / std::f64::consts::TAU,
+                            to_rpm: b * 60.0 / std::f64::consts::TAU,
                         })
                 }
                 (None, Some((from_rpm, to_rpm))) => Some(SpeedProfile::RunUp { from_rpm, to_rpm }),
