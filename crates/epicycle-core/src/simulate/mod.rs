@@ -612,7 +612,7 @@ fn settings_errors(
                     e.push(FieldError::new(
                         "fault",
                         format!("force={} N", num(force)),
-                        "the impulse force must be positive",
+                        "the impulse force must be positive and finite",
                     ));
                 } else if has_planet_bearings {
                     // A force that would deflect the bearing by more than a module
