@@ -77,8 +77,10 @@ fn direction_shares(frd: &FrdModes, mode: usize) -> [f64; 3] {
 /// Cantilever 300 x 10 x 15 mm clamped at x = 0: the first two bending modes in y (thin
 /// direction) and the first in z, against Euler-Bernoulli `f = (beta L)^2 / (2 pi L^2)
 /// sqrt(E I / (rho A))`, beta L = 1.8751, 4.6941. The beam theory itself is off by the
-/// shear and clamping effects, O((h/L)^2) < 0.5 % here; the tolerance, 1.5 %, is that
-/// plus the discretisation error of the finest mesh.
+/// shear, rotary inertia and clamping effects, O((beta L)^2 (h/L)^2): Timoshenko's
+/// correction alone is -0.07 % for the first mode and -0.4 % for the second. Measured on
+/// the finest mesh (2.5 mm): +0.15 %, -0.01 %, -0.36 %; the README's figure, 0.4 %, is
+/// the tolerance.
 #[test]
 fn cantilever_bending_frequencies_converge_to_beam_theory() {
     let (l, h, b): (f64, f64, f64) = (0.3, 0.010, 0.015);
@@ -151,7 +153,7 @@ fn cantilever_bending_frequencies_converge_to_beam_theory() {
     let finest = errors.last().unwrap();
     for (k, e) in finest.iter().enumerate() {
         assert!(
-            e.abs() < 1.5,
+            e.abs() < 0.4,
             "mode {k}: {e:.3} % from beam theory on the finest mesh"
         );
     }
@@ -169,7 +171,9 @@ fn cantilever_bending_frequencies_converge_to_beam_theory() {
 /// A free thin ring (mean radius 100 mm, radial thickness 4 mm, axial width 8 mm): its
 /// in-plane flexural modes n = 2, 3 (each a pair) against the thin-ring result
 /// `omega_n = sqrt(E I / (rho A R^4)) n (n^2 - 1) / sqrt(n^2 + 1)`, `I = b t^3 / 12`.
-/// Thin-ring theory is off by O((t/R)^2) ~ 0.2 %; tolerance 1.5 %.
+/// Thin-ring theory is off by O((t/R)^2) = 0.16 %; the README's figure, 0.2 %, is the
+/// tolerance on the finest mesh (2 mm), and the change between successive meshes (8, 4,
+/// 2 mm) must shrink.
 #[test]
 fn free_ring_in_plane_flexural_modes() {
     let (r, t, b): (f64, f64, f64) = (0.1, 0.004, 0.008);
@@ -184,8 +188,8 @@ fn free_ring_in_plane_flexural_modes() {
         "{:>8} {:>8} {:>10} {:>10}",
         "size_mm", "dof", "n2_err_%", "n3_err_%"
     );
-    let mut last = None;
-    for size in [0.004, 0.002] {
+    let mut errors = Vec::new();
+    for size in [0.008, 0.004, 0.002] {
         let mut s = GeoScript::new(size, 2);
         s.annulus(
             "RING",
@@ -230,11 +234,21 @@ fn free_ring_in_plane_flexural_modes() {
             e2,
             e3
         );
-        last = Some((e2, e3));
+        errors.push([e2, e3]);
     }
-    let (e2, e3) = last.unwrap();
+    let [e2, e3] = *errors.last().unwrap();
     assert!(
-        e2.abs() < 1.5 && e3.abs() < 1.5,
-        "n=2 {e2:.3} %, n=3 {e3:.3} %"
+        e2.abs() < 0.2 && e3.abs() < 0.2,
+        "n=2 {e2:.3} %, n=3 {e3:.3} % from thin-ring theory on the finest mesh"
     );
+    // The change between successive meshes shrinks (the solution converges).
+    for k in 0..2 {
+        let d1 = (errors[1][k] - errors[0][k]).abs();
+        let d2 = (errors[2][k] - errors[1][k]).abs();
+        assert!(
+            d2 < d1,
+            "n = {}: refinement changes {d1:.4} then {d2:.4} %",
+            k + 2
+        );
+    }
 }
