@@ -66,18 +66,17 @@ fn paper_gearbox_on_a_coarse_mesh() {
     assert_eq!(f.len(), 6);
     assert!(f.windows(2).all(|w| w[0] <= w[1]) && f[0] > 0.0, "{f:?}");
 
-    // CalculiX's participation factor about z, against sum m_i (x u_y - y u_x) over the
-    // nodes with volume-lumped masses (CalculiX uses the consistent mass matrix, so the two
-    // agree to the difference of the mass matrices, a few per cent).
+    // CalculiX's participation factor about z, Gamma = phi^T M r with M its consistent
+    // mass matrix and r the unit rotation about the shaft axis, recomputed from the mode
+    // shapes epicycle reads: sum over the elements of rho * integral(u_h . r) dV, exact for
+    // the element's shape functions (`consistent_participation_z`), sign included. On this
+    // mesh the two agree to 0.004 %; the lumped-mass sum sum m_i (x u_y - y u_x), printed
+    // beside it, is 0.15 % off, which is why the consistent form is the one compared.
     let mesh = Mesh::parse_inp(&std::fs::read_to_string(dir.join("mesh.inp")).unwrap()).unwrap();
     let frd = parse_frd(&std::fs::read_to_string(dir.join("deck.frd")).unwrap()).unwrap();
     let w = nodal_weights(&mesh);
-    let index: std::collections::HashMap<u64, usize> = mesh
-        .node_ids
-        .iter()
-        .enumerate()
-        .map(|(i, &n)| (n, i))
-        .collect();
+    let row_of: std::collections::HashMap<u64, usize> =
+        frd.nodes.iter().enumerate().map(|(r, &n)| (n, r)).collect();
     let rho = settings.material.density;
     let (k, biggest) = report
         .results
@@ -90,20 +89,32 @@ fn paper_gearbox_on_a_coarse_mesh() {
                 .total_cmp(&b.1.participation[5].abs())
         })
         .unwrap();
-    let mut gamma = 0.0;
-    for (row, n) in frd.nodes.iter().enumerate() {
-        let i = index[n];
-        let (p, u) = (mesh.coords[i], frd.shapes[k][row]);
-        gamma += rho * w[i] * (p[0] * u[1] - p[1] * u[0]);
-    }
+    // Node i's displacement in mode k (zero for a node CalculiX does not list).
+    let u = |i: usize| {
+        row_of
+            .get(&mesh.node_ids[i])
+            .map(|&r| frd.shapes[k][r])
+            .unwrap_or([0.0; 3])
+    };
+    let consistent = rho * consistent_participation_z(&mesh, &u);
+    let lumped: f64 = (0..mesh.coords.len())
+        .map(|i| {
+            let (p, d) = (mesh.coords[i], u(i));
+            rho * w[i] * (p[0] * d[1] - p[1] * d[0])
+        })
+        .sum();
     let ccx = biggest.participation[5];
     println!(
-        "mode {}: participation about z {ccx:.5e} (CalculiX) vs {gamma:.5e} (from the shapes)",
-        k + 1
+        "mode {}: participation about z {ccx:.6e} (CalculiX), {consistent:.6e} (consistent \
+         mass, from the shapes; {:+.4} %), {lumped:.6e} (lumped mass; {:+.2} %)",
+        k + 1,
+        100.0 * (consistent - ccx) / ccx,
+        100.0 * (lumped - ccx) / ccx
     );
     assert!(
-        (gamma.abs() - ccx.abs()).abs() < 0.05 * ccx.abs(),
-        "{gamma} vs {ccx}"
+        (consistent - ccx).abs() < PARTICIPATION_TOLERANCE * ccx.abs(),
+        "participation about z: {consistent} from the shapes vs {ccx} from CalculiX (sign \
+         included)"
     );
 
     // The first mode is the gears' torsional mode: rigid-body motions describe it, and the
@@ -130,4 +141,48 @@ fn paper_gearbox_on_a_coarse_mesh() {
         assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Relative agreement required between CalculiX's participation factor and the one
+/// recomputed from the shapes: the README's 0.1 % (measured on the 8 mm mesh: 0.004 %;
+/// the `.frd` file prints displacements to 6 significant digits).
+const PARTICIPATION_TOLERANCE: f64 = 1e-3;
+
+/// `sum_e integral_e u_h . r dV` with `r = (-y, x, 0)` (the unit rotation about z) and `u_h`
+/// the displacement interpolated by the element's shape functions (C3D4: linear; C3D10:
+/// quadratic, Abaqus node order), integrated exactly. With barycentric coordinates `l_b`,
+/// `r` is linear, `r = sum_b l_b r(corner b)`, and `integral N_a l_b dV` is, for the C3D10
+/// corner `a = i`: `0` (b = i) or `-V/60`; for the mid-side node of edge (i, j): `V/15`
+/// (b in {i, j}) or `V/30`; for C3D4 (`N_a = l_a`): `V/10` (b = a) or `V/20`.
+fn consistent_participation_z(mesh: &Mesh, u: &dyn Fn(usize) -> [f64; 3]) -> f64 {
+    const EDGES: [(usize, usize); 6] = [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)];
+    let mut total = 0.0;
+    for e in &mesh.elements {
+        let v = mesh.tet_volume(e).abs();
+        let corners: Vec<[f64; 3]> = e.nodes[..4].iter().map(|&n| mesh.coords[n]).collect();
+        // u_a . r(corner b)
+        let dot = |a: usize, b: usize| {
+            let d = u(e.nodes[a]);
+            let p = corners[b];
+            p[0] * d[1] - p[1] * d[0]
+        };
+        for b in 0..4 {
+            if e.nodes.len() == 4 {
+                for a in 0..4 {
+                    total += if a == b { v / 10.0 } else { v / 20.0 } * dot(a, b);
+                }
+            } else {
+                for a in 0..4 {
+                    if a != b {
+                        total -= v / 60.0 * dot(a, b);
+                    }
+                }
+                for (m, &(i, j)) in EDGES.iter().enumerate() {
+                    let w = if b == i || b == j { v / 15.0 } else { v / 30.0 };
+                    total += w * dot(4 + m, b);
+                }
+            }
+        }
+    }
+    total
 }
