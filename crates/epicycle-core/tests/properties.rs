@@ -7,6 +7,20 @@ use epicycle_core::gearbox::*;
 use epicycle_core::modal::{self, ModeClass};
 use epicycle_core::{Model, ModelKind};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+
+/// The generator's seed: fixed, so every run (and CI) checks the same gearboxes; the
+/// failures it has found stay in `properties.proptest-regressions` and are re-run first.
+/// Change it to explore new cases.
+const SEED: u64 = 0x5eed_0e91_c1c1_e000;
+
+fn config() -> ProptestConfig {
+    ProptestConfig {
+        cases: 64,
+        rng_seed: RngSeed::Fixed(SEED),
+        ..ProptestConfig::default()
+    }
+}
 
 /// A random gearbox with a consistent gear set; `kind` decides the model.
 fn gearbox(kind: ModelKind) -> impl Strategy<Value = Gearbox> {
@@ -99,7 +113,7 @@ fn any_model() -> impl Strategy<Value = Gearbox> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    #![proptest_config(config())]
 
     #[test]
     fn matrices_symmetric_and_mass_positive_definite(g in any_model()) {
@@ -123,7 +137,7 @@ proptest! {
     }
 
     #[test]
-    fn modes_are_m_orthonormal_and_shares_add_up(g in any_model()) {
+    fn modes_are_m_orthonormal_and_effective_masses_add_up(g in any_model()) {
         let model = Model::new(&g);
         let modes = modal::analyse(&model).unwrap();
         prop_assert_eq!(modes.modes.len(), model.dof());
@@ -132,13 +146,57 @@ proptest! {
         prop_assert!(modes.checks.stiffness_offdiagonal < 1e-10, "{:?}", modes.checks);
         prop_assert!((modes.effective_mass_sum - 1.0).abs() < 1e-9, "effective masses sum to {}", modes.effective_mass_sum);
         for m in &modes.modes {
-            let ke: f64 = m.shares.iter().map(|s| s.kinetic).sum();
-            prop_assert!((ke - 1.0).abs() < 1e-9);
-            if m.class != ModeClass::RigidBody {
-                let se: f64 = m.shares.iter().map(|s| s.strain.unwrap()).sum();
-                prop_assert!((se - 1.0).abs() < 1e-9);
-            }
             prop_assert!(m.frequency_hz.is_finite() && m.frequency_hz >= 0.0);
+        }
+    }
+
+    #[test]
+    fn strain_energy_is_omega_squared_times_kinetic_energy(g in any_model()) {
+        // Per mode: the strain energy summed over the model's strain terms (k (e . a)^2),
+        // and a^T K a, equal omega^2 times the kinetic energy summed over the kinetic terms
+        // (m (a . a)^2) and a^T M a, with omega from the reported frequency. The energy
+        // shares are these per-term energies divided by their sums, so they are checked too:
+        // share times omega^2 a^T M a is the component's strain energy.
+        let model = Model::new(&g);
+        let modes = modal::analyse(&model).unwrap();
+        let mx = model.matrices();
+        let n = model.dof();
+        let quad = |a: &faer::Mat<f64>, x: &[f64]| -> f64 {
+            (0..n).map(|i| x[i] * (0..n).map(|j| a[(i, j)] * x[j]).sum::<f64>()).sum()
+        };
+        let scale = modes.modes.iter().map(|m| m.frequency_hz).fold(0.0, f64::max);
+        let w_max = std::f64::consts::TAU * scale;
+        for m in &modes.modes {
+            let a = &m.shape;
+            let w = std::f64::consts::TAU * m.frequency_hz;
+            let (mut kinetic, mut strain) = (0.0, 0.0);
+            let components = model.components();
+            let mut per_component = vec![0.0; components.len()];
+            for t in &model.terms {
+                let c = t.coefficient.eval(&model.symbols);
+                let v: f64 = model.numeric_form(t).iter().map(|&(j, x)| x * a[j]).sum();
+                match t.kind {
+                    epicycle_core::model::EnergyKind::Kinetic => kinetic += c * v * v,
+                    epicycle_core::model::EnergyKind::Strain => {
+                        strain += c * v * v;
+                        let k = components.iter().position(|&x| x == t.component).unwrap();
+                        per_component[k] += c * v * v;
+                    }
+                }
+            }
+            let (ak, am) = (quad(&mx.stiffness, a), quad(&mx.mass, a));
+            // M-normalised: a^T M a = 1; rounding of a^T K a is relative to omega_max^2.
+            prop_assert!((am - 1.0).abs() < 1e-9, "mode {}: a^T M a = {am}", m.number);
+            prop_assert!((kinetic - am).abs() < 1e-9 * am, "mode {}: {kinetic} vs {am}", m.number);
+            let tol = 1e-9 * w_max * w_max;
+            prop_assert!((ak - w * w * am).abs() < tol, "mode {} ({} Hz): a^T K a = {ak}, omega^2 a^T M a = {}", m.number, m.frequency_hz, w * w * am);
+            prop_assert!((strain - w * w * kinetic).abs() < tol, "mode {} ({} Hz): terms give strain {strain}, omega^2 kinetic {}", m.number, m.frequency_hz, w * w * kinetic);
+            if m.class != ModeClass::RigidBody {
+                for (s, e) in m.shares.iter().zip(&per_component) {
+                    let share = s.strain.unwrap();
+                    prop_assert!((share * w * w * am - e).abs() < tol, "mode {}, {}: share {share} of {} vs {e}", m.number, s.component, w * w * am);
+                }
+            }
         }
     }
 
