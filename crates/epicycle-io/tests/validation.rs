@@ -4,4 +4,5 @@ mod validation {
     mod cooley_parker_2012;
     mod lin_parker_1999;
     mod paper_table2;
+    mod paper_table3;
 }

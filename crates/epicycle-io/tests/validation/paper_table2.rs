@@ -101,3 +101,148 @@ fn the_built_in_example_file_and_the_core_constructor_describe_one_gearbox() {
     let core = epicycle_core::Gearbox::paper_table1();
     assert_eq!(file, core);
 }
+
+/// The `paper-consistent` column of the README's table, `(frequency Hz, multiplicity)`.
+/// Regenerate: `cargo run -q -- modes --model paper-consistent --format csv | cut -d, -f1-3`.
+const PINNED_CONSISTENT: [(f64, usize); 8] = [
+    (0.0, 1),
+    (61.568809, 2),
+    (74.228765, 1),
+    (120.254910, 1),
+    (3778.203294, 2),
+    (3778.216894, 1),
+    (4051.141865, 2),
+    (4056.809156, 1),
+];
+
+fn assert_groups(label: &str, m: &modal::Modes, pinned: &[(f64, usize)]) {
+    assert_eq!(m.groups.len(), pinned.len(), "{label}");
+    for (g, &(f, mult)) in m.groups.iter().zip(pinned) {
+        assert!(
+            (g.frequency_hz - f).abs() <= 1e-6 * f.max(1.0),
+            "{label}: {} vs pinned {f}",
+            g.frequency_hz
+        );
+        assert_eq!(g.modes.len(), mult, "{label}: multiplicity at {f} Hz");
+    }
+}
+
+/// The planet modes of the paper models, `sqrt((k_b + 2 k cos^2 alpha) / m_p)` (see
+/// `crates/epicycle-core/tests/closed_form.rs`): the pair at 4051.14 Hz, which neither
+/// the inertias nor the radii on the rotations move.
+fn planet_mode_hz(g: &epicycle_core::Gearbox) -> f64 {
+    let k = g.sun_planet_mesh.value;
+    let c = g.pressure_angle.cos();
+    ((g.planet_bearing.radial + 2.0 * k * c * c) / g.planet.mass).sqrt() / std::f64::consts::TAU
+}
+
+#[test]
+fn paper_consistent_column() {
+    let g = epicycle_io::examples::default_gearbox().gearbox;
+    let model = Model::of_kind(&g, epicycle_core::ModelKind::PaperConsistent);
+    let m = modal::analyse(&model).unwrap();
+    assert_groups("paper-consistent", &m, &PINNED_CONSISTENT);
+    // The README's column at its two decimals.
+    let printed = [
+        0.0, 61.57, 74.23, 120.25, 3778.20, 3778.22, 4051.14, 4056.81,
+    ];
+    for (grp, p) in m.groups.iter().zip(printed) {
+        assert!(
+            (grp.frequency_hz - p).abs() <= 0.005,
+            "{} vs {p}",
+            grp.frequency_hz
+        );
+    }
+    // Independent check: base radii on the rotations are the printed model with the angles
+    // rescaled, phi' = phi cos(alpha), theta' = theta cos(alpha): the paper model with the
+    // sun and planet inertias divided by cos^2(alpha) has the same frequencies.
+    let mut scaled = g.clone();
+    let c2 = g.pressure_angle.cos().powi(2);
+    scaled.sun.inertia /= c2;
+    scaled.planet.inertia /= c2;
+    let p = modal::analyse(&Model::of_kind(&scaled, epicycle_core::ModelKind::Paper)).unwrap();
+    for (a, b) in m.modes.iter().zip(&p.modes) {
+        assert!(
+            (a.frequency_hz - b.frequency_hz).abs() <= 1e-9 * b.frequency_hz.max(1.0),
+            "{} vs {}",
+            a.frequency_hz,
+            b.frequency_hz
+        );
+    }
+    // And the planet-mode pair is the closed form.
+    let f = planet_mode_hz(&g);
+    assert!((m.groups[6].frequency_hz - f).abs() < 1e-9 * f, "{f}");
+    assert!((modes().groups[6].frequency_hz - f).abs() < 1e-9 * f, "{f}");
+}
+
+/// The README's "Reading them as I/r^2 instead (`inertia_over_r2`)" frequencies.
+/// Regenerate: in `epicycle example paper > g.toml`, replace each `inertia = "X kg m^2"`
+/// by `inertia_over_r2 = "X kg"`, then `cargo run -q -- modes g.toml --format csv`.
+const PINNED_INERTIA_OVER_R2: [f64; 11] = [
+    0.0,
+    2165.847533,
+    2973.286329,
+    2973.286329,
+    3726.791772,
+    3852.209261,
+    3852.209261,
+    4051.141865,
+    4051.141865,
+    5293.025654,
+    6394.691990,
+];
+
+#[test]
+fn table_1_inertias_read_as_i_over_r_squared() {
+    let text = epicycle_io::examples::find("paper").unwrap().toml;
+    let mut edited = String::new();
+    let mut replaced = 0;
+    for line in text.lines() {
+        match line
+            .strip_prefix("inertia = \"")
+            .and_then(|v| v.strip_suffix(" kg m^2\""))
+        {
+            Some(v) => {
+                edited.push_str(&format!("inertia_over_r2 = \"{v} kg\"\n"));
+                replaced += 1;
+            }
+            None => {
+                edited.push_str(line);
+                edited.push('\n');
+            }
+        }
+    }
+    assert_eq!(replaced, 4, "sun, planet, ring and carrier inertias");
+    let loaded = epicycle_io::schema::load_str(&edited, "edited").unwrap();
+    let g = loaded.gearbox;
+    let m = modal::analyse(&Model::new(&g)).unwrap();
+    assert_eq!(m.modes.len(), PINNED_INERTIA_OVER_R2.len());
+    for (mode, f) in m.modes.iter().zip(PINNED_INERTIA_OVER_R2) {
+        assert!(
+            (mode.frequency_hz - f).abs() <= 1e-6 * f.max(1.0),
+            "{} vs pinned {f}",
+            mode.frequency_hz
+        );
+    }
+    // The README's list at its printed precision (whole Hz).
+    let printed = [
+        0.0, 2166.0, 2973.0, 2973.0, 3727.0, 3852.0, 3852.0, 4051.0, 4051.0, 5293.0, 6395.0,
+    ];
+    for (mode, p) in m.modes.iter().zip(printed) {
+        assert!(
+            (mode.frequency_hz - p).abs() <= 0.5,
+            "{} vs {p}",
+            mode.frequency_hz
+        );
+    }
+    // Independent checks: I = (I/r^2) r_b^2 with the base radius r_b = r cos(alpha) for
+    // the gears, the carrier radius for the carrier ...
+    let table1 = epicycle_io::examples::default_gearbox().gearbox;
+    let rb2 = |r: f64| (r * g.pressure_angle.cos()).powi(2);
+    assert!((g.sun.inertia - table1.sun.inertia * rb2(g.sun.pitch_radius)).abs() < 1e-15);
+    assert!((g.planet.inertia - table1.planet.inertia * rb2(g.planet.pitch_radius)).abs() < 1e-15);
+    assert!((g.carrier.inertia - table1.carrier.inertia * g.carrier.radius.powi(2)).abs() < 1e-15);
+    // ... and the planet-mode pair is the closed form, as in the literal reading.
+    let f = planet_mode_hz(&g);
+    assert!((m.modes[7].frequency_hz - f).abs() < 1e-9 * f, "{f}");
+}
