@@ -4,9 +4,11 @@
 
 mod common;
 
+use epicycle_core::frequencies;
 use epicycle_core::gearbox::BearingGeometry;
 use epicycle_core::geometry::Kinematics;
 use epicycle_core::perturbation::{self, CombinationKind, Coupling};
+use epicycle_core::signal::{self, Spectrum, Window};
 use epicycle_core::simulate::{self, BearingLocation, Fault, Newmark, SimulationSettings};
 use epicycle_core::stability::ParametricSystem;
 use epicycle_core::stiffness::{Damage, DamagedGear};
@@ -28,6 +30,59 @@ fn line(x: &[f64], fs: f64, f: f64) -> f64 {
         wsum += w;
     }
     2.0 * re.hypot(im) / wsum
+}
+
+/// The Hann amplitude spectrum of `x` with its mean removed, as `epicycle simulate`
+/// computes it.
+fn spectrum(x: &[f64], fs: f64) -> Spectrum {
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let ac: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    signal::amplitude_spectrum(&ac, fs, Window::Hann).unwrap()
+}
+
+/// The line at `f` in `s` (the largest bin within one bin of `f`) and its local floor: the
+/// median of the 16 bins 3 to 10 bins away on either side (outside the Hann main lobe,
+/// two bins on each side). The median ignores the odd other line among them.
+fn line_and_floor(s: &Spectrum, f: f64) -> (f64, f64) {
+    let df = s.freq_hz[1] - s.freq_hz[0];
+    let k = (f / df).round() as usize;
+    assert!(
+        k > 10,
+        "{f} Hz is too close to 0 for a floor at {df} Hz resolution"
+    );
+    let line = s.amplitude[k - 1..=k + 1]
+        .iter()
+        .fold(0.0, |a: f64, &b| a.max(b));
+    let mut around: Vec<f64> = (3..=10)
+        .flat_map(|d| [k - d, k + d])
+        .map(|i| s.amplitude[i])
+        .collect();
+    around.sort_by(f64::total_cmp);
+    (line, around[around.len() / 2])
+}
+
+/// How far a fault's line must stand above its local floor in the faulty spectrum: 20 dB.
+const ABOVE_FLOOR: f64 = 10.0;
+
+/// Asserts that the faulty spectrum has a line at `f` standing `ABOVE_FLOOR` times above
+/// its own local floor, and 30 times above the healthy spectrum's level there.
+fn fault_line(label: &str, healthy: &Spectrum, faulty: &Spectrum, f: f64) {
+    let (line, floor) = line_and_floor(faulty, f);
+    let (h_line, h_floor) = line_and_floor(healthy, f);
+    println!(
+        "{label} at {f:.2} Hz: faulty {line:.3e} over its floor {floor:.3e} ({:.0}x); healthy \
+         {h_line:.3e} over {h_floor:.3e} ({:.1}x)",
+        line / floor,
+        h_line / h_floor
+    );
+    assert!(
+        line > ABOVE_FLOOR * floor,
+        "{label} at {f:.2} Hz: {line:e} is not {ABOVE_FLOOR} times its local floor {floor:e}"
+    );
+    assert!(
+        line > 30.0 * h_line,
+        "{label} at {f:.2} Hz: faulty {line:e}, healthy {h_line:e}"
+    );
 }
 
 #[test]
@@ -146,6 +201,27 @@ fn spectrum_lines(g: &epicycle_core::Gearbox, s: &SimulationSettings) -> (Vec<f6
     (sim.acceleration[skip..].to_vec(), s.sample_rate)
 }
 
+/// Time the fault tests leave out: the start transient rings in the low-band modes, which
+/// decay as `exp(-zeta omega t)`, with time constant 0.24 s at 65.5 Hz and zeta = 0.01; 1 s
+/// leaves 1.5 % of it. Within the first second its ringing fills the spectrum around the
+/// fault lines (their local floor is then 5 to 50 times higher).
+const TRANSIENT_S: f64 = 1.0;
+
+/// Duration of the fault tests' runs: 4 s after the transient, 0.25 Hz resolution, which
+/// parts the fault lines from the planet-pass sidebands around them.
+const FAULT_RUN_S: f64 = 5.0;
+
+/// The signal of a fault test's run after [`TRANSIENT_S`].
+fn steady(g: &epicycle_core::Gearbox, s: &SimulationSettings) -> (Vec<f64>, f64) {
+    let sim = simulate::simulate(g, s, &|_| {}).unwrap();
+    after_transient(&sim, s.sample_rate)
+}
+
+fn after_transient(sim: &simulate::Simulation, fs: f64) -> (Vec<f64>, f64) {
+    let skip = (TRANSIENT_S * fs) as usize;
+    (sim.acceleration[skip..].to_vec(), fs)
+}
+
 #[test]
 fn mesh_frequency_with_planet_pass_sidebands() {
     let g = common::paper();
@@ -175,22 +251,21 @@ fn sun_tooth_fault_frequency_appears_only_with_the_fault() {
     let kin = Kinematics::of(&g);
     let f_sun_fault = 3.0 * kin.mesh_hz(rpm) / f64::from(g.sun.teeth);
     let mut s = SimulationSettings::new(rpm);
-    s.duration = 1.1;
-    let (healthy, fs) = spectrum_lines(&g, &s);
+    s.duration = FAULT_RUN_S;
+    let (healthy, fs) = steady(&g, &s);
     s.faults.push(Fault::Tooth(Damage {
         gear: DamagedGear::Sun,
         depth: 0.5,
         extent: 1.0,
     }));
-    let (faulty, _) = spectrum_lines(&g, &s);
+    let (faulty, _) = steady(&g, &s);
+    let (healthy, faulty) = (spectrum(&healthy, fs), spectrum(&faulty, fs));
     for k in [1.0, 2.0] {
-        let (a, b) = (
-            line(&healthy, fs, k * f_sun_fault),
-            line(&faulty, fs, k * f_sun_fault),
-        );
-        assert!(
-            b > 30.0 * a,
-            "{k} x sun fault frequency: healthy {a}, faulty {b}"
+        fault_line(
+            &format!("{k} x sun fault frequency"),
+            &healthy,
+            &faulty,
+            k * f_sun_fault,
         );
     }
 }
@@ -210,29 +285,31 @@ fn outer_race_defect_shows_in_the_envelope_only_with_the_fault() {
     let (order, _) = BearingLocation::OuterRace.orders(&g.bearing_geometry.unwrap());
     let bpfo = order * fr;
     let mut s = SimulationSettings::new(rpm);
-    s.duration = 1.1;
-    let envelope_line = |x: &[f64], fs: f64, f: f64| {
-        // Squared-signal demodulation of the band above the highest mesh harmonics.
-        let hp: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
-        let sq: Vec<f64> = hp.iter().map(|v| v * v).collect();
-        line(&sq, fs, f)
-    };
-    let (healthy, fs) = spectrum_lines(&g, &s);
+    s.duration = FAULT_RUN_S;
+    let (healthy, fs) = steady(&g, &s);
     s.faults.push(Fault::Bearing {
         planet: 0,
         location: BearingLocation::OuterRace,
         force: 500.0,
         slip: 0.0,
     });
-    let (faulty, _) = spectrum_lines(&g, &s);
-    let (a, b) = (
-        envelope_line(&healthy, fs, bpfo),
-        envelope_line(&faulty, fs, bpfo),
+    let (faulty, _) = steady(&g, &s);
+    fault_line(
+        "BPFO (envelope)",
+        &envelope(&healthy, fs),
+        &envelope(&faulty, fs),
+        bpfo,
     );
-    assert!(
-        b > 30.0 * a.max(1e-300),
-        "BPFO {bpfo:.2} Hz: healthy {a:e}, faulty {b:e}"
-    );
+}
+
+/// The band the bearing tests demodulate: above the mesh harmonics that carry most of the
+/// healthy signal's energy (5 x 437 Hz at 1500 rpm) and around the paper model's bearing
+/// modes (3778 to 4057 Hz), which the impacts excite.
+const ENVELOPE_BAND: (f64, f64) = (3000.0, 5000.0);
+
+/// The product's envelope spectrum of `x` in [`ENVELOPE_BAND`].
+fn envelope(x: &[f64], fs: f64) -> Spectrum {
+    signal::envelope_spectrum(x, fs, Some(ENVELOPE_BAND)).unwrap()
 }
 
 #[test]
@@ -276,13 +353,6 @@ fn bad_inputs_are_refused_with_the_rule() {
     assert!(err(&s).contains("speed: must be positive"), "{}", err(&s));
 }
 
-/// The squared, differenced signal: a simple envelope detector for impact trains.
-fn demodulated_line(x: &[f64], fs: f64, f: f64) -> f64 {
-    let hp: Vec<f64> = x.windows(2).map(|w| w[1] - w[0]).collect();
-    let sq: Vec<f64> = hp.iter().map(|v| v * v).collect();
-    line(&sq, fs, f)
-}
-
 #[test]
 fn planet_tooth_fault_frequency_appears_only_with_the_fault() {
     // A planet tooth meets the sun and the ring once each per planet revolution relative to
@@ -295,21 +365,18 @@ fn planet_tooth_fault_frequency_appears_only_with_the_fault() {
     let kin = Kinematics::of(&g);
     let f_pf = kin.mesh_hz(rpm) / f64::from(g.planet.teeth);
     let mut s = SimulationSettings::new(rpm);
-    s.duration = 2.1;
-    let (healthy, fs) = spectrum_lines(&g, &s);
+    s.duration = FAULT_RUN_S;
+    let (healthy, fs) = steady(&g, &s);
     s.faults.push(Fault::Tooth(Damage {
         gear: DamagedGear::Planet(1),
         depth: 0.5,
         extent: 1.0,
     }));
-    let (faulty, _) = spectrum_lines(&g, &s);
+    let (faulty, _) = steady(&g, &s);
     let fm = kin.mesh_hz(rpm);
+    let (healthy, faulty) = (spectrum(&healthy, fs), spectrum(&faulty, fs));
     for f in [fm - f_pf, fm + f_pf] {
-        let (a, b) = (line(&healthy, fs, f), line(&faulty, fs, f));
-        assert!(
-            b > 30.0 * a,
-            "mesh +- planet fault frequency, {f:.2} Hz: healthy {a}, faulty {b}"
-        );
+        fault_line("mesh +- planet fault frequency", &healthy, &faulty, f);
     }
 }
 
@@ -321,19 +388,21 @@ fn ring_tooth_fault_raises_the_planet_pass_harmonics() {
     let rpm = 1500.0;
     let f_rf = 3.0 * rpm / 60.0 * Kinematics::of(&g).carrier_per_sun;
     let mut s = SimulationSettings::new(rpm);
-    s.duration = 1.1;
-    let (healthy, fs) = spectrum_lines(&g, &s);
+    s.duration = FAULT_RUN_S;
+    let (healthy, fs) = steady(&g, &s);
     s.faults.push(Fault::Tooth(Damage {
         gear: DamagedGear::Ring,
         depth: 0.5,
         extent: 1.0,
     }));
-    let (faulty, _) = spectrum_lines(&g, &s);
+    let (faulty, _) = steady(&g, &s);
+    let (healthy, faulty) = (spectrum(&healthy, fs), spectrum(&faulty, fs));
     for k in [8.0, 10.0] {
-        let (a, b) = (line(&healthy, fs, k * f_rf), line(&faulty, fs, k * f_rf));
-        assert!(
-            b > 30.0 * a,
-            "{k} x ring fault frequency: healthy {a}, faulty {b}"
+        fault_line(
+            &format!("{k} x ring fault frequency"),
+            &healthy,
+            &faulty,
+            k * f_rf,
         );
     }
 }
@@ -350,8 +419,8 @@ fn inner_race_and_rolling_element_defects_show_only_with_the_fault() {
     let rpm = 1500.0;
     let fr = rpm / 60.0 * Kinematics::of(&g).planet_relative_per_sun;
     let mut s = SimulationSettings::new(rpm);
-    s.duration = 1.1;
-    let (healthy, fs) = spectrum_lines(&g, &s);
+    s.duration = FAULT_RUN_S;
+    let (healthy, fs) = steady(&g, &s);
     for location in [BearingLocation::InnerRace, BearingLocation::RollingElement] {
         let (order, _) = location.orders(&g.bearing_geometry.unwrap());
         let f = order * fr;
@@ -362,14 +431,167 @@ fn inner_race_and_rolling_element_defects_show_only_with_the_fault() {
             force: 500.0,
             slip: 0.0,
         });
-        let (faulty, _) = spectrum_lines(&g, &s2);
-        let (a, b) = (
-            demodulated_line(&healthy, fs, f),
-            demodulated_line(&faulty, fs, f),
+        let (faulty, _) = steady(&g, &s2);
+        fault_line(
+            &format!("{location:?} (envelope)"),
+            &envelope(&healthy, fs),
+            &envelope(&faulty, fs),
+            f,
         );
+    }
+}
+
+#[test]
+fn outer_race_defect_with_random_slip() {
+    // The random-slip path (the file and command-line default, slip = 0.01): each interval
+    // between impacts is (1 + slip u) / BPFO with u uniform in [-1, 1], drawn from the
+    // seeded generator; the envelope still shows BPFO.
+    let mut g = common::paper();
+    g.bearing_geometry = Some(BearingGeometry {
+        rollers: 10,
+        roller_diameter: 0.006,
+        pitch_diameter: 0.03,
+        contact_angle: 0.0,
+    });
+    let rpm = 1500.0;
+    let fr = rpm / 60.0 * Kinematics::of(&g).planet_relative_per_sun;
+    let (order, _) = BearingLocation::OuterRace.orders(&g.bearing_geometry.unwrap());
+    let bpfo = order * fr;
+    let slip = 0.01;
+    let mut s = SimulationSettings::new(rpm);
+    s.duration = FAULT_RUN_S;
+    let (healthy, fs) = steady(&g, &s);
+    s.faults.push(Fault::Bearing {
+        planet: 0,
+        location: BearingLocation::OuterRace,
+        force: 500.0,
+        slip,
+    });
+    let sim = simulate::simulate(&g, &s, &|_| {}).unwrap();
+    // The impact intervals: within the slip (plus one integration step, the resolution of
+    // the impact times), spread as a uniform distribution, averaging 1 / BPFO.
+    let t = &sim.impacts_s;
+    let expected_impacts = (FAULT_RUN_S * bpfo).floor();
+    assert!(
+        (t.len() as f64 - expected_impacts).abs() <= 1.0,
+        "{} impacts in {FAULT_RUN_S} s at {bpfo:.2} Hz",
+        t.len()
+    );
+    let dt: Vec<f64> = t.windows(2).map(|w| (w[1] - w[0]) * bpfo).collect();
+    let n = dt.len() as f64;
+    let mean = dt.iter().sum::<f64>() / n;
+    let sd = (dt.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let step = sim.step_s * bpfo;
+    for d in &dt {
+        assert!((d - 1.0).abs() <= slip + step, "interval {d} periods");
+    }
+    // The mean of n uniform +-slip draws is 1 within 4 standard errors (slip / sqrt(3 n)),
+    // plus the impact times' rounding to the step, which telescopes (2 steps over n); their
+    // spread is slip / sqrt(3), within a tenth for ~360 draws (the estimate's own relative
+    // error is 2.5 % here, the rounding to the step adds 2 %).
+    assert!(
+        (mean - 1.0).abs() < 4.0 * slip / (3.0 * n).sqrt() + 2.0 * step / n,
+        "mean interval {mean} periods"
+    );
+    let expected = slip / 3f64.sqrt();
+    assert!(
+        (sd - expected).abs() < 0.1 * expected,
+        "spread {sd} vs {expected} periods"
+    );
+    let (faulty, _) = after_transient(&sim, fs);
+    fault_line(
+        "BPFO with slip (envelope)",
+        &envelope(&healthy, fs),
+        &envelope(&faulty, fs),
+        bpfo,
+    );
+}
+
+/// The strongest peaks of `epicycle simulate --speed 1500rpm --fault sun-tooth:depth=0.3`
+/// (Table 1, 1 s at 51.2 kHz, the defaults): `(frequency Hz at the printed 0.01 Hz, label)`,
+/// strongest first. Regenerate: that command (it prints the list).
+const SUN_TOOTH_PEAKS: [(f64, Option<&str>); 15] = [
+    (17.97, Some("planet pass")),
+    (82.03, Some("sun tooth fault + sun shaft")),
+    (64.07, None),
+    (114.07, Some("sun tooth fault x2")),
+    (32.04, Some("sun tooth fault - sun shaft")),
+    (35.92, Some("planet pass x2")),
+    (25.00, Some("sun shaft")),
+    (89.09, None),
+    (50.01, Some("sun shaft x2")),
+    (7.03, Some("ring tooth fault - sun shaft")),
+    (107.03, None),
+    (96.13, None),
+    (132.04, None),
+    (71.56, None),
+    (56.94, Some("sun tooth fault")),
+];
+
+#[test]
+fn sun_tooth_fault_peak_list() {
+    // What `epicycle simulate` does: the Hann spectrum of the signal less its mean, the 15
+    // strongest peaks at least 3 bins apart, each labelled with the characteristic
+    // frequency (or harmonic, or fault-shaft combination) within a quarter bin.
+    let g = common::paper();
+    let rpm = 1500.0;
+    let mut s = SimulationSettings::new(rpm);
+    s.faults.push(Fault::Tooth(Damage {
+        gear: DamagedGear::Sun,
+        depth: 0.3,
+        extent: 1.0,
+    }));
+    let sim = simulate::simulate(&g, &s, &|_| {}).unwrap();
+    let spec = spectrum(&sim.acceleration, s.sample_rate);
+    let df = spec.freq_hz[1];
+    let c = frequencies::characteristic(&g, rpm, 10, 3).unwrap();
+    let list = frequencies::for_labelling(&c.frequencies, 5);
+    let found = signal::peaks(&spec, 15, 3.0 * df);
+    let got: Vec<(f64, Option<&frequencies::Characteristic>)> = found
+        .iter()
+        .map(|p| (p.freq_hz, frequencies::label(p.freq_hz, &list, 0.25 * df)))
+        .collect();
+    for (k, ((f, l), (pf, pl))) in got.iter().zip(SUN_TOOTH_PEAKS).enumerate() {
         assert!(
-            b > 30.0 * a.max(1e-300),
-            "{location:?} at {f:.2} Hz: healthy {a:e}, faulty {b:e}"
+            (f - pf).abs() < 0.005 + 1e-9,
+            "peak {}: {f:.3} Hz vs pinned {pf}: {got:?}",
+            k + 1
+        );
+        assert_eq!(
+            l.map(|c| c.name.as_str()),
+            pl,
+            "peak {} at {f:.2} Hz",
+            k + 1
+        );
+    }
+    assert_eq!(got.len(), SUN_TOOTH_PEAKS.len());
+
+    // Independent check from the kinematics: sun shaft f_s = rpm / 60, planet pass
+    // n f_c, sun tooth fault n f_mesh / Z_s; each labelled peak lies within a quarter bin
+    // of its combination.
+    let kin = Kinematics::of(&g);
+    let fs_hz = rpm / 60.0;
+    let fpp = 3.0 * fs_hz * kin.carrier_per_sun;
+    let fstf = 3.0 * kin.mesh_hz(rpm) / f64::from(g.sun.teeth);
+    let fring = 3.0 * fs_hz * kin.carrier_per_sun; // a ring tooth meets the 3 planets
+    for (name, want) in [
+        ("planet pass", fpp),
+        ("sun tooth fault + sun shaft", fstf + fs_hz),
+        ("sun tooth fault x2", 2.0 * fstf),
+        ("sun tooth fault - sun shaft", fstf - fs_hz),
+        ("planet pass x2", 2.0 * fpp),
+        ("sun shaft", fs_hz),
+        ("sun shaft x2", 2.0 * fs_hz),
+        ("ring tooth fault - sun shaft", (fring - fs_hz).abs()),
+        ("sun tooth fault", fstf),
+    ] {
+        let (f, _) = got
+            .iter()
+            .find(|(_, l)| l.map(|c| c.name.as_str()) == Some(name))
+            .unwrap_or_else(|| panic!("{name} not among the peaks"));
+        assert!(
+            (f - want).abs() <= 0.25 * df,
+            "{name}: peak {f:.3} Hz vs kinematics {want:.3} Hz"
         );
     }
 }
