@@ -738,8 +738,20 @@ fn stability_csv_has_one_row_per_grid_point() {
             pgrowth[i]
         );
     }
+    // Unstable: the spectral radius above 1 by more than its rounding bound (stated in the
+    // header); with damping every point is clear of the bound.
+    assert!(r
+        .stdout
+        .contains("# floquet_unstable: spectral_radius > 1 + spectral_radius_rounding"));
     let col = csv.col("floquet_unstable");
+    let rounding = csv.num("spectral_radius_rounding");
     for (i, row) in csv.rows.iter().enumerate() {
+        assert!(
+            rounding[i] > 0.0 && rounding[i] < 1e-5,
+            "row {i}: {}",
+            rounding[i]
+        );
+        assert_eq!(row[col] == "true", rho[i] > 1.0 + rounding[i], "row {i}");
         assert_eq!(row[col] == "true", growth[i] > 0.0, "row {i}");
     }
 }

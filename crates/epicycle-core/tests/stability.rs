@@ -449,3 +449,110 @@ fn pruned_combinations_give_the_same_prediction() {
         }
     }
 }
+
+/// The grid of `epicycle stability` with its defaults: 200 sun speeds from 100 to 6000 rpm
+/// by 200 values of eps from 0 to 0.3.
+fn cli_default_grid() -> (Vec<f64>, Vec<f64>) {
+    let lin = |lo: f64, hi: f64, n: usize| -> Vec<f64> {
+        (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect()
+    };
+    (lin(100.0, 6000.0, 200), lin(0.0, 0.3, 200))
+}
+
+#[test]
+fn readme_map_two_methods_agree_at_99_5_percent_of_the_200_x_200_points() {
+    // The README: "the map's two methods agreeing at 99.5 % of the 200 x 200 points of
+    // `epicycle stability` on Table 1" (damping 0.01, rectangular waveform, the file's
+    // defaults). Regenerate: `epicycle stability -o map.csv` (the agreement is in the
+    // header). Measured: 39802 of 40000 points (99.505 %).
+    let g = common::paper();
+    let (speeds, eps) = cli_default_grid();
+    let map = epicycle_core::stability::stability_map(&g, &speeds, &eps, &|_| {}).unwrap();
+    assert_eq!(map.damping_ratio, 0.01);
+    let agreement = map.agreement();
+    println!("200 x 200 map, damping 0.01: agreement {agreement:.5}");
+    assert!(agreement >= 0.995, "agreement {agreement}");
+}
+
+#[test]
+fn undamped_map_reads_neutral_as_neutral() {
+    // Without damping every multiplier off the tongues lies on the unit circle: the
+    // computed spectral radius is 1 to rounding, and must read as neutral, not unstable.
+    // The split is clear-cut: every point is either within 1 % of its rounding bound of 1
+    // (neutral) or more than 100 bounds above it (unstable).
+    let mut g = common::paper();
+    g.damping_ratio = 0.0;
+    let (speeds, eps) = cli_default_grid();
+    let map = epicycle_core::stability::stability_map(&g, &speeds, &eps, &|_| {}).unwrap();
+    let (mut neutral, mut unstable) = (0, 0);
+    for (r, e) in eps.iter().enumerate() {
+        for (c, rpm) in speeds.iter().enumerate() {
+            let (rho, bound) = (
+                map.spectral_radius[r][c],
+                map.spectral_radius_rounding[r][c],
+            );
+            assert!(bound > 0.0 && bound < 1e-5, "bound {bound}");
+            if map.floquet_unstable[r][c] {
+                unstable += 1;
+                assert!(
+                    rho - 1.0 > 100.0 * bound,
+                    "eps {e}, {rpm} rpm: rho - 1 = {:e} is only {:.1} bounds",
+                    rho - 1.0,
+                    (rho - 1.0) / bound
+                );
+            } else {
+                neutral += 1;
+                assert!(
+                    (rho - 1.0).abs() <= 0.01 * bound,
+                    "eps {e}, {rpm} rpm: rho - 1 = {:e} vs bound {bound:e}",
+                    rho - 1.0
+                );
+            }
+        }
+    }
+    // eps = 0: constant stiffness, neutral everywhere.
+    assert!(map.floquet_unstable[0].iter().all(|&u| !u));
+    let agreement = map.agreement();
+    let bounds: Vec<f64> = map
+        .spectral_radius_rounding
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
+    println!(
+        "undamped 200 x 200 map: {neutral} neutral, {unstable} unstable; agreement \
+         {agreement:.4}; rounding bounds {:.2e} to {:.2e}",
+        bounds.iter().copied().fold(f64::INFINITY, f64::min),
+        bounds.iter().copied().fold(0.0, f64::max)
+    );
+    assert!(agreement >= UNDAMPED_AGREEMENT, "agreement {agreement}");
+}
+
+/// The undamped map's agreement, measured when the neutral tolerance was introduced:
+/// 38860 of 40000 points (before it, neutral points counted as unstable and the agreement
+/// was 0.062).
+const UNDAMPED_AGREEMENT: f64 = 0.9715;
+
+#[test]
+fn mathieu_neutral_stable_and_unstable() {
+    // Undamped: outside the tongues neutral (rho = 1 to its bound), inside unstable.
+    let w = TAU * 10.0;
+    let (q, a_out, a_in) = (0.2, 2.5, 1.0);
+    let point = |a: f64, zeta: f64| {
+        let omega = 2.0 * w / f64::sqrt(a);
+        mathieu(w, 2.0 * q / a, zeta).floquet(omega / TAU)
+    };
+    let f = point(a_out, 0.0);
+    assert!(!f.unstable(), "{f:?}");
+    assert!((f.spectral_radius - 1.0).abs() <= f.rounding, "{f:?}");
+    assert!(f.rounding > 0.0 && f.rounding < 1e-6, "{f:?}");
+    assert!(point(a_in, 0.0).unstable());
+    // Damped: outside the tongues the radius is below 1 by far more than the bound.
+    let f = point(a_out, 0.01);
+    assert!(
+        !f.unstable() && f.spectral_radius < 1.0 - 100.0 * f.rounding,
+        "{f:?}"
+    );
+}

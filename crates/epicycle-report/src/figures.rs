@@ -602,12 +602,13 @@ fn responses(r: &Results) -> Vec<(String, String, String, XyPlot)> {
 
 fn stability(r: &Results, s: &Settings) -> (String, String, Heatmap) {
     let m = &r.stability;
-    let unstable = m.growth_rate.iter().flatten().filter(|&&x| x > 0.0).count();
+    let unstable = m.unstable_count();
     let total = m.sun_rpm.len() * m.eps.len();
     let caption = format!(
         "Floquet growth rate ln(rho)/T (1/s) on a {} x {} grid: sun speed {:.0} to {:.0} rpm \
-         (mesh frequency {:.1} to {:.1} Hz), eps {} to {}; grey where stable (spectral radius \
-         at most 1). Black dots: where the first-order perturbation prediction is unstable. \
+         (mesh frequency {:.1} to {:.1} Hz), eps {} to {}; grey where stable or neutral \
+         (spectral radius at most 1 plus its rounding bound, at most {:.1e} on this grid). \
+         Black dots: where the first-order perturbation prediction is unstable. \
          {unstable} of {total} points unstable; Floquet and perturbation agree at {:.1} % of \
          them. Model {}, {} waveform, damping ratio {}. Change the grid with --grid, the \
          speeds with --range, eps with --eps.",
@@ -619,6 +620,10 @@ fn stability(r: &Results, s: &Settings) -> (String, String, Heatmap) {
         m.mesh_hz.last().copied().unwrap_or(0.0),
         s.eps.0,
         s.eps.1,
+        m.spectral_radius_rounding
+            .iter()
+            .flatten()
+            .fold(0.0, |a: f64, &b| a.max(b)),
         100.0 * m.agreement(),
         m.model,
         m.waveform,
@@ -638,7 +643,18 @@ fn stability(r: &Results, s: &Settings) -> (String, String, Heatmap) {
             y_label: "eps (1)".into(),
             x: m.sun_rpm.clone(),
             y: m.eps.clone(),
-            values: m.growth_rate.clone(),
+            // Neutral points (within the rounding bound of 1) are drawn as stable.
+            values: m
+                .growth_rate
+                .iter()
+                .zip(&m.floquet_unstable)
+                .map(|(g, u)| {
+                    g.iter()
+                        .zip(u)
+                        .map(|(&g, &u)| if u { g } else { g.min(0.0) })
+                        .collect()
+                })
+                .collect(),
             marks,
             value_label: "growth rate (1/s)".into(),
         },

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use super::{ParametricSystem, Prediction, SegmentSweep, SweepScratch};
+use super::{Floquet, ParametricSystem, Prediction, SegmentSweep, SweepScratch};
 use crate::error::AnalysisError;
 use crate::gearbox::Gearbox;
 use crate::geometry::Kinematics;
@@ -30,6 +30,12 @@ pub struct StabilityMap {
     pub eps: Vec<f64>,
     /// `spectral_radius[row][col]`.
     pub spectral_radius: Vec<Vec<f64>>,
+    /// Bound on the rounding error of each spectral radius
+    /// ([`super::rounding_bound`]; the largest over the system's independent parts).
+    pub spectral_radius_rounding: Vec<Vec<f64>>,
+    /// Floquet unstable: the spectral radius exceeds 1 by more than its rounding bound
+    /// (within the bound of 1 is neutral, which an undamped system is off its tongues).
+    pub floquet_unstable: Vec<Vec<bool>>,
     /// Floquet growth rate `ln(rho) / T`, 1/s.
     pub growth_rate: Vec<Vec<f64>>,
     /// First-order perturbation prediction of the growth rate, 1/s.
@@ -37,19 +43,33 @@ pub struct StabilityMap {
 }
 
 impl StabilityMap {
-    /// Fraction of grid points where Floquet and perturbation agree on stable/unstable.
+    /// Fraction of grid points where Floquet ([`StabilityMap::floquet_unstable`]) and the
+    /// perturbation prediction (growth rate above 0) agree on unstable or not.
     pub fn agreement(&self) -> f64 {
         let mut same = 0usize;
         let mut all = 0usize;
-        for (a, b) in self.growth_rate.iter().zip(&self.perturbation_growth_rate) {
+        for (a, b) in self
+            .floquet_unstable
+            .iter()
+            .zip(&self.perturbation_growth_rate)
+        {
             for (x, y) in a.iter().zip(b) {
                 all += 1;
-                if (*x > 0.0) == (*y > 0.0) {
+                if *x == (*y > 0.0) {
                     same += 1;
                 }
             }
         }
         same as f64 / all.max(1) as f64
+    }
+
+    /// Number of Floquet-unstable grid points.
+    pub fn unstable_count(&self) -> usize {
+        self.floquet_unstable
+            .iter()
+            .flatten()
+            .filter(|&&u| u)
+            .count()
     }
 }
 
@@ -158,38 +178,45 @@ pub fn stability_map_with(
         .collect();
     let done = AtomicUsize::new(0);
     let cols = mesh_hz.len();
-    let results: Vec<(f64, f64, f64)> = (0..rows.len() * cols)
+    let results: Vec<(Floquet, f64)> = (0..rows.len() * cols)
         .into_par_iter()
         .map_init(SweepScratch::default, |scratch, k| {
             let (r, c) = (k / cols, k % cols);
             let row = &rows[r];
-            let rho = row
+            let (rho, rounding) = row
                 .parts
                 .iter()
                 .map(|(part, sweep)| match sweep {
                     Some(s) => part.spectral_radius_swept(s, mesh_hz[c], scratch),
-                    None => part.floquet(mesh_hz[c]).spectral_radius,
+                    None => {
+                        let f = part.floquet(mesh_hz[c]);
+                        (f.spectral_radius, f.rounding)
+                    }
                 })
-                // The largest, and NaN if any part failed.
-                .fold(0.0, |a: f64, b: f64| {
+                // The largest radius and the largest bound, and NaN if any part failed.
+                .fold((0.0, 0.0), |(a, da): (f64, f64), (b, db)| {
                     if a.is_nan() || b.is_nan() {
-                        f64::NAN
+                        (f64::NAN, f64::NAN)
                     } else {
-                        a.max(b)
+                        (a.max(b), da.max(db))
                     }
                 });
-            let f = row.system.floquet_from_radius(rho, mesh_hz[c]);
+            let f = row.system.floquet_from_radius(rho, rounding, mesh_hz[c]);
             let pg = row.system.perturbation_growth(mesh_hz[c], &row.prediction);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
-            (f.spectral_radius, f.growth_rate, pg)
+            (f, pg)
         })
         .collect();
-    let grid = |pick: fn(&(f64, f64, f64)) -> f64| -> Vec<Vec<f64>> {
+    fn grid<T>(
+        results: &[(Floquet, f64)],
+        cols: usize,
+        pick: fn(&(Floquet, f64)) -> T,
+    ) -> Vec<Vec<T>> {
         results
             .chunks(cols)
             .map(|row| row.iter().map(pick).collect())
             .collect()
-    };
+    }
     Ok(StabilityMap {
         model: model.kind.name().into(),
         waveform: g.mesh_variation.waveform.name().into(),
@@ -197,8 +224,10 @@ pub fn stability_map_with(
         sun_rpm: speeds_rpm.to_vec(),
         mesh_hz,
         eps: eps_values.to_vec(),
-        spectral_radius: grid(|x| x.0),
-        growth_rate: grid(|x| x.1),
-        perturbation_growth_rate: grid(|x| x.2),
+        spectral_radius: grid(&results, cols, |x| x.0.spectral_radius),
+        spectral_radius_rounding: grid(&results, cols, |x| x.0.rounding),
+        floquet_unstable: grid(&results, cols, |x| x.0.unstable()),
+        growth_rate: grid(&results, cols, |x| x.0.growth_rate),
+        perturbation_growth_rate: grid(&results, cols, |x| x.1),
     })
 }

@@ -100,6 +100,13 @@ impl ParametricSystem {
 
     /// The monodromy matrix over one base period at mesh frequency `mesh_hz`.
     pub fn monodromy(&self, mesh_hz: f64) -> Mat<f64> {
+        self.monodromy_with_factors(mesh_hz).0
+    }
+
+    /// [`ParametricSystem::monodromy`] and the number of matrix exponentials multiplied
+    /// to form it (one per constant segment, or one per Magnus step).
+    fn monodromy_with_factors(&self, mesh_hz: f64) -> (Mat<f64>, usize) {
+        let mut factors = 0usize;
         let n2 = 2 * self.n();
         let q = f64::from(self.schedule.period);
         let mut phi = Mat::<f64>::identity(n2, n2);
@@ -117,6 +124,7 @@ impl ParametricSystem {
                 let h = seconds(t1 - t0);
                 let e = expm::expm(&Mat::from_fn(n2, n2, |r, c| a[(r, c)] * h));
                 phi = &e * &phi;
+                factors += 1;
             } else {
                 // Fourth-order Magnus.
                 let per_period = 32.0 * self.smooth_harmonics() as f64;
@@ -139,9 +147,10 @@ impl ParametricSystem {
                     });
                     phi = &expm::expm(&om) * &phi;
                 }
+                factors += steps;
             }
         }
-        phi
+        (phi, factors)
     }
 
     fn smooth_harmonics(&self) -> usize {
@@ -151,21 +160,25 @@ impl ParametricSystem {
         }
     }
 
-    /// Spectral radius of the monodromy matrix and the growth rate `ln(rho) / T` (1/s).
+    /// Spectral radius of the monodromy matrix, its rounding bound
+    /// ([`rounding_bound`]) and the growth rate `ln(rho) / T` (1/s).
     pub fn floquet(&self, mesh_hz: f64) -> Floquet {
-        let phi = self.monodromy(mesh_hz);
+        let (phi, factors) = self.monodromy_with_factors(mesh_hz);
         let rho = phi
             .eigenvalues()
             .map(|ev| ev.iter().map(|z| z.norm()).fold(0.0, f64::max))
             .unwrap_or(f64::NAN);
-        self.floquet_from_radius(rho, mesh_hz)
+        let bound = rounding_bound(phi.nrows(), factors, phi.norm_l2());
+        self.floquet_from_radius(rho, bound, mesh_hz)
     }
 
-    /// The Floquet result of a spectral radius at `mesh_hz` (growth rate `ln(rho) / T`).
-    pub fn floquet_from_radius(&self, rho: f64, mesh_hz: f64) -> Floquet {
+    /// The Floquet result of a spectral radius and its rounding bound at `mesh_hz`
+    /// (growth rate `ln(rho) / T`).
+    pub fn floquet_from_radius(&self, rho: f64, rounding: f64, mesh_hz: f64) -> Floquet {
         let period = f64::from(self.schedule.period) / mesh_hz;
         Floquet {
             spectral_radius: rho,
+            rounding,
             growth_rate: rho.ln() / period,
         }
     }
@@ -361,19 +374,20 @@ impl ParametricSystem {
 
     /// [`ParametricSystem::floquet`] through a prepared sweep.
     pub fn floquet_swept(&self, sweep: &SegmentSweep, mesh_hz: f64) -> Floquet {
-        let rho = self.spectral_radius_swept(sweep, mesh_hz, &mut SweepScratch::default());
-        self.floquet_from_radius(rho, mesh_hz)
+        let (rho, bound) = self.spectral_radius_swept(sweep, mesh_hz, &mut SweepScratch::default());
+        self.floquet_from_radius(rho, bound, mesh_hz)
     }
 
-    /// The monodromy's spectral radius through a prepared sweep, with reusable work space
-    /// (no allocation once `scratch` has grown to size, except inside the eigenvalue
-    /// routine's small buffers).
+    /// The monodromy's spectral radius through a prepared sweep and its rounding bound
+    /// ([`rounding_bound`], for the product `W_S R_S ... W_1 R_1` whose eigenvalues are
+    /// computed), with reusable work space (no allocation once `scratch` has grown to
+    /// size, except inside the eigenvalue routine's small buffers).
     pub fn spectral_radius_swept(
         &self,
         sweep: &SegmentSweep,
         mesh_hz: f64,
         scratch: &mut SweepScratch,
-    ) -> f64 {
+    ) -> (f64, f64) {
         let n2 = sweep.n2;
         let SweepScratch { x, y } = scratch;
         x.clear();
@@ -414,13 +428,35 @@ impl ParametricSystem {
             std::mem::swap(x, y);
         }
         y.copy_from_slice(x);
-        hqr::spectral_radius(y, n2).unwrap_or_else(|| {
+        let frobenius = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let rho = hqr::spectral_radius(y, n2).unwrap_or_else(|| {
             Mat::from_fn(n2, n2, |i, j| x[i * n2 + j])
                 .eigenvalues()
                 .map(|ev| ev.iter().map(|z| z.norm()).fold(0.0, f64::max))
                 .unwrap_or(f64::NAN)
-        })
+        });
+        (rho, rounding_bound(n2, sweep.durations.len(), frobenius))
     }
+}
+
+/// Bound on the rounding error of a computed spectral radius: `||Phi||_F sqrt((f + 1) n
+/// eps)` for an `n x n` monodromy `Phi` formed as a product of `f` factors, `eps` the
+/// machine epsilon (`f64::EPSILON`).
+///
+/// Each of the `f` products is exact to within `n eps` of the product of its factors'
+/// norms, and the Hessenberg QR iteration is backward stable to about `n eps ||Phi||`, so
+/// the computed multipliers are exact for a matrix within `E = (f + 1) n eps ||Phi||_F` of
+/// the monodromy. A simple, well-conditioned multiplier moves by about `E`; a double one
+/// moves by up to `sqrt(E ||Phi||)`, and a neutral (undamped) gearbox has double
+/// multipliers on the unit circle: its symmetric pairs, identical parts, and the
+/// multipliers that meet at every tongue edge. The bound is that square root. Measured on
+/// undamped maps of the paper and planar models (rectangular and cosine waveforms, eps 0
+/// to 0.3), neutral radii stay within `1e-6` of the bound from 1 on the split parts the
+/// map computes and within `2e-3` of it on the full system, and the weakest genuine
+/// instability lies 150 times above it or more. A spectral radius within this bound of 1
+/// is neutral: rounding cannot decide between stable and unstable.
+pub fn rounding_bound(n: usize, factors: usize, frobenius_norm: f64) -> f64 {
+    frobenius_norm * ((factors as f64 + 1.0) * n as f64 * f64::EPSILON).sqrt()
 }
 
 /// Floquet result at one operating point.
@@ -428,8 +464,19 @@ impl ParametricSystem {
 pub struct Floquet {
     /// Largest modulus of the monodromy matrix's eigenvalues.
     pub spectral_radius: f64,
-    /// `ln(rho) / T`, 1/s (positive: unstable).
+    /// Bound on the rounding error of `spectral_radius` ([`rounding_bound`]).
+    pub rounding: f64,
+    /// `ln(rho) / T`, 1/s (positive: growing, when `unstable`).
     pub growth_rate: f64,
+}
+
+impl Floquet {
+    /// Unstable: the spectral radius exceeds 1 by more than its rounding bound. A radius
+    /// within the bound of 1 is neutral (an undamped system off its tongues), below it
+    /// stable.
+    pub fn unstable(&self) -> bool {
+        self.spectral_radius > 1.0 + self.rounding
+    }
 }
 
 /// One sum or principal combination for the perturbation prediction.

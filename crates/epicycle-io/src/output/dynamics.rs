@@ -296,24 +296,29 @@ pub fn stability_csv(p: &Provenance, m: &StabilityMap) -> String {
         m.damping_ratio,
         m.agreement()
     ));
-    o.push_str("sun_rpm,mesh_hz,eps,spectral_radius,growth_rate_per_s,perturbation_growth_rate_per_s,floquet_unstable,perturbation_unstable\n");
+    o.push_str(&format!("# {FLOQUET_UNSTABLE_RULE}\n"));
+    o.push_str("sun_rpm,mesh_hz,eps,spectral_radius,growth_rate_per_s,perturbation_growth_rate_per_s,floquet_unstable,perturbation_unstable,spectral_radius_rounding\n");
     for (r, eps) in m.eps.iter().enumerate() {
         for c in 0..m.sun_rpm.len() {
             o.push_str(&format!(
-                "{:.4},{:.6},{:.6},{:.9},{:.6e},{:.6e},{},{}\n",
+                "{:.4},{:.6},{:.6},{:.9},{:.6e},{:.6e},{},{},{:.3e}\n",
                 m.sun_rpm[c],
                 m.mesh_hz[c],
                 eps,
                 m.spectral_radius[r][c],
                 m.growth_rate[r][c],
                 m.perturbation_growth_rate[r][c],
-                m.growth_rate[r][c] > 0.0,
-                m.perturbation_growth_rate[r][c] > 0.0
+                m.floquet_unstable[r][c],
+                m.perturbation_growth_rate[r][c] > 0.0,
+                m.spectral_radius_rounding[r][c]
             ));
         }
     }
     o
 }
+
+/// How `floquet_unstable` is decided, for the outputs.
+pub const FLOQUET_UNSTABLE_RULE: &str = "floquet_unstable: spectral_radius > 1 + spectral_radius_rounding, the bound on its rounding error ||Phi||_F sqrt((f + 1) n eps) (n x n monodromy Phi, f factors, eps = 2.2e-16); within it of 1 is neutral (undamped, off the tongues), not unstable";
 
 /// The stability map as JSON.
 pub fn stability_json(p: &Provenance, m: &StabilityMap) -> Value {
@@ -323,7 +328,8 @@ pub fn stability_json(p: &Provenance, m: &StabilityMap) -> Value {
         "source": p.source,
         "model": p.model,
         "agreement": m.agreement(),
-        "units": {"sun_rpm": "rpm", "mesh_hz": "Hz", "growth_rate": "1/s", "perturbation_growth_rate": "1/s"},
+        "floquet_unstable_rule": FLOQUET_UNSTABLE_RULE,
+        "units": {"sun_rpm": "rpm", "mesh_hz": "Hz", "growth_rate": "1/s", "perturbation_growth_rate": "1/s", "spectral_radius_rounding": "1"},
         "map": m,
     })
 }
