@@ -139,10 +139,18 @@ fn fe_results_become_a_table_and_a_missing_fe_folder_is_an_input_error() {
         "2.9",
         "0.912",
         "sun rotation",
-        "paper, Table 5 FE (Hz)",
+        "paper&#39;s FE mode",
         "242.06",
+        "334.025",
+        "0.9795",
+        "here FE mode 1 (1234.57 Hz) carries the most, 0.250",
     ] {
         assert!(html.contains(part), "{part} in the FE table");
     }
+    // The paper's Table 5 is not placed beside the FE rows by index (no mode-to-mode match).
+    assert!(
+        !html.contains("paper, Table 5 FE (Hz)"),
+        "a by-index column"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

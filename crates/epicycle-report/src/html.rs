@@ -7,7 +7,7 @@ use epicycle_core::gearbox::Speed;
 
 use crate::compute::Results;
 use crate::{
-    is_paper_case, Figure, Settings, FIGURE_DIR, PAPER_TABLE2_HZ, PAPER_TABLE3_HZ, PAPER_TABLE5_HZ,
+    is_paper_case, Figure, Settings, FIGURE_DIR, PAPER_TABLE2_HZ, PAPER_TABLE3_HZ, PAPER_TABLE5,
 };
 
 /// Escapes text for HTML.
@@ -644,7 +644,7 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
         esc(&path.display().to_string()),
         rows.len()
     );
-    let mut cols = vec![
+    let cols = [
         "FE mode",
         "FE (Hz)",
         "lumped match (Hz)",
@@ -653,9 +653,6 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
         "effective-mass ratio about the axis (1)",
         "description",
     ];
-    if paper {
-        cols.push("paper, Table 5 FE (Hz)");
-    }
     head(o, &cols);
     let num = |v: Option<&serde_json::Value>, digits: usize| -> String {
         v.and_then(|x| x.as_f64())
@@ -664,7 +661,7 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
     };
     for (i, rw) in rows.iter().enumerate() {
         let bm = rw.get("best_match");
-        let mut cells = vec![
+        let cells = [
             rw.get("mode")
                 .and_then(|v| v.as_u64())
                 .map(|v| v.to_string())
@@ -682,15 +679,102 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
                 .unwrap_or("")
                 .to_string(),
         ];
-        if paper {
-            cells.push(
-                PAPER_TABLE5_HZ
-                    .get(i)
-                    .map(|v| format!("{v}"))
-                    .unwrap_or_default(),
+        row(o, &cells);
+    }
+    o.push_str("</table>\n");
+    if paper {
+        paper_table5(o, &rows);
+    }
+}
+
+/// The paper's Table 5 on its own, with the one correspondence a criterion supports: the
+/// mode that carries most of the effective mass about the shaft axis, in the paper's FE
+/// and in this one. The paper's FE model is not given, so no other mode can be matched.
+fn paper_table5(o: &mut String, rows: &[serde_json::Value]) {
+    let ratio = |rw: &serde_json::Value| {
+        rw.get("effective_mass_ratio_rz")
+            .and_then(|x| x.as_f64())
+            .filter(|x| x.is_finite())
+    };
+    let (paper_mode, paper_row) = PAPER_TABLE5
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1 .2.total_cmp(&b.1 .2))
+        .expect("six rows");
+    let others = PAPER_TABLE5
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != paper_mode)
+        .map(|(_, r)| r.2)
+        .fold(0.0, f64::max);
+    let ours = rows
+        .iter()
+        .enumerate()
+        .filter_map(|(i, rw)| ratio(rw).map(|r| (i, r)))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    o.push_str(
+        "<p>The paper's Table 5 (its FE modes, participation about the shaft axis) is listed \
+         apart, not row by row beside the table above: the paper does not give its FE model \
+         (mesh, supports, carrier), so its mode shapes cannot be compared with these, and its \
+         n-th mode is not this table's n-th mode. ",
+    );
+    let _ = write!(
+        o,
+        "The one criterion both tables share is the effective-mass ratio about the shaft \
+         axis: the paper's mode {} ({} Hz) carries {} of it (no other paper mode more than \
+         {:.2e})",
+        paper_mode + 1,
+        paper_row.0,
+        paper_row.2,
+        others
+    );
+    match ours {
+        Some((i, r)) => {
+            let rw = &rows[i];
+            let mode = rw
+                .get("mode")
+                .and_then(|v| v.as_u64())
+                .map(|v| v.to_string())
+                .unwrap_or_else(|| (i + 1).to_string());
+            let f = rw
+                .get("frequency_hz")
+                .and_then(|v| v.as_f64())
+                .map(|f| format!("{f:.2}"))
+                .unwrap_or_else(|| "?".into());
+            let _ = writeln!(
+                o,
+                ", and here FE mode {} ({} Hz) carries the most, {:.3}: those two are the \
+                 shaft-axis torsional mode of each model. No other mode of the paper's table \
+                 has a counterpart by any criterion.</p>",
+                esc(&mode),
+                esc(&f),
+                r
             );
         }
-        row(o, &cells);
+        None => o.push_str(
+            "; these FE results give no effective-mass ratios, so not even that mode can be \
+             matched.</p>\n",
+        ),
+    }
+    head(
+        o,
+        &[
+            "paper's FE mode",
+            "frequency (Hz)",
+            "participation factor",
+            "effective-mass ratio about the axis (1)",
+        ],
+    );
+    for (i, (f, gamma, r)) in PAPER_TABLE5.iter().enumerate() {
+        row(
+            o,
+            &[
+                (i + 1).to_string(),
+                format!("{f}"),
+                format!("{gamma}"),
+                format!("{r}"),
+            ],
+        );
     }
     o.push_str("</table>\n");
 }

@@ -319,8 +319,18 @@ pub const PAPER_TABLE3_HZ: [(&str, &[f64]); 4] = [
     ("bearings", &[6065.0, 13404.0]),
 ];
 
-/// The paper's Table 5: the FE modal frequencies, Hz.
-pub const PAPER_TABLE5_HZ: [f64; 6] = [242.06, 334.025, 554.147, 558.907, 1092.23, 1518.31];
+/// The paper's Table 5, its FE modes: `(frequency in Hz, participation factor about the
+/// shaft axis, ratio of effective mass to total mass about it)`, as printed.
+// -0.318 is the paper's printed participation factor, not an approximation of -1/pi.
+#[allow(clippy::approx_constant)]
+pub const PAPER_TABLE5: [(f64, f64, f64); 6] = [
+    (242.06, 3.10e-4, 9.22e-7),
+    (334.025, -0.318, 0.9795),
+    (554.147, -1.26e-3, 1.54e-5),
+    (558.907, -6.12e-4, 3.61e-6),
+    (1092.23, -5.98e-4, 3.45e-6),
+    (1518.31, 9.90e-4, 9.52e-8),
+];
 
 /// The resonances the paper's Figs. 7 to 11 show per component group: `(group, figure,
 /// frequencies in Hz)`.
