@@ -242,9 +242,9 @@ fn free_ring_in_plane_flexural_modes() {
         "n=2 {e2:.3} %, n=3 {e3:.3} % from thin-ring theory on the finest mesh"
     );
     // The change between successive meshes shrinks (the solution converges).
-    for k in 0..2 {
-        let d1 = (errors[1][k] - errors[0][k]).abs();
-        let d2 = (errors[2][k] - errors[1][k]).abs();
+    for (k, ((e0, e1), e2)) in errors[0].iter().zip(&errors[1]).zip(&errors[2]).enumerate() {
+        let d1 = (e1 - e0).abs();
+        let d2 = (e2 - e1).abs();
         assert!(
             d2 < d1,
             "n = {}: refinement changes {d1:.4} then {d2:.4} %",
