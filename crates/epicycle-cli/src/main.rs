@@ -6,7 +6,6 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use epicycle_core::geometry::Kinematics;
 use epicycle_core::model::equations;
 use epicycle_core::simulate::{self, analysis, Damping, SimulationSettings, SpeedProfile};
 use epicycle_core::{frequencies, modal, perturbation, signal, stability, Model, ModelKind};
@@ -873,14 +872,11 @@ fn run(cli: Cli) -> Result<()> {
             let g = &loaded.gearbox;
             let model = Model::new(g);
             let p = Provenance::new(&g.name, &loaded.source, &model);
-            let prepared = perturbation::prepare(g, &model).context("modal analysis failed")?;
-            let coupling = perturbation::Coupling::new(
-                &prepared,
-                &model,
-                g.damping_ratio,
-                g.perturbation.zeroth_order,
-            );
-            let r = perturbation::analyse_prepared(g, &model, &prepared, &coupling);
+            let grid = response
+                .is_some()
+                .then(perturbation::study::ResponseGrid::default);
+            let (r, grid) =
+                perturbation::study::resonances(g, grid).context("resonance analysis failed")?;
             match format {
                 OutFormat::Table => out!(
                     "{}",
@@ -896,13 +892,7 @@ fn run(cli: Cli) -> Result<()> {
                 ),
                 OutFormat::Csv => out!("{}", dynamics::resonances_csv(&p, &r)),
             }
-            if let Some(path) = response {
-                let grid = perturbation::response::grid(
-                    &coupling,
-                    &Kinematics::of(g),
-                    r.response_max_hz(),
-                    g.perturbation.grid_points,
-                );
+            if let (Some(path), Some(grid)) = (response, grid) {
                 write_file(
                     "response",
                     Some(&path),

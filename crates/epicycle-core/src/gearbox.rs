@@ -43,7 +43,17 @@ pub const SPEED_RULE: &str =
 /// otherwise the error for field `path`.
 pub fn speed_error(path: &str, rpm: f64) -> Option<FieldError> {
     (!(MIN_SUN_RPM..=MAX_SUN_RPM).contains(&rpm))
-        .then(|| FieldError::new(path, format!("{rpm} rpm"), SPEED_RULE))
+        .then(|| FieldError::new(path, format!("{} rpm", short_number(rpm)), SPEED_RULE))
+}
+
+/// A number for messages: as Rust prints it between 1e-4 and 1e7, in scientific notation
+/// outside (so 1e308 is not written out in 309 digits).
+pub fn short_number(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() || (1e-4..1e7).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }
 
 /// A length in mm for messages: three decimals, or scientific notation far from 1 mm.
@@ -622,7 +632,9 @@ impl Gearbox {
         let mut errors = Vec::new();
         let rpm = 60.0 / std::f64::consts::TAU;
         match self.speed {
-            Some(Speed::Constant { sun }) => errors.extend(speed_error("operating.speed", sun * rpm)),
+            Some(Speed::Constant { sun }) => {
+                errors.extend(speed_error("operating.speed", sun * rpm))
+            }
             Some(Speed::Range { min, max })
                 if !(min.is_finite() && max.is_finite() && min >= 0.0 && max > min) =>
             {

@@ -18,7 +18,6 @@
 
 use epicycle_core::frequencies::{self, campbell, FrequencyError};
 use epicycle_core::gearbox::Speed;
-use epicycle_core::geometry::Kinematics;
 use epicycle_core::simulate::{self, Damping, SimulationSettings, SpeedProfile};
 use epicycle_core::{
     modal, perturbation, signal, stability, AnalysisError as CoreAnalysisError, FieldError, Model,
@@ -880,7 +879,9 @@ impl GearboxCore {
 
     /// Mass, mean stiffness and mesh stiffness matrices (SI, DOF order).
     fn matrices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let m = Model::new(self.g()).matrices();
+        let m = Model::new(self.g())
+            .checked_matrices()
+            .map_err(|e| analysis_error(py, e))?;
         let d = PyDict::new(py);
         d.set_item("mass", mat(py, &m.mass))?;
         d.set_item("stiffness", mat(py, &m.stiffness))?;
@@ -994,11 +995,11 @@ impl GearboxCore {
         );
         let max_hz = real(response_max_hz, "response_max_hz", "Hz", &mut errors);
         if let Some(Some(h)) = max_hz {
-            if h <= 0.0 {
+            if !(h > 0.0 && h <= perturbation::study::MAX_RESPONSE_HZ) {
                 errors.push(FieldError::new(
                     "response_max_hz",
                     show_f64(h),
-                    "must be positive",
+                    "must be positive and at most 1e9 Hz",
                 ));
             }
         }
@@ -1008,22 +1009,12 @@ impl GearboxCore {
         let g = self.g().clone();
         let (r, grid) = py
             .detach(move || -> Result<_, CoreAnalysisError> {
-                let model = Model::new(&g);
-                let prepared = perturbation::prepare(&g, &model)?;
-                let coupling = perturbation::Coupling::new(
-                    &prepared,
-                    &model,
-                    g.damping_ratio,
-                    g.perturbation.zeroth_order,
-                );
-                let r = perturbation::analyse_prepared(&g, &model, &prepared, &coupling);
-                let grid = perturbation::response::grid(
-                    &coupling,
-                    &Kinematics::of(&g),
-                    response_max_hz.unwrap_or(r.response_max_hz()),
-                    response_points.unwrap_or(g.perturbation.grid_points),
-                );
-                Ok((r, grid))
+                let grid = perturbation::study::ResponseGrid {
+                    max_hz: response_max_hz,
+                    points: response_points,
+                };
+                let (r, grid) = perturbation::study::resonances(&g, Some(grid))?;
+                Ok((r, grid.expect("a response grid was asked for")))
             })
             .map_err(|e| analysis_error(py, e))?;
         let ng = r.groups.len();
@@ -1132,10 +1123,10 @@ impl GearboxCore {
             grid_axis(
                 ("speeds_rpm", " rpm"),
                 v,
-                |s| s.is_finite() && s > 0.0,
+                |s| epicycle_core::gearbox::speed_error("speeds_rpm", s).is_none(),
                 (
                     "give at least one sun speed",
-                    "sun speeds must be positive and finite",
+                    epicycle_core::gearbox::SPEED_RULE,
                 ),
                 &mut errors,
             );
@@ -1667,15 +1658,25 @@ fn signal_args(
                 v.to_string(),
                 "every sample must be finite",
             ));
+        } else if let Some((i, v)) = x
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.abs() > signal::MAX_SAMPLE)
+        {
+            errors.push(FieldError::new(
+                format!("x[{i}]"),
+                show_f64(*v),
+                "every sample must be at most 1e150 in magnitude (squares and sums must stay within double precision)",
+            ));
         }
     }
     let fs = match real(Some(sample_rate), "sample_rate", "Hz", errors) {
-        Some(Some(fs)) if fs > 0.0 => Some(fs),
+        Some(Some(fs)) if fs > 0.0 && fs <= signal::MAX_SAMPLE_RATE => Some(fs),
         Some(Some(fs)) => {
             errors.push(FieldError::new(
                 "sample_rate",
                 format!("{} Hz", show_f64(fs)),
-                "must be positive",
+                "must be positive and at most 1e12 Hz",
             ));
             None
         }

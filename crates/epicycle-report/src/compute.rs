@@ -1,7 +1,6 @@
 //! Runs the analyses, with the same library calls as the command-line tool's commands.
 
 use epicycle_core::frequencies::{self, campbell, Characteristic};
-use epicycle_core::geometry::Kinematics;
 use epicycle_core::modal::{self, Modes};
 use epicycle_core::model::equations::{self, Equations};
 use epicycle_core::perturbation::{self, response::FrequencyResponse, ResonanceAnalysis};
@@ -111,20 +110,10 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     let stiffness = gd.mesh_variation.revolution(&gd, 20);
 
     progress("resonances", 0.04);
-    let prepared = perturbation::prepare(g, &model).map_err(analysis("modal analysis"))?;
-    let coupling = perturbation::Coupling::new(
-        &prepared,
-        &model,
-        g.damping_ratio,
-        g.perturbation.zeroth_order,
-    );
-    let resonances = perturbation::analyse_prepared(g, &model, &prepared, &coupling);
-    let response = perturbation::response::grid(
-        &coupling,
-        &Kinematics::of(g),
-        resonances.response_max_hz(),
-        g.perturbation.grid_points,
-    );
+    let (resonances, response) =
+        perturbation::study::resonances(g, Some(perturbation::study::ResponseGrid::default()))
+            .map_err(analysis("resonance analysis"))?;
+    let response = response.expect("a response grid was asked for");
 
     progress("stability map", 0.08);
     let (ns, ne) = s.grid;

@@ -240,7 +240,8 @@ pub struct Campbell {
 }
 
 fn check_range((lo, hi): (f64, f64)) -> Result<(), FrequencyError> {
-    if lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo && hi <= crate::gearbox::MAX_SUN_RPM {
+    if lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo && hi <= crate::gearbox::MAX_SUN_RPM
+    {
         Ok(())
     } else {
         Err(FrequencyError::InvalidSpeedRange { low: lo, high: hi })

@@ -152,7 +152,7 @@ pub struct CharacteristicFrequencies {
 pub enum FrequencyError {
     /// A sun speed outside [`crate::gearbox::MIN_SUN_RPM`] to [`crate::gearbox::MAX_SUN_RPM`]
     /// (zero, negative, not finite, or beyond any gear train).
-    #[error("speed: {}, got {rpm} rpm", crate::gearbox::SPEED_RULE)]
+    #[error("speed: {}, got {} rpm", crate::gearbox::SPEED_RULE, crate::gearbox::short_number(*.rpm))]
     InvalidSpeed {
         /// The speed given, rpm.
         rpm: f64,

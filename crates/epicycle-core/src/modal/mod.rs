@@ -225,7 +225,18 @@ fn check_conditioning(
 /// Where the extreme energy coefficients lie, for the ill-conditioning message: each term's
 /// coefficient per unit displacement (`c sum_j (a_j / r_j)^2`, rotations referred to their
 /// radius), the smallest and largest of the kinetic terms (kg) and of the strain terms (N/m).
-fn scale_spread(model: &Model) -> String {
+/// The error for a mass matrix whose Cholesky factorisation fails at coordinate `pivot`
+/// although every mass and inertia is positive (the gearbox's rules): rounding has broken
+/// it, so the combination of values is ill-conditioned.
+pub(crate) fn mass_broken_by_rounding(model: &Model, pivot: usize) -> AnalysisError {
+    AnalysisError::IllConditioned(format!(
+        "the mass matrix is not positive definite in double precision (at coordinate {}), although every mass and inertia is positive. {}",
+        model.coordinates.get(pivot).map_or("?", |c| c.name.as_str()),
+        scale_spread(model)
+    ))
+}
+
+pub(crate) fn scale_spread(model: &Model) -> String {
     let extremes = |kind: EnergyKind| {
         let mut lo: Option<(f64, &str)> = None;
         let mut hi: Option<(f64, &str)> = None;
@@ -267,7 +278,7 @@ fn scale_spread(model: &Model) -> String {
 
 /// Runs the modal analysis of a model with the default tolerances.
 pub fn analyse(model: &Model) -> Result<Modes, AnalysisError> {
-    analyse_with(model, &model.matrices(), ModalOptions::default())
+    analyse_with(model, &model.checked_matrices()?, ModalOptions::default())
 }
 
 /// Runs the modal analysis of a model whose matrices are already assembled.
@@ -281,13 +292,7 @@ pub fn analyse_with(
     let eig = model_eigh(model, k.as_ref(), m.as_ref()).map_err(|e| match e {
         // Every mass and inertia of a model is positive (the gearbox's rules), so a mass
         // matrix that fails its Cholesky factorisation is one rounding has broken.
-        AnalysisError::MassNotPositiveDefinite { pivot } => {
-            AnalysisError::IllConditioned(format!(
-                "the mass matrix is not positive definite in double precision (at coordinate {}), although every mass and inertia is positive. {}",
-                model.coordinates.get(pivot).map_or("?", |c| c.name.as_str()),
-                scale_spread(model)
-            ))
-        }
+        AnalysisError::MassNotPositiveDefinite { pivot } => mass_broken_by_rounding(model, pivot),
         other => other,
     })?;
     let n = model.dof();

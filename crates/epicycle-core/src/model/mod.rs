@@ -243,6 +243,35 @@ impl Model {
         assembly::assemble(self)
     }
 
+    /// [`Model::matrices`], refused as [`crate::error::AnalysisError::IllConditioned`] when
+    /// an entry overflows (values valid one by one whose sum or product exceeds double
+    /// precision), naming the matrix, the coordinates and the extreme energy terms.
+    pub fn checked_matrices(&self) -> Result<Matrices, crate::error::AnalysisError> {
+        let m = self.matrices();
+        for (name, a) in [
+            ("mass", &m.mass),
+            ("stiffness", &m.stiffness),
+            ("mesh stiffness", &m.mesh_stiffness),
+        ] {
+            for j in 0..a.ncols() {
+                for i in 0..a.nrows() {
+                    let v = a[(i, j)];
+                    if !v.is_finite() {
+                        let at =
+                            |k: usize| self.coordinates.get(k).map_or("?", |c| c.name.as_str());
+                        return Err(crate::error::AnalysisError::IllConditioned(format!(
+                            "the {name} matrix's entry ({}, {}) is {v}: the values overflow double precision. {}",
+                            at(i),
+                            at(j),
+                            crate::modal::scale_spread(self)
+                        )));
+                    }
+                }
+            }
+        }
+        Ok(m)
+    }
+
     /// The numerical linear form of a term.
     pub fn numeric_form(&self, term: &EnergyTerm) -> Vec<(usize, f64)> {
         term.form

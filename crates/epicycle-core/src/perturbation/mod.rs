@@ -24,6 +24,7 @@
 //! result independent of the basis chosen inside a repeated frequency.
 
 pub mod response;
+pub mod study;
 
 use num_complex::Complex64 as C64;
 use serde::Serialize;
@@ -302,7 +303,7 @@ pub struct Prepared {
 /// Builds the mean-stiffness modes and the mesh schedule of a gearbox.
 pub fn prepare(g: &Gearbox, model: &Model) -> Result<Prepared, AnalysisError> {
     let schedule = g.mesh_variation.schedule(g);
-    let mut mats = model.matrices();
+    let mut mats = model.checked_matrices()?;
     let mut mesh_forms = Vec::new();
     for (m, sig) in schedule.meshes.iter().enumerate() {
         let term = model
@@ -515,14 +516,10 @@ pub fn sum_instability(s: f64, wa: f64, wb: f64, zeta: f64) -> (f64, bool) {
     (2.0 * gamma, gamma * gamma > zeta * zeta * wa * wb)
 }
 
-/// Runs the perturbation analysis of a gearbox.
+/// Runs the perturbation analysis of a gearbox, checked as [`study::resonances`] checks
+/// it (the damping the amplitudes need, every number finite).
 pub fn analyse(g: &Gearbox) -> Result<ResonanceAnalysis, AnalysisError> {
-    g.validate()?;
-    let model = Model::new(g);
-    let prepared = prepare(g, &model)?;
-    let settings = g.perturbation;
-    let coupling = Coupling::new(&prepared, &model, g.damping_ratio, settings.zeroth_order);
-    Ok(analyse_prepared(g, &model, &prepared, &coupling))
+    study::resonances(g, None).map(|(r, _)| r)
 }
 
 /// The perturbation analysis on prepared data.

@@ -38,9 +38,17 @@ pub enum SignalError {
     /// The signal has no samples.
     #[error("the signal is empty: it has no samples")]
     EmptySignal,
-    /// The sample rate is zero, negative or not finite.
-    #[error("the sample rate must be positive and finite, got {0} Hz")]
+    /// The sample rate is zero, negative, not finite or above [`MAX_SAMPLE_RATE`].
+    #[error("the sample rate must be positive and at most 1e12 Hz, got {0} Hz")]
     InvalidSampleRate(f64),
+    /// A sample's magnitude is above [`MAX_SAMPLE`].
+    #[error("sample {index} of the signal is {value}: samples must be at most 1e150 in magnitude (their squares and sums must stay within double precision)")]
+    SampleTooLarge {
+        /// Index of the first offending sample.
+        index: usize,
+        /// Its value.
+        value: f64,
+    },
     /// A sample is NaN or infinite.
     #[error("sample {index} of the signal is not finite ({value})")]
     NonFiniteSample {
@@ -556,18 +564,30 @@ fn refine(f: &[f64], a: &[f64], i: usize) -> Peak {
     }
 }
 
+/// The largest sample magnitude a signal analysis takes: spectra and envelopes square and
+/// sum samples, and `1e150` squared times any realistic length stays far below the
+/// overflow of double precision (about `1.8e308`).
+pub const MAX_SAMPLE: f64 = 1e150;
+
+/// The highest sample rate a signal analysis takes, Hz (a terahertz: far beyond any
+/// vibration sensor, and low enough that every bin frequency stays finite).
+pub const MAX_SAMPLE_RATE: f64 = 1e12;
+
 fn check_signal(x: &[f64]) -> Result<(), SignalError> {
     if x.is_empty() {
         return Err(SignalError::EmptySignal);
     }
     match x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         Some((index, &value)) => Err(SignalError::NonFiniteSample { index, value }),
-        None => Ok(()),
+        None => match x.iter().enumerate().find(|(_, v)| v.abs() > MAX_SAMPLE) {
+            Some((index, &value)) => Err(SignalError::SampleTooLarge { index, value }),
+            None => Ok(()),
+        },
     }
 }
 
 fn check_fs(fs: f64) -> Result<(), SignalError> {
-    if fs.is_finite() && fs > 0.0 {
+    if fs > 0.0 && fs <= MAX_SAMPLE_RATE {
         Ok(())
     } else {
         Err(SignalError::InvalidSampleRate(fs))

@@ -736,7 +736,7 @@ fn static_solution(model: &Model, modes: &modal::Modes, torque: f64) -> (Vec<f64
 fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisError> {
     g.validate()?;
     let model = Model::new(g);
-    let mats = model.matrices();
+    let mats = model.checked_matrices()?;
     let modes = modal::analyse_with(&model, &mats, Default::default())?;
     let highest = modes
         .modes
@@ -762,12 +762,29 @@ fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisEr
     }
     // A tooth fault is the mesh stiffness's damage window.
     let mut g = g.clone();
+    let mut tooth_fault = false;
     for f in &settings.faults {
         if let Fault::Tooth(d) = f {
             g.mesh_variation.damage = Some(*d);
+            tooth_fault = true;
         }
     }
-    g.validate()?;
+    // The damage window's rules broken by the tooth fault are the fault's errors (the
+    // gearbox's own damage, if any, was checked with it and is replaced).
+    g.validate().map_err(|mut e| {
+        if tooth_fault {
+            for fe in &mut e.errors {
+                if let Some(key) = fe.path.strip_prefix("mesh_variation.damage") {
+                    let key = key.trim_start_matches('.');
+                    if !key.is_empty() {
+                        fe.value = format!("{key}={}", fe.value);
+                    }
+                    fe.path = "fault".into();
+                }
+            }
+        }
+        e
+    })?;
     Ok(Setup {
         g,
         model,
@@ -956,7 +973,7 @@ pub fn simulate(
     build_k(&svals, &mut k);
     let mut integ = Newmark::new(&m, &c, n, h);
     let bad =
-        |e: newmark::NotPositiveDefinite| AnalysisError::MassNotPositiveDefinite { pivot: e.pivot };
+        |e: newmark::NotPositiveDefinite| crate::modal::mass_broken_by_rounding(&model, e.pivot);
     integ.init(&x0, &vec![0.0; n], &k, &load).map_err(bad)?;
     let bad_step = |e: newmark::NotPositiveDefinite| AnalysisError::SimulationFailed {
         cause: format!("{e} (a stiffness that is not finite)"),

@@ -213,7 +213,21 @@ pub fn stability_map_with(
             .map(|row| row.iter().map(pick).collect())
             .collect()
     }
-    Ok(StabilityMap {
+    // A point so slow that every mode decays below the smallest double over one period
+    // has multipliers that underflow to zero: stable, but its growth rate is -inf.
+    if let Some(k) = results
+        .iter()
+        .position(|(f, _)| f.spectral_radius == 0.0 || f.growth_rate == f64::NEG_INFINITY)
+    {
+        let c = k % cols;
+        return Err(AnalysisError::IllConditioned(format!(
+            "at {} rpm (mesh frequency {:.3e} Hz, eps {}) every Floquet multiplier underflows to zero: over one period of the mesh stiffness each mode decays by more than a factor 1e308, so the point is stable but its growth rate cannot be resolved in double precision; map faster speeds",
+            speeds_rpm[c],
+            mesh_hz[c],
+            eps_values[k / cols]
+        )));
+    }
+    let map = StabilityMap {
         model: model.kind.name().into(),
         waveform: g.mesh_variation.waveform.name().into(),
         damping_ratio: g.damping_ratio,
@@ -225,5 +239,7 @@ pub fn stability_map_with(
         floquet_unstable: grid(&results, cols, |x| x.0.unstable()),
         growth_rate: grid(&results, cols, |x| x.0.growth_rate),
         perturbation_growth_rate: grid(&results, cols, |x| x.1),
-    })
+    };
+    crate::finite::check("the stability map", &map)?;
+    Ok(map)
 }

@@ -1,0 +1,112 @@
+//! The resonance analysis as the command-line tool, the report and the Python package run
+//! it: the gearbox checked for what the amplitudes need, the analysis and (optionally) its
+//! frequency response on a grid, and every number of both checked finite before it leaves.
+
+use super::response::{self, FrequencyResponse};
+use super::{analyse_prepared, prepare, Coupling, ResonanceAnalysis};
+use crate::error::{AnalysisError, FieldError, InvalidGearbox};
+use crate::gearbox::Gearbox;
+use crate::geometry::Kinematics;
+use crate::model::Model;
+
+/// The smallest damping ratio the resonance amplitudes take. Undamped, the amplitude at
+/// each resonance is infinite; with a ratio `zeta` the amplitude's denominator
+/// `omega^2 - nu^2 + 2 i zeta omega nu` keeps about `-log10(eps / zeta)` digits at the
+/// peak, so below 1e-6 (ten digits) rounding, not damping, decides the amplitudes and the
+/// realised sets built on them.
+pub const MIN_DAMPING_RATIO: f64 = 1e-6;
+
+/// The rule of [`MIN_DAMPING_RATIO`], for messages.
+pub const DAMPING_RULE: &str = "the resonance amplitudes need a damping ratio of at least 1e-6 (undamped, the amplitude at a resonance is infinite, and below 1e-6 rounding decides it); the stability map takes 0";
+
+/// The highest mesh frequency a response grid may reach, Hz: a sun at 1e6 rpm
+/// ([`crate::gearbox::MAX_SUN_RPM`]) with 10,000 teeth meshes at about 1.7e8 Hz.
+pub const MAX_RESPONSE_HZ: f64 = 1e9;
+
+/// The frequency-response grid: `points` mesh frequencies evenly spaced up to `max_hz`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ResponseGrid {
+    /// Highest mesh frequency, Hz; `None`: 1.1 times the highest realisable resonance
+    /// ([`ResonanceAnalysis::response_max_hz`]).
+    pub max_hz: Option<f64>,
+    /// Number of points; `None`: the gearbox's `perturbation.grid_points`.
+    pub points: Option<usize>,
+}
+
+/// The errors of the settings the amplitudes need (the damping ratio) and of the grid.
+fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
+    let mut errors = Vec::new();
+    if g.damping_ratio < MIN_DAMPING_RATIO {
+        errors.push(FieldError::new(
+            "damping_ratio",
+            format!("{}", g.damping_ratio),
+            DAMPING_RULE,
+        ));
+    }
+    if let Some(ResponseGrid {
+        max_hz: Some(h), ..
+    }) = grid
+    {
+        if !(h > 0.0 && h <= MAX_RESPONSE_HZ) {
+            errors.push(FieldError::new(
+                "response.max_hz",
+                format!("{h} Hz"),
+                "must be positive and at most 1e9 Hz",
+            ));
+        }
+    }
+    if let Some(ResponseGrid {
+        points: Some(p), ..
+    }) = grid
+    {
+        if !(1..=1_000_000).contains(&p) {
+            errors.push(FieldError::new(
+                "response.points",
+                p.to_string(),
+                "must be from 1 to 1,000,000",
+            ));
+        }
+    }
+    errors
+}
+
+/// Runs the resonance analysis of `g` and, when `grid` is given, its frequency response.
+///
+/// # Errors
+/// [`AnalysisError::Invalid`] for a gearbox that breaks its rules, a damping ratio below
+/// [`MIN_DAMPING_RATIO`] or a grid out of range (all at once); the modal analysis's errors;
+/// [`AnalysisError::IllConditioned`] when a number of either result is not finite.
+pub fn resonances(
+    g: &Gearbox,
+    grid: Option<ResponseGrid>,
+) -> Result<(ResonanceAnalysis, Option<FrequencyResponse>), AnalysisError> {
+    let mut all = match g.validate() {
+        Ok(()) => Vec::new(),
+        Err(e) => e.errors,
+    };
+    all.extend(errors(g, grid));
+    if !all.is_empty() {
+        return Err(InvalidGearbox { errors: all }.into());
+    }
+    let model = Model::new(g);
+    let prepared = prepare(g, &model)?;
+    let coupling = Coupling::new(
+        &prepared,
+        &model,
+        g.damping_ratio,
+        g.perturbation.zeroth_order,
+    );
+    let r = analyse_prepared(g, &model, &prepared, &coupling);
+    crate::finite::check("the resonance analysis", &r)?;
+    let response = match grid {
+        None => None,
+        Some(grid) => {
+            let max_hz = grid.max_hz.unwrap_or(r.response_max_hz());
+            let points = grid.points.unwrap_or(g.perturbation.grid_points);
+            let resp = response::grid(&coupling, &Kinematics::of(g), max_hz, points);
+            crate::finite::check("the frequency response", &resp)?;
+            Some(resp)
+        }
+    };
+    Ok((r, response))
+}
