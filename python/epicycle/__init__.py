@@ -21,7 +21,9 @@ Quantities given to the analyses are strings with units (``"1500 rpm"``, ``"2 s"
 Errors: bad input raises :class:`InputError`, a ``ValueError`` whose ``errors`` lists
 every ``(path, value, rule)`` found (``field``, ``value`` and ``rule`` are the first's);
 a numerical failure on valid input raises :class:`AnalysisError`, a ``RuntimeError``;
-an unreadable file raises ``OSError``.
+a missing or unreadable file raises ``OSError`` (``FileNotFoundError``,
+``PermissionError``), and a path that is no gearbox file (a folder, a FIFO, more than
+1 MiB, not UTF-8) raises :class:`InputError` naming the path.
 """
 
 from __future__ import annotations

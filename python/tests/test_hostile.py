@@ -851,6 +851,29 @@ def test_toml_syntax_errors_name_the_source_and_the_place() -> None:
     assert e.rule == "must be valid TOML: duplicate key"
 
 
+def test_paths_that_are_no_gearbox_file_are_input_errors(tmp_path: Path) -> None:
+    import os
+
+    fifo = tmp_path / "pipe.toml"
+    os.mkfifo(fifo)
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * (2 << 20))
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b'name = "Getriebe f\xfcr"\n')
+    for path, words in [
+        (tmp_path, "regular file"),
+        (fifo, "regular file"),
+        (big, "1 MiB"),
+        (latin, "UTF-8"),
+    ]:
+        with pytest.raises(InputError) as info:
+            epicycle.load(str(path))
+        assert info.value.field == str(path), info.value
+        assert words in info.value.rule, info.value
+    with pytest.raises(FileNotFoundError):
+        epicycle.load(str(tmp_path / "missing.toml"))
+
+
 # --- the child process and its checks -------------------------------------------------
 
 

@@ -477,7 +477,9 @@ impl Gearbox {
                 "a rolling-element bearing has at least 3 rolling elements",
             ));
         }
-        if !(b.roller_diameter > 0.0
+        // Real rolling elements are about 3 % (needles) to 30 % of the pitch diameter; the
+        // 1 % floor keeps the ball-spin frequency, pitch / roller, a meaningful number.
+        if !(b.roller_diameter >= 0.01 * b.pitch_diameter
             && b.pitch_diameter.is_finite()
             && b.pitch_diameter > b.roller_diameter)
         {
@@ -488,7 +490,7 @@ impl Gearbox {
                     b.roller_diameter * 1e3,
                     b.pitch_diameter * 1e3
                 ),
-                "must be positive and smaller than the pitch diameter",
+                "must be at least 1 % of the pitch diameter and smaller than it",
             ));
         }
         if !(b.contact_angle >= 0.0 && b.contact_angle < std::f64::consts::FRAC_PI_2) {

@@ -26,7 +26,9 @@ use epicycle_core::{
 use epicycle_io::{examples, units, LoadError, Loaded};
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
-use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::exceptions::{
+    PyFileNotFoundError, PyOSError, PyPermissionError, PyRuntimeError, PyValueError,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -120,7 +122,19 @@ fn syntax_error(source_name: &str, message: &str) -> FieldError {
 
 fn load_error(py: Python<'_>, e: LoadError) -> PyErr {
     match &e {
-        LoadError::Io { .. } => PyOSError::new_err(e.to_string()),
+        // A file that is there but is no gearbox file (a folder, a FIFO, too large, not
+        // UTF-8) is an input error naming it; a missing or unreadable file is the
+        // operating system's error, as Python's own `open` raises it.
+        LoadError::Io { path, source } => match source.kind() {
+            std::io::ErrorKind::InvalidData | std::io::ErrorKind::InvalidInput => input_error(
+                py,
+                &e.to_string(),
+                &[FieldError::new(path.clone(), "", source.to_string())],
+            ),
+            std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(e.to_string()),
+            std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(e.to_string()),
+            _ => PyOSError::new_err(e.to_string()),
+        },
         LoadError::Syntax {
             source_name,
             message,

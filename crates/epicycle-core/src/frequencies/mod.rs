@@ -236,11 +236,11 @@ fn check(g: &Gearbox) -> Result<(), FrequencyError> {
             ));
         }
         let (d, dp) = (b.roller_diameter, b.pitch_diameter);
-        if !(d.is_finite() && dp.is_finite() && d > 0.0 && dp > d) {
+        if !(d.is_finite() && dp.is_finite() && d >= 0.01 * dp && dp > d) {
             errors.push(FieldError::new(
                 "planets.bearing.roller_diameter",
                 format!("{} mm with pitch diameter {} mm", d * 1e3, dp * 1e3),
-                "must be positive and smaller than the pitch diameter",
+                "must be at least 1 % of the pitch diameter and smaller than it",
             ));
         }
         let a = b.contact_angle;

@@ -293,6 +293,12 @@ pub fn analyse_with(
         // Every mass and inertia of a model is positive (the gearbox's rules), so a mass
         // matrix that fails its Cholesky factorisation is one rounding has broken.
         AnalysisError::MassNotPositiveDefinite { pivot } => mass_broken_by_rounding(model, pivot),
+        // The symmetric QR iteration converges for every finite symmetric matrix in exact
+        // arithmetic; when it does not, the entries span too many orders of magnitude.
+        AnalysisError::EigenNoConvergence { size } => AnalysisError::IllConditioned(format!(
+            "the symmetric eigen solver did not converge on the {size} x {size} problem. {}",
+            scale_spread(model)
+        )),
         other => other,
     })?;
     let n = model.dof();

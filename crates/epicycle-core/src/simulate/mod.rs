@@ -975,8 +975,17 @@ pub fn simulate(
     let bad =
         |e: newmark::NotPositiveDefinite| crate::modal::mass_broken_by_rounding(&model, e.pivot);
     integ.init(&x0, &vec![0.0; n], &k, &load).map_err(bad)?;
-    let bad_step = |e: newmark::NotPositiveDefinite| AnalysisError::SimulationFailed {
-        cause: format!("{e} (a stiffness that is not finite)"),
+    // M, C and K are finite and M is positive definite (the modal analysis checked them),
+    // so an effective stiffness that fails its factorisation is one rounding has broken.
+    let bad_step = |e: newmark::NotPositiveDefinite| {
+        AnalysisError::IllConditioned(format!(
+            "{e} at coordinate {}. {}",
+            model
+                .coordinates
+                .get(e.pivot)
+                .map_or("?", |c| c.name.as_str()),
+            crate::modal::scale_spread(&model)
+        ))
     };
     let mut force = load.clone();
     let np = g.planet_count();
