@@ -1873,9 +1873,39 @@ fn validate_non_finite_speed() {
     only(
         &errors,
         "operating.speed",
-        "must be a positive, finite speed",
+        "a sun speed must lie from 0.001 rpm to 1e6 rpm (ten times the fastest gear trains)",
         "inf rpm",
     );
+}
+
+#[test]
+fn validate_speeds_beyond_the_limits() {
+    let tau = std::f64::consts::TAU;
+    for (rpm, shown) in [(2e6, "2000000 rpm"), (1e-4, "0.0001 rpm"), (1e-300, "9.999999999999999e-301 rpm")] {
+        let errors = validate_errors(|g| {
+            g.speed = Some(epicycle_core::gearbox::Speed::Constant {
+                sun: rpm * tau / 60.0,
+            })
+        });
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert_eq!(errors[0].path, "operating.speed");
+        assert_eq!(errors[0].value, shown);
+    }
+    // A range from standstill to the limit is valid; past it, its high end is named.
+    let mut g = load_paper().gearbox;
+    g.speed = Some(epicycle_core::gearbox::Speed::Range {
+        min: 0.0,
+        max: 1e6 * tau / 60.0,
+    });
+    assert_eq!(g.validate(), Ok(()));
+    let errors = validate_errors(|g| {
+        g.speed = Some(epicycle_core::gearbox::Speed::Range {
+            min: 0.0,
+            max: 3e6 * tau / 60.0,
+        })
+    });
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert_eq!(errors[0].path, "operating.speed_range[1]");
 }
 
 #[test]
