@@ -319,20 +319,24 @@ fn parse_value(flag: &str, text: &str, kind: units::Kind) -> Result<f64> {
     Ok(v)
 }
 
-/// The fastest sun speed a flag accepts, rpm: a shaft at 1e6 rpm turns at 16.7 kHz,
-/// faster than any gearbox runs; beyond it the characteristic frequencies and their
-/// harmonics leave the range any analysis here resolves (and at 1e308 rpm they overflow).
-const MAX_SUN_RPM: f64 = 1e6;
-
 const TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
 
-/// The error for a sun speed (rad/s) above [`MAX_SUN_RPM`].
-fn too_fast(flag: &str, text: &str, rad_s: f64) -> Option<InputError> {
-    (rad_s * TO_RPM > MAX_SUN_RPM).then(|| {
-        InputError(format!(
+/// The error for a positive sun speed (rad/s) outside the limits every analysis takes
+/// ([`epicycle_core::gearbox::MIN_SUN_RPM`] to [`epicycle_core::gearbox::MAX_SUN_RPM`]).
+fn beyond_limits(flag: &str, text: &str, rad_s: f64) -> Option<InputError> {
+    use epicycle_core::gearbox::{MAX_SUN_RPM, MIN_SUN_RPM};
+    let rpm = rad_s * TO_RPM;
+    if rpm > MAX_SUN_RPM {
+        Some(InputError(format!(
             "--{flag} {text}: sun speeds must be at most {MAX_SUN_RPM:e} rpm (16.7 kHz, faster than any gearbox turns)"
-        ))
-    })
+        )))
+    } else if rpm < MIN_SUN_RPM {
+        Some(InputError(format!(
+            "--{flag} {text}: sun speeds must be at least {MIN_SUN_RPM} rpm (one turn in 1000 minutes; slower, the shaft and mesh frequencies underflow)"
+        )))
+    } else {
+        None
+    }
 }
 
 /// The sun speed (rpm) a command runs at: the flag, or the file's operating speed.
@@ -345,7 +349,7 @@ fn sun_rpm(flag: Option<&str>, g: &epicycle_core::Gearbox) -> Result<f64> {
                     "--speed {t}: the sun speed must be positive"
                 )));
             }
-            if let Some(e) = too_fast("speed", t, v) {
+            if let Some(e) = beyond_limits("speed", t, v) {
                 bail!(e);
             }
             Ok(v * TO_RPM)
@@ -553,7 +557,7 @@ fn speed_range(flag: &str, text: &str) -> Result<(f64, f64)> {
             "--{flag} {text}: speeds must not be negative"
         )));
     }
-    if let Some(e) = too_fast(flag, text, hi) {
+    if let Some(e) = beyond_limits(flag, text, hi) {
         bail!(e);
     }
     Ok((lo, hi))
@@ -918,6 +922,13 @@ fn run(cli: Cli) -> Result<()> {
                     pr.push(format!("--speed {speed}: sun speeds must be positive"));
                     None
                 }
+                Ok((lo, hi)) => match beyond_limits("speed", &speed, lo) {
+                    Some(e) => {
+                        pr.push(e.to_string());
+                        None
+                    }
+                    None => Some((lo, hi)),
+                },
                 other => pr.take(other),
             };
             let eps_range = match parse_range("eps", &eps, units::Kind::Number) {

@@ -10,8 +10,8 @@ use epicycle_io::units;
 use epicycle_report::{ReportError, Settings};
 
 use crate::{
-    load, output_dir_problem, parse_grid, parse_range, parse_usize, parse_value, speed_range,
-    too_fast, Input, InputError, TO_RPM,
+    beyond_limits, load, output_dir_problem, parse_grid, parse_range, parse_usize, parse_value,
+    speed_range, Input, InputError, TO_RPM,
 };
 use epicycle_core::simulate;
 
@@ -127,7 +127,7 @@ pub fn run(a: ReportArgs) -> Result<()> {
         if let Some(v) = take(&mut problems, parse_value("speed", t, units::Kind::Speed)) {
             if v <= 0.0 {
                 problems.push(format!("--speed {t}: the sun speed must be positive"));
-            } else if let Some(e) = too_fast("speed", t, v) {
+            } else if let Some(e) = beyond_limits("speed", t, v) {
                 problems.push(e.to_string());
             } else {
                 s.speed_rpm = v * to_rpm;

@@ -251,7 +251,7 @@ fn loads_beyond_the_linear_model_are_refused_and_nothing_non_finite_is_written()
     // analysis failure naming the cause, and no file written.
     for (mass, want) in [
         ("1e-310", "the acceleration without noise is not finite"),
-        ("1e-150", "too large for it in double precision"),
+        ("1e-150", "samples must be at most 1e150 in magnitude"),
     ] {
         // The paper file's ring mass, replaced.
         let mut in_ring = false;
@@ -415,6 +415,7 @@ fn every_numeric_flag_of_every_command_gets_its_rule() {
     let whole = "must be a whole number";
     let positive_speed = "the sun speed must be positive";
     let fast = "sun speeds must be at most 1e6 rpm";
+    let slow = "sun speeds must be at least 0.001 rpm";
     let no_number = "does not start with a number";
     #[rustfmt::skip]
     let cases: Vec<Case> = vec![
@@ -444,7 +445,7 @@ fn every_numeric_flag_of_every_command_gets_its_rule() {
             ("0rpm", Rule(positive_speed)), ("-1500rpm", Rule(positive_speed)),
             ("1.7e308rpm", Rule(fast)), ("1e30rpm", Rule(fast)), ("nan", Rule(no_number)),
             ("inf", Rule(no_number)), ("abc", Rule(no_number)), ("5kg", Rule("wrong unit")),
-            ("1e-300rpm", Fine), ("1e6rpm", Fine)]),
+            ("1e-300rpm", Rule(slow)), ("0.001rpm", Fine), ("1e6rpm", Fine)]),
         (vec!["frequencies", "--speed", "1500rpm"], "--range", vec![
             ("-100rpm..6000rpm", Rule("speeds must not be negative")),
             ("0rpm..-5rpm", Rule("LOW < HIGH")), ("0rpm..1.7e308rpm", Rule(fast)),
@@ -453,7 +454,7 @@ fn every_numeric_flag_of_every_command_gets_its_rule() {
             ("-1500rpm", Rule(positive_speed)), ("0rpm", Rule(positive_speed)),
             ("1e30rpm", Rule(fast)), ("nan", Rule(no_number)), ("abc", Rule(no_number)),
             ("100000rpm", Rule("must be below half the integration rate")),
-            ("1e-300rpm", Fine)]),
+            ("1e-300rpm", Rule(slow))]),
         (sim.to_vec(), "--run-up", vec![
             ("-5rpm..100rpm", Rule("speeds must not be negative")),
             ("0rpm..1e30rpm", Rule(fast)), ("100rpm..50rpm", Rule("LOW < HIGH")),

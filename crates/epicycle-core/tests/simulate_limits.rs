@@ -417,8 +417,9 @@ fn an_acceleration_that_overflows_fails_naming_the_ring_mass() {
     let sim = simulate::simulate(&g, &s, &|_| {}).expect("finite");
     match analysis::analyse(&sim, false) {
         Err(AnalysisError::SimulationFailed { cause }) => {
+            // The signal analyses take samples up to 1e150 (their squares must stay finite).
             assert!(
-                cause.contains("too large for it in double precision"),
+                cause.contains("samples must be at most 1e150 in magnitude"),
                 "{cause}"
             )
         }

@@ -1881,7 +1881,11 @@ fn validate_non_finite_speed() {
 #[test]
 fn validate_speeds_beyond_the_limits() {
     let tau = std::f64::consts::TAU;
-    for (rpm, shown) in [(2e6, "2000000 rpm"), (1e-4, "0.0001 rpm"), (1e-300, "9.999999999999999e-301 rpm")] {
+    for (rpm, shown) in [
+        (2e6, "2000000 rpm"),
+        (1e-4, "0.0001 rpm"),
+        (1e-300, "9.999999999999999e-301 rpm"),
+    ] {
         let errors = validate_errors(|g| {
             g.speed = Some(epicycle_core::gearbox::Speed::Constant {
                 sun: rpm * tau / 60.0,

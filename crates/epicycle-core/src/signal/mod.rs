@@ -42,7 +42,7 @@ pub enum SignalError {
     #[error("the sample rate must be positive and at most 1e12 Hz, got {0} Hz")]
     InvalidSampleRate(f64),
     /// A sample's magnitude is above [`MAX_SAMPLE`].
-    #[error("sample {index} of the signal is {value}: samples must be at most 1e150 in magnitude (their squares and sums must stay within double precision)")]
+    #[error("sample {index} of the signal is {value:e}: samples must be at most 1e150 in magnitude (their squares and sums must stay within double precision)")]
     SampleTooLarge {
         /// Index of the first offending sample.
         index: usize,
