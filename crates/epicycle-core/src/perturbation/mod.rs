@@ -23,6 +23,8 @@
 //! modes are combined in power (`A_c^2 = sum over lines |x_c|^2`), which makes every
 //! result independent of the basis chosen inside a repeated frequency.
 
+mod fast;
+mod fmm;
 pub mod response;
 
 use num_complex::Complex64 as C64;
@@ -35,6 +37,7 @@ use crate::modal::{self, Modes};
 use crate::model::{Component, EnergyKind, Model};
 use crate::stiffness::MeshSchedule;
 
+pub use fast::{Bounded, AMPLITUDE_TOLERANCE};
 pub use response::FrequencyResponse;
 
 const TAU: f64 = std::f64::consts::TAU;
@@ -532,6 +535,46 @@ pub fn analyse_prepared(
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
+    analyse_with(g, model, prepared, coupling, |f| {
+        coupling.bounded_group_amplitudes(f)
+    })
+}
+
+/// [`analyse_prepared`] with every amplitude from the dense sum
+/// ([`Coupling::group_amplitudes`]): the reference of the fast path.
+#[doc(hidden)]
+pub fn analyse_prepared_dense(
+    g: &Gearbox,
+    model: &Model,
+    prepared: &Prepared,
+    coupling: &Coupling,
+) -> ResonanceAnalysis {
+    analyse_with(g, model, prepared, coupling, |f| {
+        Bounded::dense(coupling, f)
+    })
+}
+
+/// [`analyse_prepared`] with the amplitudes from the fast path whatever the dense work
+/// ([`Coupling::bounded_group_amplitudes_fast`]), for the tests.
+#[doc(hidden)]
+pub fn analyse_prepared_fast(
+    g: &Gearbox,
+    model: &Model,
+    prepared: &Prepared,
+    coupling: &Coupling,
+) -> ResonanceAnalysis {
+    analyse_with(g, model, prepared, coupling, |f| {
+        coupling.bounded_group_amplitudes_fast(f)
+    })
+}
+
+fn analyse_with(
+    g: &Gearbox,
+    model: &Model,
+    prepared: &Prepared,
+    coupling: &Coupling,
+    amplitudes: impl Fn(&[f64]) -> Bounded,
+) -> ResonanceAnalysis {
     let kin = Kinematics::of(g);
     let q = coupling.q;
     let mg = &coupling.mode_groups;
@@ -574,7 +617,7 @@ pub fn analyse_prepared(
                         mode_frequencies_hz: (wa / TAU, wb / TAU),
                         coupling: s,
                         realisable: true,
-                        amplitudes: coupling.group_amplitudes(mesh_hz),
+                        amplitudes: Vec::new(),
                         realised_for: Vec::new(),
                         instability_half_width_hz: half / TAU,
                         unstable_at_eps: unstable,
@@ -583,6 +626,11 @@ pub fn analyse_prepared(
             }
         }
     }
+    let frequencies: Vec<f64> = res.iter().map(|r| r.mesh_hz).collect();
+    let Bounded { values, mut errors } = amplitudes(&frequencies);
+    for (r, v) in res.iter_mut().zip(values) {
+        r.amplitudes = v;
+    }
     let tol = 1e-9 * max_coupling;
     for r in &mut res {
         r.realisable = r.coupling > tol && max_coupling > 0.0;
@@ -590,19 +638,22 @@ pub fn analyse_prepared(
             r.unstable_at_eps = false;
         }
     }
-    res.sort_by(|x, y| {
+    let mut order: Vec<usize> = (0..res.len()).collect();
+    order.sort_by(|&i, &j| {
+        let (x, y) = (&res[i], &res[j]);
         x.excitation_hz
             .total_cmp(&y.excitation_hz)
             .then(x.harmonic.cmp(&y.harmonic))
     });
+    let mut slots: Vec<Option<Resonance>> = res.into_iter().map(Some).collect();
+    let mut res: Vec<Resonance> = order.iter().map(|&i| slots[i].take().unwrap()).collect();
+    let mut taken: Vec<Vec<f64>> = order
+        .iter()
+        .map(|&i| std::mem::take(&mut errors[i]))
+        .collect();
     let ng = coupling.groups.len();
-    let mut max_amplitude = vec![0.0f64; ng];
-    for r in res.iter().filter(|r| r.realisable) {
-        for (m, a) in max_amplitude.iter_mut().zip(&r.amplitudes) {
-            *m = m.max(*a);
-        }
-    }
     let threshold = g.perturbation.threshold;
+    let max_amplitude = certify(coupling, &mut res, &mut taken, ng, threshold);
     for r in res.iter_mut().filter(|r| r.realisable) {
         for (gi, name) in coupling.groups.iter().enumerate() {
             if max_amplitude[gi] > 0.0 && r.amplitudes[gi] >= threshold * max_amplitude[gi] {
@@ -649,4 +700,75 @@ pub fn analyse_prepared(
         realised_hz,
         natural_hz: mg.iter().map(|x| x.1 / TAU).collect(),
     }
+}
+
+/// Makes the realised sets those of the dense sum: candidates whose amplitude bound
+/// (`errors`, zero for dense values) leaves open whether they are a group's largest, or on
+/// which side of `threshold` times the largest they lie, are evaluated by the dense sum.
+/// Returns the largest amplitude per group over the realisable candidates (always from
+/// dense values).
+fn certify(
+    coupling: &Coupling,
+    res: &mut [Resonance],
+    errors: &mut [Vec<f64>],
+    ng: usize,
+    threshold: f64,
+) -> Vec<f64> {
+    // The dense sum's own rounding, a margin on every comparison.
+    const MARGIN: f64 = 1e-12;
+    let redo = |which: &[usize], res: &mut [Resonance], errors: &mut [Vec<f64>]| {
+        let f: Vec<f64> = which.iter().map(|&i| res[i].mesh_hz).collect();
+        let mut b = Bounded::dense(coupling, &f);
+        for (k, &i) in which.iter().enumerate() {
+            res[i].amplitudes = std::mem::take(&mut b.values[k]);
+            errors[i] = vec![0.0; ng];
+        }
+    };
+    let inexact = |e: &Vec<f64>, gi: usize| e.get(gi).is_some_and(|x| *x > 0.0);
+    loop {
+        let mut which = Vec::new();
+        for gi in 0..ng {
+            let lower = res
+                .iter()
+                .zip(errors.iter())
+                .filter(|(r, _)| r.realisable)
+                .map(|(r, e)| r.amplitudes[gi] - e.get(gi).copied().unwrap_or(0.0))
+                .fold(0.0, f64::max);
+            for (i, (r, e)) in res.iter().zip(errors.iter()).enumerate() {
+                if r.realisable
+                    && inexact(e, gi)
+                    && r.amplitudes[gi] + e[gi] + MARGIN * r.amplitudes[gi] >= lower
+                {
+                    which.push(i);
+                }
+            }
+        }
+        which.sort_unstable();
+        which.dedup();
+        if which.is_empty() {
+            break;
+        }
+        redo(&which, res, errors);
+    }
+    let mut max_amplitude = vec![0.0f64; ng];
+    for r in res.iter().filter(|r| r.realisable) {
+        for (m, a) in max_amplitude.iter_mut().zip(&r.amplitudes) {
+            *m = m.max(*a);
+        }
+    }
+    let mut which = Vec::new();
+    for (i, (r, e)) in res.iter().zip(errors.iter()).enumerate() {
+        if !r.realisable {
+            continue;
+        }
+        for gi in 0..ng {
+            let edge = threshold * max_amplitude[gi];
+            if inexact(e, gi) && (r.amplitudes[gi] - edge).abs() <= e[gi] + MARGIN * edge {
+                which.push(i);
+                break;
+            }
+        }
+    }
+    redo(&which, res, errors);
+    max_amplitude
 }

@@ -29,10 +29,7 @@ pub fn grid(
     let mesh_hz: Vec<f64> = (1..=points)
         .map(|i| max_hz * i as f64 / points as f64)
         .collect();
-    let amplitudes = mesh_hz
-        .iter()
-        .map(|&f| coupling.group_amplitudes(f))
-        .collect();
+    let amplitudes = coupling.group_amplitudes_many(&mesh_hz);
     FrequencyResponse {
         groups: coupling.groups.clone(),
         sun_rpm: mesh_hz.iter().map(|&f| kin.sun_rpm(f)).collect(),

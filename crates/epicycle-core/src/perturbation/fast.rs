@@ -1,0 +1,342 @@
+//! First-order amplitudes at many mesh frequencies at once, for long base periods (a
+//! damaged tooth: `H = harmonics x q` base harmonics, every candidate of every harmonic).
+//!
+//! The dense sum ([`Coupling::channel_amplitudes`]) costs `2 H n` lines of `n x channels`
+//! terms at each mesh frequency, and the candidates number `~H G^2`: quadratic in `H`. Here
+//! the same sum is rewritten exactly as one Cauchy sum per channel and evaluated at all
+//! frequencies together by a fast multipole method ([`super::fmm`]).
+//!
+//! **The pole form.** Line `(h, k, sigma)` has the forcing frequency
+//! `nu = h beta f + sigma omega_k` (`f` the mesh frequency in Hz, `beta = 2 pi / q`) and the
+//! response `x_c(f) = sum_j g_cj H_j(nu)`, `g_cj = out_cj D_h[j,k] C_k / 2`. With
+//! `H_j(nu) = 1/(omega_j^2 - nu^2 + 2 i zeta omega_j nu)` and its roots
+//! `p_j^± = ± omega_dj + i zeta omega_j` (`omega_dj = omega_j sqrt(1 - zeta^2)`),
+//! `H_j = (1/(nu - p_j^-) - 1/(nu - p_j^+)) / (2 omega_dj)`, so `x_c` is a sum of simple
+//! poles in `f` at `z = (p_j^± - sigma omega_k) / (h beta)`, all in the upper half plane,
+//! with residues `r = ∓ g_cj / (2 omega_dj h beta)`. For real `f`,
+//! `|x_c(f)|^2 = x_c(f) conj(x_c(f))` and `conj(x_c(conj f))` has its poles in the lower
+//! half plane, so `|x_c(f)|^2 = 2 Re sum_p r_p xt_p / (f - z_p)` with
+//! `xt_p = conj(x_c(conj z_p)) = sum_j' conj(g_cj') Theta_j'(p)`,
+//! `Theta_j'(p) = 1/(omega_j'^2 - p^2 - 2 i zeta omega_j' p)`. The squared amplitude of a
+//! channel, `S_c(f) = sum over lines |x_c|^2`, is one Cauchy sum over `4 n^2 H` poles.
+//! Undamped (`zeta = 0`) the poles reach the real axis and this form does not exist.
+//!
+//! **Accuracy.** The residues `r xt` are of order `|r|^2 / Im z`, much larger than the
+//! contributions of far poles, which cancel: the sum loses the factor
+//! `sum_p m_p / |f - z_p| / S(f)` (`m_p >= |r_p xt_p|` the size of the terms) to rounding.
+//! The multipole method returns, per frequency and channel, a bound of its truncation error
+//! and of that sum of sizes; the error estimate of `S` is
+//! `2 (truncation + ROUNDING_FACTOR eps sum_p m_p / |f - z_p|)`, turned into a bound of each
+//! group amplitude. Every frequency whose bound exceeds [`AMPLITUDE_TOLERANCE`] relative is
+//! evaluated by the dense sum instead (on the paper's gearbox, a few dozen candidates of the
+//! lowest harmonics, where the amplitude is small against the terms; on Lin & Parker's,
+//! none).
+
+use num_complex::Complex64 as C64;
+use rayon::prelude::*;
+
+use super::{fmm, Coupling};
+
+const TAU: f64 = std::f64::consts::TAU;
+
+/// Relative accuracy of every amplitude the fast path keeps; frequencies whose error bound
+/// is larger are evaluated by the dense sum.
+pub const AMPLITUDE_TOLERANCE: f64 = 1e-10;
+/// Poles per batch of the multipole sum (bounds the memory: about 300 bytes per pole for
+/// twelve channels).
+const BATCH: usize = 1 << 17;
+/// Dense work (complex multiply-adds) above which the fast path is used. Below it the
+/// dense sum is fast, and its results stay bit-identical (every healthy gearbox with the
+/// default five harmonics is far below).
+const DENSE_WORK: f64 = 1e9;
+
+/// Group amplitudes with error bounds.
+#[derive(Debug, Clone)]
+pub struct Bounded {
+    /// `values[i][g]`: amplitude of group `g` at frequency `i`, m.
+    pub values: Vec<Vec<f64>>,
+    /// `errors[i][g]`: bound of its error, m (zero for the dense sum).
+    pub errors: Vec<Vec<f64>>,
+}
+
+impl Coupling {
+    /// Amplitude per component group (max over members) at each of `mesh_hz`, m: the same
+    /// as [`Coupling::group_amplitudes`] at each frequency, through the fast path when the
+    /// dense work is large (then each value is within [`AMPLITUDE_TOLERANCE`] relative of
+    /// the dense one).
+    pub fn group_amplitudes_many(&self, mesh_hz: &[f64]) -> Vec<Vec<f64>> {
+        self.bounded_group_amplitudes(mesh_hz).values
+    }
+
+    /// [`Coupling::group_amplitudes_many`] with the error bound of each value.
+    pub fn bounded_group_amplitudes(&self, mesh_hz: &[f64]) -> Bounded {
+        self.bounded_with(mesh_hz, self.dense_work(mesh_hz.len()) > DENSE_WORK)
+    }
+
+    /// [`Coupling::bounded_group_amplitudes`] through the fast path (where it exists)
+    /// whatever the dense work: what the tests compare with the dense sum on gearboxes small
+    /// enough for it.
+    #[doc(hidden)]
+    pub fn bounded_group_amplitudes_fast(&self, mesh_hz: &[f64]) -> Bounded {
+        self.bounded_with(mesh_hz, true)
+    }
+
+    fn bounded_with(&self, mesh_hz: &[f64], fast: bool) -> Bounded {
+        if fast {
+            if let Some(mut b) = self.group_amplitudes_fast(mesh_hz) {
+                let redo: Vec<usize> = (0..mesh_hz.len())
+                    .filter(|&i| {
+                        b.values[i].iter().zip(&b.errors[i]).any(|(v, e)| {
+                            !(v.is_finite() && e.is_finite() && *e <= AMPLITUDE_TOLERANCE * v)
+                        })
+                    })
+                    .collect();
+                b.set_dense(self, mesh_hz, &redo);
+                return b;
+            }
+        }
+        Bounded::dense(self, mesh_hz)
+    }
+
+    /// The dense work of `targets` frequencies, in complex multiply-adds.
+    fn dense_work(&self, targets: usize) -> f64 {
+        let nonzero: usize = self
+            .d
+            .iter()
+            .map(|dh| dh.iter().filter(|x| **x != C64::new(0.0, 0.0)).count())
+            .sum();
+        targets as f64 * 2.0 * nonzero as f64 * (self.out.len() as f64 + 2.0)
+    }
+
+    /// The fast path alone: group amplitudes at `mesh_hz` with their error bounds, no dense
+    /// fallback (`None` when the pole form does not exist: no damping, or no modes or
+    /// channels, or a non-finite frequency). The reference for it is
+    /// [`Coupling::group_amplitudes`].
+    #[doc(hidden)]
+    pub fn group_amplitudes_fast(&self, mesh_hz: &[f64]) -> Option<Bounded> {
+        let n = self.n();
+        let nc = self.out.len();
+        let ng = self.groups.len();
+        let zeta = self.zeta;
+        if !(zeta > 0.0 && zeta < 1.0) || n == 0 || nc == 0 {
+            return None;
+        }
+        if mesh_hz.iter().any(|f| !f.is_finite()) {
+            return None;
+        }
+        // Distinct sorted targets.
+        let mut sorted: Vec<f64> = mesh_hz.to_vec();
+        sorted.sort_by(f64::total_cmp);
+        sorted.dedup();
+        let index: Vec<usize> = mesh_hz
+            .iter()
+            .map(|f| sorted.partition_point(|x| x < f))
+            .collect();
+        let mut targets = fmm::Targets::new(sorted, nc);
+
+        let beta = TAU / f64::from(self.q);
+        let wd: Vec<f64> = self
+            .omega
+            .iter()
+            .map(|w| w * (1.0 - zeta * zeta).sqrt())
+            .collect();
+        // Roots p_j^+ (index 2j) and p_j^- (2j + 1).
+        let roots: Vec<C64> = (0..2 * n)
+            .map(|js| {
+                let j = js / 2;
+                let s = if js % 2 == 0 { 1.0 } else { -1.0 };
+                C64::new(s * wd[j], zeta * self.omega[j])
+            })
+            .collect();
+        // Theta[j'][js], split in real and imaginary parts, and its modulus.
+        let n2 = 2 * n;
+        let mut th_re = vec![0.0; n * n2];
+        let mut th_im = vec![0.0; n * n2];
+        let mut th_abs = vec![0.0; n * n2];
+        for jp in 0..n {
+            let w = self.omega[jp];
+            for (js, &p) in roots.iter().enumerate() {
+                let t = (C64::new(w * w, 0.0) - p * p - C64::new(0.0, 2.0 * zeta * w) * p).inv();
+                th_re[jp * n2 + js] = t.re;
+                th_im[jp * n2 + js] = t.im;
+                th_abs[jp * n2 + js] = t.norm();
+            }
+        }
+        // Modes of equal frequency (the repeated pairs, exactly equal) share their poles:
+        // the residues of a pole position are summed.
+        let mut uniq: Vec<f64> = Vec::new();
+        let class: Vec<usize> = self
+            .omega
+            .iter()
+            .map(|&w| match uniq.iter().position(|&u| u == w) {
+                Some(i) => i,
+                None => {
+                    uniq.push(w);
+                    uniq.len() - 1
+                }
+            })
+            .collect();
+        let nu = uniq.len();
+        let slots = nu * 2 * nu;
+        let cap = BATCH + 2 * slots;
+        let mut z: Vec<C64> = Vec::with_capacity(cap);
+        let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc);
+        let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc);
+        let mut mass: Vec<f64> = Vec::with_capacity(cap * nc);
+        // Per harmonic: the summed residues per (class of j, root, class of k).
+        let mut acc_re = vec![0.0; slots * nc];
+        let mut acc_im = vec![0.0; slots * nc];
+        let mut acc_m = vec![0.0; slots * nc];
+        // Per (h, k): g~ = out_cj' conj(f_j') and xt for every root.
+        let mut f = vec![C64::new(0.0, 0.0); n];
+        let mut gt_re = vec![0.0; nc * n];
+        let mut gt_im = vec![0.0; nc * n];
+        let mut gt_abs = vec![0.0; nc * n];
+        let mut xt_re = vec![0.0; nc * n2];
+        let mut xt_im = vec![0.0; nc * n2];
+        let mut xt_abs = vec![0.0; nc * n2];
+        for (hi, dh) in self.d.iter().enumerate() {
+            let hb = (hi + 1) as f64 * beta;
+            acc_re.iter_mut().for_each(|v| *v = 0.0);
+            acc_im.iter_mut().for_each(|v| *v = 0.0);
+            acc_m.iter_mut().for_each(|v| *v = 0.0);
+            for k in 0..n {
+                let mut any = false;
+                for j in 0..n {
+                    f[j] = dh[j * n + k] * (0.5 * self.c0[k]);
+                    any |= f[j] != C64::new(0.0, 0.0);
+                }
+                if !any {
+                    continue;
+                }
+                for c in 0..nc {
+                    for jp in 0..n {
+                        let g = f[jp].conj() * self.out[c][jp];
+                        gt_re[c * n + jp] = g.re;
+                        gt_im[c * n + jp] = g.im;
+                        gt_abs[c * n + jp] = (g.re * g.re + g.im * g.im).sqrt();
+                    }
+                }
+                xt_re.iter_mut().for_each(|v| *v = 0.0);
+                xt_im.iter_mut().for_each(|v| *v = 0.0);
+                xt_abs.iter_mut().for_each(|v| *v = 0.0);
+                for c in 0..nc {
+                    let (xr, xi, xa) = (
+                        &mut xt_re[c * n2..(c + 1) * n2],
+                        &mut xt_im[c * n2..(c + 1) * n2],
+                        &mut xt_abs[c * n2..(c + 1) * n2],
+                    );
+                    for jp in 0..n {
+                        let (gr, gi, ga) =
+                            (gt_re[c * n + jp], gt_im[c * n + jp], gt_abs[c * n + jp]);
+                        if ga == 0.0 {
+                            continue;
+                        }
+                        let (tr, ti, ta) = (
+                            &th_re[jp * n2..(jp + 1) * n2],
+                            &th_im[jp * n2..(jp + 1) * n2],
+                            &th_abs[jp * n2..(jp + 1) * n2],
+                        );
+                        for js in 0..n2 {
+                            xr[js] += gr * tr[js] - gi * ti[js];
+                            xi[js] += gr * ti[js] + gi * tr[js];
+                            xa[js] += ga * ta[js];
+                        }
+                    }
+                }
+                for j in 0..n {
+                    if f[j] == C64::new(0.0, 0.0) {
+                        continue;
+                    }
+                    for s in 0..2 {
+                        let js = 2 * j + s;
+                        let slot = (class[j] * 2 + s) * nu + class[k];
+                        let sign = if s == 0 { -1.0 } else { 1.0 };
+                        let base = f[j] * (sign / (2.0 * wd[j] * hb));
+                        for c in 0..nc {
+                            let r = base * self.out[c][j];
+                            let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
+                            let v = r * xt;
+                            acc_re[slot * nc + c] += v.re;
+                            acc_im[slot * nc + c] += v.im;
+                            acc_m[slot * nc + c] +=
+                                (r.re * r.re + r.im * r.im).sqrt() * xt_abs[c * n2 + js];
+                        }
+                    }
+                }
+            }
+            for slot in 0..slots {
+                let m = &acc_m[slot * nc..(slot + 1) * nc];
+                if m.iter().all(|x| *x == 0.0) {
+                    continue;
+                }
+                let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
+                let w = uniq[uj];
+                let root = C64::new(
+                    if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
+                    zeta * w,
+                );
+                for sigma in [1.0, -1.0] {
+                    z.push((root - sigma * uniq[uk]) / hb);
+                    rho_re.extend_from_slice(&acc_re[slot * nc..(slot + 1) * nc]);
+                    rho_im.extend_from_slice(&acc_im[slot * nc..(slot + 1) * nc]);
+                    mass.extend_from_slice(m);
+                }
+            }
+            if z.len() >= BATCH || hi + 1 == self.d.len() {
+                targets.add(&z, &rho_re, &rho_im, &mass);
+                z.clear();
+                rho_re.clear();
+                rho_im.clear();
+                mass.clear();
+            }
+        }
+        let sums = targets.finish();
+        let rounding = (16.0 + 2.0 * n as f64 + 4.0 * fmm::P_MAX as f64) * f64::EPSILON;
+        let mut values = Vec::with_capacity(mesh_hz.len());
+        let mut errors = Vec::with_capacity(mesh_hz.len());
+        for &u in &index {
+            // Per group: the computed maximum and the range the true one can take.
+            let mut a = vec![0.0f64; ng];
+            let mut hi = vec![0.0f64; ng];
+            let mut lo = vec![0.0f64; ng];
+            for c in 0..nc {
+                let s = 2.0 * sums.re[u * nc + c];
+                let e = 2.0 * (sums.trunc[u * nc + c] + rounding * sums.mass[u * nc + c]);
+                let g = self.channel_group[c];
+                a[g] = a[g].max(s.max(0.0).sqrt());
+                hi[g] = hi[g].max((s + e).max(0.0).sqrt());
+                lo[g] = lo[g].max((s - e).max(0.0).sqrt());
+            }
+            let err: Vec<f64> = (0..ng).map(|g| (hi[g] - a[g]).max(a[g] - lo[g])).collect();
+            values.push(a);
+            errors.push(err);
+        }
+        Some(Bounded { values, errors })
+    }
+}
+
+impl Bounded {
+    /// Every frequency by the dense sum.
+    pub fn dense(coupling: &Coupling, mesh_hz: &[f64]) -> Bounded {
+        let mut b = Bounded {
+            values: vec![Vec::new(); mesh_hz.len()],
+            errors: vec![Vec::new(); mesh_hz.len()],
+        };
+        let all: Vec<usize> = (0..mesh_hz.len()).collect();
+        b.set_dense(coupling, mesh_hz, &all);
+        b
+    }
+
+    /// Replaces the frequencies `which` by the dense sum (exact, error zero).
+    pub fn set_dense(&mut self, coupling: &Coupling, mesh_hz: &[f64], which: &[usize]) {
+        let dense: Vec<Vec<f64>> = which
+            .par_iter()
+            .map(|&i| coupling.group_amplitudes(mesh_hz[i]))
+            .collect();
+        for (&i, v) in which.iter().zip(dense) {
+            self.errors[i] = vec![0.0; v.len()];
+            self.values[i] = v;
+        }
+    }
+}

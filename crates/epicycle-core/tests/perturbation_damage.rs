@@ -1,0 +1,199 @@
+//! The fast first-order amplitudes (pole form and multipole sum, used for the long base
+//! periods of a damaged tooth) against the dense sum they replace: amplitudes within
+//! `AMPLITUDE_TOLERANCE`, realised sets and largest amplitudes identical, on several gear
+//! sets, damaged gears and phasings. The tooth counts are small so that the dense
+//! reference runs in a second.
+
+mod common;
+
+use epicycle_core::perturbation::{self, Coupling, ResonanceAnalysis, AMPLITUDE_TOLERANCE};
+use epicycle_core::stiffness::{Damage, DamagedGear, Phasing};
+use epicycle_core::{Gearbox, Model, ModelKind};
+
+/// The dense sum's own rounding, allowed on top of the fast path's bound.
+const DENSE_ROUNDING: f64 = 1e-12;
+
+/// Small tooth counts (a consistent set: `Z_r = Z_s + 2 Z_p`) and two mesh harmonics, so
+/// that the base period is at most 17 mesh periods.
+fn small(mut g: Gearbox, gear: DamagedGear, phasing: Phasing) -> Gearbox {
+    g.sun.teeth = 7;
+    g.planet.teeth = 5;
+    g.ring.teeth = 17;
+    g.mesh_variation.harmonics = 2;
+    g.mesh_variation.phasing = phasing;
+    g.mesh_variation.damage = Some(Damage {
+        gear,
+        depth: 0.3,
+        extent: 1.0,
+    });
+    g
+}
+
+fn with_model(mut g: Gearbox, kind: ModelKind) -> Gearbox {
+    g.model = kind;
+    g
+}
+
+fn setup(g: &Gearbox) -> (Model, perturbation::Prepared, Coupling) {
+    let model = Model::new(g);
+    let p = perturbation::prepare(g, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
+    (model, p, c)
+}
+
+/// Compares the fast and the dense analyses; returns how many candidates kept a fast value.
+fn compare(name: &str, g: &Gearbox) -> usize {
+    let (model, p, c) = setup(g);
+    let dense = perturbation::analyse_prepared_dense(g, &model, &p, &c);
+    let fast = perturbation::analyse_prepared_fast(g, &model, &p, &c);
+    assert_same(name, &dense, &fast);
+    let f: Vec<f64> = dense.resonances.iter().map(|r| r.mesh_hz).collect();
+    let b = c.bounded_group_amplitudes_fast(&f);
+    b.errors
+        .iter()
+        .filter(|e| e.iter().any(|x| *x > 0.0))
+        .count()
+}
+
+fn assert_same(name: &str, dense: &ResonanceAnalysis, fast: &ResonanceAnalysis) {
+    assert_eq!(dense.resonances.len(), fast.resonances.len(), "{name}");
+    // The largest amplitudes come from the dense sum on both paths.
+    assert_eq!(dense.max_amplitude, fast.max_amplitude, "{name}: largest amplitudes");
+    assert_eq!(dense.realised_hz, fast.realised_hz, "{name}: realised frequencies");
+    for (d, f) in dense.resonances.iter().zip(&fast.resonances) {
+        assert_eq!(
+            (d.harmonic, d.groups, d.kind, d.excitation_hz.to_bits()),
+            (f.harmonic, f.groups, f.kind, f.excitation_hz.to_bits()),
+            "{name}"
+        );
+        assert_eq!(d.realised_for, f.realised_for, "{name}: h = {}", d.harmonic);
+        for (a, b) in d.amplitudes.iter().zip(&f.amplitudes) {
+            assert!(
+                (a - b).abs() <= (AMPLITUDE_TOLERANCE + DENSE_ROUNDING) * a,
+                "{name}: h = {}, groups {:?}: dense {a:e}, fast {b:e}",
+                d.harmonic,
+                d.groups
+            );
+        }
+    }
+}
+
+fn check(name: &str, g: Gearbox) {
+    let (_, _, c) = setup(&g);
+    let candidates = c.d.len() * c.mode_groups.len().pow(2);
+    let kept = compare(name, &g);
+    // The comparison is not empty: most candidates keep their fast value.
+    assert!(
+        kept * 2 > candidates / 2,
+        "{name}: only {kept} fast values of about {candidates}"
+    );
+}
+
+const PARKER_LIN: Phasing = Phasing::ParkerLin { sun_ring: 0.3 };
+
+#[test]
+fn paper_sun_planet_and_ring_damage() {
+    for gear in [DamagedGear::Sun, DamagedGear::Planet(1), DamagedGear::Ring] {
+        check(
+            &format!("paper {gear:?}"),
+            small(common::paper(), gear, Phasing::InPhase),
+        );
+    }
+}
+
+#[test]
+fn paper_consistent_and_torsional_with_parker_lin_phasing() {
+    for kind in [ModelKind::PaperConsistent, ModelKind::Torsional] {
+        for gear in [DamagedGear::Sun, DamagedGear::Ring] {
+            let g = small(with_model(common::paper(), kind), gear, PARKER_LIN);
+            check(&format!("{kind:?} {gear:?}"), g);
+        }
+    }
+}
+
+#[test]
+fn lin_parker_planar_three_four_five_planets() {
+    let cases = [
+        (3, DamagedGear::Sun, Phasing::InPhase),
+        (3, DamagedGear::Ring, PARKER_LIN),
+        (4, DamagedGear::Planet(0), PARKER_LIN),
+        (5, DamagedGear::Ring, Phasing::InPhase),
+    ];
+    for (n, gear, phasing) in cases {
+        check(
+            &format!("lin-parker {n} {gear:?} {phasing:?}"),
+            small(common::lin_parker(n), gear, phasing),
+        );
+    }
+}
+
+#[test]
+fn heavier_damping_and_equal_amplitudes() {
+    let mut g = small(common::lin_parker(3), DamagedGear::Sun, PARKER_LIN);
+    g.damping_ratio = 0.08;
+    check("lin-parker 3, zeta 0.08", g.clone());
+    g.perturbation.zeroth_order = perturbation::ZerothOrder::EqualAmplitude;
+    check("lin-parker 3, zeta 0.08, equal amplitudes", g);
+}
+
+#[test]
+fn undamped_falls_back_to_the_dense_sum() {
+    let mut g = small(common::paper(), DamagedGear::Sun, Phasing::InPhase);
+    g.damping_ratio = 0.0;
+    let (model, p, c) = setup(&g);
+    let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
+    let fast = perturbation::analyse_prepared_fast(&g, &model, &p, &c);
+    for (d, f) in dense.resonances.iter().zip(&fast.resonances) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&d.amplitudes), bits(&f.amplitudes));
+    }
+    assert!(c.group_amplitudes_fast(&[100.0]).is_none());
+}
+
+#[test]
+fn fast_amplitudes_on_a_response_grid_lie_within_their_bounds() {
+    for g in [
+        small(common::paper(), DamagedGear::Ring, Phasing::InPhase),
+        small(common::lin_parker(4), DamagedGear::Sun, PARKER_LIN),
+    ] {
+        let (model, p, c) = setup(&g);
+        let r = perturbation::analyse_prepared(&g, &model, &p, &c);
+        let top = r.response_max_hz();
+        let f: Vec<f64> = (1..=400).map(|i| top * i as f64 / 400.0).collect();
+        let fast = c.group_amplitudes_fast(&f).unwrap();
+        let kept = c.bounded_group_amplitudes_fast(&f);
+        let mut bounded = 0;
+        for (i, &fi) in f.iter().enumerate() {
+            let d = c.group_amplitudes(fi);
+            for gi in 0..d.len() {
+                let (v, e) = (fast.values[i][gi], fast.errors[i][gi]);
+                assert!(
+                    (v - d[gi]).abs() <= e + DENSE_ROUNDING * d[gi],
+                    "{}: f = {fi}: fast {v:e} +- {e:e}, dense {:e}",
+                    g.name,
+                    d[gi]
+                );
+                if e <= AMPLITUDE_TOLERANCE * v {
+                    bounded += 1;
+                }
+                let k = kept.values[i][gi];
+                assert!((k - d[gi]).abs() <= (AMPLITUDE_TOLERANCE + DENSE_ROUNDING) * d[gi]);
+            }
+        }
+        assert!(bounded > f.len(), "{}: {bounded} bounded values", g.name);
+    }
+}
+
+#[test]
+fn healthy_gearboxes_keep_the_dense_sum_bit_for_bit() {
+    for g in [common::paper(), common::lin_parker(3), common::lin_parker(5)] {
+        let (model, p, c) = setup(&g);
+        let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
+        let default = perturbation::analyse_prepared(&g, &model, &p, &c);
+        for (d, f) in dense.resonances.iter().zip(&default.resonances) {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&d.amplitudes), bits(&f.amplitudes), "{}", g.name);
+        }
+        assert_eq!(dense.max_amplitude, default.max_amplitude);
+    }
+}
