@@ -23,6 +23,15 @@
 //!    that subset the spectral radii are checked against ours (99th percentile of the
 //!    relative difference within 1e-6, every point within 1e-4).
 //!
+//! 3. **Damaged tooth**: the resonance analysis of the same gearbox with a damaged sun tooth
+//!    (depth 0.3, one mesh period: base period 23 mesh periods, 115 base harmonics,
+//!    [`perturbation::analyse_prepared`], whose amplitudes then come from the pole form and
+//!    the multipole sum) against the dense sum at every candidate
+//!    ([`perturbation::analyse_prepared_dense`], the analysis before the fast path) in the
+//!    same run, one run each after a warm-up. Checked: identical realised sets and largest
+//!    amplitudes. `cargo bench -p epicycle-core --bench dynamics -- damaged` runs this row
+//!    alone.
+//!
 //! Run with `cargo bench -p epicycle-core --bench dynamics`. Without python3, numpy or
 //! scipy the Rust numbers are still printed (exit 0); a disagreement exits with 1.
 //!
@@ -43,7 +52,7 @@ use epicycle_core::gearbox::Gearbox;
 use epicycle_core::model::Model;
 use epicycle_core::perturbation::{self, Coupling, ResonanceAnalysis, ZerothOrder};
 use epicycle_core::stability::{self, StabilityMap};
-use epicycle_core::stiffness::Waveform;
+use epicycle_core::stiffness::{Damage, DamagedGear, Waveform};
 use serde_json::{json, Value};
 
 /// Target: milliseconds per resonance analysis.
@@ -380,12 +389,58 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i]
 }
 
+/// The damaged-tooth row: the fast amplitudes against the dense sum; false on a mismatch.
+fn damaged_row(g: &Gearbox) -> bool {
+    let mut g = g.clone();
+    g.mesh_variation.damage = Some(Damage {
+        gear: DamagedGear::Sun,
+        depth: 0.3,
+        extent: 1.0,
+    });
+    g.validate().expect("damaged bench gearbox is valid");
+    let model = Model::new(&g);
+    let p = perturbation::prepare(&g, &model).expect("modes");
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
+    black_box(perturbation::analyse_prepared(&g, &model, &p, &c));
+    let t = Instant::now();
+    let fast = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let fast_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
+    let dense_s = t.elapsed().as_secs_f64();
+    let same = fast.realised_hz == dense.realised_hz
+        && fast.max_amplitude == dense.max_amplitude
+        && fast
+            .resonances
+            .iter()
+            .zip(&dense.resonances)
+            .all(|(a, b)| a.realised_for == b.realised_for);
+    println!(
+        "damaged sun tooth ({} candidates, {} harmonics): fast {:.3} s, dense sum {:.3} s, \
+         ratio {:.1}x; realised sets {}",
+        fast.resonances.len(),
+        fast.harmonics,
+        fast_s,
+        dense_s,
+        dense_s / fast_s,
+        if same { "identical" } else { "DIFFERENT" }
+    );
+    same
+}
+
 fn main() {
     if let Ok(load) = std::fs::read_to_string("/proc/loadavg") {
         println!("load average at start: {}", load.trim());
     }
     let g = paper_gearbox();
     g.validate().expect("bench gearbox is valid");
+    if std::env::args().skip(1).any(|a| a == "damaged") {
+        if !damaged_row(&g) {
+            eprintln!("error: the fast path disagrees with the dense sum (see above)");
+            std::process::exit(1);
+        }
+        return;
+    }
     assert_eq!(g.mesh_variation.waveform, Waveform::Rectangular);
 
     // 1. Resonance analysis.
@@ -507,6 +562,10 @@ fn main() {
             );
         }
     }
+    println!();
+
+    // 3. Damaged tooth.
+    mismatch |= !damaged_row(&g);
     println!();
 
     // Results.

@@ -15,11 +15,16 @@ const DENSE_ROUNDING: f64 = 1e-12;
 
 /// Small tooth counts (a consistent set: `Z_r = Z_s + 2 Z_p`) and two mesh harmonics, so
 /// that the base period is at most 17 mesh periods.
-fn small(mut g: Gearbox, gear: DamagedGear, phasing: Phasing) -> Gearbox {
+fn small(g: Gearbox, gear: DamagedGear, phasing: Phasing) -> Gearbox {
+    small_with(g, gear, phasing, 2)
+}
+
+/// [`small`] with `harmonics` mesh harmonics.
+fn small_with(mut g: Gearbox, gear: DamagedGear, phasing: Phasing, harmonics: usize) -> Gearbox {
     g.sun.teeth = 7;
     g.planet.teeth = 5;
     g.ring.teeth = 17;
-    g.mesh_variation.harmonics = 2;
+    g.mesh_variation.harmonics = harmonics;
     g.mesh_variation.phasing = phasing;
     g.mesh_variation.damage = Some(Damage {
         gear,
@@ -58,8 +63,14 @@ fn compare(name: &str, g: &Gearbox) -> usize {
 fn assert_same(name: &str, dense: &ResonanceAnalysis, fast: &ResonanceAnalysis) {
     assert_eq!(dense.resonances.len(), fast.resonances.len(), "{name}");
     // The largest amplitudes come from the dense sum on both paths.
-    assert_eq!(dense.max_amplitude, fast.max_amplitude, "{name}: largest amplitudes");
-    assert_eq!(dense.realised_hz, fast.realised_hz, "{name}: realised frequencies");
+    assert_eq!(
+        dense.max_amplitude, fast.max_amplitude,
+        "{name}: largest amplitudes"
+    );
+    assert_eq!(
+        dense.realised_hz, fast.realised_hz,
+        "{name}: realised frequencies"
+    );
     for (d, f) in dense.resonances.iter().zip(&fast.resonances) {
         assert_eq!(
             (d.harmonic, d.groups, d.kind, d.excitation_hz.to_bits()),
@@ -113,16 +124,18 @@ fn paper_consistent_and_torsional_with_parker_lin_phasing() {
 
 #[test]
 fn lin_parker_planar_three_four_five_planets() {
+    // One mesh harmonic for the ring and the larger models: the dense reference grows
+    // with the square of the base harmonics.
     let cases = [
-        (3, DamagedGear::Sun, Phasing::InPhase),
-        (3, DamagedGear::Ring, PARKER_LIN),
-        (4, DamagedGear::Planet(0), PARKER_LIN),
-        (5, DamagedGear::Ring, Phasing::InPhase),
+        (3, DamagedGear::Sun, Phasing::InPhase, 2),
+        (3, DamagedGear::Ring, PARKER_LIN, 1),
+        (4, DamagedGear::Planet(0), PARKER_LIN, 2),
+        (5, DamagedGear::Sun, Phasing::InPhase, 1),
     ];
-    for (n, gear, phasing) in cases {
+    for (n, gear, phasing, harmonics) in cases {
         check(
             &format!("lin-parker {n} {gear:?} {phasing:?}"),
-            small(common::lin_parker(n), gear, phasing),
+            small_with(common::lin_parker(n), gear, phasing, harmonics),
         );
     }
 }
@@ -165,19 +178,18 @@ fn fast_amplitudes_on_a_response_grid_lie_within_their_bounds() {
         let mut bounded = 0;
         for (i, &fi) in f.iter().enumerate() {
             let d = c.group_amplitudes(fi);
-            for gi in 0..d.len() {
+            for (gi, &dg) in d.iter().enumerate() {
                 let (v, e) = (fast.values[i][gi], fast.errors[i][gi]);
                 assert!(
-                    (v - d[gi]).abs() <= e + DENSE_ROUNDING * d[gi],
-                    "{}: f = {fi}: fast {v:e} +- {e:e}, dense {:e}",
-                    g.name,
-                    d[gi]
+                    (v - dg).abs() <= e + DENSE_ROUNDING * dg,
+                    "{}: f = {fi}: fast {v:e} +- {e:e}, dense {dg:e}",
+                    g.name
                 );
                 if e <= AMPLITUDE_TOLERANCE * v {
                     bounded += 1;
                 }
                 let k = kept.values[i][gi];
-                assert!((k - d[gi]).abs() <= (AMPLITUDE_TOLERANCE + DENSE_ROUNDING) * d[gi]);
+                assert!((k - dg).abs() <= (AMPLITUDE_TOLERANCE + DENSE_ROUNDING) * dg);
             }
         }
         assert!(bounded > f.len(), "{}: {bounded} bounded values", g.name);
@@ -186,7 +198,11 @@ fn fast_amplitudes_on_a_response_grid_lie_within_their_bounds() {
 
 #[test]
 fn healthy_gearboxes_keep_the_dense_sum_bit_for_bit() {
-    for g in [common::paper(), common::lin_parker(3), common::lin_parker(5)] {
+    for g in [
+        common::paper(),
+        common::lin_parker(3),
+        common::lin_parker(5),
+    ] {
         let (model, p, c) = setup(&g);
         let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
         let default = perturbation::analyse_prepared(&g, &model, &p, &c);

@@ -132,8 +132,6 @@ impl Coupling {
             .iter()
             .map(|f| sorted.partition_point(|x| x < f))
             .collect();
-        let mut targets = fmm::Targets::new(sorted, nc);
-
         let beta = TAU / f64::from(self.q);
         let wd: Vec<f64> = self
             .omega
@@ -178,121 +176,146 @@ impl Coupling {
             .collect();
         let nu = uniq.len();
         let slots = nu * 2 * nu;
-        let cap = BATCH + 2 * slots;
-        let mut z: Vec<C64> = Vec::with_capacity(cap);
-        let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc);
-        let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc);
-        let mut mass: Vec<f64> = Vec::with_capacity(cap * nc);
-        // Per harmonic: the summed residues per (class of j, root, class of k).
-        let mut acc_re = vec![0.0; slots * nc];
-        let mut acc_im = vec![0.0; slots * nc];
-        let mut acc_m = vec![0.0; slots * nc];
-        // Per (h, k): g~ = out_cj' conj(f_j') and xt for every root.
-        let mut f = vec![C64::new(0.0, 0.0); n];
-        let mut gt_re = vec![0.0; nc * n];
-        let mut gt_im = vec![0.0; nc * n];
-        let mut gt_abs = vec![0.0; nc * n];
-        let mut xt_re = vec![0.0; nc * n2];
-        let mut xt_im = vec![0.0; nc * n2];
-        let mut xt_abs = vec![0.0; nc * n2];
-        for (hi, dh) in self.d.iter().enumerate() {
-            let hb = (hi + 1) as f64 * beta;
-            acc_re.iter_mut().for_each(|v| *v = 0.0);
-            acc_im.iter_mut().for_each(|v| *v = 0.0);
-            acc_m.iter_mut().for_each(|v| *v = 0.0);
-            for k in 0..n {
-                let mut any = false;
-                for j in 0..n {
-                    f[j] = dh[j * n + k] * (0.5 * self.c0[k]);
-                    any |= f[j] != C64::new(0.0, 0.0);
-                }
-                if !any {
-                    continue;
-                }
-                for c in 0..nc {
-                    for jp in 0..n {
-                        let g = f[jp].conj() * self.out[c][jp];
-                        gt_re[c * n + jp] = g.re;
-                        gt_im[c * n + jp] = g.im;
-                        gt_abs[c * n + jp] = (g.re * g.re + g.im * g.im).sqrt();
-                    }
-                }
-                xt_re.iter_mut().for_each(|v| *v = 0.0);
-                xt_im.iter_mut().for_each(|v| *v = 0.0);
-                xt_abs.iter_mut().for_each(|v| *v = 0.0);
-                for c in 0..nc {
-                    let (xr, xi, xa) = (
-                        &mut xt_re[c * n2..(c + 1) * n2],
-                        &mut xt_im[c * n2..(c + 1) * n2],
-                        &mut xt_abs[c * n2..(c + 1) * n2],
-                    );
-                    for jp in 0..n {
-                        let (gr, gi, ga) =
-                            (gt_re[c * n + jp], gt_im[c * n + jp], gt_abs[c * n + jp]);
-                        if ga == 0.0 {
+        // The harmonics in chunks of about BATCH poles, each chunk's poles summed at every
+        // target by its own multipole sum, the chunks in parallel (a fixed split: the
+        // results do not depend on the number of threads).
+        let per_chunk = (BATCH / (2 * slots)).max(1);
+        let chunks: Vec<(usize, usize)> = (0..self.d.len())
+            .step_by(per_chunk)
+            .map(|a| (a, (a + per_chunk).min(self.d.len())))
+            .collect();
+        let partial: Vec<fmm::Sums> = chunks
+            .par_iter()
+            .map(|&(h0, h1)| {
+                let mut targets = fmm::Targets::new(sorted.clone(), nc);
+                let cap = 2 * slots * (h1 - h0);
+                let mut z: Vec<C64> = Vec::with_capacity(cap);
+                let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc);
+                let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc);
+                let mut mass: Vec<f64> = Vec::with_capacity(cap * nc);
+                // Per harmonic: the summed residues per (class of j, root, class of k).
+                let mut acc_re = vec![0.0; slots * nc];
+                let mut acc_im = vec![0.0; slots * nc];
+                let mut acc_m = vec![0.0; slots * nc];
+                // Per (h, k): g~ = out_cj' conj(f_j') and xt for every root.
+                let mut f = vec![C64::new(0.0, 0.0); n];
+                let mut gt_re = vec![0.0; nc * n];
+                let mut gt_im = vec![0.0; nc * n];
+                let mut gt_abs = vec![0.0; nc * n];
+                let mut xt_re = vec![0.0; nc * n2];
+                let mut xt_im = vec![0.0; nc * n2];
+                let mut xt_abs = vec![0.0; nc * n2];
+                for (hi, dh) in self.d.iter().enumerate().take(h1).skip(h0) {
+                    let hb = (hi + 1) as f64 * beta;
+                    acc_re.iter_mut().for_each(|v| *v = 0.0);
+                    acc_im.iter_mut().for_each(|v| *v = 0.0);
+                    acc_m.iter_mut().for_each(|v| *v = 0.0);
+                    for k in 0..n {
+                        let mut any = false;
+                        for j in 0..n {
+                            f[j] = dh[j * n + k] * (0.5 * self.c0[k]);
+                            any |= f[j] != C64::new(0.0, 0.0);
+                        }
+                        if !any {
                             continue;
                         }
-                        let (tr, ti, ta) = (
-                            &th_re[jp * n2..(jp + 1) * n2],
-                            &th_im[jp * n2..(jp + 1) * n2],
-                            &th_abs[jp * n2..(jp + 1) * n2],
-                        );
-                        for js in 0..n2 {
-                            xr[js] += gr * tr[js] - gi * ti[js];
-                            xi[js] += gr * ti[js] + gi * tr[js];
-                            xa[js] += ga * ta[js];
-                        }
-                    }
-                }
-                for j in 0..n {
-                    if f[j] == C64::new(0.0, 0.0) {
-                        continue;
-                    }
-                    for s in 0..2 {
-                        let js = 2 * j + s;
-                        let slot = (class[j] * 2 + s) * nu + class[k];
-                        let sign = if s == 0 { -1.0 } else { 1.0 };
-                        let base = f[j] * (sign / (2.0 * wd[j] * hb));
                         for c in 0..nc {
-                            let r = base * self.out[c][j];
-                            let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
-                            let v = r * xt;
-                            acc_re[slot * nc + c] += v.re;
-                            acc_im[slot * nc + c] += v.im;
-                            acc_m[slot * nc + c] +=
-                                (r.re * r.re + r.im * r.im).sqrt() * xt_abs[c * n2 + js];
+                            for jp in 0..n {
+                                let g = f[jp].conj() * self.out[c][jp];
+                                gt_re[c * n + jp] = g.re;
+                                gt_im[c * n + jp] = g.im;
+                                gt_abs[c * n + jp] = (g.re * g.re + g.im * g.im).sqrt();
+                            }
+                        }
+                        xt_re.iter_mut().for_each(|v| *v = 0.0);
+                        xt_im.iter_mut().for_each(|v| *v = 0.0);
+                        xt_abs.iter_mut().for_each(|v| *v = 0.0);
+                        for c in 0..nc {
+                            let (xr, xi, xa) = (
+                                &mut xt_re[c * n2..(c + 1) * n2],
+                                &mut xt_im[c * n2..(c + 1) * n2],
+                                &mut xt_abs[c * n2..(c + 1) * n2],
+                            );
+                            for jp in 0..n {
+                                let (gr, gi, ga) =
+                                    (gt_re[c * n + jp], gt_im[c * n + jp], gt_abs[c * n + jp]);
+                                if ga == 0.0 {
+                                    continue;
+                                }
+                                let (tr, ti, ta) = (
+                                    &th_re[jp * n2..(jp + 1) * n2],
+                                    &th_im[jp * n2..(jp + 1) * n2],
+                                    &th_abs[jp * n2..(jp + 1) * n2],
+                                );
+                                for js in 0..n2 {
+                                    xr[js] += gr * tr[js] - gi * ti[js];
+                                    xi[js] += gr * ti[js] + gi * tr[js];
+                                    xa[js] += ga * ta[js];
+                                }
+                            }
+                        }
+                        for j in 0..n {
+                            if f[j] == C64::new(0.0, 0.0) {
+                                continue;
+                            }
+                            for s in 0..2 {
+                                let js = 2 * j + s;
+                                let slot = (class[j] * 2 + s) * nu + class[k];
+                                let sign = if s == 0 { -1.0 } else { 1.0 };
+                                let base = f[j] * (sign / (2.0 * wd[j] * hb));
+                                for c in 0..nc {
+                                    let r = base * self.out[c][j];
+                                    let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
+                                    let v = r * xt;
+                                    acc_re[slot * nc + c] += v.re;
+                                    acc_im[slot * nc + c] += v.im;
+                                    acc_m[slot * nc + c] +=
+                                        (r.re * r.re + r.im * r.im).sqrt() * xt_abs[c * n2 + js];
+                                }
+                            }
+                        }
+                    }
+                    for slot in 0..slots {
+                        let m = &acc_m[slot * nc..(slot + 1) * nc];
+                        if m.iter().all(|x| *x == 0.0) {
+                            continue;
+                        }
+                        let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
+                        let w = uniq[uj];
+                        let root = C64::new(
+                            if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
+                            zeta * w,
+                        );
+                        for sigma in [1.0, -1.0] {
+                            z.push((root - sigma * uniq[uk]) / hb);
+                            rho_re.extend_from_slice(&acc_re[slot * nc..(slot + 1) * nc]);
+                            rho_im.extend_from_slice(&acc_im[slot * nc..(slot + 1) * nc]);
+                            mass.extend_from_slice(m);
                         }
                     }
                 }
-            }
-            for slot in 0..slots {
-                let m = &acc_m[slot * nc..(slot + 1) * nc];
-                if m.iter().all(|x| *x == 0.0) {
-                    continue;
-                }
-                let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
-                let w = uniq[uj];
-                let root = C64::new(
-                    if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
-                    zeta * w,
-                );
-                for sigma in [1.0, -1.0] {
-                    z.push((root - sigma * uniq[uk]) / hb);
-                    rho_re.extend_from_slice(&acc_re[slot * nc..(slot + 1) * nc]);
-                    rho_im.extend_from_slice(&acc_im[slot * nc..(slot + 1) * nc]);
-                    mass.extend_from_slice(m);
-                }
-            }
-            if z.len() >= BATCH || hi + 1 == self.d.len() {
                 targets.add(&z, &rho_re, &rho_im, &mass);
-                z.clear();
-                rho_re.clear();
-                rho_im.clear();
-                mass.clear();
+                targets.finish()
+            })
+            .collect();
+        let mut sums = fmm::Sums {
+            re: vec![0.0; sorted.len() * nc],
+            trunc: vec![0.0; sorted.len() * nc],
+            mass: vec![0.0; sorted.len() * nc],
+        };
+        for p in &partial {
+            for (a, b) in [
+                (&mut sums.re, &p.re),
+                (&mut sums.trunc, &p.trunc),
+                (&mut sums.mass, &p.mass),
+            ] {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
             }
         }
-        let sums = targets.finish();
-        let rounding = (16.0 + 2.0 * n as f64 + 4.0 * fmm::P_MAX as f64) * f64::EPSILON;
+        // The multipole sums' rounding (kernel, expansions and translations), the residues'
+        // and the sum over the chunks.
+        let rounding =
+            (16.0 + chunks.len() as f64 + 2.0 * n as f64 + 4.0 * fmm::P_MAX as f64) * f64::EPSILON;
         let mut values = Vec::with_capacity(mesh_hz.len());
         let mut errors = Vec::with_capacity(mesh_hz.len());
         for &u in &index {

@@ -32,7 +32,7 @@ const THETA: f64 = 0.4;
 /// Truncation bound of one far interaction, relative to `sum |rho| / (d (1 - theta'))`.
 const TRUNCATION: f64 = 1e-15;
 /// The largest number of expansion terms: [`order`] at `THETA`.
-pub const P_MAX: usize = 80;
+pub const P_MAX: usize = 39;
 /// Targets per leaf of the target tree.
 const TARGET_LEAF: usize = 16;
 /// Sources per leaf of the source tree.
@@ -166,11 +166,9 @@ impl Targets {
     /// The tree of `sorted` (ascending, finite) targets with `nc` channels.
     pub fn new(sorted: Vec<f64>, nc: usize) -> Self {
         let m = sorted.len();
-        let parts = if m < 4096 {
-            1
-        } else {
-            rayon::current_num_threads().clamp(1, 16)
-        };
+        // A fixed number of segments (summed in parallel), so that the results do not
+        // depend on the number of threads.
+        let parts = if m < 4096 { 1 } else { 8 };
         let size = m.div_ceil(parts.max(1)).max(1);
         let segments = sorted
             .chunks(size)
@@ -442,9 +440,9 @@ impl Segment {
                     yp[q] = yp[q - 1] * y;
                 }
             }
-            for l in 0..p {
-                for m in 0..it.p {
-                    let v = xp[m] * yp[l] * bin.get(m + l, l);
+            for (l, yl) in yp[..p].iter().enumerate() {
+                for (m, xm) in xp[..it.p].iter().enumerate() {
+                    let v = xm * yl * bin.get(m + l, l);
                     scr.ka[l * k + col + m] = v.re;
                     scr.kb[l * k + col + m] = v.im;
                 }
