@@ -213,3 +213,59 @@ fn healthy_gearboxes_keep_the_dense_sum_bit_for_bit() {
         assert_eq!(dense.max_amplitude, default.max_amplitude);
     }
 }
+
+/// The monodromy through the repeated healthy mesh periods against the product over every
+/// constant segment: the same matrix to rounding, on damaged gearboxes (small tooth counts
+/// and the paper's own sun tooth, 23 mesh periods, with a window of 1.5 mesh periods).
+#[test]
+fn repeated_healthy_periods_give_the_monodromy_of_every_segment() {
+    use epicycle_core::geometry::Kinematics;
+    use epicycle_core::stability::ParametricSystem;
+    let cases = [
+        small(common::paper(), DamagedGear::Ring, Phasing::InPhase),
+        small(common::lin_parker(3), DamagedGear::Sun, PARKER_LIN),
+        small(
+            common::lin_parker(4),
+            DamagedGear::Planet(2),
+            Phasing::InPhase,
+        ),
+        {
+            let mut g = common::paper();
+            g.mesh_variation.damage = Some(Damage {
+                gear: DamagedGear::Sun,
+                depth: 0.3,
+                extent: 1.5,
+            });
+            g
+        },
+    ];
+    for mut g in cases {
+        g.mesh_variation.amplitude = 0.2;
+        let (_, p, c) = setup(&g);
+        let system = ParametricSystem::new(&c, p.schedule.clone());
+        let kin = Kinematics::of(&g);
+        for rpm in [150.0, 900.0, 2500.0, 6000.0] {
+            let f = kin.mesh_hz(rpm);
+            let fast = system
+                .monodromy_repeating(f)
+                .expect("healthy periods repeat");
+            let every = system.monodromy_segments(f);
+            let diff = (&fast - &every).norm_l2();
+            assert!(
+                diff <= 1e-10 * every.norm_l2(),
+                "{}, {rpm} rpm: difference {diff:e}, norm {:e}",
+                g.name,
+                every.norm_l2()
+            );
+            let rho = |m: &faer::Mat<f64>| {
+                m.eigenvalues()
+                    .unwrap()
+                    .iter()
+                    .map(|z| z.norm())
+                    .fold(0.0, f64::max)
+            };
+            let (a, b) = (rho(&fast), rho(&every));
+            assert!((a - b).abs() <= 1e-9 * b, "{}: {a} vs {b}", g.name);
+        }
+    }
+}

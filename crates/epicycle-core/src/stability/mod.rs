@@ -99,7 +99,91 @@ impl ParametricSystem {
     }
 
     /// The monodromy matrix over one base period at mesh frequency `mesh_hz`.
+    ///
+    /// A piecewise-constant schedule whose base period holds several mesh periods (a
+    /// damaged tooth) repeats the same healthy mesh period between the damage windows: the
+    /// map over one healthy mesh period is computed once and raised to the length of each
+    /// run by repeated squaring ([`ParametricSystem::monodromy_repeating`]); otherwise, and
+    /// always without damage, the product over every constant segment
+    /// ([`ParametricSystem::monodromy_segments`]).
     pub fn monodromy(&self, mesh_hz: f64) -> Mat<f64> {
+        self.monodromy_repeating(mesh_hz)
+            .unwrap_or_else(|| self.monodromy_segments(mesh_hz))
+    }
+
+    /// The mesh periods `k` (of `0..period`) that a damage window of some mesh overlaps
+    /// by more than 1e-12 mesh periods (the breakpoints' own resolution: a window that ends
+    /// exactly where a period starts leaves that period healthy).
+    fn damaged_periods(&self) -> Vec<bool> {
+        let q = f64::from(self.schedule.period);
+        (0..self.schedule.period)
+            .map(|k| {
+                self.schedule.meshes.iter().any(|m| match m.window {
+                    Some((start, extent, depth)) if depth != 0.0 => {
+                        let a = (f64::from(k) - start).rem_euclid(q);
+                        a < extent - 1e-12 || a + 1.0 > q + 1e-12
+                    }
+                    _ => false,
+                })
+            })
+            .collect()
+    }
+
+    /// [`ParametricSystem::monodromy`] through the repeated healthy mesh periods: the
+    /// product over the mesh periods `k = 0..q`, each damaged one from its constant
+    /// segments (cut at the integers), each run of `r` healthy ones as `M_h^r`, `M_h` the
+    /// map over one healthy mesh period. `None` when it does not apply (a smooth
+    /// waveform, a base period of one mesh period, or no healthy mesh period).
+    pub fn monodromy_repeating(&self, mesh_hz: f64) -> Option<Mat<f64>> {
+        let period = self.schedule.period as usize;
+        if !self.schedule.piecewise_constant() || period < 2 {
+            return None;
+        }
+        let damaged = self.damaged_periods();
+        let healthy = damaged.iter().position(|d| !d)?;
+        let q = period as f64;
+        let n2 = 2 * self.n();
+        let mut bp = self.schedule.breakpoints();
+        bp.extend((1..period).map(|k| k as f64));
+        bp.sort_by(f64::total_cmp);
+        bp.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        let mut a = Mat::<f64>::zeros(n2, n2);
+        // The map over the segments inside mesh period k.
+        let mut period_map = |k: usize| {
+            let (lo, hi) = (k as f64, (k + 1) as f64);
+            let mut phi = Mat::<f64>::identity(n2, n2);
+            for (i, &t0) in bp.iter().enumerate() {
+                let t1 = if i + 1 < bp.len() { bp[i + 1] } else { q };
+                if t1 <= t0 || t0 < lo - 1e-12 || t1 > hi + 1e-12 {
+                    continue;
+                }
+                self.state_matrix(0.5 * (t0 + t1), &mut a);
+                let h = (t1 - t0) / mesh_hz;
+                let e = expm::expm(&Mat::from_fn(n2, n2, |r, c| a[(r, c)] * h));
+                phi = &e * &phi;
+            }
+            phi
+        };
+        let mh = period_map(healthy);
+        let mut phi = Mat::<f64>::identity(n2, n2);
+        let mut k = 0;
+        while k < period {
+            if damaged[k] {
+                phi = &period_map(k) * &phi;
+                k += 1;
+            } else {
+                let r = damaged[k..].iter().take_while(|d| !**d).count();
+                phi = &power(&mh, r) * &phi;
+                k += r;
+            }
+        }
+        Some(phi)
+    }
+
+    /// The monodromy matrix as the product over every constant segment of the base period
+    /// (or the Magnus steps of a smooth waveform): the reference of
+    /// [`ParametricSystem::monodromy_repeating`].
+    pub fn monodromy_segments(&self, mesh_hz: f64) -> Mat<f64> {
         let n2 = 2 * self.n();
         let q = f64::from(self.schedule.period);
         let mut phi = Mat::<f64>::identity(n2, n2);
@@ -421,6 +505,26 @@ impl ParametricSystem {
                 .unwrap_or(f64::NAN)
         })
     }
+}
+
+/// `m^r` (r >= 1) by repeated squaring.
+fn power(m: &Mat<f64>, r: usize) -> Mat<f64> {
+    let mut base = m.clone();
+    let mut out: Option<Mat<f64>> = None;
+    let mut r = r;
+    while r > 0 {
+        if r & 1 == 1 {
+            out = Some(match out {
+                Some(o) => &base * &o,
+                None => base.clone(),
+            });
+        }
+        r >>= 1;
+        if r > 0 {
+            base = &base * &base;
+        }
+    }
+    out.unwrap_or_else(|| Mat::identity(m.nrows(), m.ncols()))
 }
 
 /// Floquet result at one operating point.
