@@ -269,3 +269,36 @@ fn repeated_healthy_periods_give_the_monodromy_of_every_segment() {
         }
     }
 }
+
+/// The segment sweep (the paper model's stability map) with the repeated healthy mesh
+/// periods taken as powers, against the same sweep segment by segment.
+#[test]
+fn repeated_runs_of_the_segment_sweep_give_the_same_spectral_radius() {
+    use epicycle_core::geometry::Kinematics;
+    use epicycle_core::stability::ParametricSystem;
+    for (gear, extent) in [
+        (DamagedGear::Sun, 1.0),
+        (DamagedGear::Ring, 1.0),
+        (DamagedGear::Planet(0), 1.5),
+    ] {
+        let mut g = common::paper();
+        g.mesh_variation.amplitude = 0.2;
+        g.mesh_variation.damage = Some(Damage {
+            gear,
+            depth: 0.3,
+            extent,
+        });
+        let (_, p, c) = setup(&g);
+        let system = ParametricSystem::new(&c, p.schedule.clone());
+        let sweep = system.segment_sweep().expect("the paper model sweeps");
+        assert!(sweep.has_repeats(), "{gear:?}");
+        let every = sweep.every_segment();
+        let kin = Kinematics::of(&g);
+        for rpm in [150.0, 900.0, 2500.0, 6000.0] {
+            let f = kin.mesh_hz(rpm);
+            let a = system.floquet_swept(&sweep, f).spectral_radius;
+            let b = system.floquet_swept(&every, f).spectral_radius;
+            assert!((a - b).abs() <= 1e-9 * b, "{gear:?}, {rpm} rpm: {a} vs {b}");
+        }
+    }
+}

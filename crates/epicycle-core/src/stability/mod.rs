@@ -336,6 +336,73 @@ pub struct SegmentSweep {
     pairs: Vec<Vec<(f64, f64)>>,
     /// `W_i`, row-major `n2 x n2`.
     links: Vec<Vec<f64>>,
+    /// The order of the products: single segments, and runs that repeat the segments of
+    /// one healthy mesh period (a damaged tooth), taken as one product raised to a power.
+    program: Vec<Step>,
+}
+
+/// One step of a [`SegmentSweep`]'s product.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Step {
+    /// Segment `i`.
+    Single(usize),
+    /// Segments `start..start + len`, `count` times over.
+    Repeat {
+        start: usize,
+        len: usize,
+        count: usize,
+    },
+}
+
+impl SegmentSweep {
+    /// The same sweep with every segment taken one by one (the reference of the repeated
+    /// runs).
+    pub fn every_segment(&self) -> SegmentSweep {
+        SegmentSweep {
+            program: (0..self.durations.len()).map(Step::Single).collect(),
+            ..self.clone()
+        }
+    }
+
+    /// Whether some run of segments is taken as a power.
+    pub fn has_repeats(&self) -> bool {
+        self.program
+            .iter()
+            .any(|s| matches!(s, Step::Repeat { .. }))
+    }
+}
+
+/// The product program of a sweep: runs of `len`-segment blocks that repeat exactly (same
+/// states, durations equal to 1e-12 relative) become powers; `len` 0 gives single steps.
+fn program(states: &[usize], durations: &[f64], len: usize) -> Vec<Step> {
+    let s = states.len();
+    let same = |a: usize, b: usize| {
+        states[a] == states[b]
+            && (durations[a] - durations[b]).abs()
+                <= 1e-12 * durations[a].abs().max(durations[b].abs())
+    };
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < s {
+        if len > 0 && i + 2 * len <= s {
+            let mut count = 1;
+            while i + (count + 1) * len <= s && (0..len).all(|j| same(i + j, i + count * len + j)) {
+                count += 1;
+            }
+            if count >= 2 {
+                out.push(Step::Repeat {
+                    start: i,
+                    len,
+                    count,
+                });
+                i += count * len;
+                continue;
+            }
+        }
+        out.push(Step::Single(i));
+        i += 1;
+    }
+    out
 }
 
 /// Work space of [`ParametricSystem::spectral_radius_swept`] (reused across points).
@@ -343,6 +410,8 @@ pub struct SegmentSweep {
 pub struct SweepScratch {
     x: Vec<f64>,
     y: Vec<f64>,
+    block: Vec<f64>,
+    power: Vec<f64>,
 }
 
 /// Eigenvector matrices worse conditioned than this fall back to the matrix exponential.
@@ -371,12 +440,27 @@ impl ParametricSystem {
         let mut vinv: Vec<Mat<f64>> = Vec::new();
         let mut a = Mat::<f64>::zeros(n2, n2);
         let eye = Mat::<f64>::identity(n2, n2);
+        // Per segment: its start and its state (the meshes' values, an index into `seen`).
+        let mut starts = Vec::new();
+        let mut states = Vec::new();
+        let mut seen: Vec<Vec<u64>> = Vec::new();
         for (i, &t0) in bp.iter().enumerate() {
             let t1 = if i + 1 < bp.len() { bp[i + 1] } else { q };
             if t1 <= t0 {
                 continue;
             }
-            self.state_matrix(0.5 * (t0 + t1), &mut a);
+            let mid = 0.5 * (t0 + t1);
+            let key: Vec<u64> = (0..self.schedule.meshes.len())
+                .map(|m| self.schedule.value(m, mid).to_bits())
+                .collect();
+            let state = match seen.iter().position(|k| *k == key) {
+                Some(k) => k,
+                None => {
+                    seen.push(key);
+                    seen.len() - 1
+                }
+            };
+            self.state_matrix(mid, &mut a);
             let evd = a.eigen().ok()?;
             let upper: Vec<usize> = (0..n2).filter(|&k| evd.S()[k].im > 0.0).collect();
             if upper.len() != n {
@@ -418,6 +502,8 @@ impl ParametricSystem {
             if !(cond.is_finite() && cond < SWEEP_CONDITION_LIMIT) {
                 return None;
             }
+            starts.push(t0);
+            states.push(state);
             durations.push(t1 - t0);
             pairs.push(
                 upper
@@ -435,11 +521,22 @@ impl ParametricSystem {
                 (0..n2 * n2).map(|k| w[(k / n2, k % n2)]).collect()
             })
             .collect();
+        // With a damaged tooth: the segments that start in one healthy mesh period are the
+        // block that repeats between the damage windows.
+        let len = match self.damaged_periods().iter().position(|d| !d) {
+            Some(k) if self.schedule.period > 1 => {
+                let k = k as f64;
+                starts.iter().filter(|&&t| t >= k && t < k + 1.0).count()
+            }
+            _ => 0,
+        };
+        let program = program(&states, &durations, len);
         Some(SegmentSweep {
             n2,
             durations,
             pairs,
             links,
+            program,
         })
     }
 
@@ -459,7 +556,7 @@ impl ParametricSystem {
         scratch: &mut SweepScratch,
     ) -> f64 {
         let n2 = sweep.n2;
-        let SweepScratch { x, y } = scratch;
+        let SweepScratch { x, y, block, power } = scratch;
         x.clear();
         x.resize(n2 * n2, 0.0);
         y.clear();
@@ -467,35 +564,24 @@ impl ParametricSystem {
         for i in 0..n2 {
             x[i * n2 + i] = 1.0;
         }
-        for ((d, pairs), w) in sweep.durations.iter().zip(&sweep.pairs).zip(&sweep.links) {
-            let h = d / mesh_hz;
-            // With A V = V B, B's 2 x 2 block on (Re v, Im v) is [[sigma, w], [-w, sigma]],
-            // whose exponential is e^{sigma h} [[cos, sin], [-sin, cos]] (w h).
-            for (k, &(sigma, om)) in pairs.iter().enumerate() {
-                let g = (sigma * h).exp();
-                let (sn, c) = (om * h).sin_cos();
-                let (c, sn) = (c * g, sn * g);
-                let (lo, hi) = x.split_at_mut((2 * k + 1) * n2);
-                let (r0, r1) = (&mut lo[2 * k * n2..], &mut hi[..n2]);
-                for (a, b) in r0.iter_mut().zip(r1.iter_mut()) {
-                    let (x0, x1) = (*a, *b);
-                    *a = c * x0 + sn * x1;
-                    *b = -sn * x0 + c * x1;
-                }
-            }
-            // y = W x, then swap.
-            for i in 0..n2 {
-                let yi = &mut y[i * n2..(i + 1) * n2];
-                yi.iter_mut().for_each(|v| *v = 0.0);
-                for (k, &wik) in w[i * n2..(i + 1) * n2].iter().enumerate() {
-                    if wik != 0.0 {
-                        for (v, &xk) in yi.iter_mut().zip(&x[k * n2..(k + 1) * n2]) {
-                            *v += wik * xk;
-                        }
+        for step in &sweep.program {
+            match *step {
+                Step::Single(i) => apply_segment(sweep, i, mesh_hz, x, y),
+                Step::Repeat { start, len, count } => {
+                    // The block's product from the identity, raised to `count`, applied.
+                    block.clear();
+                    block.resize(n2 * n2, 0.0);
+                    for i in 0..n2 {
+                        block[i * n2 + i] = 1.0;
                     }
+                    for i in start..start + len {
+                        apply_segment(sweep, i, mesh_hz, block, y);
+                    }
+                    matrix_power(block, count, n2, power, y);
+                    multiply(power, x, n2, y);
+                    std::mem::swap(x, y);
                 }
             }
-            std::mem::swap(x, y);
         }
         y.copy_from_slice(x);
         hqr::spectral_radius(y, n2).unwrap_or_else(|| {
@@ -504,6 +590,75 @@ impl ParametricSystem {
                 .map(|ev| ev.iter().map(|z| z.norm()).fold(0.0, f64::max))
                 .unwrap_or(f64::NAN)
         })
+    }
+}
+
+/// One segment of a sweep applied to `x` (row-major `n2 x n2`): the rotations of its
+/// pairs, then `x <- W_i x` (through `y`).
+fn apply_segment(sweep: &SegmentSweep, i: usize, mesh_hz: f64, x: &mut Vec<f64>, y: &mut Vec<f64>) {
+    let n2 = sweep.n2;
+    let (d, pairs, w) = (sweep.durations[i], &sweep.pairs[i], &sweep.links[i]);
+    let h = d / mesh_hz;
+    // With A V = V B, B's 2 x 2 block on (Re v, Im v) is [[sigma, w], [-w, sigma]],
+    // whose exponential is e^{sigma h} [[cos, sin], [-sin, cos]] (w h).
+    for (k, &(sigma, om)) in pairs.iter().enumerate() {
+        let g = (sigma * h).exp();
+        let (sn, c) = (om * h).sin_cos();
+        let (c, sn) = (c * g, sn * g);
+        let (lo, hi) = x.split_at_mut((2 * k + 1) * n2);
+        let (r0, r1) = (&mut lo[2 * k * n2..], &mut hi[..n2]);
+        for (a, b) in r0.iter_mut().zip(r1.iter_mut()) {
+            let (x0, x1) = (*a, *b);
+            *a = c * x0 + sn * x1;
+            *b = -sn * x0 + c * x1;
+        }
+    }
+    multiply(w, x, n2, y);
+    std::mem::swap(x, y);
+}
+
+/// `out = a b`, all row-major `n2 x n2`.
+fn multiply(a: &[f64], b: &[f64], n2: usize, out: &mut Vec<f64>) {
+    out.clear();
+    out.resize(n2 * n2, 0.0);
+    for i in 0..n2 {
+        let oi = &mut out[i * n2..(i + 1) * n2];
+        for (k, &aik) in a[i * n2..(i + 1) * n2].iter().enumerate() {
+            if aik != 0.0 {
+                for (v, &bk) in oi.iter_mut().zip(&b[k * n2..(k + 1) * n2]) {
+                    *v += aik * bk;
+                }
+            }
+        }
+    }
+}
+
+/// `out = base^count` (count >= 1) by repeated squaring; `base` and `tmp` are overwritten.
+fn matrix_power(
+    base: &mut Vec<f64>,
+    count: usize,
+    n2: usize,
+    out: &mut Vec<f64>,
+    tmp: &mut Vec<f64>,
+) {
+    let mut first = true;
+    let mut r = count;
+    while r > 0 {
+        if r & 1 == 1 {
+            if first {
+                out.clear();
+                out.extend_from_slice(base);
+                first = false;
+            } else {
+                multiply(base, out, n2, tmp);
+                std::mem::swap(out, tmp);
+            }
+        }
+        r >>= 1;
+        if r > 0 {
+            multiply(base, base, n2, tmp);
+            std::mem::swap(base, tmp);
+        }
     }
 }
 
