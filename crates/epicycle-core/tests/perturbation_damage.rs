@@ -302,3 +302,49 @@ fn repeated_runs_of_the_segment_sweep_give_the_same_spectral_radius() {
         }
     }
 }
+
+#[test]
+fn shallow_damage_keeps_the_fast_path_and_the_dense_results() {
+    // The weaker the damage, the weaker its own lines against the whole-harmonic lines;
+    // the fast path sums those apart (and adds them densely where the pole form's
+    // rounding would decide), so shallow damage neither falls back to the dense sum nor
+    // changes a realised set.
+    for depth in [0.05, 1e-3, 1e-6] {
+        for (name, base, gear) in [
+            ("paper", common::paper(), DamagedGear::Sun),
+            ("paper", common::paper(), DamagedGear::Ring),
+            (
+                "lin-parker-3",
+                common::lin_parker(3),
+                DamagedGear::Planet(1),
+            ),
+        ] {
+            let mut g = small_with(base, gear, Phasing::InPhase, 1);
+            if let Some(d) = &mut g.mesh_variation.damage {
+                d.depth = depth;
+            }
+            check(&format!("{name} {gear:?} depth {depth}"), g);
+        }
+    }
+}
+
+#[test]
+fn a_damage_of_depth_zero_is_the_healthy_gearbox() {
+    for mut g in [common::paper(), common::lin_parker(4)] {
+        g.mesh_variation.phasing = PARKER_LIN;
+        g.mesh_variation.damage = Some(Damage {
+            gear: DamagedGear::Ring,
+            depth: 0.0,
+            extent: 1.0,
+        });
+        let mut healthy = g.clone();
+        healthy.mesh_variation.damage = None;
+        assert_eq!(g.mesh_variation.schedule(&g).period, 1);
+        let (a, b) = (
+            perturbation::analyse(&g).unwrap(),
+            perturbation::analyse(&healthy).unwrap(),
+        );
+        assert_eq!(a.realised_hz, b.realised_hz);
+        assert_eq!(a.max_amplitude, b.max_amplitude);
+    }
+}

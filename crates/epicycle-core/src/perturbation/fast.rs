@@ -179,6 +179,16 @@ impl Coupling {
         // The harmonics in chunks of about BATCH poles, each chunk's poles summed at every
         // target by its own multipole sum, the chunks in parallel (a fixed split: the
         // results do not depend on the number of threads).
+        // The lines of the harmonics that are whole multiples of the mesh frequency carry
+        // the healthy mesh's variation, far stronger than the damage's own lines. In the
+        // pole form their large residues can cost the weak damage resonances their digits
+        // (the rounding of a Cauchy sum grows with its terms, not with its value), so their
+        // poles are summed in channels of their own (`nc..2 nc`): where the sum of both
+        // sets is not accurate enough, those `harmonics` lines (of `harmonics x q`) are
+        // added by the dense sum instead, at that frequency only.
+        let q = self.q as usize;
+        let direct = |h: usize| q > 1 && h % q == 0;
+        let nc2 = 2 * nc;
         let per_chunk = (BATCH / (2 * slots)).max(1);
         let chunks: Vec<(usize, usize)> = (0..self.d.len())
             .step_by(per_chunk)
@@ -187,12 +197,13 @@ impl Coupling {
         let partial: Vec<fmm::Sums> = chunks
             .par_iter()
             .map(|&(h0, h1)| {
-                let mut targets = fmm::Targets::new(sorted.clone(), nc);
+                let mut targets = fmm::Targets::new(sorted.clone(), nc2);
                 let cap = 2 * slots * (h1 - h0);
                 let mut z: Vec<C64> = Vec::with_capacity(cap);
-                let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc);
-                let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc);
-                let mut mass: Vec<f64> = Vec::with_capacity(cap * nc);
+                let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc2);
+                let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc2);
+                let mut mass: Vec<f64> = Vec::with_capacity(cap * nc2);
+                let zeros = vec![0.0; nc];
                 // Per harmonic: the summed residues per (class of j, root, class of k).
                 let mut acc_re = vec![0.0; slots * nc];
                 let mut acc_im = vec![0.0; slots * nc];
@@ -206,6 +217,7 @@ impl Coupling {
                 let mut xt_im = vec![0.0; nc * n2];
                 let mut xt_abs = vec![0.0; nc * n2];
                 for (hi, dh) in self.d.iter().enumerate().take(h1).skip(h0) {
+                    let own = direct(hi + 1);
                     let hb = (hi + 1) as f64 * beta;
                     acc_re.iter_mut().for_each(|v| *v = 0.0);
                     acc_im.iter_mut().for_each(|v| *v = 0.0);
@@ -288,9 +300,21 @@ impl Coupling {
                         );
                         for sigma in [1.0, -1.0] {
                             z.push((root - sigma * uniq[uk]) / hb);
-                            rho_re.extend_from_slice(&acc_re[slot * nc..(slot + 1) * nc]);
-                            rho_im.extend_from_slice(&acc_im[slot * nc..(slot + 1) * nc]);
-                            mass.extend_from_slice(m);
+                            // The damage lines' weights in channels 0..nc, the whole
+                            // harmonics' in nc..2 nc.
+                            for (v, a) in [
+                                (&mut rho_re, &acc_re[slot * nc..(slot + 1) * nc]),
+                                (&mut rho_im, &acc_im[slot * nc..(slot + 1) * nc]),
+                                (&mut mass, m),
+                            ] {
+                                if own {
+                                    v.extend_from_slice(&zeros);
+                                    v.extend_from_slice(a);
+                                } else {
+                                    v.extend_from_slice(a);
+                                    v.extend_from_slice(&zeros);
+                                }
+                            }
                         }
                     }
                 }
@@ -299,9 +323,9 @@ impl Coupling {
             })
             .collect();
         let mut sums = fmm::Sums {
-            re: vec![0.0; sorted.len() * nc],
-            trunc: vec![0.0; sorted.len() * nc],
-            mass: vec![0.0; sorted.len() * nc],
+            re: vec![0.0; sorted.len() * nc2],
+            trunc: vec![0.0; sorted.len() * nc2],
+            mass: vec![0.0; sorted.len() * nc2],
         };
         for p in &partial {
             for (a, b) in [
@@ -316,6 +340,32 @@ impl Coupling {
         // and the sum over the chunks.
         let rounding =
             (16.0 + chunks.len() as f64 + 2.0 * n as f64 + 4.0 * fmm::P_MAX as f64) * f64::EPSILON;
+        // Per channel: the value and error bound with both sets in the pole form, or, where
+        // that bound is above the tolerance, with the whole harmonics by the dense sum.
+        let channel = |u: usize, c: usize, whole: Option<&[f64]>| -> (f64, f64) {
+            let (d, h) = (u * nc2 + c, u * nc2 + nc + c);
+            let bound = |i: usize| sums.trunc[i] + rounding * sums.mass[i];
+            match whole {
+                None => (2.0 * (sums.re[d] + sums.re[h]), 2.0 * (bound(d) + bound(h))),
+                Some(w) => (2.0 * sums.re[d] + w[c], 2.0 * bound(d)),
+            }
+        };
+        let accurate = |u: usize, c: usize, whole: Option<&[f64]>| {
+            let (s, e) = channel(u, c, whole);
+            // (The amplitude's relative error is about half the power's: a margin.)
+            s.is_finite() && e.is_finite() && e <= AMPLITUDE_TOLERANCE * s
+        };
+        let need: Vec<usize> = (0..sorted.len())
+            .filter(|&u| q > 1 && (0..nc).any(|c| !accurate(u, c, None)))
+            .collect();
+        let whole_power: Vec<Vec<f64>> = need
+            .par_iter()
+            .map(|&u| self.channel_powers(sorted[u], direct))
+            .collect();
+        let mut whole_of: Vec<Option<usize>> = vec![None; sorted.len()];
+        for (i, &u) in need.iter().enumerate() {
+            whole_of[u] = Some(i);
+        }
         let mut values = Vec::with_capacity(mesh_hz.len());
         let mut errors = Vec::with_capacity(mesh_hz.len());
         for &u in &index {
@@ -323,9 +373,9 @@ impl Coupling {
             let mut a = vec![0.0f64; ng];
             let mut hi = vec![0.0f64; ng];
             let mut lo = vec![0.0f64; ng];
+            let whole = whole_of[u].map(|i| whole_power[i].as_slice());
             for c in 0..nc {
-                let s = 2.0 * sums.re[u * nc + c];
-                let e = 2.0 * (sums.trunc[u * nc + c] + rounding * sums.mass[u * nc + c]);
+                let (s, e) = channel(u, c, whole);
                 let g = self.channel_group[c];
                 a[g] = a[g].max(s.max(0.0).sqrt());
                 hi[g] = hi[g].max((s + e).max(0.0).sqrt());

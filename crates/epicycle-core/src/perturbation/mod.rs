@@ -465,12 +465,24 @@ impl Coupling {
 
     /// First-order amplitude per channel at mesh frequency `mesh_hz`, m.
     pub fn channel_amplitudes(&self, mesh_hz: f64) -> Vec<f64> {
+        self.channel_powers(mesh_hz, |_| true)
+            .into_iter()
+            .map(f64::sqrt)
+            .collect()
+    }
+
+    /// The squared first-order amplitude per channel at `mesh_hz` (m²) from the lines of
+    /// the base harmonics `h` (from 1) that `keep` accepts: the dense sum.
+    pub(crate) fn channel_powers(&self, mesh_hz: f64, keep: impl Fn(usize) -> bool) -> Vec<f64> {
         let n = self.n();
         let nc = self.out.len();
         let mut acc = vec![0.0; nc];
         let mut x = vec![C64::new(0.0, 0.0); nc];
         let base = TAU * mesh_hz / f64::from(self.q);
         for (hi, dh) in self.d.iter().enumerate() {
+            if !keep(hi + 1) {
+                continue;
+            }
             let wh = base * (hi + 1) as f64;
             for k in 0..n {
                 for nu in [self.omega[k] + wh, wh - self.omega[k]] {
@@ -492,7 +504,7 @@ impl Coupling {
                 }
             }
         }
-        acc.into_iter().map(f64::sqrt).collect()
+        acc
     }
 
     /// Amplitude per component group (max over members), m.

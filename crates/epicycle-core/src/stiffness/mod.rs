@@ -242,14 +242,21 @@ impl MeshVariation {
         e
     }
 
-    /// The base period in mesh periods: 1, or the damaged gear's tooth count.
+    /// The base period in mesh periods: 1, or the damaged gear's tooth count (for a depth
+    /// above 0).
     pub fn damage_period(&self, g: &Gearbox) -> u32 {
-        match self.damage.map(|d| d.gear) {
+        match self.active_damage().map(|d| d.gear) {
             None => 1,
             Some(DamagedGear::Sun) => g.sun.teeth,
             Some(DamagedGear::Planet(_)) => g.planet.teeth,
             Some(DamagedGear::Ring) => g.ring.teeth,
         }
+    }
+
+    /// The damage that changes the stiffness: a depth of 0 removes nothing, so the schedule
+    /// is the healthy one (its base period one mesh period, not the damaged gear's).
+    fn active_damage(&self) -> Option<Damage> {
+        self.damage.filter(|d| d.depth > 0.0)
     }
 
     /// Resolves the settings for a gearbox: one signal per mesh, in the order sun-planet
@@ -278,7 +285,7 @@ impl MeshVariation {
                 } else {
                     ratios.sun_planet
                 };
-                let window = self.damage.and_then(|d| {
+                let window = self.active_damage().and_then(|d| {
                     let turns = psi / std::f64::consts::TAU;
                     let start = match (d.gear, ring) {
                         (DamagedGear::Sun, false) => Some(f64::from(g.sun.teeth) * turns),
