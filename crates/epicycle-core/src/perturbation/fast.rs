@@ -187,7 +187,7 @@ impl Coupling {
         // sets is not accurate enough, those `harmonics` lines (of `harmonics x q`) are
         // added by the dense sum instead, at that frequency only.
         let q = self.q as usize;
-        let direct = |h: usize| q > 1 && h % q == 0;
+        let direct = |h: usize| q > 1 && h.is_multiple_of(q);
         let nc2 = 2 * nc;
         let per_chunk = (BATCH / (2 * slots)).max(1);
         let chunks: Vec<(usize, usize)> = (0..self.d.len())
