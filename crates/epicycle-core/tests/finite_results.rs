@@ -224,3 +224,37 @@ fn a_tooth_fault_that_breaks_the_damage_rules_is_named_as_the_fault() {
         }
     }
 }
+
+#[test]
+fn a_damaged_gear_with_too_many_base_harmonics_is_refused_up_front() {
+    for (mut g, gear) in [
+        (common::paper(), DamagedGear::Ring),
+        (common::lin_parker(3), DamagedGear::Sun),
+    ] {
+        // 401 teeth at 5 harmonics: 2005 base harmonics, just past the limit.
+        match gear {
+            DamagedGear::Ring => g.ring.teeth = 401,
+            _ => g.sun.teeth = 401,
+        }
+        g.mesh_variation.damage = Some(Damage {
+            gear,
+            depth: 0.3,
+            extent: 1.0,
+        });
+        if g.validate().is_err() {
+            // The tooth count alone must not be what is refused.
+            panic!("{}: {:?}", g.name, g.validate());
+        }
+        let e = study::base_harmonics_error(&g).expect("over the limit");
+        assert!(e.value.contains("401 teeth with 5 harmonics: 2005"), "{e}");
+        assert!(e.rule.contains("at most 4"), "{e}");
+        assert_eq!(fields(perturbation::analyse(&g)), ["mesh_variation.damage"]);
+        assert_eq!(
+            fields(stability::stability_map(&g, &[1000.0], &[0.1], &|_| {})),
+            ["mesh_variation.damage"]
+        );
+        // Four harmonics are within it.
+        g.mesh_variation.harmonics = 4;
+        assert!(study::base_harmonics_error(&g).is_none());
+    }
+}

@@ -23,6 +23,32 @@ pub const DAMPING_RULE: &str = "the resonance amplitudes need a damping ratio of
 /// ([`crate::gearbox::MAX_SUN_RPM`]) with 10,000 teeth meshes at about 1.7e8 Hz.
 pub const MAX_RESPONSE_HZ: f64 = 1e9;
 
+/// The most base harmonics (`mesh_variation.harmonics` times the damaged gear's tooth
+/// count) a resonance analysis or a stability map takes. Every base harmonic brings a
+/// harmonic of candidates and its coupling blocks, so the work grows with its square for
+/// the dense parts; 2000 is, for example, a damaged gear of 400 teeth at the default 5
+/// harmonics.
+pub const MAX_BASE_HARMONICS: usize = 2000;
+
+/// The error of a damaged gear whose base harmonics exceed [`MAX_BASE_HARMONICS`].
+pub fn base_harmonics_error(g: &Gearbox) -> Option<FieldError> {
+    let q = g.mesh_variation.damage_period(g) as usize;
+    let h = g.mesh_variation.harmonics.saturating_mul(q);
+    (q > 1 && h > MAX_BASE_HARMONICS).then(|| {
+        FieldError::new(
+            "mesh_variation.damage",
+            format!(
+                "a damaged tooth on a gear of {q} teeth with {} harmonics: {h} base harmonics",
+                g.mesh_variation.harmonics
+            ),
+            format!(
+                "the resonance analysis and the stability map take at most {MAX_BASE_HARMONICS} base harmonics (harmonics x the damaged gear's teeth); lower mesh_variation.harmonics to at most {}, or analyse the damage on the simulation alone",
+                (MAX_BASE_HARMONICS / q).max(1)
+            ),
+        )
+    })
+}
+
 /// The frequency-response grid: `points` mesh frequencies evenly spaced up to `max_hz`.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct ResponseGrid {
@@ -35,7 +61,7 @@ pub struct ResponseGrid {
 
 /// The errors of the settings the amplitudes need (the damping ratio) and of the grid.
 fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
-    let mut errors = Vec::new();
+    let mut errors: Vec<FieldError> = base_harmonics_error(g).into_iter().collect();
     if g.damping_ratio < MIN_DAMPING_RATIO {
         errors.push(FieldError::new(
             "damping_ratio",

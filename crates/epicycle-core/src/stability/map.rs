@@ -115,6 +115,9 @@ pub fn stability_map_with(
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<StabilityMap, AnalysisError> {
     g.validate()?;
+    if let Some(e) = perturbation::study::base_harmonics_error(g) {
+        return Err(crate::error::InvalidGearbox { errors: vec![e] }.into());
+    }
     if let Some(e) = speeds_rpm
         .iter()
         .find_map(|&s| crate::gearbox::speed_error("speed", s))
