@@ -209,7 +209,9 @@ impl MeshVariation {
                     "must lie in [0, 1)",
                 ));
             }
-            let period = self.damage_period(g) as f64;
+            // The damaged gear's own period, whatever the depth (a depth of 0 leaves the
+            // schedule healthy, but the window must still fit the gear).
+            let period = f64::from(teeth_of(d.gear, g));
             if !(d.extent.is_finite() && d.extent > 0.0 && d.extent <= period) {
                 e.push(FieldError::new(
                     format!("{p}.damage.extent"),
@@ -245,12 +247,7 @@ impl MeshVariation {
     /// The base period in mesh periods: 1, or the damaged gear's tooth count (for a depth
     /// above 0).
     pub fn damage_period(&self, g: &Gearbox) -> u32 {
-        match self.active_damage().map(|d| d.gear) {
-            None => 1,
-            Some(DamagedGear::Sun) => g.sun.teeth,
-            Some(DamagedGear::Planet(_)) => g.planet.teeth,
-            Some(DamagedGear::Ring) => g.ring.teeth,
-        }
+        self.active_damage().map_or(1, |d| teeth_of(d.gear, g))
     }
 
     /// The damage that changes the stiffness: a depth of 0 removes nothing, so the schedule
@@ -319,6 +316,15 @@ impl MeshVariation {
             meshes,
             contact_ratios: ratios,
         }
+    }
+}
+
+/// The tooth count of the damaged gear: the mesh periods between two passes of its tooth.
+fn teeth_of(gear: DamagedGear, g: &Gearbox) -> u32 {
+    match gear {
+        DamagedGear::Sun => g.sun.teeth,
+        DamagedGear::Planet(_) => g.planet.teeth,
+        DamagedGear::Ring => g.ring.teeth,
     }
 }
 
