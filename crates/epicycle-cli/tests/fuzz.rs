@@ -96,8 +96,12 @@ grid_points = 100
 /// A damaged tooth, added on top of [`ENRICHMENT`]: its base period is the damaged gear's
 /// tooth count, which makes every analysis of the case several times slower, so only the
 /// damage's own keys and the faults are mutated with it (every other key is mutated in the
-/// healthy enriched case).
+/// healthy enriched case), with one mesh harmonic (`harmonics x teeth` base harmonics all
+/// the same: the damage's own lines are every base harmonic but the teeth's multiples).
 const DAMAGE: &str = r#"
+[mesh_variation]
+harmonics = 1
+
 [mesh_variation.damage]
 gear = "sun"
 depth = 0.3
