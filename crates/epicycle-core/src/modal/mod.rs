@@ -231,7 +231,7 @@ fn check_conditioning(
 pub(crate) fn mass_broken_by_rounding(model: &Model, pivot: usize) -> AnalysisError {
     AnalysisError::IllConditioned(format!(
         "the mass matrix is not positive definite in double precision (at coordinate {}), although every mass and inertia is positive. {}",
-        model.coordinates.get(pivot).map_or("?", |c| c.name.as_str()),
+        model.coordinate_name(pivot),
         scale_spread(model)
     ))
 }

@@ -233,6 +233,11 @@ impl Model {
         }
     }
 
+    /// The name of coordinate `i` (`"?"` past the last), for messages.
+    pub fn coordinate_name(&self, i: usize) -> &str {
+        self.coordinates.get(i).map_or("?", |c| c.name.as_str())
+    }
+
     /// Number of degrees of freedom.
     pub fn dof(&self) -> usize {
         self.coordinates.len()
@@ -257,12 +262,10 @@ impl Model {
                 for i in 0..a.nrows() {
                     let v = a[(i, j)];
                     if !v.is_finite() {
-                        let at =
-                            |k: usize| self.coordinates.get(k).map_or("?", |c| c.name.as_str());
                         return Err(crate::error::AnalysisError::IllConditioned(format!(
                             "the {name} matrix's entry ({}, {}) is {v}: the values overflow double precision. {}",
-                            at(i),
-                            at(j),
+                            self.coordinate_name(i),
+                            self.coordinate_name(j),
                             crate::modal::scale_spread(self)
                         )));
                     }

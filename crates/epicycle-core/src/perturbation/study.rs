@@ -69,10 +69,8 @@ fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
             DAMPING_RULE,
         ));
     }
-    if let Some(ResponseGrid {
-        max_hz: Some(h), ..
-    }) = grid
-    {
+    let ResponseGrid { max_hz, points } = grid.unwrap_or_default();
+    if let Some(h) = max_hz {
         if !(h > 0.0 && h <= MAX_RESPONSE_HZ) {
             errors.push(FieldError::new(
                 "response.max_hz",
@@ -81,10 +79,7 @@ fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
             ));
         }
     }
-    if let Some(ResponseGrid {
-        points: Some(p), ..
-    }) = grid
-    {
+    if let Some(p) = points {
         if !(1..=1_000_000).contains(&p) {
             errors.push(FieldError::new(
                 "response.points",

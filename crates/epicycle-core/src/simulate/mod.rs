@@ -980,10 +980,7 @@ pub fn simulate(
     let bad_step = |e: newmark::NotPositiveDefinite| {
         AnalysisError::IllConditioned(format!(
             "{e} at coordinate {}. {}",
-            model
-                .coordinates
-                .get(e.pivot)
-                .map_or("?", |c| c.name.as_str()),
+            model.coordinate_name(e.pivot),
             crate::modal::scale_spread(&model)
         ))
     };
