@@ -13,10 +13,15 @@ data:
 - :meth:`Gearbox.frequencies` -> :class:`Frequencies` (characteristic frequencies, Campbell)
 - :meth:`Gearbox.simulate` -> :class:`Simulation` (accelerometer signal on the ring housing)
 
-Conventions (as in the README): SI units inside; frequencies in Hz, speeds in rpm where
+Conventions (as in docs/models.md): SI units inside; frequencies in Hz, speeds in rpm where
 a name says ``_rpm``; every array's unit is in its name or its field's documentation.
 Quantities given to the analyses are strings with units (``"1500 rpm"``, ``"2 s"``,
-``"51.2 kHz"``) or bare numbers in SI units (rad/s, s, Hz, N m, rad).
+``"51.2 kHz"``) or bare numbers (Python or numpy): a bare speed is in rpm in every
+analysis (``speed``, ``speed_range``, ``run_up``, ``speeds_rpm``), every other bare number
+in SI units (s, Hz, N m, rad). The gearbox's own fields (``Gearbox(**fields)``, files)
+follow the file format: bare numbers SI there, a speed in rad/s. Numpy arrays and scalars
+are taken wherever lists and numbers are. A :class:`Gearbox` pickles and copies (for
+multiprocessing, joblib, Dask).
 
 Errors: bad input raises :class:`InputError`, a ``ValueError`` whose ``errors`` lists
 every ``(path, value, rule)`` found (``field``, ``value`` and ``rule`` are the first's);
@@ -32,7 +37,7 @@ import dataclasses
 import json
 import math
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Type, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -63,8 +68,13 @@ __all__ = [
     "loads",
 ]
 
-#: A quantity: a string with its unit (``"1500 rpm"``) or a bare number in SI units.
-Quantity = Union[str, float, int]
+#: A quantity: a string with its unit (``"1500 rpm"``) or a bare number (Python or numpy):
+#: rpm for a speed, SI units for anything else.
+Quantity = Union[str, float, int, "np.floating[Any]", "np.integer[Any]"]
+#: An integer argument: a Python or numpy integer.
+Integer = Union[int, "np.integer[Any]"]
+#: A real-number argument: a Python or numpy number.
+Real = Union[float, int, "np.floating[Any]", "np.integer[Any]"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -113,7 +123,7 @@ class Modes(_Result):
     model: str
     """Model name."""
     coordinates: List[str]
-    """Coordinate names, DOF order (see the README's conventions)."""
+    """Coordinate names, DOF order (see the conventions in docs/models.md)."""
     coordinate_units: List[str]
     """Unit of each coordinate (``rad`` or ``m``)."""
     frequencies_hz: FloatArray
@@ -384,10 +394,11 @@ class Simulation(_Result):
 class Gearbox:
     """A validated planetary gearbox.
 
-    ``Gearbox(**fields)`` builds one from the fields of a gearbox file (see the README's
-    table): top-level keys as keyword arguments, sections as dicts, values with units as
-    strings (``"22.85 mm"``) or bare numbers in SI units. ``schema_version`` defaults to
-    1. The fields are checked by the same rules as a file, every error at once::
+    ``Gearbox(**fields)`` builds one from the fields of a gearbox file (see the table in
+    docs/file-format.md): top-level keys as keyword arguments, sections as dicts, values
+    with units as strings (``"22.85 mm"``) or bare numbers in SI units.
+    ``schema_version`` defaults to 1. The fields are checked by the same rules as a file,
+    every error at once::
 
         g = Gearbox(
             pressure_angle="20 deg",
@@ -401,6 +412,11 @@ class Gearbox:
 
     Use :func:`load`, :func:`loads` or :func:`example` for files, TOML text and the
     built-in examples. Gearboxes compare equal when every SI field is equal.
+
+    A gearbox pickles (``pickle``, ``copy.copy``, ``copy.deepcopy``) as the TOML text it
+    was read from, where it came from and its model override: it goes to other processes
+    (multiprocessing, joblib, Dask) and comes back equal, with its ``[simulation]``
+    section, without its file.
     """
 
     _core: _epicycle.GearboxCore
@@ -413,6 +429,10 @@ class Gearbox:
         g = cls.__new__(cls)
         g._core = core
         return g
+
+    def __reduce__(self) -> Tuple[Any, Tuple[Any, ...]]:
+        text, source, model = self._core.state()
+        return (_gearbox_from_state, (type(self), text, source, model))
 
     @classmethod
     def from_file(
@@ -489,8 +509,8 @@ class Gearbox:
 
     def resonances(
         self,
-        response_points: Optional[int] = None,
-        response_max_hz: Optional[float] = None,
+        response_points: Optional[Integer] = None,
+        response_max_hz: Optional[Real] = None,
     ) -> Resonances:
         """Possible and realised resonances (``epicycle resonances``) with the first-order
         response on ``response_points`` mesh frequencies up to ``response_max_hz`` Hz
@@ -502,8 +522,9 @@ class Gearbox:
 
     def stability(self, speeds_rpm: ArrayLike, eps: ArrayLike) -> StabilityMap:
         """Floquet stability map (``epicycle stability``) on sun speeds ``speeds_rpm``
-        (rpm, positive) times ``eps`` values (in [0, 1)); the work runs without the GIL,
-        in parallel."""
+        (numbers in rpm, positive: a list, a numpy array or one number, as every bare
+        speed of the package) times ``eps`` values (in [0, 1)); the work runs without the
+        GIL, in parallel."""
         return StabilityMap(
             **self._core.stability(speeds_rpm, eps)
         )
@@ -511,14 +532,15 @@ class Gearbox:
     def frequencies(
         self,
         speed: Optional[Quantity] = None,
-        speed_range: Optional[Tuple[Quantity, Quantity]] = None,
-        harmonics: int = 5,
-        sidebands: int = 3,
+        speed_range: Optional[Union[Tuple[Quantity, Quantity], ArrayLike]] = None,
+        harmonics: Integer = 5,
+        sidebands: Integer = 3,
     ) -> Frequencies:
         """Characteristic frequencies at sun speed ``speed`` (default: the gearbox's
         operating speed, or the middle of its range) and the vulnerability/Campbell data
-        over ``speed_range`` (default: the gearbox's range, or 0 to twice the operating
-        speed) (``epicycle frequencies``)."""
+        over ``speed_range`` ``(low, high)`` (default: the gearbox's range, or 0 to twice
+        the operating speed) (``epicycle frequencies``). Bare speeds are in rpm
+        (``speed=1500`` is ``"1500 rpm"``)."""
         d = self._core.frequencies(speed, speed_range, harmonics, sidebands)
         d["campbell"] = Campbell(**d["campbell"])
         return Frequencies(**d)
@@ -526,25 +548,30 @@ class Gearbox:
     def simulate(
         self,
         speed: Optional[Quantity] = None,
-        run_up: Optional[Tuple[Quantity, Quantity]] = None,
+        run_up: Optional[Union[Tuple[Quantity, Quantity], ArrayLike]] = None,
         duration: Optional[Quantity] = None,
         sample_rate: Optional[Quantity] = None,
         torque: Optional[Quantity] = None,
-        faults: Sequence[str] = (),
-        snr_db: Optional[float] = None,
-        seed: Optional[int] = None,
+        faults: Union[str, Sequence[str]] = (),
+        snr_db: Optional[Real] = None,
+        seed: Optional[Integer] = None,
         damping: Optional[str] = None,
-        steps_per_sample: int = 1,
+        steps_per_sample: Integer = 1,
         sensor_angle: Optional[Quantity] = None,
         keep_coordinates: bool = False,
     ) -> Simulation:
         """Simulates the accelerometer signal on the ring housing (``epicycle simulate``).
 
-        ``speed`` (constant sun speed) or ``run_up`` (a linear ramp ``(from, to)``);
-        ``faults`` in the ``--fault`` syntax (``"sun-tooth:depth=0.3"``); ``damping``
-        ``"modal"`` or ``"rayleigh"``. Options left as ``None`` take the gearbox's
-        ``[simulation]`` values, then 1 s, 51.2 kHz, 100 N m, no noise, seed 1, modal
-        damping, sensor at 0 deg. The integration runs without the GIL.
+        ``speed`` (constant sun speed) or ``run_up`` (a linear ramp ``(from, to)``),
+        bare numbers in rpm; ``duration`` (s), ``sample_rate`` (Hz), ``torque`` (N m, zero
+        or positive: it acts in the direction that presses the teeth together, and a
+        negative one raises :class:`InputError`) and ``sensor_angle`` (rad) take bare
+        numbers in SI units; every one takes a string with units. ``faults``: one fault
+        or a list of them in the ``--fault`` syntax (``"sun-tooth:depth=0.3"``);
+        ``damping`` ``"modal"`` or ``"rayleigh"``; ``seed`` an integer from 0. Options
+        left as ``None`` take the gearbox's ``[simulation]`` values, then 1 s, 51.2 kHz,
+        100 N m, no noise, seed 1, modal damping, sensor at 0 deg. The integration runs
+        without the GIL.
         """
         d = self._core.simulate(
             speed,
@@ -575,6 +602,15 @@ class Gearbox:
             f"Gearbox(name={self.name!r}, model={self.model!r}, planets={self.planets}, "
             f"dof={self.dof}, source={self.source!r})"
         )
+
+
+def _gearbox_from_state(
+    cls: Type[Gearbox], text: str, source: str, model: Optional[str]
+) -> Gearbox:
+    """A pickled gearbox back (see :meth:`Gearbox.__reduce__`)."""
+    g: Gearbox = cls.__new__(cls)
+    g._core = _epicycle.load_str(text, source, model)
+    return g
 
 
 def load(path: Union[str, "os.PathLike[str]"], model: Optional[str] = None) -> Gearbox:

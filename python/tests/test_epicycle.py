@@ -337,8 +337,9 @@ def test_frequencies_cli_and_kinematics(cli: str) -> None:
     assert close(s["mesh_hz"], 73 * s["carrier_hz"])
     assert close(s["planet_pass_hz"], 3 * s["carrier_hz"])
     assert close(s["sun_rpm"], 1500.0)
-    # A bare number is SI (rad/s).
-    assert close(g.frequencies(speed=1500.0 * 2 * math.pi / 60).speeds["mesh_hz"], s["mesh_hz"])
+    # A bare speed is in rpm (as in the stability map); rad/s with its unit.
+    assert close(g.frequencies(speed=1500.0).speeds["mesh_hz"], s["mesh_hz"])
+    assert close(g.frequencies(speed=f"{1500.0 * 2 * math.pi / 60} rad/s").speeds["mesh_hz"], s["mesh_hz"])
     ref = run_json(cli, "frequencies", "--speed", "1500rpm", "--format", "json")
     names = [x["name"] for x in ref["characteristic"]["frequencies"]]
     assert f.names == names
@@ -374,14 +375,14 @@ def test_simulation_shapes_units_and_spectrum() -> None:
     freq, amp = sim.spectrum()
     assert freq.shape == amp.shape == (251,)
     assert freq[1] == pytest.approx(20.0)  # fs / n
-    kept = g.simulate(speed=157.08, duration=0.01, sample_rate=10000, keep_coordinates=True)
+    kept = g.simulate(speed=1500, duration=0.01, sample_rate=10000, keep_coordinates=True)
     assert kept.coordinates is not None and kept.coordinates.shape == (g.dof, 100)
     assert len(kept.coordinate_names) == g.dof
 
 
 def test_simulated_spectrum_shows_the_mesh_frequency() -> None:
-    # The README's signature of a healthy gearbox: the mesh frequency stands far above
-    # the background of the spectrum.
+    # The signature of a healthy gearbox (docs/simulation.md): the mesh frequency stands
+    # far above the background of the spectrum.
     g = epicycle.example("paper")
     sim = g.simulate(speed="1500 rpm", duration="0.5 s", sample_rate="10 kHz")
     freq, amp = sim.spectrum()
@@ -505,13 +506,24 @@ def test_stubs_type_check_with_mypy_strict(tmp_path: Path) -> None:
     assert run.returncode == 0, run.stderr
 
 
+def python_block(page: str) -> str:
+    """The first ```python block of a page of the repository's documentation."""
+    text = (ROOT / page).read_text()
+    return text.split("```python\n", 1)[1].split("```", 1)[0]
+
+
 def test_readme_example_runs() -> None:
-    text = (ROOT / "README.md").read_text()
-    section = text.split("\n## Python\n", 1)[1].split("\n## ", 1)[0]
-    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    # The short example of README.md; the full one is docs/python.md's (below).
     namespace: Dict[str, Any] = {}
-    exec(compile(code, "README.md (Python)", "exec"), namespace)
-    # The README's keyword gearbox is Table 1 again (some values as bare SI numbers).
+    exec(compile(python_block("README.md"), "README.md (Python)", "exec"), namespace)
+    json.dumps(namespace["data"], allow_nan=False)
+
+
+def test_docs_python_example_runs() -> None:
+    namespace: Dict[str, Any] = {}
+    code = python_block("docs/python.md")
+    exec(compile(code, "docs/python.md (Python)", "exec"), namespace)
+    # The page's keyword gearbox is Table 1 again (some values as bare SI numbers).
     assert np.allclose(
         namespace["g2"].modes().frequencies_hz,
         epicycle.example("paper").modes().frequencies_hz,

@@ -473,7 +473,8 @@ fn every_numeric_flag_of_every_command_gets_its_rule() {
             ("20kHz", Fine)]),
         (sim_speed.to_vec(), "--torque", vec![
             ("1e30Nm", Rule("the static sun-planet mesh deflection")), ("nan", Rule(no_number)),
-            ("inf", Rule(no_number)), ("abc", Rule(no_number)), ("0", Fine), ("-1Nm", Fine)]),
+            ("inf", Rule(no_number)), ("abc", Rule(no_number)), ("0", Fine),
+            ("-1Nm", Rule("must not be negative"))]),
         (sim_speed.to_vec(), "--snr", vec![
             ("-1e30", Rule("[-100, 300] dB")), ("1e30", Rule("[-100, 300] dB")),
             ("nan", Rule(no_number)), ("inf", Rule(no_number)), ("abc", Rule(no_number)),

@@ -85,7 +85,7 @@ fn python_package_passes_pytest() {
     }
     std::fs::create_dir_all(&wheels).expect("wheel folder");
 
-    // The wheel, built as a user would (README): `maturin build --release`. Its own
+    // The wheel, built as a user would (docs/python.md): `maturin build --release`. Its own
     // target folder keeps the release build apart from the test build.
     run(
         Command::new(&py)

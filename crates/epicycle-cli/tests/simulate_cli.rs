@@ -191,6 +191,59 @@ fn simulate_refuses_bad_inputs_with_the_rule() {
 }
 
 #[test]
+fn a_negative_torque_is_refused_with_the_rule() {
+    // The simulation applies the torque in the direction that presses the teeth
+    // together: a sign would be dropped, so a negative torque is refused (as in Python).
+    let dir = temp_dir("sim-test", "torque");
+    let d = dir.to_str().unwrap();
+    for flag in ["--torque=-100Nm", "--torque=-1e-3Nm"] {
+        let err = fails(&[
+            "simulate",
+            "--speed",
+            "1500rpm",
+            "--duration",
+            "0.01s",
+            flag,
+            "--quiet",
+            "-o",
+            d,
+        ]);
+        let value = flag.trim_start_matches("--torque=");
+        assert!(
+            err.contains(&format!("--torque {value}: must not be negative"))
+                && err.contains("presses the teeth together"),
+            "{err}"
+        );
+    }
+    let mut text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/paper.toml"),
+    )
+    .unwrap();
+    text.push_str("\n[simulation]\ntorque = \"-100 N m\"\n");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("negative.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join("out");
+    let err = fails(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--speed",
+        "1500rpm",
+        "--duration",
+        "0.01s",
+        "--quiet",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("simulation.torque (the file): must not be negative"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written on error");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn frequencies_lists_the_kinematics_and_the_vulnerability_table() {
     let o = run(&["frequencies", "--speed", "1500rpm"]);
     assert!(o.status.success());

@@ -62,3 +62,37 @@ pub fn lin_parker(planets: usize) -> Gearbox {
         perturbation: Default::default(),
     }
 }
+
+/// The paper model at `eps` and damping `zeta` with its strongest realisable principal
+/// tongue of mesh order 1 below 1 kHz: the gearbox, that tongue's mesh frequency (Hz)
+/// and its Floquet growth rate (1/s).
+pub fn strongest_principal_tongue(eps: f64, zeta: f64) -> (Gearbox, f64, f64) {
+    use epicycle_core::perturbation::{self, CombinationKind, Coupling};
+    use epicycle_core::stability::ParametricSystem;
+    use epicycle_core::Model;
+    let mut g = paper();
+    g.mesh_variation.amplitude = eps;
+    g.damping_ratio = zeta;
+    let model = Model::new(&g);
+    let p = perturbation::prepare(&g, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
+    let r = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let sys = ParametricSystem::new(&c, p.schedule.clone());
+    let x = r
+        .resonances
+        .iter()
+        .filter(|x| {
+            x.kind == CombinationKind::Principal
+                && x.harmonic == 1
+                && x.realisable
+                && x.excitation_hz < 1000.0
+        })
+        .max_by(|a, b| {
+            sys.floquet(a.mesh_hz)
+                .growth_rate
+                .total_cmp(&sys.floquet(b.mesh_hz).growth_rate)
+        })
+        .unwrap();
+    let lambda = sys.floquet(x.mesh_hz).growth_rate;
+    (g, x.mesh_hz, lambda)
+}

@@ -7,10 +7,8 @@ mod common;
 use epicycle_core::frequencies;
 use epicycle_core::gearbox::BearingGeometry;
 use epicycle_core::geometry::Kinematics;
-use epicycle_core::perturbation::{self, CombinationKind, Coupling};
 use epicycle_core::signal::{self, Spectrum, Window};
 use epicycle_core::simulate::{self, BearingLocation, Fault, Newmark, SimulationSettings};
-use epicycle_core::stability::ParametricSystem;
 use epicycle_core::stiffness::{Damage, DamagedGear};
 use epicycle_core::Model;
 
@@ -144,32 +142,9 @@ fn energy_is_conserved_without_damping() {
 fn simulation_reproduces_a_floquet_growth_rate() {
     // The paper model's strongest principal tongue at eps = 0.05, damping 0.001: Floquet
     // predicts exponential growth; the simulated response's envelope grows at that rate.
-    let mut g = common::paper();
-    g.mesh_variation.amplitude = 0.05;
-    g.damping_ratio = 0.001;
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
-    let r = perturbation::analyse_prepared(&g, &model, &p, &c);
-    let sys = ParametricSystem::new(&c, p.schedule.clone());
-    let x = r
-        .resonances
-        .iter()
-        .filter(|x| {
-            x.kind == CombinationKind::Principal
-                && x.harmonic == 1
-                && x.realisable
-                && x.excitation_hz < 1000.0
-        })
-        .max_by(|a, b| {
-            sys.floquet(a.mesh_hz)
-                .growth_rate
-                .total_cmp(&sys.floquet(b.mesh_hz).growth_rate)
-        })
-        .unwrap();
-    let lambda = sys.floquet(x.mesh_hz).growth_rate;
+    let (g, mesh_hz, lambda) = common::strongest_principal_tongue(0.05, 0.001);
     assert!(lambda > 1.0, "unstable case expected, growth {lambda}");
-    let rpm = Kinematics::of(&g).sun_rpm(x.mesh_hz);
+    let rpm = Kinematics::of(&g).sun_rpm(mesh_hz);
     let mut s = SimulationSettings::new(rpm);
     s.duration = 1.2;
     s.sample_rate = 20_000.0;

@@ -12,12 +12,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use epicycle_core::gearbox::{BearingGeometry, Gearbox};
-use epicycle_core::perturbation::{self, CombinationKind, Coupling};
 use epicycle_core::simulate::{
     self, analysis, BearingLocation, Fault, SimulationSettings, SpeedProfile,
 };
-use epicycle_core::stability::ParametricSystem;
-use epicycle_core::{AnalysisError, Model, ModelKind};
+use epicycle_core::{AnalysisError, ModelKind};
 
 /// Counts the heap bytes in use and their peak.
 struct Counting;
@@ -350,32 +348,9 @@ fn a_response_that_leaves_the_linear_range_fails_naming_the_cause() {
     // The paper model's strongest principal tongue at eps = 0.3 with little damping grows
     // without bound; the run stops where a mesh deflection passes a module instead of
     // returning huge or non-finite numbers.
-    let mut g = common::paper();
-    g.mesh_variation.amplitude = 0.3;
-    g.damping_ratio = 0.001;
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
-    let r = perturbation::analyse_prepared(&g, &model, &p, &c);
-    let sys = ParametricSystem::new(&c, p.schedule.clone());
-    let x = r
-        .resonances
-        .iter()
-        .filter(|x| {
-            x.kind == CombinationKind::Principal
-                && x.harmonic == 1
-                && x.realisable
-                && x.excitation_hz < 1000.0
-        })
-        .max_by(|a, b| {
-            sys.floquet(a.mesh_hz)
-                .growth_rate
-                .total_cmp(&sys.floquet(b.mesh_hz).growth_rate)
-        })
-        .unwrap();
-    let lambda = sys.floquet(x.mesh_hz).growth_rate;
+    let (g, mesh_hz, lambda) = common::strongest_principal_tongue(0.3, 0.001);
     assert!(lambda > 10.0, "a fast-growing tongue, growth {lambda}");
-    let rpm = epicycle_core::geometry::Kinematics::of(&g).sun_rpm(x.mesh_hz);
+    let rpm = epicycle_core::geometry::Kinematics::of(&g).sun_rpm(mesh_hz);
     let mut s = SimulationSettings::new(rpm);
     s.duration = 60.0;
     s.sample_rate = 20_000.0;

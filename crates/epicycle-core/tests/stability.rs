@@ -8,7 +8,7 @@ use epicycle_core::geometry::ContactRatios;
 use epicycle_core::model::Component;
 use epicycle_core::perturbation::{self, CombinationKind, Coupling};
 use epicycle_core::stability::{ParametricSystem, Prediction};
-use epicycle_core::stiffness::{MeshSchedule, MeshSignal, Waveform};
+use epicycle_core::stiffness::{Damage, DamagedGear, MeshSchedule, MeshSignal, Waveform};
 use epicycle_core::{Gearbox, Model};
 
 const TAU: f64 = std::f64::consts::TAU;
@@ -102,6 +102,17 @@ fn mathieu_principal_growth_matches_perturbation() {
 }
 
 /// A gearbox's parametric system and its perturbation data at `eps` and `zeta`.
+/// The gearbox at `eps` and `zeta`, its model, prepared schedule and coupling.
+fn setup(g: &Gearbox, eps: f64, zeta: f64) -> (Gearbox, Model, perturbation::Prepared, Coupling) {
+    let mut g = g.clone();
+    g.mesh_variation.amplitude = eps;
+    g.damping_ratio = zeta;
+    let model = Model::new(&g);
+    let p = perturbation::prepare(&g, &model).unwrap();
+    let c = Coupling::new(&p, &model, zeta, g.perturbation.zeroth_order);
+    (g, model, p, c)
+}
+
 fn system(
     g: &Gearbox,
     eps: f64,
@@ -111,18 +122,25 @@ fn system(
     Prediction,
     perturbation::ResonanceAnalysis,
 ) {
-    let mut g = g.clone();
-    g.mesh_variation.amplitude = eps;
-    g.damping_ratio = zeta;
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, zeta, g.perturbation.zeroth_order);
+    let (g, model, p, c) = setup(g, eps, zeta);
     let r = perturbation::analyse_prepared(&g, &model, &p, &c);
     (
         ParametricSystem::new(&c, p.schedule.clone()),
         Prediction::new(&c),
         r,
     )
+}
+
+/// `g` with a 30 % damaged tooth on `gear`, at one mesh harmonic (the base period is
+/// the damaged gear's tooth count).
+fn damaged(mut g: Gearbox, gear: DamagedGear) -> Gearbox {
+    g.mesh_variation.harmonics = 1;
+    g.mesh_variation.damage = Some(Damage {
+        gear,
+        depth: 0.3,
+        extent: 1.0,
+    });
+    g
 }
 
 fn lin_parker_4() -> Gearbox {
@@ -333,8 +351,18 @@ fn split_map_equals_full_map(g: &Gearbox, label: &str) {
         .map(|i| kin.sun_rpm(40.0 * 1.23f64.powi(i)))
         .collect();
     let eps = [0.0, 0.05, 0.17, 0.3];
-    let split = stability_map_with(g, &speeds, &eps, MapOptions { split: true }, &|_| {}).unwrap();
-    let full = stability_map_with(g, &speeds, &eps, MapOptions { split: false }, &|_| {}).unwrap();
+    let split = stability_map_with(g, &speeds, &eps, MapOptions::default(), &|_| {}).unwrap();
+    let full = stability_map_with(
+        g,
+        &speeds,
+        &eps,
+        MapOptions {
+            split: false,
+            ..MapOptions::default()
+        },
+        &|_| {},
+    )
+    .unwrap();
     let mut worst: f64 = 0.0;
     for (a, b) in split
         .spectral_radius
@@ -376,6 +404,72 @@ fn parts_of(g: &Gearbox) -> Vec<(usize, usize)> {
         .collect();
     parts.sort();
     parts
+}
+
+/// The stability map with a damaged tooth (one symmetry-broken part whose healthy
+/// segments hold repeated modes, swept through clusters of coinciding pairs) against the
+/// products of matrix exponentials at every point: equal within the rounding bound the map
+/// states, on several gear sets and damaged gears.
+#[test]
+fn damaged_map_sweep_equals_matrix_exponentials() {
+    use epicycle_core::stability::{stability_map_with, MapOptions};
+    for (name, g, gear) in [
+        ("paper, sun", common::paper(), DamagedGear::Sun),
+        ("paper, ring", common::paper(), DamagedGear::Ring),
+        ("paper, planet 2", common::paper(), DamagedGear::Planet(1)),
+        (
+            "Lin-Parker N=3, sun",
+            common::lin_parker(3),
+            DamagedGear::Sun,
+        ),
+        ("Lin-Parker N=4, ring", lin_parker_4(), DamagedGear::Ring),
+        (
+            "Lin-Parker N=5, planet 1",
+            common::lin_parker(5),
+            DamagedGear::Planet(0),
+        ),
+    ] {
+        let mut g = damaged(g, gear);
+        g.damping_ratio = 0.02;
+        let kin = epicycle_core::geometry::Kinematics::of(&g);
+        let speeds: Vec<f64> = (0..9).map(|i| kin.sun_rpm(60.0 * 1.5f64.powi(i))).collect();
+        let eps = [0.0, 0.12, 0.25];
+        let swept = stability_map_with(&g, &speeds, &eps, MapOptions::default(), &|_| {}).unwrap();
+        let reference = stability_map_with(
+            &g,
+            &speeds,
+            &eps,
+            MapOptions {
+                sweep: false,
+                ..MapOptions::default()
+            },
+            &|_| {},
+        )
+        .unwrap();
+        let mut worst: f64 = 0.0;
+        for ((a, b), (da, db)) in swept
+            .spectral_radius
+            .iter()
+            .flatten()
+            .zip(reference.spectral_radius.iter().flatten())
+            .zip(
+                swept
+                    .spectral_radius_rounding
+                    .iter()
+                    .flatten()
+                    .zip(reference.spectral_radius_rounding.iter().flatten()),
+            )
+        {
+            worst = worst.max((a - b).abs() / da.max(*db));
+        }
+        eprintln!("{name}: worst difference {worst:.3e} of the rounding bound");
+        // Measured 2e-7 to 3e-6 of the bound; the old per-pair residual check let
+        // accurate but nearly parallel eigenvectors through, 0.3 to 7 bounds off.
+        assert!(
+            worst <= 1e-3,
+            "{name}: sweep and exponentials differ by {worst:e} bounds"
+        );
+    }
 }
 
 #[test]
@@ -429,22 +523,57 @@ fn pruned_combinations_give_the_same_prediction() {
         (common::paper(), 0.01),
         (common::paper(), 0.0),
         (lin_parker_4(), 0.01),
+        (damaged(common::paper(), DamagedGear::Ring), 0.0),
+        (damaged(lin_parker_4(), DamagedGear::Sun), 0.01),
+        (damaged(lin_parker_4(), DamagedGear::Planet(1)), 0.02),
     ] {
         let (sys, pred, _) = system(&g, 0.2, zeta);
         let relevant = sys.relevant_combinations(&pred);
         assert!(relevant.combinations.len() <= pred.combinations.len());
+        let pruned = sys.relevant_prediction(&setup(&g, 0.2, zeta).3);
+        assert_eq!(pruned.combinations, relevant.combinations);
         if zeta > 0.0 {
             assert!(
                 relevant.combinations.len() < pred.combinations.len(),
                 "damping prunes some combinations"
             );
         }
-        for i in 0..400 {
-            let f = 20.0 * 1.02f64.powi(i);
+        let freqs: Vec<f64> = (0..400).map(|i| 20.0 * 1.02f64.powi(i)).collect();
+        for &f in &freqs {
             assert_eq!(
                 sys.perturbation_growth(f, &pred),
                 sys.perturbation_growth(f, &relevant),
                 "{f} Hz"
+            );
+        }
+        // Per speed, only the combinations whose detuning band holds it: the same growth
+        // within the stated margin of the slowest decay, from fewer combinations.
+        let near = sys.combinations_near(&relevant, &freqs);
+        let slowest = sys
+            .omega
+            .iter()
+            .map(|w| zeta * w)
+            .fold(f64::INFINITY, f64::min);
+        let margin = epicycle_core::stability::GROWTH_PRUNING * slowest;
+        let mut kept = 0;
+        for (&f, idx) in freqs.iter().zip(&near) {
+            kept += idx.len();
+            let all = sys.perturbation_growth(f, &relevant);
+            let some = sys.perturbation_growth_among(
+                f,
+                idx.iter().map(|&i| &relevant.combinations[i as usize]),
+            );
+            assert!(
+                some <= all && all - some <= margin,
+                "{f} Hz: {some} vs {all}"
+            );
+        }
+        // Measured: 30 % to 60 % of the combinations kept with damping (those of the
+        // slowest mode keep wide bands: they approach the slowest decay from above).
+        if zeta > 0.0 {
+            assert!(
+                kept < relevant.combinations.len() * freqs.len(),
+                "the bands leave out some combinations: {kept}"
             );
         }
     }
@@ -462,8 +591,9 @@ fn cli_default_grid() -> (Vec<f64>, Vec<f64>) {
 }
 
 #[test]
-fn readme_map_two_methods_agree_at_99_5_percent_of_the_200_x_200_points() {
-    // The README: "the map's two methods agreeing at 99.5 % of the 200 x 200 points of
+fn map_two_methods_agree_at_99_5_percent_of_the_200_x_200_points() {
+    // docs/resonances-and-stability.md: "the map's two methods agreeing at 99.5 % of the
+    // 200 x 200 points of
     // `epicycle stability` on Table 1" (damping 0.01, rectangular waveform, the file's
     // defaults). Regenerate: `epicycle stability -o map.csv` (the agreement is in the
     // header). Measured: 39802 of 40000 points (99.505 %).

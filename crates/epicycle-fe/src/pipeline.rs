@@ -339,7 +339,7 @@ pub fn solve(dir: &Path, deck: &Deck) -> Result<(DatResults, FrdModes), FeError>
 
 /// The most tetrahedra a mesh may have, estimated before Gmsh runs
 /// ([`FeGeometry::estimated_elements`]): 500,000. CalculiX needed 6.2 GB for the 832,000
-/// DOF of 160,369 quadratic elements (README, 3 mm / 1 mm; estimated 208,759); a mesh
+/// DOF of 160,369 quadratic elements (docs/fe.md, 3 mm / 1 mm; estimated 208,759); a mesh
 /// much finer than the limit makes Gmsh or CalculiX run out of memory on an ordinary
 /// machine after minutes of work.
 pub const MAX_ELEMENTS: f64 = 500_000.0;
@@ -669,7 +669,7 @@ mod tests {
 
     #[test]
     fn a_mesh_far_too_fine_is_refused_before_gmsh_runs() {
-        // The default (3 mm, contacts 0.75 mm) and the README's meshes pass.
+        // The default (3 mm, contacts 0.75 mm) and the meshes of docs/fe.md pass.
         for (size, contact) in [(3e-3, None), (3e-3, Some(1e-3)), (8e-3, Some(2e-3))] {
             let (geo, s) = paper(size, contact);
             assert!(mesh_size_problem(&geo, &s).is_none(), "{size} {contact:?}");

@@ -79,8 +79,8 @@ fn direction_shares(frd: &FrdModes, mode: usize) -> [f64; 3] {
 /// sqrt(E I / (rho A))`, beta L = 1.8751, 4.6941. The beam theory itself is off by the
 /// shear, rotary inertia and clamping effects, O((beta L)^2 (h/L)^2): Timoshenko's
 /// correction alone is -0.07 % for the first mode and -0.4 % for the second. Measured on
-/// the finest mesh (2.5 mm): +0.15 %, -0.01 %, -0.36 %; the README's figure, 0.4 %, is
-/// the tolerance.
+/// the finest mesh (2.5 mm): +0.15 %, -0.01 %, -0.36 %; the figure of docs/fe.md, 0.4 %,
+/// is the tolerance.
 #[test]
 fn cantilever_bending_frequencies_converge_to_beam_theory() {
     let (l, h, b): (f64, f64, f64) = (0.3, 0.010, 0.015);
@@ -171,7 +171,7 @@ fn cantilever_bending_frequencies_converge_to_beam_theory() {
 /// A free thin ring (mean radius 100 mm, radial thickness 4 mm, axial width 8 mm): its
 /// in-plane flexural modes n = 2, 3 (each a pair) against the thin-ring result
 /// `omega_n = sqrt(E I / (rho A R^4)) n (n^2 - 1) / sqrt(n^2 + 1)`, `I = b t^3 / 12`.
-/// Thin-ring theory is off by O((t/R)^2) = 0.16 %; the README's figure, 0.2 %, is the
+/// Thin-ring theory is off by O((t/R)^2) = 0.16 %; docs/fe.md's figure, 0.2 %, is the
 /// tolerance on the finest mesh (2 mm), and the change between successive meshes (8, 4,
 /// 2 mm) must shrink.
 #[test]

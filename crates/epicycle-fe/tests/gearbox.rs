@@ -144,7 +144,7 @@ fn paper_gearbox_on_a_coarse_mesh() {
 }
 
 /// Relative agreement required between CalculiX's participation factor and the one
-/// recomputed from the shapes: the README's 0.1 % (measured on the 8 mm mesh: 0.004 %;
+/// recomputed from the shapes: docs/fe.md's 0.1 % (measured on the 8 mm mesh: 0.004 %;
 /// the `.frd` file prints displacements to 6 significant digits).
 const PARTICIPATION_TOLERANCE: f64 = 1e-3;
 

@@ -13,4 +13,4 @@ pub mod output;
 pub mod schema;
 pub mod units;
 
-pub use schema::{load_file, load_str, LoadError, Loaded};
+pub use schema::{load_file, load_str, read_file, LoadError, Loaded};

@@ -2,6 +2,9 @@
 //! quantities that overflow or are huge; and a sweep of bad values over every key of the
 //! examples, none of which may panic, hang or let a non-finite number through.
 
+mod common;
+
+use common::{list, paper, paper_with, PAPER};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -10,8 +13,6 @@ use epicycle_io::schema::MAX_FILE_BYTES;
 use epicycle_io::units::MAX_QUANTITY_CHARS;
 use epicycle_io::{load_file, load_str, LoadError};
 use toml::{Table, Value};
-
-const PAPER: &str = include_str!("../../../examples/paper.toml");
 
 /// A fresh folder under the system's temporary folder, removed when dropped.
 struct Folder(PathBuf);
@@ -48,10 +49,6 @@ fn io_message(path: &Path) -> String {
     }
 }
 
-fn paper() -> Table {
-    PAPER.parse().expect("paper.toml is valid TOML")
-}
-
 /// Sets the value at a dotted path, creating the tables on the way.
 fn put(t: &mut Table, path: &str, v: impl Into<Value>) {
     let (parent, key) = path.rsplit_once('.').unwrap_or(("", path));
@@ -64,27 +61,6 @@ fn put(t: &mut Table, path: &str, v: impl Into<Value>) {
             .expect("a table on the way");
     }
     t.insert(key.to_string(), v.into());
-}
-
-fn errors_of(t: &Table) -> Vec<FieldError> {
-    match load_str(&toml::to_string(t).unwrap(), "test.toml") {
-        Ok(_) => panic!("expected field errors, but the file loaded"),
-        Err(e) => {
-            let errors = e.field_errors().to_vec();
-            assert!(!errors.is_empty(), "expected field errors, got: {e}");
-            errors
-        }
-    }
-}
-
-fn paper_with(edit: impl FnOnce(&mut Table)) -> Vec<FieldError> {
-    let mut t = paper();
-    edit(&mut t);
-    errors_of(&t)
-}
-
-fn list(errors: &[FieldError]) -> String {
-    errors.iter().map(|e| format!("\n  - {e}")).collect()
 }
 
 /// Exactly one error, at `path`, whose rule contains `rule` and whose value is `value`.

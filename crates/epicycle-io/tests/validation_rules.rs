@@ -11,6 +11,9 @@
 //!
 //! Every case starts from `examples/paper.toml` (valid) and changes one thing.
 
+mod common;
+
+use common::{errors_of_text, list, paper, paper_with, PAPER};
 use epicycle_core::gearbox::Warning;
 use epicycle_core::geometry::ToothForm;
 use epicycle_core::perturbation::{PerturbationSettings, ZerothOrder};
@@ -19,16 +22,11 @@ use epicycle_core::FieldError;
 use epicycle_io::{load_file, load_str, LoadError, Loaded};
 use toml::{Table, Value};
 
-const PAPER: &str = include_str!("../../../examples/paper.toml");
 const LIN_PARKER_4: &str = include_str!("../../../examples/lin_parker_1999_n4.toml");
 
 // ---------------------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------------------
-
-fn paper() -> Table {
-    PAPER.parse().expect("paper.toml is valid TOML")
-}
 
 fn lin_parker_4() -> Table {
     LIN_PARKER_4
@@ -79,25 +77,6 @@ fn try_load(t: &Table) -> Result<Loaded, LoadError> {
     load_str(&text(t), "test.toml")
 }
 
-/// The field errors of an input that must fail validation.
-fn errors_of_text(text: &str) -> Vec<FieldError> {
-    match load_str(text, "test.toml") {
-        Ok(l) => panic!("expected field errors, but '{}' loaded", l.gearbox.name),
-        Err(e) => {
-            let errors = e.field_errors().to_vec();
-            assert!(!errors.is_empty(), "expected field errors, got: {e}");
-            errors
-        }
-    }
-}
-
-/// The field errors after editing the paper example.
-fn paper_with(edit: impl FnOnce(&mut Table)) -> Vec<FieldError> {
-    let mut t = paper();
-    edit(&mut t);
-    errors_of_text(&text(&t))
-}
-
 /// Loads the paper example after an edit that must keep it valid.
 fn paper_ok(edit: impl FnOnce(&mut Table)) -> Loaded {
     let mut t = paper();
@@ -106,10 +85,6 @@ fn paper_ok(edit: impl FnOnce(&mut Table)) -> Loaded {
         Ok(l) => l,
         Err(e) => panic!("expected a valid gearbox, got: {e}"),
     }
-}
-
-fn list(errors: &[FieldError]) -> String {
-    errors.iter().map(|e| format!("\n  - {e}")).collect()
 }
 
 fn matches(e: &FieldError, path: &str, rule: &str, value: &str) -> bool {

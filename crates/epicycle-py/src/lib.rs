@@ -3,7 +3,7 @@
 //! The native part (`epicycle._epicycle`) of the Python package `epicycle`. It wraps
 //! `epicycle-core` (the physics) and `epicycle-io` (the gearbox file, its validation and
 //! units) and adds nothing of its own: every analysis is the one the command-line tool
-//! runs, called the same way (`crates/epicycle-cli/src/main.rs`). Results come back as
+//! runs, called the same way (`crates/epicycle-cli/src/commands/`). Results come back as
 //! dictionaries of numpy arrays and plain values, which the Python layer
 //! (`python/epicycle/`) turns into result objects.
 //!
@@ -463,8 +463,9 @@ fn flag(
     None
 }
 
-/// A list of strings (a list, tuple or other iterable of `str`, not one string); the
-/// items that are not strings are recorded as `name[i]`.
+/// A list of strings (a list, tuple, numpy array or other iterable of `str`); one string
+/// is a list of one (`faults="sun-tooth:depth=0.3"`), never its characters. The items
+/// that are not strings are recorded as `name[i]`.
 fn strings(
     v: Option<&Bound<'_, PyAny>>,
     name: &str,
@@ -474,13 +475,16 @@ fn strings(
     let Some(v) = given(v) else {
         return Vec::new();
     };
-    let rule = format!("must be a list of strings ({what})");
-    if v.is_instance_of::<PyString>() || v.is_instance_of::<pyo3::types::PyBytes>() {
-        errors.push(FieldError::new(
-            name,
-            show(v),
-            format!("{rule}, not one string"),
-        ));
+    let rule = format!("must be a string or a list of strings ({what})");
+    if v.is_instance_of::<PyString>() {
+        let path = format!("{name}[0]");
+        return text(Some(v), &path, &format!(" ({what})"), errors)
+            .flatten()
+            .into_iter()
+            .collect();
+    }
+    if v.is_instance_of::<pyo3::types::PyBytes>() {
+        errors.push(FieldError::new(name, show(v), format!("{rule}, not bytes")));
         return Vec::new();
     }
     let Ok(items) = v.try_iter() else {
@@ -636,30 +640,46 @@ fn array1(v: &Bound<'_, PyAny>, name: &str, errors: &mut Vec<FieldError>) -> Opt
     }
 }
 
-/// Reads a quantity argument: `"1500 rpm"` or a bare number in SI units.
+/// A bare number for a speed is in rpm; times this it is in rad/s (the factor of the
+/// unit `rpm`, so that `1500` and `"1500 rpm"` give the same number).
+const RPM_TO_RAD_S: f64 = 2.0 * std::f64::consts::PI / 60.0;
+
+/// Reads a quantity argument: a string with units (`"1500 rpm"`, `"2 s"`) or a bare
+/// number, and returns it in SI units. A bare number (or a string without a unit) is in
+/// SI units, except for a speed: rpm, the unit the results use (`sun_rpm`) and the
+/// stability map takes.
 fn quantity(
     v: &Bound<'_, PyAny>,
     name: &str,
     kind: units::Kind,
     errors: &mut Vec<FieldError>,
 ) -> Option<f64> {
+    let speed = kind == units::Kind::Speed;
     let rule = || {
-        format!(
-            "must be a finite number or a string with units ({})",
-            kind.describe()
-        )
+        if speed {
+            "must be a finite number (rpm) or a string with units (a speed, e.g. \"1500 rpm\", \"157 rad/s\", \"25 Hz\")".to_string()
+        } else {
+            format!(
+                "must be a finite number or a string with units ({})",
+                kind.describe()
+            )
+        }
     };
+    let bare = |x: f64| if speed { x * RPM_TO_RAD_S } else { x };
     let r = if let Ok(s) = v.cast::<PyString>() {
         match s.to_str() {
             Ok(text) => units::parse(text)
-                .and_then(|q| units::convert(&q, kind))
+                .and_then(|q| {
+                    let x = units::convert(&q, kind)?;
+                    Ok(if q.bare { bare(x) } else { x })
+                })
                 .map_err(|e| (format!("\"{text}\""), e)),
             Err(_) => Err((show(v), rule())),
         }
     } else if is_bool(v) {
         Err((show(v), rule()))
     } else {
-        v.extract::<f64>().map_err(|_| (show(v), rule()))
+        v.extract::<f64>().map(bare).map_err(|_| (show(v), rule()))
     };
     match r {
         Ok(x) if x.is_finite() => Some(x),
@@ -767,12 +787,30 @@ fn mat<'py>(py: Python<'py>, m: &faer::Mat<f64>) -> Bound<'py, PyArray2<f64>> {
 
 /// A gearbox, validated, with where it came from and its consistency warnings. The
 /// Python class `epicycle.Gearbox` wraps it.
+///
+/// It keeps the TOML text it was read from and the model override applied to it, its
+/// [`GearboxCore::state`]: `load_str(text, source, model)` builds it again (the pickling
+/// of `epicycle.Gearbox`), with no file to read.
 #[pyclass(module = "epicycle._epicycle", frozen)]
 pub struct GearboxCore {
     loaded: Loaded,
+    /// The TOML text read (the file's, the example's, or the keyword arguments' table).
+    text: String,
+    /// The model override applied to it, if any.
+    model: Option<String>,
 }
 
 impl GearboxCore {
+    /// The gearbox read from `text` (named `source`) with the model override `model`.
+    fn read(py: Python<'_>, text: String, source: &str, model: Option<String>) -> PyResult<Self> {
+        let loaded = epicycle_io::load_str(&text, source).map_err(|e| load_error(py, e))?;
+        Ok(GearboxCore {
+            loaded: with_model(py, loaded, model.as_deref())?,
+            text,
+            model,
+        })
+    }
+
     fn g(&self) -> &epicycle_core::Gearbox {
         &self.loaded.gearbox
     }
@@ -791,7 +829,7 @@ impl GearboxCore {
             (Some(s), _) => {
                 errors.push(FieldError::new(
                     "speed",
-                    format!("{} rad/s", show_f64(s)),
+                    format!("{} rpm", show_f64(s * TO_RPM)),
                     "the sun speed must be positive and finite (in rpm too)",
                 ));
                 None
@@ -888,7 +926,20 @@ impl GearboxCore {
         }
         Ok(GearboxCore {
             loaded: with_model(py, self.loaded.clone(), model.as_deref())?,
+            text: self.text.clone(),
+            model,
         })
+    }
+
+    /// What builds this gearbox again: `(text, source, model)` for
+    /// `load_str(text, source, model)` (the TOML text read, where it came from, and the
+    /// model override or `None`).
+    fn state(&self) -> (String, String, Option<String>) {
+        (
+            self.text.clone(),
+            self.loaded.source.clone(),
+            self.model.clone(),
+        )
     }
 
     /// Mass, mean stiffness and mesh stiffness matrices (SI, DOF order).
@@ -1548,10 +1599,10 @@ fn load_file(
     }
     let model = model_name(model, &mut errors);
     check(py, "the arguments", errors)?;
-    let loaded = epicycle_io::load_file(&file.expect("checked")).map_err(|e| load_error(py, e))?;
-    Ok(GearboxCore {
-        loaded: with_model(py, loaded, model.flatten().as_deref())?,
-    })
+    // As `epicycle_io::load_file`, keeping the text read.
+    let file = file.expect("checked");
+    let text = epicycle_io::read_file(&file).map_err(|e| load_error(py, e))?;
+    GearboxCore::read(py, text, &file.display().to_string(), model.flatten())
 }
 
 /// Reads a gearbox from TOML text.
@@ -1579,11 +1630,7 @@ fn load_str(
     let model = model_name(model, &mut errors);
     check(py, "the arguments", errors)?;
     let source = source.flatten().unwrap_or_else(|| "<string>".to_string());
-    let loaded =
-        epicycle_io::load_str(&body.expect("checked"), &source).map_err(|e| load_error(py, e))?;
-    Ok(GearboxCore {
-        loaded: with_model(py, loaded, model.flatten().as_deref())?,
-    })
+    GearboxCore::read(py, body.expect("checked"), &source, model.flatten())
 }
 
 /// Builds a gearbox from the fields of a gearbox file given as a dict (values with
@@ -1605,9 +1652,7 @@ fn from_fields(py: Python<'_>, fields: &Bound<'_, PyAny>) -> PyResult<GearboxCor
         .entry("schema_version")
         .or_insert(toml::Value::Integer(epicycle_io::schema::SCHEMA_VERSION));
     let text = toml::to_string(&table).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    let loaded =
-        epicycle_io::load_str(&text, "keyword arguments").map_err(|e| load_error(py, e))?;
-    Ok(GearboxCore { loaded })
+    GearboxCore::read(py, text, "keyword arguments", None)
 }
 
 /// A built-in example by name.
@@ -1629,20 +1674,17 @@ fn example(
     let model = model_name(model, &mut errors);
     check(py, "the arguments", errors)?;
     let name = name.flatten().unwrap_or_else(|| "paper".to_string());
-    let loaded = match examples::load(&name) {
-        Some(r) => r.map_err(|e| load_error(py, e))?,
-        None => {
-            return Err(field_error(
-                py,
-                "example",
-                format!("\"{name}\""),
-                format!("unknown example; the examples are: {}", names.join(", ")),
-            ));
-        }
+    let Some(e) = examples::find(&name) else {
+        return Err(field_error(
+            py,
+            "example",
+            format!("\"{name}\""),
+            format!("unknown example; the examples are: {}", names.join(", ")),
+        ));
     };
-    Ok(GearboxCore {
-        loaded: with_model(py, loaded, model.flatten().as_deref())?,
-    })
+    // As `examples::load`, keeping the text.
+    let source = format!("built-in example '{}'", e.name);
+    GearboxCore::read(py, e.toml.to_string(), &source, model.flatten())
 }
 
 /// The built-in examples as `(name, description, toml)`.

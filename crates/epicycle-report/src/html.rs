@@ -241,7 +241,7 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
             "<p class=\"paper\">The paper's Table 2 lists six modal frequencies (in its order, \
              6688 before 6302 Hz) beside epicycle's elastic groups in ascending order. They \
              differ: no physically consistent reading of Table 1 reproduces them (see the \
-             README); epicycle does not tune the model toward them.</p>\n",
+             docs/validation.md); epicycle does not tune the model toward them.</p>\n",
         );
     }
     o.push_str("<h3>Mode shapes</h3>\n<div class=\"shapes\">\n");

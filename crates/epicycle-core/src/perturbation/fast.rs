@@ -45,6 +45,9 @@ pub const AMPLITUDE_TOLERANCE: f64 = 1e-10;
 /// Poles per batch of the multipole sum (bounds the memory: about 300 bytes per pole for
 /// twelve channels).
 const BATCH: usize = 1 << 17;
+/// Groups of batches summed in parallel (a fixed number, so that the results do not depend
+/// on the number of threads); each group adds its batches to one set of targets in turn.
+const GROUPS: usize = 4;
 /// Dense work (complex multiply-adds) above which the fast path is used. Below it the
 /// dense sum is fast, and its results stay bit-identical (every healthy gearbox with the
 /// default five harmonics is far below).
@@ -194,11 +197,27 @@ impl Coupling {
             .step_by(per_chunk)
             .map(|a| (a, (a + per_chunk).min(self.d.len())))
             .collect();
-        let partial: Vec<fmm::Sums> = chunks
+        // The chunks in a fixed number of groups, each group's chunks added in turn to one
+        // set of targets: the targets' sums (each the size of every target times every
+        // channel) are allocated once per group rather than once per chunk, which for a
+        // damaged ring (hundreds of harmonics, tens of thousands of targets) had the
+        // allocator clearing fresh pages for most of the run.
+        // Many targets are summed in parallel inside each batch (`fmm::Targets` splits
+        // them), so then one group holds every batch.
+        let group_count = if sorted.len() >= fmm::PARALLEL_TARGETS {
+            1
+        } else {
+            GROUPS
+        };
+        let groups: Vec<&[(usize, usize)]> = chunks
+            .chunks(chunks.len().div_ceil(group_count).max(1))
+            .collect();
+        let partial: Vec<fmm::Sums> = groups
             .par_iter()
-            .map(|&(h0, h1)| {
+            .map(|group| {
                 let mut targets = fmm::Targets::new(sorted.clone(), nc2);
-                let cap = 2 * slots * (h1 - h0);
+                // Work space reused by every batch of the group.
+                let cap = 2 * slots * group.iter().map(|&(h0, h1)| h1 - h0).max().unwrap_or(0);
                 let mut z: Vec<C64> = Vec::with_capacity(cap);
                 let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc2);
                 let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc2);
@@ -216,109 +235,115 @@ impl Coupling {
                 let mut xt_re = vec![0.0; nc * n2];
                 let mut xt_im = vec![0.0; nc * n2];
                 let mut xt_abs = vec![0.0; nc * n2];
-                for (hi, dh) in self.d.iter().enumerate().take(h1).skip(h0) {
-                    let own = direct(hi + 1);
-                    let hb = (hi + 1) as f64 * beta;
-                    acc_re.iter_mut().for_each(|v| *v = 0.0);
-                    acc_im.iter_mut().for_each(|v| *v = 0.0);
-                    acc_m.iter_mut().for_each(|v| *v = 0.0);
-                    for k in 0..n {
-                        let mut any = false;
-                        for j in 0..n {
-                            f[j] = dh[j * n + k] * (0.5 * self.c0[k]);
-                            any |= f[j] != C64::new(0.0, 0.0);
-                        }
-                        if !any {
-                            continue;
-                        }
-                        for c in 0..nc {
-                            for jp in 0..n {
-                                let g = f[jp].conj() * self.out[c][jp];
-                                gt_re[c * n + jp] = g.re;
-                                gt_im[c * n + jp] = g.im;
-                                gt_abs[c * n + jp] = (g.re * g.re + g.im * g.im).sqrt();
+                for &(h0, h1) in group.iter() {
+                    z.clear();
+                    rho_re.clear();
+                    rho_im.clear();
+                    mass.clear();
+                    for (hi, dh) in self.d.iter().enumerate().take(h1).skip(h0) {
+                        let own = direct(hi + 1);
+                        let hb = (hi + 1) as f64 * beta;
+                        acc_re.iter_mut().for_each(|v| *v = 0.0);
+                        acc_im.iter_mut().for_each(|v| *v = 0.0);
+                        acc_m.iter_mut().for_each(|v| *v = 0.0);
+                        for k in 0..n {
+                            let mut any = false;
+                            for j in 0..n {
+                                f[j] = dh[j * n + k] * (0.5 * self.c0[k]);
+                                any |= f[j] != C64::new(0.0, 0.0);
                             }
-                        }
-                        xt_re.iter_mut().for_each(|v| *v = 0.0);
-                        xt_im.iter_mut().for_each(|v| *v = 0.0);
-                        xt_abs.iter_mut().for_each(|v| *v = 0.0);
-                        for c in 0..nc {
-                            let (xr, xi, xa) = (
-                                &mut xt_re[c * n2..(c + 1) * n2],
-                                &mut xt_im[c * n2..(c + 1) * n2],
-                                &mut xt_abs[c * n2..(c + 1) * n2],
-                            );
-                            for jp in 0..n {
-                                let (gr, gi, ga) =
-                                    (gt_re[c * n + jp], gt_im[c * n + jp], gt_abs[c * n + jp]);
-                                if ga == 0.0 {
-                                    continue;
-                                }
-                                let (tr, ti, ta) = (
-                                    &th_re[jp * n2..(jp + 1) * n2],
-                                    &th_im[jp * n2..(jp + 1) * n2],
-                                    &th_abs[jp * n2..(jp + 1) * n2],
-                                );
-                                for js in 0..n2 {
-                                    xr[js] += gr * tr[js] - gi * ti[js];
-                                    xi[js] += gr * ti[js] + gi * tr[js];
-                                    xa[js] += ga * ta[js];
-                                }
-                            }
-                        }
-                        for j in 0..n {
-                            if f[j] == C64::new(0.0, 0.0) {
+                            if !any {
                                 continue;
                             }
-                            for s in 0..2 {
-                                let js = 2 * j + s;
-                                let slot = (class[j] * 2 + s) * nu + class[k];
-                                let sign = if s == 0 { -1.0 } else { 1.0 };
-                                let base = f[j] * (sign / (2.0 * wd[j] * hb));
-                                for c in 0..nc {
-                                    let r = base * self.out[c][j];
-                                    let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
-                                    let v = r * xt;
-                                    acc_re[slot * nc + c] += v.re;
-                                    acc_im[slot * nc + c] += v.im;
-                                    acc_m[slot * nc + c] +=
-                                        (r.re * r.re + r.im * r.im).sqrt() * xt_abs[c * n2 + js];
+                            for c in 0..nc {
+                                for jp in 0..n {
+                                    let g = f[jp].conj() * self.out[c][jp];
+                                    gt_re[c * n + jp] = g.re;
+                                    gt_im[c * n + jp] = g.im;
+                                    gt_abs[c * n + jp] = (g.re * g.re + g.im * g.im).sqrt();
+                                }
+                            }
+                            xt_re.iter_mut().for_each(|v| *v = 0.0);
+                            xt_im.iter_mut().for_each(|v| *v = 0.0);
+                            xt_abs.iter_mut().for_each(|v| *v = 0.0);
+                            for c in 0..nc {
+                                let (xr, xi, xa) = (
+                                    &mut xt_re[c * n2..(c + 1) * n2],
+                                    &mut xt_im[c * n2..(c + 1) * n2],
+                                    &mut xt_abs[c * n2..(c + 1) * n2],
+                                );
+                                for jp in 0..n {
+                                    let (gr, gi, ga) =
+                                        (gt_re[c * n + jp], gt_im[c * n + jp], gt_abs[c * n + jp]);
+                                    if ga == 0.0 {
+                                        continue;
+                                    }
+                                    let (tr, ti, ta) = (
+                                        &th_re[jp * n2..(jp + 1) * n2],
+                                        &th_im[jp * n2..(jp + 1) * n2],
+                                        &th_abs[jp * n2..(jp + 1) * n2],
+                                    );
+                                    for js in 0..n2 {
+                                        xr[js] += gr * tr[js] - gi * ti[js];
+                                        xi[js] += gr * ti[js] + gi * tr[js];
+                                        xa[js] += ga * ta[js];
+                                    }
+                                }
+                            }
+                            for j in 0..n {
+                                if f[j] == C64::new(0.0, 0.0) {
+                                    continue;
+                                }
+                                for s in 0..2 {
+                                    let js = 2 * j + s;
+                                    let slot = (class[j] * 2 + s) * nu + class[k];
+                                    let sign = if s == 0 { -1.0 } else { 1.0 };
+                                    let base = f[j] * (sign / (2.0 * wd[j] * hb));
+                                    for c in 0..nc {
+                                        let r = base * self.out[c][j];
+                                        let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
+                                        let v = r * xt;
+                                        acc_re[slot * nc + c] += v.re;
+                                        acc_im[slot * nc + c] += v.im;
+                                        acc_m[slot * nc + c] += (r.re * r.re + r.im * r.im).sqrt()
+                                            * xt_abs[c * n2 + js];
+                                    }
+                                }
+                            }
+                        }
+                        for slot in 0..slots {
+                            let m = &acc_m[slot * nc..(slot + 1) * nc];
+                            if m.iter().all(|x| *x == 0.0) {
+                                continue;
+                            }
+                            let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
+                            let w = uniq[uj];
+                            let root = C64::new(
+                                if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
+                                zeta * w,
+                            );
+                            for sigma in [1.0, -1.0] {
+                                z.push((root - sigma * uniq[uk]) / hb);
+                                // The damage lines' weights in channels 0..nc, the whole
+                                // harmonics' in nc..2 nc.
+                                for (v, a) in [
+                                    (&mut rho_re, &acc_re[slot * nc..(slot + 1) * nc]),
+                                    (&mut rho_im, &acc_im[slot * nc..(slot + 1) * nc]),
+                                    (&mut mass, m),
+                                ] {
+                                    if own {
+                                        v.extend_from_slice(&zeros);
+                                        v.extend_from_slice(a);
+                                    } else {
+                                        v.extend_from_slice(a);
+                                        v.extend_from_slice(&zeros);
+                                    }
                                 }
                             }
                         }
                     }
-                    for slot in 0..slots {
-                        let m = &acc_m[slot * nc..(slot + 1) * nc];
-                        if m.iter().all(|x| *x == 0.0) {
-                            continue;
-                        }
-                        let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
-                        let w = uniq[uj];
-                        let root = C64::new(
-                            if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
-                            zeta * w,
-                        );
-                        for sigma in [1.0, -1.0] {
-                            z.push((root - sigma * uniq[uk]) / hb);
-                            // The damage lines' weights in channels 0..nc, the whole
-                            // harmonics' in nc..2 nc.
-                            for (v, a) in [
-                                (&mut rho_re, &acc_re[slot * nc..(slot + 1) * nc]),
-                                (&mut rho_im, &acc_im[slot * nc..(slot + 1) * nc]),
-                                (&mut mass, m),
-                            ] {
-                                if own {
-                                    v.extend_from_slice(&zeros);
-                                    v.extend_from_slice(a);
-                                } else {
-                                    v.extend_from_slice(a);
-                                    v.extend_from_slice(&zeros);
-                                }
-                            }
-                        }
-                    }
+                    targets.add(&z, &rho_re, &rho_im, &mass);
                 }
-                targets.add(&z, &rho_re, &rho_im, &mass);
                 targets.finish()
             })
             .collect();

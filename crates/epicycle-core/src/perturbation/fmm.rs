@@ -146,6 +146,9 @@ struct Segment {
     mass: Vec<f64>,
 }
 
+/// From this many targets on, [`Targets`] sums them in 8 parts in parallel.
+pub const PARALLEL_TARGETS: usize = 4096;
+
 /// The targets and the sums accumulated so far.
 pub struct Targets {
     nc: usize,
@@ -168,7 +171,7 @@ impl Targets {
         let m = sorted.len();
         // A fixed number of segments (summed in parallel), so that the results do not
         // depend on the number of threads.
-        let parts = if m < 4096 { 1 } else { 8 };
+        let parts = if m < PARALLEL_TARGETS { 1 } else { 8 };
         let size = m.div_ceil(parts.max(1)).max(1);
         let segments = sorted
             .chunks(size)

@@ -1,6 +1,6 @@
 //! Perturbation analysis of the time-varying mesh stiffness: the possible and the
-//! realised resonances ("vulnerable frequencies") of each component (the README's
-//! section on resonances describes the method).
+//! realised resonances ("vulnerable frequencies") of each component
+//! (docs/resonances-and-stability.md describes the method).
 //!
 //! With `K(t) = K0 + sum_m k0_m (s_m(t) - s̄_m) e_m e_m^T` and the modes of the mean
 //! stiffness (`Phi^T M Phi = I`), the modal equations are

@@ -23,6 +23,7 @@
 pub mod analysis;
 pub mod newmark;
 mod rng;
+mod run;
 
 use serde::Serialize;
 
@@ -232,8 +233,9 @@ pub struct SimulationSettings {
     pub steps_per_sample: usize,
     /// Sun speed profile.
     pub speed: SpeedProfile,
-    /// Input torque on the sun, N m, acting in the direction that presses the teeth
-    /// together (the carrier carries the balancing load).
+    /// Input torque on the sun, N m, zero or positive, acting in the direction that
+    /// presses the teeth together (the carrier carries the balancing load); a negative
+    /// one is refused by the settings' rules.
     pub input_torque: f64,
     /// Damping model (the ratio is the gearbox's `damping_ratio`).
     pub damping: Damping,
@@ -384,12 +386,29 @@ pub fn validate(
     }
 }
 
+/// Every rule of the settings, by group: the run's length and rates, the speed, the
+/// signal (torque, noise, sensor) and the faults.
 fn settings_errors(
     g: &Gearbox,
     s: &SimulationSettings,
     highest_natural_hz: f64,
 ) -> Vec<FieldError> {
     let mut e = Vec::new();
+    let (rate_ok, steps_ok) = run_length_errors(g, s, highest_natural_hz, &mut e);
+    speed_errors(g, s, rate_ok && steps_ok, &mut e);
+    signal_errors(s, &mut e);
+    fault_errors(g, s, &mut e);
+    e
+}
+
+/// The duration, sample rate and steps per sample, and the step count and memory they
+/// give; whether the rate and the steps are valid.
+fn run_length_errors(
+    g: &Gearbox,
+    s: &SimulationSettings,
+    highest_natural_hz: f64,
+    e: &mut Vec<FieldError>,
+) -> (bool, bool) {
     let duration_ok = s.duration.is_finite() && s.duration > 0.0;
     let rate_ok = s.sample_rate.is_finite() && s.sample_rate > 0.0;
     if !duration_ok {
@@ -459,6 +478,12 @@ fn settings_errors(
             ));
         }
     }
+    (rate_ok, steps_ok)
+}
+
+/// The speed profile, and its mesh frequency against the integration rate (when the rate
+/// is valid).
+fn speed_errors(g: &Gearbox, s: &SimulationSettings, rate_ok: bool, e: &mut Vec<FieldError>) {
     let speed_ok = match s.speed {
         SpeedProfile::Constant { sun_rpm } if !(sun_rpm.is_finite() && sun_rpm > 0.0) => {
             e.push(FieldError::new(
@@ -480,7 +505,7 @@ fn settings_errors(
         }
         _ => true,
     };
-    if speed_ok && rate_ok && steps_ok {
+    if speed_ok && rate_ok {
         // The stiffness is sampled at the integration step: a mesh period shorter than two
         // steps is aliased and the run means nothing.
         let rpm = s.speed.max_rpm();
@@ -498,11 +523,23 @@ fn settings_errors(
             ));
         }
     }
+}
+
+/// The input torque, the noise and the sensor.
+fn signal_errors(s: &SimulationSettings, e: &mut Vec<FieldError>) {
     if !s.input_torque.is_finite() {
         e.push(FieldError::new(
             "torque",
             format!("{} N m", num(s.input_torque)),
             "must be finite",
+        ));
+    } else if s.input_torque < 0.0 {
+        // The load is always applied in the direction that presses the teeth together
+        // (see `static_solution`): a sign would be dropped, not honoured.
+        e.push(FieldError::new(
+            "torque",
+            format!("{} N m", num(s.input_torque)),
+            "must not be negative: the simulation applies the torque in the direction that presses the teeth together, so a sign would be dropped, not honoured",
         ));
     }
     if let Some(snr) = s.snr_db {
@@ -535,6 +572,11 @@ fn settings_errors(
             "must be zero (default) or positive",
         ));
     }
+}
+
+/// The faults: at most one damaged tooth, each fault's own rules and what the model needs
+/// for it.
+fn fault_errors(g: &Gearbox, s: &SimulationSettings, e: &mut Vec<FieldError>) {
     let n = g.planet_count();
     let teeth_faults = s
         .faults
@@ -641,7 +683,6 @@ fn settings_errors(
             }
         }
     }
-    e
 }
 
 /// Dense row-major copy of a faer matrix.
@@ -807,6 +848,11 @@ pub fn check(g: &Gearbox, settings: &SimulationSettings) -> Result<(), AnalysisE
 
 /// Runs a simulation; `progress` receives the fraction done (0 to 1) now and then.
 ///
+/// The steps: the checks and the static solution ([`check`]); the mesh terms and the
+/// fixed stiffness; the damping matrix; the bearing faults' forms; the time integration
+/// with the sensor recording each sample (`run.rs`); then the measurement noise and the
+/// final finiteness check.
+///
 /// # Errors
 /// [`AnalysisError::Invalid`] for a gearbox or settings that break a rule (see
 /// [`check`]); [`AnalysisError::SimulationFailed`] when the response leaves the linear
@@ -817,65 +863,48 @@ pub fn simulate(
     settings: &SimulationSettings,
     progress: &dyn Fn(f64),
 ) -> Result<Simulation, AnalysisError> {
-    let Setup {
-        g,
-        model,
-        mats,
-        modes,
-        highest,
-        load,
-        x0,
-        static_sun,
-    } = setup(g, settings)?;
-    let n = model.dof();
-    let schedule = g.mesh_variation.schedule(&g);
-    let kin = Kinematics::of(&g);
+    let setup = setup(g, settings)?;
+    let schedule = setup.g.mesh_variation.schedule(&setup.g);
+    let meshes = run::Meshes::new(&setup.model, &setup.mats, &schedule);
+    let damping = damping_matrix(
+        settings.damping,
+        setup.g.damping_ratio,
+        &setup.mats,
+        &setup.modes,
+    );
+    let mut rng = rng::Rng::new(settings.seed);
+    let faults = bearing_faults(&setup.g, &setup.model, settings, &mut rng)?;
+    let mut out = run::integrate(
+        &setup, settings, &schedule, &meshes, &damping, faults, &mut rng, progress,
+    )?;
+    add_noise(&mut out, settings.snr_db, &mut rng);
+    check_finite(&out, setup.g.ring.mass)?;
+    Ok(out)
+}
 
-    // Mesh terms and the fixed (bearing, support) stiffness.
-    let mut meshes: Vec<(f64, Vec<(usize, f64)>)> = Vec::new();
-    // The bearing and support stiffness: K0 without its mesh part.
-    let k_fixed: Vec<f64> = dense(&mats.stiffness)
-        .iter()
-        .zip(dense(&mats.mesh_stiffness))
-        .map(|(k, kv)| k - kv)
-        .collect();
-    for sig in &schedule.meshes {
-        let t = model
-            .terms
-            .iter()
-            .find(|t| t.component == sig.component)
-            .expect("mesh term");
-        meshes.push((t.coefficient.eval(&model.symbols), model.numeric_form(t)));
-    }
-
-    // Damping.
-    let m = dense(&mats.mass);
+/// The damping matrix (row-major `n x n`): modal, `C = M Phi diag(2 zeta w) Phi^T M` over
+/// the elastic modes, or Rayleigh, `C = a M + b K0` with the ratio `zeta` at the lowest
+/// and highest elastic frequencies.
+fn damping_matrix(
+    damping: Damping,
+    zeta: f64,
+    mats: &crate::model::Matrices,
+    modes: &modal::Modes,
+) -> Vec<f64> {
     let elastic: Vec<&modal::Mode> = modes
         .modes
         .iter()
         .filter(|x| x.class != ModeClass::RigidBody)
         .collect();
-    let zeta = g.damping_ratio;
-    let mut c = vec![0.0; n * n];
-    match settings.damping {
+    let n = mats.mass.nrows();
+    let c = match damping {
         Damping::Modal => {
-            // C = M Phi diag(2 zeta w) Phi^T M.
-            let mphi: Vec<Vec<f64>> = elastic
-                .iter()
-                .map(|md| {
-                    (0..n)
-                        .map(|i| (0..n).map(|j| m[i * n + j] * md.shape[j]).sum())
-                        .collect()
-                })
-                .collect();
-            for (md, mp) in elastic.iter().zip(&mphi) {
-                let w = 2.0 * zeta * md.omega();
-                for i in 0..n {
-                    for j in 0..n {
-                        c[i * n + j] += w * mp[i] * mp[j];
-                    }
-                }
-            }
+            let phi = faer::Mat::from_fn(n, elastic.len(), |i, j| elastic[j].shape[i]);
+            let mphi = &mats.mass * &phi;
+            let weighted = faer::Mat::from_fn(n, elastic.len(), |i, j| {
+                2.0 * zeta * elastic[j].omega() * mphi[(i, j)]
+            });
+            &weighted * mphi.transpose()
         }
         Damping::Rayleigh => {
             let (w1, w2) = (
@@ -883,326 +912,97 @@ pub fn simulate(
                 elastic.last().map(|x| x.omega()).unwrap_or(1.0),
             );
             let (a, b) = (2.0 * zeta * w1 * w2 / (w1 + w2), 2.0 * zeta / (w1 + w2));
-            let k0 = dense(&mats.stiffness);
-            for i in 0..n * n {
-                c[i] = a * m[i] + b * k0[i];
-            }
+            faer::Mat::from_fn(n, n, |i, j| {
+                a * mats.mass[(i, j)] + b * mats.stiffness[(i, j)]
+            })
         }
-    }
+    };
+    dense(&c)
+}
 
-    // Loads (input torque on the sun, the balancing load on the carrier) and the static
-    // deflection were solved by `setup`.
+/// A bearing fault's radial deflection form, impulse and defect order, with the phase of
+/// its next impact.
+struct BearingFault {
+    form: Vec<(usize, f64)>,
+    force: f64,
+    slip: f64,
+    order: f64,
+    modulation: f64,
+    next: f64,
+}
 
-    // Bearing faults: radial deflection forms and defect orders.
-    let mut rng = rng::Rng::new(settings.seed);
-    struct BearingFault {
-        form: Vec<(usize, f64)>,
-        force: f64,
-        slip: f64,
-        order: f64,
-        modulation: f64,
-        next: f64,
-    }
-    let mut bearing_faults: Vec<BearingFault> = Vec::new();
+/// The bearing faults of `settings` on the model's radial bearing coordinates.
+fn bearing_faults(
+    g: &Gearbox,
+    model: &Model,
+    settings: &SimulationSettings,
+    rng: &mut rng::Rng,
+) -> Result<Vec<BearingFault>, AnalysisError> {
+    let mut faults = Vec::new();
     for f in &settings.faults {
-        if let Fault::Bearing {
+        let Fault::Bearing {
             planet,
             location,
             force,
             slip,
         } = *f
-        {
-            // `setup` refused bearing faults without a geometry or planet bearings; the
-            // errors below are for a model that would name its terms otherwise.
-            let what = format!("{} on planet {}", location.kind(), planet + 1);
-            let refuse = |rule: String| -> AnalysisError {
-                InvalidGearbox {
-                    errors: vec![FieldError::new("fault", what.clone(), rule)],
-                }
-                .into()
-            };
-            let geometry = g.bearing_geometry.ok_or_else(|| {
-                refuse("needs the bearing geometry: [planets.bearing] rollers, roller_diameter, pitch_diameter".into())
-            })?;
-            let (order, modulation) = location.orders(&geometry);
-            let term = model
-                .terms
-                .iter()
-                .find(|t| {
-                    t.component == Component::PlanetBearing(planet) && t.label.contains("radial")
-                })
-                .ok_or_else(|| {
-                    refuse(format!(
-                        "the {} model has no radial bearing coordinate for this planet",
-                        model.kind
-                    ))
-                })?;
-            bearing_faults.push(BearingFault {
-                form: model.numeric_form(term),
-                force,
-                slip,
-                order,
-                modulation,
-                next: 1.0 + slip * rng.symmetric(),
-            });
-        }
-    }
-
-    // Integration.
-    let fs = settings.sample_rate;
-    let steps = settings.steps_per_sample;
-    let h = 1.0 / (fs * steps as f64);
-    let samples = (settings.duration * fs).round() as usize;
-    let duration = settings.duration;
-    let mesh_tau = |t: f64| settings.speed.revolutions(t, duration) * kin.mesh_per_sun;
-    let mut svals: Vec<f64> = (0..meshes.len())
-        .map(|mi| schedule.value(mi, mesh_tau(0.0)))
-        .collect();
-    let mut k = vec![0.0; n * n];
-    let build_k = |s: &[f64], k: &mut [f64]| {
-        k.copy_from_slice(&k_fixed);
-        for ((k0, form), si) in meshes.iter().zip(s) {
-            let w = k0 * si;
-            for &(i, a) in form {
-                for &(j, b) in form {
-                    k[i * n + j] += w * a * b;
-                }
+        else {
+            continue;
+        };
+        // `setup` refused bearing faults without a geometry or planet bearings; the
+        // errors below are for a model that would name its terms otherwise.
+        let what = format!("{} on planet {}", location.kind(), planet + 1);
+        let refuse = |rule: String| -> AnalysisError {
+            InvalidGearbox {
+                errors: vec![FieldError::new("fault", what.clone(), rule)],
             }
-        }
-    };
-    build_k(&svals, &mut k);
-    let mut integ = Newmark::new(&m, &c, n, h);
-    let bad =
-        |e: newmark::NotPositiveDefinite| crate::modal::mass_broken_by_rounding(&model, e.pivot);
-    integ.init(&x0, &vec![0.0; n], &k, &load).map_err(bad)?;
-    // M, C and K are finite and M is positive definite (the modal analysis checked them),
-    // so an effective stiffness that fails its factorisation is one rounding has broken.
-    let bad_step = |e: newmark::NotPositiveDefinite| {
-        AnalysisError::IllConditioned(format!(
-            "{e} at coordinate {}. {}",
-            model.coordinate_name(e.pivot),
-            crate::modal::scale_spread(&model)
-        ))
-    };
-    let mut force = load.clone();
-    let np = g.planet_count();
-    let rp_index: Vec<usize> = (0..meshes.len())
-        .filter(|&mi| matches!(schedule.meshes[mi].component, Component::RingPlanetMesh(_)))
-        .collect();
-    let sigma = if settings.sensor_width > 0.0 {
-        settings.sensor_width
-    } else {
-        TAU / (4.0 * np as f64)
-    };
-    let mut out = Simulation {
-        model: model.kind.name().into(),
-        sample_rate: fs,
-        time_s: Vec::with_capacity(samples),
-        sun_rpm: Vec::with_capacity(samples),
-        sun_revolutions: Vec::with_capacity(samples),
-        acceleration: Vec::new(),
-        acceleration_clean: Vec::with_capacity(samples),
-        ring_mesh_force: vec![Vec::with_capacity(samples); np],
-        coordinates: settings
-            .keep_coordinates
-            .then(|| vec![Vec::with_capacity(samples); n]),
-        coordinate_names: model.coordinates.iter().map(|c| c.name.clone()).collect(),
-        impacts_s: Vec::new(),
-        step_s: h,
-        highest_natural_hz: highest,
-        static_sun_mesh_deflection_m: static_sun,
-    };
-    let ring_mass = g.ring.mass;
-    // Planet of each ring-planet mesh, by mesh index.
-    let mut rp_planet: Vec<Option<usize>> = vec![None; meshes.len()];
-    for (p, &mi) in rp_index.iter().enumerate() {
-        rp_planet[mi] = Some(p);
-    }
-    // Records a sample; returns the largest mesh deflection (NaN if any is NaN) and its
-    // mesh.
-    let record = |t: f64, x: &[f64], s: &[f64], out: &mut Simulation| -> (f64, usize) {
-        let revs = settings.speed.revolutions(t, duration);
-        let carrier_angle = TAU * revs * kin.carrier_per_sun;
-        let mut acc = 0.0;
-        let mut worst = (0.0f64, 0usize);
-        for (mi, (k0, form)) in meshes.iter().enumerate() {
-            let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
-            if !worst.0.is_nan() && (d.is_nan() || d.abs() > worst.0) {
-                worst = (d.abs(), mi);
-            }
-            if let Some(p) = rp_planet[mi] {
-                let fmesh = k0 * s[mi] * d;
-                let ang = g.planet_angles[p] + carrier_angle - settings.sensor_angle;
-                let wrapped = ang - TAU * (ang / TAU).round();
-                acc += (-0.5 * (wrapped / sigma).powi(2)).exp() * fmesh;
-                out.ring_mesh_force[p].push(fmesh);
-            }
-        }
-        out.time_s.push(t);
-        out.sun_rpm.push(settings.speed.rpm(t, duration));
-        out.sun_revolutions.push(revs);
-        out.acceleration_clean.push(acc / ring_mass);
-        if let Some(cs) = out.coordinates.as_mut() {
-            for (ci, col) in cs.iter_mut().enumerate() {
-                col.push(x[ci]);
-            }
-        }
-        worst
-    };
-    // The linear model holds while every mesh deflection stays below a module; a run that
-    // leaves that range (an instability, a resonance driven too hard) stops there.
-    let limit = deflection_limit(&g);
-    let mesh_name = |mi: usize| match schedule.meshes[mi].component {
-        Component::SunPlanetMesh(i) => format!("sun-planet mesh {}", i + 1),
-        Component::RingPlanetMesh(i) => format!("ring-planet mesh {}", i + 1),
-        other => format!("{other:?}"),
-    };
-    let outside = |(d, mi): (f64, usize), t: f64| -> Option<AnalysisError> {
-        (d.is_nan() || d > limit).then(|| AnalysisError::SimulationFailed {
-            cause: if d.is_nan() {
-                format!(
-                    "the deflection of the {} is not a number at t = {t:.6} s (an input too large for double precision)",
-                    mesh_name(mi)
-                )
-            } else {
-                format!(
-                    "the deflection of the {} reaches {} mm at t = {t:.6} s, more than the smallest module ({} mm), where the linear mesh model ends: the operating point is parametrically unstable or a resonance or a bearing impulse drives it too hard (static deflection {} mm)",
-                    mesh_name(mi),
-                    sig(d * 1e3),
-                    sig(limit * 1e3),
-                    sig(static_sun * 1e3)
-                )
-            },
-        })
-    };
-    if let Some(e) = outside(record(0.0, &integ.x, &svals, &mut out), 0.0) {
-        return Err(e);
-    }
-    let total = samples.saturating_sub(1) * steps;
-    let report_every = (total / 100).max(1);
-    // A piecewise-constant stiffness only changes at the meshes' breakpoints: track the
-    // next one instead of evaluating every mesh at every step.
-    let piecewise = schedule.piecewise_constant();
-    let q = f64::from(schedule.period);
-    let mesh_bp: Vec<Vec<f64>> = (0..meshes.len())
-        .map(|mi| schedule.mesh_breakpoints(mi))
-        .collect();
-    let next_break = |mi: usize, tau: f64| -> f64 {
-        let base = (tau / q).floor() * q;
-        let x = tau - base;
-        match mesh_bp[mi].iter().find(|&&b| b > x) {
-            Some(&b) => base + b,
-            None => base + q + mesh_bp[mi][0],
-        }
-    };
-    let mut next_change = if piecewise {
-        let tau0 = mesh_tau(0.0);
-        (0..meshes.len())
-            .map(|mi| next_break(mi, tau0))
-            .fold(f64::INFINITY, f64::min)
-    } else {
-        0.0
-    };
-    let mut cache: Vec<(Vec<u64>, newmark::Propagator)> = Vec::new();
-    let mut key: Vec<u64> = vec![0; meshes.len()];
-    let mut current: Option<usize> = None;
-    for step in 1..=total {
-        let t = step as f64 * h;
-        let tau = mesh_tau(t);
-        let mut changed = false;
-        if tau >= next_change {
-            for (mi, sv) in svals.iter_mut().enumerate() {
-                let v = schedule.value(mi, tau);
-                if v != *sv {
-                    *sv = v;
-                    changed = true;
-                }
-            }
-            if piecewise {
-                next_change = (0..meshes.len())
-                    .map(|mi| next_break(mi, tau))
-                    .fold(f64::INFINITY, f64::min);
-            }
-        }
-        if changed {
-            build_k(&svals, &mut k);
-        }
-        if !bearing_faults.is_empty() {
-            force.copy_from_slice(&load);
-            let rel_revs = settings.speed.revolutions(t, duration) * kin.planet_relative_per_sun;
-            for bf in bearing_faults.iter_mut() {
-                let phase = rel_revs * bf.order;
-                if phase >= bf.next {
-                    bf.next += 1.0 + bf.slip * rng.symmetric();
-                    let gain = if bf.modulation > 0.0 {
-                        0.5 * (1.0 + (TAU * rel_revs * bf.modulation).cos())
-                    } else {
-                        1.0
-                    };
-                    for &(i, a) in &bf.form {
-                        force[i] += bf.force * gain * a;
-                    }
-                    out.impacts_s.push(t);
-                }
-            }
-        }
-        if bearing_faults.is_empty() && piecewise {
-            // The load is constant and the stiffness takes a few recurring states: reuse
-            // each state's one-step map.
-            if changed || current.is_none() {
-                for (kb, v) in key.iter_mut().zip(&svals) {
-                    *kb = v.to_bits();
-                }
-                current = Some(match cache.iter().position(|(kk, _)| *kk == key) {
-                    Some(i) => i,
-                    None => {
-                        // A new state: the only allocation, a few times per run.
-                        if cache.len() >= MAX_CACHED_STATES {
-                            cache.clear();
-                        }
-                        cache.push((key.clone(), integ.propagator(&k, &load).map_err(bad_step)?));
-                        cache.len() - 1
-                    }
-                });
-            }
-            integ.step_with(&cache[current.expect("set above")].1);
-        } else {
-            let f = if bearing_faults.is_empty() {
-                &load
-            } else {
-                &force
-            };
-            integ.step(&k, changed, f).map_err(bad_step)?;
-        }
-        if step % steps == 0 {
-            if let Some(e) = outside(record(t, &integ.x, &svals, &mut out), t) {
-                return Err(e);
-            }
-        }
-        if step % report_every == 0 {
-            progress(step as f64 / total as f64);
-        }
-    }
-    progress(1.0);
-    // Measurement noise at the requested SNR, relative to the signal's AC RMS.
-    out.acceleration = out.acceleration_clean.clone();
-    if let Some(snr) = settings.snr_db {
-        let mean =
-            out.acceleration_clean.iter().sum::<f64>() / out.acceleration_clean.len().max(1) as f64;
-        let rms = (out
-            .acceleration_clean
+            .into()
+        };
+        let geometry = g.bearing_geometry.ok_or_else(|| {
+            refuse("needs the bearing geometry: [planets.bearing] rollers, roller_diameter, pitch_diameter".into())
+        })?;
+        let (order, modulation) = location.orders(&geometry);
+        let term = model
+            .terms
             .iter()
-            .map(|x| (x - mean).powi(2))
-            .sum::<f64>()
-            / out.acceleration_clean.len().max(1) as f64)
-            .sqrt();
-        let sd = rms / 10f64.powf(snr / 20.0);
-        for a in out.acceleration.iter_mut() {
-            *a += sd * rng.gaussian();
-        }
+            .find(|t| t.component == Component::PlanetBearing(planet) && t.label.contains("radial"))
+            .ok_or_else(|| {
+                refuse(format!(
+                    "the {} model has no radial bearing coordinate for this planet",
+                    model.kind
+                ))
+            })?;
+        faults.push(BearingFault {
+            form: model.numeric_form(term),
+            force,
+            slip,
+            order,
+            modulation,
+            next: 1.0 + slip * rng.symmetric(),
+        });
     }
-    // Every mesh deflection stayed below a module, so the forces are finite; the
-    // acceleration divides them by the ring mass.
+    Ok(faults)
+}
+
+/// Measurement noise at the requested SNR, relative to the signal's AC RMS.
+fn add_noise(out: &mut Simulation, snr_db: Option<f64>, rng: &mut rng::Rng) {
+    out.acceleration = out.acceleration_clean.clone();
+    let Some(snr) = snr_db else {
+        return;
+    };
+    let clean = &out.acceleration_clean;
+    let len = clean.len().max(1) as f64;
+    let mean = clean.iter().sum::<f64>() / len;
+    let rms = (clean.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / len).sqrt();
+    let sd = rms / 10f64.powf(snr / 20.0);
+    for a in out.acceleration.iter_mut() {
+        *a += sd * rng.gaussian();
+    }
+}
+
+/// Every mesh deflection stayed below a module, so the forces are finite; the
+/// acceleration divides them by the ring mass, which can still overflow.
+fn check_finite(out: &Simulation, ring_mass: f64) -> Result<(), AnalysisError> {
     for (what, series) in [
         ("acceleration without noise", &out.acceleration_clean),
         ("acceleration with noise", &out.acceleration),
@@ -1223,5 +1023,5 @@ pub fn simulate(
             });
         }
     }
-    Ok(out)
+    Ok(())
 }

@@ -12,7 +12,7 @@
 /// QR iteration does not converge (60 iterations for one eigenvalue).
 pub fn eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<(f64, f64)>> {
     assert_eq!(a.len(), n * n);
-    let mut v = vec![0.0; n];
+    let mut v = vec![0.0; 2 * n];
     let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
     hessenberg(a, n, &mut v);
     hqr(a, n, &mut wr, &mut wi)?;
@@ -21,8 +21,34 @@ pub fn eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<(f64, f64)>> {
 
 /// Spectral radius (largest modulus of the eigenvalues) of `a` (overwritten). Matrices up
 /// to 64 x 64 need no allocation.
+///
+/// The matrix is first scaled by a power of two (exact) to a largest entry near 1, and
+/// entries below `TINY` are set to zero: a slow point's monodromy holds modes decayed by
+/// 1e-200 and more, whose products in the reduction fall into subnormal numbers, which
+/// the processor computes a hundred times slower. The change is below `TINY * n` of the
+/// largest entry, far below the radius's rounding bound.
 pub fn spectral_radius(a: &mut [f64], n: usize) -> Option<f64> {
     assert_eq!(a.len(), n * n);
+    const TINY: f64 = 1e-140;
+    let largest = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if largest == 0.0 {
+        return Some(0.0);
+    }
+    if !largest.is_finite() {
+        return None;
+    }
+    let e = largest.log2().round() as i32;
+    let scale = 2f64.powi(-e);
+    for x in a.iter_mut() {
+        *x *= scale;
+        if x.abs() < TINY {
+            *x = 0.0;
+        }
+    }
+    spectral_radius_scaled(a, n).map(|r| r * 2f64.powi(e))
+}
+
+fn spectral_radius_scaled(a: &mut [f64], n: usize) -> Option<f64> {
     const STACK: usize = 64;
     let radius = |wr: &[f64], wi: &[f64]| {
         wr.iter()
@@ -32,14 +58,14 @@ pub fn spectral_radius(a: &mut [f64], n: usize) -> Option<f64> {
             .sqrt()
     };
     if n <= STACK {
-        let mut buf = [0.0; 3 * STACK];
-        let (v, rest) = buf.split_at_mut(STACK);
+        let mut buf = [0.0; 4 * STACK];
+        let (v, rest) = buf.split_at_mut(2 * STACK);
         let (wr, wi) = rest.split_at_mut(STACK);
-        hessenberg(a, n, &mut v[..n]);
+        hessenberg(a, n, &mut v[..2 * n]);
         hqr(a, n, &mut wr[..n], &mut wi[..n])?;
         Some(radius(&wr[..n], &wi[..n]))
     } else {
-        let mut v = vec![0.0; n];
+        let mut v = vec![0.0; 2 * n];
         let (mut wr, mut wi) = (vec![0.0; n], vec![0.0; n]);
         hessenberg(a, n, &mut v);
         hqr(a, n, &mut wr, &mut wi)?;
@@ -47,9 +73,10 @@ pub fn spectral_radius(a: &mut [f64], n: usize) -> Option<f64> {
     }
 }
 
-/// In-place Householder reduction to upper Hessenberg form (a similarity); `v` is work
-/// space of length n.
-fn hessenberg(a: &mut [f64], n: usize, v: &mut [f64]) {
+/// In-place Householder reduction to upper Hessenberg form (a similarity); `work` is work
+/// space of length 2n.
+fn hessenberg(a: &mut [f64], n: usize, work: &mut [f64]) {
+    let (v, w) = work.split_at_mut(n);
     for k in 0..n.saturating_sub(2) {
         let norm: f64 = (k + 1..n)
             .map(|i| a[i * n + k] * a[i * n + k])
@@ -72,12 +99,20 @@ fn hessenberg(a: &mut [f64], n: usize, v: &mut [f64]) {
         if vv == 0.0 {
             continue;
         }
-        // A <- H A: rows k+1..n.
-        for j in 0..n {
-            let s: f64 = (0..m).map(|i| v[i] * a[(k + 1 + i) * n + j]).sum();
-            let f = 2.0 * s / vv;
-            for i in 0..m {
-                a[(k + 1 + i) * n + j] -= f * v[i];
+        // A <- H A on rows k+1..n: w = v^T A, then A -= (2 / vv) v w, row by row (the
+        // rows are contiguous).
+        w.fill(0.0);
+        for i in 0..m {
+            let row = &a[(k + 1 + i) * n..(k + 2 + i) * n];
+            for (wj, &x) in w.iter_mut().zip(row) {
+                *wj += v[i] * x;
+            }
+        }
+        for i in 0..m {
+            let f = 2.0 * v[i] / vv;
+            let row = &mut a[(k + 1 + i) * n..(k + 2 + i) * n];
+            for (x, &wj) in row.iter_mut().zip(w.iter()) {
+                *x -= f * wj;
             }
         }
         // A <- A H: columns k+1..n.

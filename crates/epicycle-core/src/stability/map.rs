@@ -80,11 +80,19 @@ pub struct MapOptions {
     /// ([`ParametricSystem::split`]) and take the largest of their spectral radii; false
     /// computes the full monodromy at every point (the reference for the split).
     pub split: bool,
+    /// Sweep the speed through each part's block-diagonal segments
+    /// ([`ParametricSystem::segment_sweep`]) where it applies; false takes the products of
+    /// matrix exponentials at every point ([`ParametricSystem::floquet`], the reference for
+    /// the sweep).
+    pub sweep: bool,
 }
 
 impl Default for MapOptions {
     fn default() -> Self {
-        MapOptions { split: true }
+        MapOptions {
+            split: true,
+            sweep: true,
+        }
     }
 }
 
@@ -103,6 +111,9 @@ pub fn stability_map(
 struct Row {
     system: ParametricSystem,
     prediction: Prediction,
+    /// Per speed, the combinations that can matter there
+    /// ([`ParametricSystem::combinations_near`]).
+    near: Vec<Vec<u32>>,
     parts: Vec<(ParametricSystem, Option<SegmentSweep>)>,
 }
 
@@ -163,14 +174,20 @@ pub fn stability_map_with(
             let parts = parts
                 .into_iter()
                 .map(|s| {
-                    let sweep = s.segment_sweep();
+                    let sweep = if options.sweep {
+                        s.segment_sweep()
+                    } else {
+                        None
+                    };
                     (s, sweep)
                 })
                 .collect();
-            let prediction = system.relevant_combinations(&Prediction::new(&coupling));
+            let prediction = system.relevant_prediction(&coupling);
+            let near = system.combinations_near(&prediction, &mesh_hz);
             Row {
                 system,
                 prediction,
+                near,
                 parts,
             }
         })
@@ -201,7 +218,12 @@ pub fn stability_map_with(
                     }
                 });
             let f = row.system.floquet_from_radius(rho, rounding, mesh_hz[c]);
-            let pg = row.system.perturbation_growth(mesh_hz[c], &row.prediction);
+            let pg = row.system.perturbation_growth_among(
+                mesh_hz[c],
+                row.near[c]
+                    .iter()
+                    .map(|&i| &row.prediction.combinations[i as usize]),
+            );
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             (f, pg)
         })

@@ -286,13 +286,20 @@ impl ParametricSystem {
     /// The perturbation prediction of the largest Floquet exponent (1/s) at `mesh_hz`,
     /// from the coupling matrices of the current schedule.
     pub fn perturbation_growth(&self, mesh_hz: f64, prediction: &Prediction) -> f64 {
+        self.perturbation_growth_among(mesh_hz, prediction.combinations.iter())
+    }
+
+    /// [`ParametricSystem::perturbation_growth`] over some of the combinations only.
+    pub fn perturbation_growth_among<'a>(
+        &self,
+        mesh_hz: f64,
+        combinations: impl Iterator<Item = &'a Combination>,
+    ) -> f64 {
         let omega_b = TAU * mesh_hz / f64::from(self.schedule.period);
         let mut best = self.slowest_decay();
-        for c in &prediction.combinations {
+        for c in combinations {
             let sigma = c.harmonic as f64 * omega_b - (c.wa + c.wb);
-            let (mua, mub) = (self.zeta * c.wa, self.zeta * c.wb);
-            let gamma = c.singular / (4.0 * (c.wa * c.wb).sqrt());
-            let delta = 0.5 * (mua - mub);
+            let (mean, gamma, delta) = c.terms(self.zeta);
             // Re sqrt(z) for z = Gamma^2 + (delta + i sigma / 2)^2, in real arithmetic.
             let re = gamma * gamma + delta * delta - 0.25 * sigma * sigma;
             let im = delta * sigma;
@@ -311,9 +318,56 @@ impl ParametricSystem {
                     0.0
                 }
             };
-            best = best.max(-0.5 * (mua + mub) + root_re);
+            best = best.max(-mean + root_re);
         }
         best
+    }
+
+    /// Per mesh frequency of `mesh_hz`, the indices of `prediction`'s combinations that
+    /// can raise [`ParametricSystem::perturbation_growth`] there by more than
+    /// [`GROWTH_PRUNING`] times the slowest modal decay. A combination's exponent
+    /// `-(mu_a + mu_b)/2 + Re sqrt(Gamma^2 + (delta + i sigma/2)^2)` falls monotonically
+    /// with the detuning `|sigma|` (towards `-min(mu_a, mu_b)`, never above the slowest
+    /// decay), so it exceeds the slowest decay plus the margin only within a band
+    /// `|h Omega_b - omega_a - omega_b| < sigma_max`, from `Re sqrt(z) = u`:
+    /// `sigma^2 = 4 (Gamma^2 + delta^2 - u^2) u^2 / (u^2 - delta^2)`. The growth over the
+    /// listed combinations differs from the growth over all by at most the margin.
+    pub fn combinations_near(&self, prediction: &Prediction, mesh_hz: &[f64]) -> Vec<Vec<u32>> {
+        let base = self.slowest_decay();
+        let tol = GROWTH_PRUNING * base.abs().max(f64::MIN_POSITIVE);
+        let q = f64::from(self.schedule.period);
+        let mut order: Vec<usize> = (0..mesh_hz.len()).collect();
+        order.sort_by(|&a, &b| mesh_hz[a].total_cmp(&mesh_hz[b]));
+        let sorted: Vec<f64> = order.iter().map(|&k| mesh_hz[k]).collect();
+        let mut near = vec![Vec::new(); mesh_hz.len()];
+        for (i, c) in prediction.combinations.iter().enumerate() {
+            let (mean, gamma, delta) = c.terms(self.zeta);
+            let u = base + mean + tol;
+            let top = gamma * gamma + delta * delta - u * u;
+            if top <= 0.0 {
+                // Never above the slowest decay plus the margin, even in tune.
+                continue;
+            }
+            let below = u * u - delta * delta;
+            let sigma_max = if below > 0.0 {
+                (4.0 * top * u * u / below).sqrt()
+            } else {
+                f64::INFINITY
+            };
+            // The band in mesh frequency, widened by 1e-9 for rounding.
+            let centre = c.wa + c.wb;
+            let to_hz = q / (TAU * c.harmonic as f64);
+            let lo = (centre - sigma_max) * to_hz * (1.0 - 1e-9);
+            let hi = (centre + sigma_max) * to_hz * (1.0 + 1e-9);
+            let first = sorted.partition_point(|&f| f < lo);
+            for &k in &order[first..] {
+                if mesh_hz[k] > hi {
+                    break;
+                }
+                near[k].push(i as u32);
+            }
+        }
+        near
     }
 
     /// `-min_k zeta omega_k`: the growth rate without any combination.
@@ -323,6 +377,39 @@ impl ParametricSystem {
             .iter()
             .map(|w| self.zeta * w)
             .fold(f64::INFINITY, f64::min)
+    }
+
+    /// [`ParametricSystem::relevant_combinations`] of [`Prediction::new`], without the
+    /// eigenvalue problems of the blocks that cannot contribute: every singular value of a
+    /// block is at most its Frobenius norm, so a block whose norm lies below the singular
+    /// value a combination of its two mode groups needs to be kept is skipped (with a
+    /// margin of 1e-9 for rounding). A damaged gear's hundreds of base harmonics couple
+    /// most mode groups only weakly; the result is the same combinations, in the same order.
+    pub fn relevant_prediction(&self, coupling: &Coupling) -> Prediction {
+        let base = self.slowest_decay();
+        let mg = &coupling.mode_groups;
+        let n = coupling.n();
+        let all = Prediction::collect(coupling, |h, a, b| {
+            let dh = &coupling.d[h - 1];
+            let (wa, wb) = (mg[a].1, mg[b].1);
+            let (mua, mub) = (self.zeta * wa, self.zeta * wb);
+            let delta = 0.5 * (mua - mub);
+            let t = base - 1e-9 * base.abs() + 0.5 * (mua + mub);
+            let gamma_min = if t > 0.0 {
+                (t * t - delta * delta).max(0.0).sqrt()
+            } else {
+                0.0
+            };
+            let s_min = 4.0 * (wa * wb).sqrt() * gamma_min;
+            let frobenius = mg[b]
+                .0
+                .iter()
+                .flat_map(|&j| mg[a].0.iter().map(move |&k| dh[j * n + k].norm_sqr()))
+                .sum::<f64>()
+                .sqrt();
+            frobenius * (1.0 + 1e-9) >= s_min
+        });
+        self.relevant_combinations(&all)
     }
 
     /// The combinations of `prediction` that can raise
@@ -337,10 +424,8 @@ impl ParametricSystem {
                 .combinations
                 .iter()
                 .filter(|c| {
-                    let (mua, mub) = (self.zeta * c.wa, self.zeta * c.wb);
-                    let gamma = c.singular / (4.0 * (c.wa * c.wb).sqrt());
-                    let delta = 0.5 * (mua - mub);
-                    let bound = -0.5 * (mua + mub) + (gamma * gamma + delta * delta).sqrt();
+                    let (mean, gamma, delta) = c.terms(self.zeta);
+                    let bound = -mean + (gamma * gamma + delta * delta).sqrt();
                     // Kept unless clearly below: a margin far above the rounding of both.
                     bound > base - 1e-9 * base.abs()
                 })
@@ -354,20 +439,261 @@ impl ParametricSystem {
 /// to real block-diagonal form, for sweeping the speed. Each `A_i` has conjugate pairs
 /// `sigma +- i w` (positive stiffness, damping below critical), so with the real basis
 /// `V_i = [Re v, Im v, ...]`, `exp(A_i h) = V_i R_i(h) V_i^-1` with `R_i(h)` the 2 x 2
-/// blocks `e^{sigma h} [[cos w h, sin w h], [-sin w h, cos w h]]`. At every speed only
-/// the segment durations change, and the monodromy is similar to
-/// `W_S R_S ... W_1 R_1` with `W_i = V_(i+1)^-1 V_i`: a few real 2N x 2N products.
+/// blocks `e^{sigma h} [[cos w h, sin w h], [-sin w h, cos w h]]`. Pairs that coincide
+/// (the repeated modes of a symmetric gear set) have no well-defined eigenvectors of
+/// their own: such a cluster gets an orthonormal basis of its invariant subspace instead
+/// and a small full block `C` of `V^-1 A V`, whose exponential `exp(C h)` is taken at
+/// each speed ([`Block`]). At every speed only the segment durations change, and the
+/// monodromy is similar to `W_S R_S ... W_1 R_1` with `W_i = V_(i+1)^-1 V_i`: a few real
+/// 2N x 2N products.
 #[derive(Debug, Clone)]
 pub struct SegmentSweep {
     n2: usize,
     durations: Vec<f64>,
-    /// Per segment, per pair: `(sigma, w)`.
-    pairs: Vec<Vec<(f64, f64)>>,
-    /// `W_i`, row-major `n2 x n2`.
+    /// Per segment, its state (an index into `blocks`).
+    states: Vec<usize>,
+    /// Per state, its diagonal blocks in the order of its basis `V`'s columns.
+    blocks: Vec<Vec<Block>>,
+    /// Per segment, its link `W_i` (an index into `links`).
+    link_of: Vec<usize>,
+    /// The distinct links, row-major `n2 x n2`.
     links: Vec<Vec<f64>>,
     /// The order of the products: single segments, and runs that repeat the segments of
     /// one healthy mesh period (a damaged tooth), taken as one product raised to a power.
     program: Vec<Step>,
+}
+
+/// One diagonal block of a segment's real block-diagonal form.
+#[derive(Debug, Clone, PartialEq)]
+enum Block {
+    /// A simple conjugate pair `sigma +- i w` on the columns `[Re v, Im v]`.
+    Pair { sigma: f64, w: f64 },
+    /// Coinciding pairs on an orthonormal basis of their invariant subspace: the
+    /// exponential of their block `C` of `V^-1 A V`.
+    Cluster(Box<expm::ClusterExp>),
+}
+
+impl Block {
+    fn size(&self) -> usize {
+        match self {
+            Block::Pair { .. } => 2,
+            Block::Cluster(c) => c.size(),
+        }
+    }
+}
+
+/// A block while the basis is assembled: a cluster's `C` is known only once `V^-1` is.
+enum Layout {
+    Pair {
+        sigma: f64,
+        w: f64,
+    },
+    /// `size / 2` coinciding pairs around `centre` (`sigma + i w`, the pairs' mean).
+    Cluster {
+        size: usize,
+        centre: (f64, f64),
+    },
+}
+
+impl Layout {
+    fn size(&self) -> usize {
+        match self {
+            Layout::Pair { .. } => 2,
+            Layout::Cluster { size, .. } => *size,
+        }
+    }
+}
+
+/// Conjugate pairs closer than this (relative to the largest eigenvalue modulus) may form
+/// one [`Block::Cluster`]. The repeated modes of a symmetric gear set split by rounding,
+/// about 1e-10 relative; distinct modes that close would leave an error the sweep's check
+/// refuses.
+const CLUSTER_TOLERANCE: f64 = 1e-7;
+
+/// A real basis `V` of `a` (2n x 2n, n conjugate pairs) that brings it to block-diagonal
+/// form `B`, with `V^-1` and the blocks; `None` when `a` has real eigenvalues, or no basis
+/// found gives `||V^-1 A V - B|| <= SWEEP_BLOCK_LIMIT ||A||` with `V` conditioned better
+/// than [`SWEEP_CONDITION_LIMIT`].
+///
+/// A simple pair takes the real and imaginary parts of its eigenvector. A cluster of `k`
+/// coinciding pairs around `lambda` takes the `2k` right singular vectors of the real
+/// matrix `(A - lambda I)(A - conj(lambda) I) = A^2 - 2 Re(lambda) A + |lambda|^2 I` with the
+/// smallest singular values: an orthonormal basis of the cluster's real invariant
+/// subspace, which is well determined even where the individual eigenvectors are not
+/// (faer's eigenvectors of a double eigenvalue can miss `A v = lambda v` by 1e-4
+/// relative, or be accurate but nearly parallel, which `V^-1` amplifies). Hand-written
+/// because faer offers no invariant-subspace routine.
+///
+/// Three attempts, cheapest first (a simple pair costs one rotation per speed, a cluster
+/// a small exponential): every pair simple; clusters around the pairs the first attempt
+/// found in error; clusters of every coinciding pair.
+fn real_block_basis(
+    a: &Mat<f64>,
+    n: usize,
+    eye: &Mat<f64>,
+) -> Option<(Mat<f64>, Mat<f64>, Vec<Block>)> {
+    let n2 = 2 * n;
+    let evd = a.eigen().ok()?;
+    let upper: Vec<usize> = (0..n2).filter(|&k| evd.S()[k].im > 0.0).collect();
+    if upper.len() != n {
+        return None;
+    }
+    let basis = |joinable: &[bool]| assemble_block_basis(a, &evd, &upper, joinable, eye);
+    match basis(&vec![false; n]) {
+        Ok(found) => return Some(found),
+        Err(Some(bad)) => {
+            if let Ok(found) = basis(&bad) {
+                return Some(found);
+            }
+        }
+        Err(None) => {}
+    }
+    basis(&vec![true; n]).ok()
+}
+
+/// [`real_block_basis`] with clusters of the coinciding pairs among which at least one is
+/// `joinable`. On failure, the pairs whose rows or columns of `V^-1 A V - B` are in error
+/// (`None` when the basis is singular or ill-conditioned instead).
+#[allow(clippy::type_complexity)]
+fn assemble_block_basis(
+    a: &Mat<f64>,
+    evd: &faer::linalg::solvers::Eigen<f64>,
+    upper: &[usize],
+    joinable: &[bool],
+    eye: &Mat<f64>,
+) -> Result<(Mat<f64>, Mat<f64>, Vec<Block>), Option<Vec<bool>>> {
+    let n = upper.len();
+    let n2 = 2 * n;
+    let lambda = |k: usize| evd.S()[upper[k]];
+    let scale = (0..n).map(|k| lambda(k).norm()).fold(0.0, f64::max);
+    // Clusters: connected components of "closer than the tolerance, one of them joinable".
+    let mut cluster: Vec<usize> = (0..n).collect();
+    for i in 0..n {
+        for j in 0..i {
+            if (joinable[i] || joinable[j])
+                && (lambda(i) - lambda(j)).norm() <= CLUSTER_TOLERANCE * scale
+            {
+                let (ci, cj) = (cluster[i], cluster[j]);
+                for c in cluster.iter_mut() {
+                    if *c == ci {
+                        *c = cj;
+                    }
+                }
+            }
+        }
+    }
+    let mut v = Mat::<f64>::zeros(n2, n2);
+    let mut layout = Vec::new();
+    let mut members_of = Vec::new();
+    // A^2, for the clusters' invariant subspaces (computed once, when one is needed).
+    let mut a2: Option<Mat<f64>> = None;
+    let mut col = 0;
+    let u = evd.U();
+    for root in 0..n {
+        let members: Vec<usize> = (0..n).filter(|&k| cluster[k] == root).collect();
+        match members.len() {
+            0 => continue,
+            1 => {
+                let k = members[0];
+                for r in 0..n2 {
+                    let z = u[(r, upper[k])];
+                    v[(r, col)] = z.re;
+                    v[(r, col + 1)] = z.im;
+                }
+                layout.push(Layout::Pair {
+                    sigma: lambda(k).re,
+                    w: lambda(k).im,
+                });
+                col += 2;
+            }
+            k => {
+                let size = 2 * k;
+                if size > expm::SMALL {
+                    return Err(None);
+                }
+                let mean = members.iter().map(|&m| lambda(m)).sum::<faer::c64>() / k as f64;
+                let a2 = a2.get_or_insert_with(|| a * a);
+                let q = Mat::from_fn(n2, n2, |r, c| {
+                    let diag = if r == c { mean.norm_sqr() } else { 0.0 };
+                    a2[(r, c)] - 2.0 * mean.re * a[(r, c)] + diag
+                });
+                let svd = q.svd().map_err(|_| None)?;
+                let mut order: Vec<usize> = (0..n2).collect();
+                order.sort_by(|&x, &y| svd.S()[x].total_cmp(&svd.S()[y]));
+                for (j, &c) in order[..size].iter().enumerate() {
+                    for r in 0..n2 {
+                        v[(r, col + j)] = svd.V()[(r, c)];
+                    }
+                }
+                layout.push(Layout::Cluster {
+                    size,
+                    centre: (mean.re, mean.im),
+                });
+                col += size;
+            }
+        }
+        members_of.push(members);
+    }
+    let inv = faer::linalg::solvers::Solve::solve(&v.partial_piv_lu(), eye);
+    let cond = v.norm_l2() * inv.norm_l2();
+    if !(cond.is_finite() && cond < SWEEP_CONDITION_LIMIT) {
+        return Err(None);
+    }
+    // V^-1 A V: the clusters' blocks are taken from it, and what lies outside the blocks
+    // (or differs from a simple pair's [[sigma, w], [-w, sigma]]) is the error.
+    let mut e = &inv * &(a * &v);
+    let mut c0 = 0;
+    let mut starts = Vec::new();
+    let mut blocks = Vec::with_capacity(layout.len());
+    for l in &layout {
+        let m = l.size();
+        starts.push(c0);
+        blocks.push(match *l {
+            Layout::Pair { sigma, w } => {
+                e[(c0, c0)] -= sigma;
+                e[(c0, c0 + 1)] -= w;
+                e[(c0 + 1, c0)] += w;
+                e[(c0 + 1, c0 + 1)] -= sigma;
+                Block::Pair { sigma, w }
+            }
+            Layout::Cluster { centre, .. } => {
+                let matrix = (0..m * m).map(|k| e[(c0 + k / m, c0 + k % m)]).collect();
+                for i in 0..m {
+                    for j in 0..m {
+                        e[(c0 + i, c0 + j)] = 0.0;
+                    }
+                }
+                Block::Cluster(Box::new(expm::ClusterExp::new(
+                    matrix, m, centre.0, centre.1,
+                )))
+            }
+        });
+        c0 += m;
+    }
+    let limit = SWEEP_BLOCK_LIMIT * a.norm_l2();
+    let error = e.norm_l2();
+    if error.is_nan() || limit.is_nan() {
+        return Err(None);
+    }
+    if error > limit {
+        // Each block's share: the norms of its rows and columns of the error.
+        let mut bad = vec![false; n];
+        for ((block, &c0), members) in blocks.iter().zip(&starts).zip(&members_of) {
+            let m = block.size();
+            let share = (0..n2)
+                .flat_map(|r| (c0..c0 + m).map(move |c| (r, c)))
+                .map(|(r, c)| e[(r, c)].powi(2) + e[(c, r)].powi(2))
+                .sum::<f64>()
+                .sqrt();
+            if share > limit / (n as f64).sqrt() {
+                for &k in members {
+                    bad[k] = true;
+                }
+            }
+        }
+        return Err(Some(bad));
+    }
+    Ok((v, inv, blocks))
 }
 
 /// One step of a [`SegmentSweep`]'s product.
@@ -443,14 +769,21 @@ pub struct SweepScratch {
     power: Vec<f64>,
 }
 
+/// Relative margin of [`ParametricSystem::combinations_near`]: a combination is left out
+/// at a speed where it cannot raise the predicted growth rate above the slowest modal
+/// decay by more than this fraction of it.
+pub const GROWTH_PRUNING: f64 = 1e-12;
+
 /// Eigenvector matrices worse conditioned than this fall back to the matrix exponential.
 const SWEEP_CONDITION_LIMIT: f64 = 1e7;
-/// Eigen decompositions with a larger relative residual `||A V - V B|| / (||A|| ||V||)`
-/// fall back to the matrix exponential. Well-separated eigenvalues give about 1e-16; the
-/// paper model's full 20 x 20 system (exactly double pairs, arbitrary basis) up to 1e-9,
-/// still within 1e-8 of the exponentials' spectral radius; the planar model's
-/// translational pairs 1e-6 to 1e-4, which are not.
-const SWEEP_RESIDUAL_LIMIT: f64 = 1e-8;
+/// Block forms with a larger error `||V^-1 A V - B|| / ||A||` fall back to the matrix
+/// exponential. Each segment's exponential then carries a relative error of about this
+/// much, far below the rounding bound of the spectral radius (`sqrt((f + 1) n eps)`, 1e-7
+/// and up). Separated eigenvalues give about 1e-15. Accurate but nearly parallel
+/// eigenvectors of coinciding pairs (the paper model's full system) gave errors of 1e-9 to
+/// 1e-6 through `V^-1`, and spectral radii 7 rounding bounds off the exponentials'; such
+/// pairs become clusters.
+const SWEEP_BLOCK_LIMIT: f64 = 1e-11;
 
 impl ParametricSystem {
     /// Block-diagonalises the constant segments; `None` for smooth waveforms, real
@@ -464,15 +797,15 @@ impl ParametricSystem {
         let q = f64::from(self.schedule.period);
         let bp = self.schedule.breakpoints();
         let mut durations = Vec::new();
-        let mut pairs = Vec::new();
-        let mut vs: Vec<Mat<f64>> = Vec::new();
-        let mut vinv: Vec<Mat<f64>> = Vec::new();
         let mut a = Mat::<f64>::zeros(n2, n2);
         let eye = Mat::<f64>::identity(n2, n2);
-        // Per segment: its start and its state (the meshes' values, an index into `seen`).
+        // Per segment: its start and its state (the meshes' values, an index into `seen`);
+        // per state its basis, inverse and blocks, decomposed once.
         let mut starts = Vec::new();
         let mut states = Vec::new();
         let mut seen: Vec<Vec<u64>> = Vec::new();
+        let mut bases: Vec<(Mat<f64>, Mat<f64>)> = Vec::new();
+        let mut blocks = Vec::new();
         for (i, &t0) in bp.iter().enumerate() {
             let t1 = if i + 1 < bp.len() { bp[i + 1] } else { q };
             if t1 <= t0 {
@@ -485,69 +818,34 @@ impl ParametricSystem {
             let state = match seen.iter().position(|k| *k == key) {
                 Some(k) => k,
                 None => {
+                    self.state_matrix(mid, &mut a);
+                    let (v, inv, b) = real_block_basis(&a, n, &eye)?;
+                    bases.push((v, inv));
+                    blocks.push(b);
                     seen.push(key);
                     seen.len() - 1
                 }
             };
-            self.state_matrix(mid, &mut a);
-            let evd = a.eigen().ok()?;
-            let upper: Vec<usize> = (0..n2).filter(|&k| evd.S()[k].im > 0.0).collect();
-            if upper.len() != n {
-                return None;
-            }
-            let u = evd.U();
-            let v = Mat::from_fn(n2, n2, |r, c| {
-                let z = u[(r, upper[c / 2])];
-                if c % 2 == 0 {
-                    z.re
-                } else {
-                    z.im
-                }
-            });
-            // The eigenvectors must satisfy A V = V B to rounding. faer's eigenvectors of an
-            // exactly repeated eigenvalue (the planar model's translational pairs) can miss
-            // by 1e-4 relative, which the products over the segments would carry into the
-            // spectral radius: such a segment is left to the matrix exponential.
-            let mut residual = 0.0;
-            for (k, &e) in upper.iter().enumerate() {
-                let (sigma, w) = (evd.S()[e].re, evd.S()[e].im);
-                for r in 0..n2 {
-                    let (mut av0, mut av1) = (0.0, 0.0);
-                    for j in 0..n2 {
-                        av0 += a[(r, j)] * v[(j, 2 * k)];
-                        av1 += a[(r, j)] * v[(j, 2 * k + 1)];
-                    }
-                    let vb0 = sigma * v[(r, 2 * k)] - w * v[(r, 2 * k + 1)];
-                    let vb1 = w * v[(r, 2 * k)] + sigma * v[(r, 2 * k + 1)];
-                    residual += (av0 - vb0).powi(2) + (av1 - vb1).powi(2);
-                }
-            }
-            let limit = SWEEP_RESIDUAL_LIMIT * a.norm_l2() * v.norm_l2();
-            if residual.is_nan() || limit.is_nan() || residual.sqrt() > limit {
-                return None;
-            }
-            let inv = faer::linalg::solvers::Solve::solve(&v.partial_piv_lu(), &eye);
-            let cond = v.norm_l2() * inv.norm_l2();
-            if !(cond.is_finite() && cond < SWEEP_CONDITION_LIMIT) {
-                return None;
-            }
             starts.push(t0);
             states.push(state);
             durations.push(t1 - t0);
-            pairs.push(
-                upper
-                    .iter()
-                    .map(|&k| (evd.S()[k].re, evd.S()[k].im))
-                    .collect(),
-            );
-            vs.push(v);
-            vinv.push(inv);
         }
-        let s = vs.len();
-        let links = (0..s)
+        // Per segment the link to the next segment's basis, one per pair of states.
+        let s = states.len();
+        let mut pairs_seen: Vec<(usize, usize)> = Vec::new();
+        let mut links: Vec<Vec<f64>> = Vec::new();
+        let link_of = (0..s)
             .map(|i| {
-                let w = &vinv[(i + 1) % s] * &vs[i];
-                (0..n2 * n2).map(|k| w[(k / n2, k % n2)]).collect()
+                let key = (states[i], states[(i + 1) % s]);
+                pairs_seen
+                    .iter()
+                    .position(|k| *k == key)
+                    .unwrap_or_else(|| {
+                        let w = &bases[key.1].1 * &bases[key.0].0;
+                        links.push((0..n2 * n2).map(|k| w[(k / n2, k % n2)]).collect());
+                        pairs_seen.push(key);
+                        pairs_seen.len() - 1
+                    })
             })
             .collect();
         // With a damaged tooth: the segments that start in one healthy mesh period are the
@@ -563,7 +861,9 @@ impl ParametricSystem {
         Some(SegmentSweep {
             n2,
             durations,
-            pairs,
+            states,
+            blocks,
+            link_of,
             links,
             program,
         })
@@ -598,7 +898,9 @@ impl ParametricSystem {
             match *step {
                 Step::Single(i) => apply_segment(sweep, i, mesh_hz, x, y),
                 Step::Repeat { start, len, count } => {
-                    // The block's product from the identity, raised to `count`, applied.
+                    // The block's product from the identity, raised to `count - 1`, applied;
+                    // then the last repetition segment by segment, whose last link leads
+                    // to the basis of the segment after the run (a different state).
                     block.clear();
                     block.resize(n2 * n2, 0.0);
                     for i in 0..n2 {
@@ -607,9 +909,12 @@ impl ParametricSystem {
                     for i in start..start + len {
                         apply_segment(sweep, i, mesh_hz, block, y);
                     }
-                    matrix_power(block, count, n2, power, y);
+                    matrix_power(block, count - 1, n2, power, y);
                     multiply(power, x, n2, y);
                     std::mem::swap(x, y);
+                    for i in start + (count - 1) * len..start + count * len {
+                        apply_segment(sweep, i, mesh_hz, x, y);
+                    }
                 }
             }
         }
@@ -645,44 +950,67 @@ pub fn rounding_bound(n: usize, factors: usize, frobenius_norm: f64) -> f64 {
     frobenius_norm * ((factors as f64 + 1.0) * n as f64 * f64::EPSILON).sqrt()
 }
 
-/// One segment of a sweep applied to `x` (row-major `n2 x n2`): the rotations of its
-/// pairs, then `x <- W_i x` (through `y`).
+/// One segment of a sweep applied to `x` (row-major `n2 x n2`): the exponentials of its
+/// diagonal blocks, then `x <- W_i x` (through `y`).
 fn apply_segment(sweep: &SegmentSweep, i: usize, mesh_hz: f64, x: &mut Vec<f64>, y: &mut Vec<f64>) {
     let n2 = sweep.n2;
-    let (d, pairs, w) = (sweep.durations[i], &sweep.pairs[i], &sweep.links[i]);
+    let d = sweep.durations[i];
+    let blocks = &sweep.blocks[sweep.states[i]];
+    let w = &sweep.links[sweep.link_of[i]];
     let h = d / mesh_hz;
-    // With A V = V B, B's 2 x 2 block on (Re v, Im v) is [[sigma, w], [-w, sigma]],
-    // whose exponential is e^{sigma h} [[cos, sin], [-sin, cos]] (w h).
-    for (k, &(sigma, om)) in pairs.iter().enumerate() {
-        let g = (sigma * h).exp();
-        let (sn, c) = (om * h).sin_cos();
-        let (c, sn) = (c * g, sn * g);
-        let (lo, hi) = x.split_at_mut((2 * k + 1) * n2);
-        let (r0, r1) = (&mut lo[2 * k * n2..], &mut hi[..n2]);
-        for (a, b) in r0.iter_mut().zip(r1.iter_mut()) {
-            let (x0, x1) = (*a, *b);
-            *a = c * x0 + sn * x1;
-            *b = -sn * x0 + c * x1;
+    let mut r0 = 0;
+    for block in blocks {
+        match *block {
+            // B's 2 x 2 block on (Re v, Im v) is [[sigma, w], [-w, sigma]], whose
+            // exponential is e^{sigma h} [[cos, sin], [-sin, cos]] (w h).
+            Block::Pair { sigma, w: om } => {
+                let g = (sigma * h).exp();
+                let (sn, c) = (om * h).sin_cos();
+                let (c, sn) = (c * g, sn * g);
+                let (lo, hi) = x.split_at_mut((r0 + 1) * n2);
+                let (row0, row1) = (&mut lo[r0 * n2..], &mut hi[..n2]);
+                for (a, b) in row0.iter_mut().zip(row1.iter_mut()) {
+                    let (x0, x1) = (*a, *b);
+                    *a = c * x0 + sn * x1;
+                    *b = -sn * x0 + c * x1;
+                }
+            }
+            Block::Cluster(ref cluster) => {
+                let size = cluster.size();
+                let mut e = [0.0; expm::SMALL * expm::SMALL];
+                let mut old = [0.0; expm::SMALL];
+                cluster.exp_into(h, &mut e[..size * size]);
+                // Column by column of the block's rows: x[rows, j] <- E x[rows, j].
+                for j in 0..n2 {
+                    for (l, o) in old[..size].iter_mut().enumerate() {
+                        *o = x[(r0 + l) * n2 + j];
+                    }
+                    for r in 0..size {
+                        x[(r0 + r) * n2 + j] = (0..size).map(|l| e[r * size + l] * old[l]).sum();
+                    }
+                }
+            }
         }
+        r0 += block.size();
     }
     multiply(w, x, n2, y);
     std::mem::swap(x, y);
 }
 
-/// `out = a b`, all row-major `n2 x n2`.
+/// `out = a b`, all row-major `n2 x n2`, through faer's matrix product (SIMD kernels, no
+/// allocation at these sizes).
 fn multiply(a: &[f64], b: &[f64], n2: usize, out: &mut Vec<f64>) {
+    use faer::{Accum, MatMut, MatRef, Par};
     out.clear();
     out.resize(n2 * n2, 0.0);
-    for i in 0..n2 {
-        let oi = &mut out[i * n2..(i + 1) * n2];
-        for (k, &aik) in a[i * n2..(i + 1) * n2].iter().enumerate() {
-            if aik != 0.0 {
-                for (v, &bk) in oi.iter_mut().zip(&b[k * n2..(k + 1) * n2]) {
-                    *v += aik * bk;
-                }
-            }
-        }
-    }
+    faer::linalg::matmul::matmul(
+        MatMut::from_row_major_slice_mut(out, n2, n2),
+        Accum::Replace,
+        MatRef::from_row_major_slice(a, n2, n2),
+        MatRef::from_row_major_slice(b, n2, n2),
+        1.0,
+        Par::Seq,
+    );
 }
 
 /// `out = base^count` (count >= 1) by repeated squaring; `base` and `tmp` are overwritten.
@@ -767,6 +1095,16 @@ pub struct Combination {
     pub singular: f64,
 }
 
+impl Combination {
+    /// `((mu_a + mu_b) / 2, Gamma, delta)` at modal damping ratio `zeta`: the mean modal
+    /// decay, the coupling `s / (4 sqrt(w_a w_b))` and the half-difference of the decays.
+    fn terms(&self, zeta: f64) -> (f64, f64, f64) {
+        let (mua, mub) = (zeta * self.wa, zeta * self.wb);
+        let gamma = self.singular / (4.0 * (self.wa * self.wb).sqrt());
+        (0.5 * (mua + mub), gamma, 0.5 * (mua - mub))
+    }
+}
+
 /// The sum and principal combinations of a coupling.
 #[derive(Debug, Clone, Default)]
 pub struct Prediction {
@@ -777,11 +1115,20 @@ pub struct Prediction {
 impl Prediction {
     /// Collects the sum and principal combinations of a coupling.
     pub fn new(coupling: &Coupling) -> Self {
+        Self::collect(coupling, |_, _, _| true)
+    }
+
+    /// The combinations of the blocks `(h, a, b)` (base harmonic, mode groups `a <= b`)
+    /// that `solve` accepts, from the singular values of each accepted block.
+    fn collect(coupling: &Coupling, solve: impl Fn(usize, usize, usize) -> bool) -> Self {
         let mut combinations = Vec::new();
         let mg = &coupling.mode_groups;
         for h in 1..=coupling.d.len() {
             for a in 0..mg.len() {
                 for b in a..mg.len() {
+                    if !solve(h, a, b) {
+                        continue;
+                    }
                     for s in coupling.block_singular_values(h, &mg[a].0, &mg[b].0) {
                         if s > 0.0 {
                             combinations.push(Combination {

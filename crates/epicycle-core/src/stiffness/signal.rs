@@ -43,14 +43,6 @@ pub struct MeshSchedule {
     pub contact_ratios: ContactRatios,
 }
 
-/// `int_a^b e^{i beta t} dt`.
-fn int_exp(beta: f64, a: f64, b: f64) -> C64 {
-    if beta.abs() * (b - a) < 1e-12 {
-        return C64::new(b - a, 0.0);
-    }
-    (C64::from_polar(1.0, beta * b) - C64::from_polar(1.0, beta * a)) / C64::new(0.0, beta)
-}
-
 impl MeshSchedule {
     /// Complex amplitudes `E_k` of the smooth waveforms (`f = sum Re{E_k e^{i 2 pi k tau}}`).
     fn smooth_terms(&self) -> Vec<(f64, C64)> {
@@ -152,7 +144,15 @@ impl MeshSchedule {
 
     /// Fourier coefficients `c_h`, h = 0..=harmonics, of mesh `m` over the base period:
     /// `s_m(tau) = sum_h c_h e^{i 2 pi h tau / q}` (with `c_-h = conj(c_h)`).
+    ///
+    /// The exact integrals over the constant (or smooth) segments. The healthy signal has
+    /// the mesh period, so over the base period of `q` mesh periods its coefficients
+    /// vanish except at the multiples of `q`: a healthy segment is integrated at those
+    /// harmonics only, and at the others only the damage windows contribute (the damaged
+    /// value less the healthy one). A damaged gear's hundreds of segments thus cost a few
+    /// harmonics each instead of every one.
     pub fn coefficients(&self, m: usize) -> Vec<C64> {
+        let period = self.period as usize;
         let q = f64::from(self.period);
         let s = &self.meshes[m];
         let bp = self.mesh_breakpoints(m);
@@ -165,22 +165,72 @@ impl MeshSchedule {
             }
             let mid = 0.5 * (a + b);
             let damage = self.damage_factor(m, mid);
-            let (cst, amp) = if self.waveform == Waveform::Rectangular {
-                (self.healthy(m, mid) * damage, 0.0)
+            // (constant part, smooth amplitude), damaged and healthy.
+            let (value, healthy) = if self.waveform == Waveform::Rectangular {
+                let h = self.healthy(m, mid);
+                ((h * damage, 0.0), (h, 0.0))
             } else {
-                (damage, self.amplitude * damage)
+                ((damage, self.amplitude * damage), (1.0, self.amplitude))
             };
-            for (h, ch) in c.iter_mut().enumerate() {
+            let ends: Vec<(C64, C64, C64)> = terms
+                .iter()
+                .map(|&(k, e)| {
+                    (
+                        C64::from_polar(1.0, TAU * k * a),
+                        C64::from_polar(1.0, TAU * k * b),
+                        e * C64::from_polar(1.0, -TAU * k * s.phase),
+                    )
+                })
+                .collect();
+            // int_a^b e^{i beta t} dt = (e^{i beta b} - e^{i beta a}) / (i beta).
+            let integral = |beta: f64, ea: C64, eb: C64| {
+                if beta.abs() * (b - a) < 1e-12 {
+                    C64::new(b - a, 0.0)
+                } else {
+                    let d = eb - ea;
+                    C64::new(d.im / beta, -d.re / beta)
+                }
+            };
+            // The segment's term at harmonic h from e^{-i w_h t} at its ends.
+            let term = |h: usize, pa: C64, pb: C64, (cst, amp): (f64, f64)| {
                 let w = TAU * h as f64 / q;
-                let mut v = cst * int_exp(-w, a, b);
-                for &(k, e) in &terms {
-                    let shift = C64::from_polar(1.0, -TAU * k * s.phase);
+                let mut v = cst * integral(-w, pa, pb);
+                for (&(k, _), &(ka, kb, es)) in terms.iter().zip(&ends) {
                     v += amp
                         * 0.5
-                        * (e * shift * int_exp(TAU * k - w, a, b)
-                            + (e * shift).conj() * int_exp(-TAU * k - w, a, b));
+                        * (es * integral(TAU * k - w, ka * pa, kb * pb)
+                            + es.conj() * integral(-TAU * k - w, ka.conj() * pa, kb.conj() * pb));
                 }
-                *ch += v / q;
+                v / q
+            };
+            if damage == 1.0 {
+                for h in (0..=self.harmonics).step_by(period) {
+                    let w = TAU * h as f64 / q;
+                    let (pa, pb) = (C64::from_polar(1.0, -w * a), C64::from_polar(1.0, -w * b));
+                    c[h] += term(h, pa, pb, value);
+                }
+                continue;
+            }
+            let difference = (value.0 - healthy.0, value.1 - healthy.1);
+            // e^{-i w_h t} at both ends by recurrence over h (one product per harmonic
+            // instead of a sine and cosine), taken afresh every `RESEED` harmonics so that
+            // rounding cannot build up; the smooth terms' exponentials
+            // e^{i (+-2 pi k - w_h) t} are these times e^{+-i 2 pi k t}.
+            const RESEED: usize = 16;
+            let (za, zb) = (
+                C64::from_polar(1.0, -TAU * a / q),
+                C64::from_polar(1.0, -TAU * b / q),
+            );
+            let (mut pa, mut pb) = (C64::new(1.0, 0.0), C64::new(1.0, 0.0));
+            for (h, ch) in c.iter_mut().enumerate() {
+                if h % RESEED == 0 {
+                    let w = TAU * h as f64 / q;
+                    pa = C64::from_polar(1.0, -w * a);
+                    pb = C64::from_polar(1.0, -w * b);
+                }
+                *ch += term(h, pa, pb, if h % period == 0 { value } else { difference });
+                pa *= za;
+                pb *= zb;
             }
         }
         c

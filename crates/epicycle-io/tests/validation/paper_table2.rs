@@ -1,10 +1,10 @@
 //! The paper's case study (Table 1 as printed, paper model, 3 planets).
 //!
 //! The paper's own Table 2 (240, 326, 1083, 1680, 6688, 6302 Hz) cannot be reproduced from
-//! its Table 1 (see the README and METHOD.md section 5); the reference here is the
-//! reconstruction of METHOD.md section 5, which quotes the frequencies of the literal
-//! reading to the precision it prints, and the pinned values below guard against
-//! regressions.
+//! its Table 1 (see docs/validation.md); the reference here is the project's own
+//! reconstruction of the literal reading, computed independently when the method was
+//! written down and quoted to the precision it was printed at (docs/fe.md lists the same
+//! figures), and the pinned values below guard against regressions.
 //!
 //! Regenerate the pinned values with:
 //! `cargo run -q -- modes --format csv | cut -d, -f1-3`
@@ -45,7 +45,7 @@ fn pinned_frequencies() {
 }
 
 #[test]
-fn method_md_section_5_values_at_their_printed_precision() {
+fn literal_reading_values_at_their_quoted_precision() {
     // "about 0, 65.5 (x2), 76.8, 125.1, 3778 (x3), 4051 (x2), 4057 Hz"
     let quoted: [(f64, f64); 11] = [
         (0.0, 0.05),
@@ -86,7 +86,7 @@ fn one_rigid_mode_low_band_of_rotations_and_high_band_of_bearings() {
 
 #[test]
 fn rigid_mode_ratio_of_the_printed_model() {
-    // METHOD.md section 1: phi/psi = 2 r_c cos(alpha) / r_s (3.77 with Table 1).
+    // The rigid mode (docs/models.md): phi/psi = 2 r_c cos(alpha) / r_s (3.77 with Table 1).
     let m = modes();
     let a = &m.modes[0].shape;
     let g = epicycle_io::examples::default_gearbox().gearbox;
@@ -102,7 +102,7 @@ fn the_built_in_example_file_and_the_core_constructor_describe_one_gearbox() {
     assert_eq!(file, core);
 }
 
-/// The `paper-consistent` column of the README's table, `(frequency Hz, multiplicity)`.
+/// The `paper-consistent` column of docs/validation.md's table, `(frequency Hz, multiplicity)`.
 /// Regenerate: `cargo run -q -- modes --model paper-consistent --format csv | cut -d, -f1-3`.
 const PINNED_CONSISTENT: [(f64, usize); 8] = [
     (0.0, 1),
@@ -142,7 +142,7 @@ fn paper_consistent_column() {
     let model = Model::of_kind(&g, epicycle_core::ModelKind::PaperConsistent);
     let m = modal::analyse(&model).unwrap();
     assert_groups("paper-consistent", &m, &PINNED_CONSISTENT);
-    // The README's column at its two decimals.
+    // The column of docs/validation.md at its two decimals.
     let printed = [
         0.0, 61.57, 74.23, 120.25, 3778.20, 3778.22, 4051.14, 4056.81,
     ];
@@ -175,7 +175,7 @@ fn paper_consistent_column() {
     assert!((modes().groups[6].frequency_hz - f).abs() < 1e-9 * f, "{f}");
 }
 
-/// The README's "Reading them as I/r^2 instead (`inertia_over_r2`)" frequencies.
+/// docs/validation.md's "Reading them as I/r^2 instead (`inertia_over_r2`)" frequencies.
 /// Regenerate: in `epicycle example paper > g.toml`, replace each `inertia = "X kg m^2"`
 /// by `inertia_over_r2 = "X kg"`, then `cargo run -q -- modes g.toml --format csv`.
 const PINNED_INERTIA_OVER_R2: [f64; 11] = [
@@ -224,7 +224,7 @@ fn table_1_inertias_read_as_i_over_r_squared() {
             mode.frequency_hz
         );
     }
-    // The README's list at its printed precision (whole Hz).
+    // docs/validation.md's list at its printed precision (whole Hz).
     let printed = [
         0.0, 2166.0, 2973.0, 2973.0, 3727.0, 3852.0, 3852.0, 4051.0, 4051.0, 5293.0, 6395.0,
     ];

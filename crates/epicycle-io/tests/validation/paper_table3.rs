@@ -1,5 +1,5 @@
 //! The analogue of the paper's Table 3 (possible and realised resonances) for Table 1 as
-//! printed, pinned as regression values at the precision the README prints (0.1 Hz), each
+//! printed, pinned as regression values at the precision docs/validation.md prints (0.1 Hz), each
 //! beside an independent check: every realised frequency is a sum, a double or a difference
 //! of the natural frequencies of the modal analysis, and the counts follow from the mode
 //! groups and the planet symmetry.
@@ -16,7 +16,7 @@ use epicycle_core::{Gearbox, Model};
 type Table = [(&'static str, &'static [f64]); 5];
 
 /// Realised resonances per component, Hz, with the defaults (rectangular waveform, eps =
-/// 1e-3, 5 harmonics, in phase, damping 0.01, equal modal energy): the README's table.
+/// 1e-3, 5 harmonics, in phase, damping 0.01, equal modal energy): docs/validation.md's table.
 const DEFAULTS: Table = [
     ("sun", &[250.3]),
     ("carrier", &[153.6, 250.3]),
@@ -110,7 +110,7 @@ fn table_3_analogue_with_equal_amplitude_zeroth_order() {
     g.perturbation.zeroth_order = ZerothOrder::EqualAmplitude;
     let r = perturbation::analyse(&g).unwrap();
     check("equal amplitude", &r, &g, &EQUAL_AMPLITUDE);
-    // The README: the gear components' sets move to the high band, the bearings' to the
+    // docs/validation.md: the gear components' sets move to the high band, the bearings' to the
     // low band.
     for (name, hz) in &r.realised_hz {
         let high = hz.iter().filter(|&&x| x > 1000.0).count();
@@ -131,7 +131,8 @@ fn table_3_analogue_with_the_cosine_waveform() {
 
 #[test]
 fn forty_nine_possible_and_twenty_five_realisable_resonances() {
-    // README: "49 for Table 1, repeated frequencies merged", "25 of the 49 at mesh order 1".
+    // docs/resonances-and-stability.md: "49 for Table 1, repeated frequencies merged", "25 of
+    // the 49 at mesh order 1".
     let g = table1();
     let r = perturbation::analyse(&g).unwrap();
     assert_eq!(r.possible_hz.len(), 49, "possible");

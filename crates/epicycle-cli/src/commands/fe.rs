@@ -1,0 +1,206 @@
+//! `epicycle fe`: the finite-element modal analysis with Gmsh and CalculiX.
+
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use epicycle_fe::{pipeline, FeSettings};
+use epicycle_io::units;
+
+use crate::error::{InputError, Problems};
+use crate::options::{Input, OutFormat, OutputDir, Quiet, TableFormat};
+use crate::parse::{parse_usize, parse_value};
+
+/// Which tooth flanks are bonded.
+#[derive(Clone, Copy, ValueEnum)]
+enum BondArg {
+    Both,
+    Drive,
+}
+
+/// The options of `epicycle fe`.
+#[derive(Args)]
+#[command(mut_arg("format", |a| a.help(
+    "Output format of standard output (the folder always gets fe.json and fe.txt)"
+)))]
+#[command(mut_arg("output_dir", |a| a.default_value("fe")))]
+#[command(mut_arg("force", |a| a.help("Write into an existing non-empty output folder")))]
+#[command(mut_arg("quiet", |a| a.help("No progress messages")))]
+pub(crate) struct FeArgs {
+    #[command(flatten)]
+    input: Input,
+    /// Number of modes (1 to 500).
+    #[arg(long, default_value = "12", allow_hyphen_values = true)]
+    modes: String,
+    /// Element size away from the contacts.
+    #[arg(long, default_value = "3mm", allow_hyphen_values = true)]
+    size: String,
+    /// Element size at the tooth contacts (default: a quarter of --size, at most half a
+    /// module).
+    #[arg(long, allow_hyphen_values = true)]
+    contact_size: Option<String>,
+    /// Element order: 1 (C3D4) or 2 (C3D10).
+    #[arg(long, default_value = "2", allow_hyphen_values = true)]
+    order: String,
+    /// Module (default: the sun's, 2 r_s / Z_s).
+    #[arg(long, allow_hyphen_values = true)]
+    module: Option<String>,
+    /// Face width (default: 10 modules).
+    #[arg(long, allow_hyphen_values = true)]
+    face_width: Option<String>,
+    /// Leave out the carrier (plate and pins); the planets are then held by the meshes only.
+    #[arg(long)]
+    no_carrier: bool,
+    /// Which tooth flanks are bonded: both (the paper) or the drive flanks only (those on
+    /// the lumped model's lines of action).
+    #[arg(long, value_enum, default_value_t = BondArg::Both)]
+    bond: BondArg,
+    /// Let the carrier turn (the paper holds it fixed).
+    #[arg(long, conflicts_with = "no_carrier")]
+    carrier_free: bool,
+    /// Flank nodes closer than this many modules to the mating flank are bonded.
+    #[arg(long, default_value = "0.05", allow_hyphen_values = true)]
+    contact_tolerance: String,
+    #[command(flatten)]
+    format: TableFormat,
+    #[command(flatten)]
+    out: OutputDir,
+    #[command(flatten)]
+    quiet: Quiet,
+}
+
+/// A positive length for `--flag`, if given; its problem kept in `pr`.
+fn length(pr: &mut Problems, flag: &str, v: Option<&str>) -> Option<f64> {
+    let t = v?;
+    match parse_value(flag, t, units::Kind::Length) {
+        Ok(x) if x > 0.0 => Some(x),
+        Ok(_) => {
+            pr.push(format!("--{flag} {t}: must be a positive length"));
+            None
+        }
+        Err(e) => {
+            pr.push(e.to_string());
+            None
+        }
+    }
+}
+
+impl FeArgs {
+    /// The settings the options give, their problems kept in `pr` (the values that do not
+    /// parse take the defaults).
+    fn settings(&self, pr: &mut Problems) -> FeSettings {
+        let size = length(pr, "size", Some(&self.size));
+        let contact_size = length(pr, "contact-size", self.contact_size.as_deref());
+        let module = length(pr, "module", self.module.as_deref());
+        let face_width = length(pr, "face-width", self.face_width.as_deref());
+        let modes = pr.take(parse_usize("modes", &self.modes, 1, 500));
+        let order = match self.order.trim() {
+            "1" => Some(1u8),
+            "2" => Some(2),
+            _ => {
+                pr.push(format!(
+                    "--order {}: must be 1 (C3D4) or 2 (C3D10)",
+                    self.order
+                ));
+                None
+            }
+        };
+        let tolerance = pr.take(self.tolerance());
+        let defaults = FeSettings::default();
+        FeSettings {
+            modes: modes.unwrap_or(defaults.modes),
+            size: size.unwrap_or(defaults.size),
+            contact_size,
+            order: order.unwrap_or(defaults.order),
+            module,
+            face_width,
+            carrier: !self.no_carrier,
+            carrier_free: self.carrier_free,
+            bond: match self.bond {
+                BondArg::Both => epicycle_fe::Bond::Both,
+                BondArg::Drive => epicycle_fe::Bond::Drive,
+            },
+            contact_tolerance: tolerance.unwrap_or(defaults.contact_tolerance),
+            ..Default::default()
+        }
+    }
+
+    /// `--contact-tolerance` as a number.
+    fn tolerance(&self) -> Result<f64> {
+        parse_value(
+            "contact-tolerance",
+            &self.contact_tolerance,
+            units::Kind::Number,
+        )
+    }
+
+    /// The settings, checked: the options', the settings' own rules and the output
+    /// folder's, all reported at once.
+    fn checked_settings(&self) -> Result<FeSettings> {
+        let mut pr = Problems::default();
+        let settings = self.settings(&mut pr);
+        let tolerance_parsed = self.tolerance().is_ok();
+        // Lengths, modes and order were checked above, as written.
+        for (f, v, r) in settings.validate() {
+            if f == "contact-tolerance" && tolerance_parsed {
+                pr.push(format!("--{f} {}: {r}", self.contact_tolerance));
+            } else if !matches!(
+                f.as_str(),
+                "size"
+                    | "contact-size"
+                    | "module"
+                    | "face-width"
+                    | "modes"
+                    | "order"
+                    | "contact-tolerance"
+            ) {
+                pr.push(format!("--{f} {v}: {r}"));
+            }
+        }
+        pr.push_some(self.out.problem());
+        pr.finish("FE options", false)?;
+        Ok(settings)
+    }
+}
+
+/// Runs `epicycle fe`.
+pub(crate) fn exec(args: FeArgs) -> Result<()> {
+    let loaded = args.input.load()?;
+    let settings = args.checked_settings()?;
+    // The mesh the sizes would give, from the solid's volumes, before Gmsh runs.
+    if let Ok(geo) = epicycle_fe::FeGeometry::of(&loaded.gearbox, &settings) {
+        if let Some((f, v, r)) = pipeline::mesh_size_problem(&geo, &settings) {
+            let given = match f.as_str() {
+                "size" => args.size.clone(),
+                _ => args
+                    .contact_size
+                    .clone()
+                    .unwrap_or(format!("{v} (a quarter of --size)")),
+            };
+            bail!(InputError(format!("--{f} {given}: {r}")));
+        }
+    }
+    run(&loaded.gearbox, &settings, &args)
+}
+
+/// Runs the FE analysis into the output folder (checked: a folder, empty or `--force`)
+/// and prints the tables (or JSON).
+fn run(gearbox: &epicycle_core::Gearbox, settings: &FeSettings, args: &FeArgs) -> Result<()> {
+    let dir = &args.out.output_dir;
+    let progress = |msg: &str| args.quiet.note(format_args!("fe: {msg}"));
+    let report = pipeline::run(gearbox, settings, dir, &progress).map_err(|e| match e {
+        // Settings the pipeline refuses (a mesh too fine) are bad input.
+        epicycle_fe::FeError::Settings(_) => anyhow::Error::new(InputError(e.to_string())),
+        other => anyhow::Error::new(other),
+    })?;
+    let json_text = serde_json::to_string_pretty(&report)?;
+    std::fs::write(dir.join("fe.json"), &json_text)?;
+    let table = report.table(&gearbox.name);
+    std::fs::write(dir.join("fe.txt"), &table)?;
+    if matches!(args.format.format, OutFormat::Json) {
+        outln!("{json_text}");
+    } else {
+        out!("{table}");
+    }
+    args.quiet
+        .note(format_args!("fe: every file is in {}", dir.display()));
+    Ok(())
+}

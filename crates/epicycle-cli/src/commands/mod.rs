@@ -1,0 +1,13 @@
+//! One module a subcommand, each with its clap `Args` struct and its `exec`.
+
+pub(crate) mod check;
+pub(crate) mod equations;
+pub(crate) mod example;
+pub(crate) mod fe;
+pub(crate) mod frequencies;
+pub(crate) mod modes;
+pub(crate) mod report;
+pub(crate) mod resonances;
+pub(crate) mod simulate;
+pub(crate) mod stability;
+pub(crate) mod stiffness;

@@ -1,0 +1,117 @@
+//! Values of the options: numbers with units, counts, ranges, grids. Each error names the
+//! flag and the text as given.
+
+use anyhow::{bail, Result};
+use epicycle_io::units;
+
+use crate::error::InputError;
+
+/// Rad/s to rpm.
+pub(crate) const TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
+
+/// Parses one value with units of `kind` for flag `flag`.
+pub(crate) fn parse_value(flag: &str, text: &str, kind: units::Kind) -> Result<f64> {
+    let q = units::parse(text).map_err(|e| InputError(format!("--{flag} {text}: {e}")))?;
+    let v = units::convert(&q, kind).map_err(|e| InputError(format!("--{flag} {text}: {e}")))?;
+    if !v.is_finite() {
+        bail!(InputError(format!("--{flag} {text}: must be finite")));
+    }
+    Ok(v)
+}
+
+/// The error for a positive sun speed (rad/s) outside the limits every analysis takes
+/// ([`epicycle_core::gearbox::MIN_SUN_RPM`] to [`epicycle_core::gearbox::MAX_SUN_RPM`]).
+pub(crate) fn beyond_limits(flag: &str, text: &str, rad_s: f64) -> Option<InputError> {
+    use epicycle_core::gearbox::{MAX_SUN_RPM, MIN_SUN_RPM};
+    let rpm = rad_s * TO_RPM;
+    if rpm > MAX_SUN_RPM {
+        Some(InputError(format!(
+            "--{flag} {text}: sun speeds must be at most {MAX_SUN_RPM:e} rpm (16.7 kHz, faster than any gearbox turns)"
+        )))
+    } else if rpm < MIN_SUN_RPM {
+        Some(InputError(format!(
+            "--{flag} {text}: sun speeds must be at least {MIN_SUN_RPM} rpm (one turn in 1000 minutes; slower, the shaft and mesh frequencies underflow)"
+        )))
+    } else {
+        None
+    }
+}
+
+/// A whole number for `--flag` from `lo` to `hi`.
+pub(crate) fn parse_count(flag: &str, text: &str, lo: u64, hi: u64) -> Result<u64> {
+    let bad = || {
+        InputError(format!(
+            "--{flag} {text}: must be a whole number from {lo} to {hi}"
+        ))
+    };
+    let v: u64 = text.trim().parse().map_err(|_| bad())?;
+    if !(lo..=hi).contains(&v) {
+        return Err(bad().into());
+    }
+    Ok(v)
+}
+
+/// A count that indexes memory (`usize`), from `lo` to `hi`.
+pub(crate) fn parse_usize(flag: &str, text: &str, lo: usize, hi: usize) -> Result<usize> {
+    // usize is 64 bits on every target this builds for; the bound keeps it exact.
+    parse_count(flag, text, lo as u64, hi as u64).map(|v| v as usize)
+}
+
+/// Parses `A..B` with units of `kind` (bare numbers SI).
+pub(crate) fn parse_range(flag: &str, text: &str, kind: units::Kind) -> Result<(f64, f64)> {
+    let bad = |why: String| InputError(format!("--{flag} {text}: {why}"));
+    let (a, b) = text
+        .split_once("..")
+        .ok_or_else(|| bad("write a range as LOW..HIGH".into()))?;
+    let conv = |s: &str| -> Result<f64, InputError> {
+        let q = units::parse(s).map_err(&bad)?;
+        units::convert(&q, kind).map_err(&bad)
+    };
+    let (lo, hi) = (conv(a)?, conv(b)?);
+    if !(lo.is_finite() && hi.is_finite()) || hi <= lo {
+        return Err(bad("must be LOW..HIGH with LOW < HIGH".into()).into());
+    }
+    Ok((lo, hi))
+}
+
+/// A range of sun speeds, rad/s: `0 <= LOW < HIGH <= 1e6 rpm`.
+pub(crate) fn speed_range(flag: &str, text: &str) -> Result<(f64, f64)> {
+    let (lo, hi) = parse_range(flag, text, units::Kind::Speed)?;
+    if lo < 0.0 {
+        bail!(InputError(format!(
+            "--{flag} {text}: speeds must not be negative"
+        )));
+    }
+    if let Some(e) = beyond_limits(flag, text, hi) {
+        bail!(e);
+    }
+    Ok((lo, hi))
+}
+
+/// The `--eps` range of a stability map: `0 <= LOW < HIGH < 1`.
+pub(crate) fn eps_range(text: &str) -> Result<(f64, f64)> {
+    match parse_range("eps", text, units::Kind::Number)? {
+        (lo, hi) if lo < 0.0 || hi >= 1.0 => {
+            bail!(InputError(format!("--eps {text}: eps must lie in [0, 1)")))
+        }
+        r => Ok(r),
+    }
+}
+
+/// The `--grid` of a stability map, `SPEEDSxEPS`, each from 2 to 2000.
+pub(crate) fn parse_grid(text: &str) -> Result<(usize, usize)> {
+    let bad = || {
+        InputError(format!(
+            "--grid {text}: write SPEEDSxEPS, e.g. 200x200, each from 2 to 2000"
+        ))
+    };
+    let (a, b) = text.split_once('x').ok_or_else(bad)?;
+    let (a, b): (usize, usize) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if !(2..=2000).contains(&a) || !(2..=2000).contains(&b) {
+        return Err(bad().into());
+    }
+    Ok((a, b))
+}

@@ -1,0 +1,410 @@
+//! The time integration of [`super::simulate`]: the mesh stiffness tracked over time, the
+//! bearing faults' impacts, the Newmark steps (with the one-step maps of recurring
+//! stiffness states reused) and the sensor recording each sample.
+
+use super::newmark::{self, Newmark};
+use super::{
+    deflection_limit, dense, rng, sig, BearingFault, Setup, Simulation, SimulationSettings,
+    MAX_CACHED_STATES, TAU,
+};
+use crate::error::AnalysisError;
+use crate::gearbox::Gearbox;
+use crate::geometry::Kinematics;
+use crate::model::{Component, Model};
+use crate::stiffness::MeshSchedule;
+
+/// Per mesh its mean stiffness and deflection form, and the stiffness without the meshes.
+pub(super) struct Meshes {
+    n: usize,
+    terms: Vec<(f64, Vec<(usize, f64)>)>,
+    /// The bearing and support stiffness: K0 without its mesh part (row-major).
+    fixed: Vec<f64>,
+}
+
+impl Meshes {
+    pub(super) fn new(
+        model: &Model,
+        mats: &crate::model::Matrices,
+        schedule: &MeshSchedule,
+    ) -> Self {
+        let terms = schedule
+            .meshes
+            .iter()
+            .map(|sig| {
+                let t = model
+                    .terms
+                    .iter()
+                    .find(|t| t.component == sig.component)
+                    .expect("every mesh of the schedule is a term of its model");
+                (t.coefficient.eval(&model.symbols), model.numeric_form(t))
+            })
+            .collect();
+        let fixed = dense(&(&mats.stiffness - &mats.mesh_stiffness));
+        Meshes {
+            n: model.dof(),
+            terms,
+            fixed,
+        }
+    }
+
+    /// The stiffness matrix at relative mesh stiffnesses `s` into `k`.
+    fn build(&self, s: &[f64], k: &mut [f64]) {
+        let n = self.n;
+        k.copy_from_slice(&self.fixed);
+        for ((k0, form), si) in self.terms.iter().zip(s) {
+            let w = k0 * si;
+            for &(i, a) in form {
+                for &(j, b) in form {
+                    k[i * n + j] += w * a * b;
+                }
+            }
+        }
+    }
+}
+
+/// The relative mesh stiffnesses over time: a piecewise-constant stiffness only changes
+/// at the meshes' breakpoints, so the next one is tracked instead of evaluating every mesh
+/// at every step.
+struct Tracker<'a> {
+    schedule: &'a MeshSchedule,
+    breakpoints: Vec<Vec<f64>>,
+    next_change: f64,
+    values: Vec<f64>,
+}
+
+impl<'a> Tracker<'a> {
+    fn new(schedule: &'a MeshSchedule, tau0: f64) -> Self {
+        let count = schedule.meshes.len();
+        let mut t = Tracker {
+            schedule,
+            breakpoints: (0..count).map(|mi| schedule.mesh_breakpoints(mi)).collect(),
+            next_change: 0.0,
+            values: (0..count).map(|mi| schedule.value(mi, tau0)).collect(),
+        };
+        if schedule.piecewise_constant() {
+            t.next_change = t.next_break(tau0);
+        }
+        t
+    }
+
+    /// The first breakpoint of any mesh after `tau`.
+    fn next_break(&self, tau: f64) -> f64 {
+        let q = f64::from(self.schedule.period);
+        let base = (tau / q).floor() * q;
+        let x = tau - base;
+        self.breakpoints
+            .iter()
+            .map(|bp| match bp.iter().find(|&&b| b > x) {
+                Some(&b) => base + b,
+                None => base + q + bp[0],
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The values at `tau`; whether any changed.
+    fn update(&mut self, tau: f64) -> bool {
+        if tau < self.next_change {
+            return false;
+        }
+        let mut changed = false;
+        for (mi, sv) in self.values.iter_mut().enumerate() {
+            let v = self.schedule.value(mi, tau);
+            if v != *sv {
+                *sv = v;
+                changed = true;
+            }
+        }
+        if self.schedule.piecewise_constant() {
+            self.next_change = self.next_break(tau);
+        }
+        changed
+    }
+}
+
+/// The ring-mounted accelerometer: the ring-planet mesh forces, each weighted by the
+/// planet's angular distance from the sensor, over the ring mass; and the check that the
+/// linear mesh model still holds.
+struct Sensor<'a> {
+    settings: &'a SimulationSettings,
+    g: &'a Gearbox,
+    kin: Kinematics,
+    meshes: &'a Meshes,
+    /// Planet of each ring-planet mesh, by mesh index.
+    ring_planet: Vec<Option<usize>>,
+    /// Angular width of the sensor's window, rad.
+    width: f64,
+    names: Vec<String>,
+    limit: f64,
+    static_sun: f64,
+}
+
+impl<'a> Sensor<'a> {
+    fn new(
+        setup: &'a Setup,
+        settings: &'a SimulationSettings,
+        schedule: &MeshSchedule,
+        meshes: &'a Meshes,
+    ) -> Self {
+        let g = &setup.g;
+        let mut ring_planet = vec![None; schedule.meshes.len()];
+        let mut names = Vec::new();
+        for (mi, m) in schedule.meshes.iter().enumerate() {
+            names.push(match m.component {
+                Component::SunPlanetMesh(i) => format!("sun-planet mesh {}", i + 1),
+                Component::RingPlanetMesh(i) => {
+                    ring_planet[mi] = Some(i);
+                    format!("ring-planet mesh {}", i + 1)
+                }
+                other => format!("{other:?}"),
+            });
+        }
+        let width = if settings.sensor_width > 0.0 {
+            settings.sensor_width
+        } else {
+            TAU / (4.0 * g.planet_count() as f64)
+        };
+        Sensor {
+            settings,
+            g,
+            kin: Kinematics::of(g),
+            meshes,
+            ring_planet,
+            width,
+            names,
+            limit: deflection_limit(g),
+            static_sun: setup.static_sun,
+        }
+    }
+
+    /// Records a sample; an error when a mesh deflection is not a number or leaves the
+    /// linear model's range (beyond the smallest module: an instability, a resonance
+    /// driven too hard), where the run stops.
+    fn record(
+        &self,
+        t: f64,
+        x: &[f64],
+        s: &[f64],
+        out: &mut Simulation,
+    ) -> Result<(), AnalysisError> {
+        let settings = self.settings;
+        let duration = settings.duration;
+        let revs = settings.speed.revolutions(t, duration);
+        let carrier_angle = TAU * revs * self.kin.carrier_per_sun;
+        let mut acc = 0.0;
+        let mut worst = (0.0f64, 0usize);
+        for (mi, (k0, form)) in self.meshes.terms.iter().enumerate() {
+            let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
+            if !worst.0.is_nan() && (d.is_nan() || d.abs() > worst.0) {
+                worst = (d.abs(), mi);
+            }
+            if let Some(p) = self.ring_planet[mi] {
+                let fmesh = k0 * s[mi] * d;
+                let ang = self.g.planet_angles[p] + carrier_angle - settings.sensor_angle;
+                let wrapped = ang - TAU * (ang / TAU).round();
+                acc += (-0.5 * (wrapped / self.width).powi(2)).exp() * fmesh;
+                out.ring_mesh_force[p].push(fmesh);
+            }
+        }
+        out.time_s.push(t);
+        out.sun_rpm.push(settings.speed.rpm(t, duration));
+        out.sun_revolutions.push(revs);
+        out.acceleration_clean.push(acc / self.g.ring.mass);
+        if let Some(cs) = out.coordinates.as_mut() {
+            for (ci, col) in cs.iter_mut().enumerate() {
+                col.push(x[ci]);
+            }
+        }
+        self.within_range(worst, t)
+    }
+
+    fn within_range(&self, (d, mi): (f64, usize), t: f64) -> Result<(), AnalysisError> {
+        if !(d.is_nan() || d > self.limit) {
+            return Ok(());
+        }
+        let cause = if d.is_nan() {
+            format!(
+                "the deflection of the {} is not a number at t = {t:.6} s (an input too large for double precision)",
+                self.names[mi]
+            )
+        } else {
+            format!(
+                "the deflection of the {} reaches {} mm at t = {t:.6} s, more than the smallest module ({} mm), where the linear mesh model ends: the operating point is parametrically unstable or a resonance or a bearing impulse drives it too hard (static deflection {} mm)",
+                self.names[mi],
+                sig(d * 1e3),
+                sig(self.limit * 1e3),
+                sig(self.static_sun * 1e3)
+            )
+        };
+        Err(AnalysisError::SimulationFailed { cause })
+    }
+}
+
+/// The output with its series empty and sized for `samples`.
+fn empty_output(
+    setup: &Setup,
+    settings: &SimulationSettings,
+    samples: usize,
+    h: f64,
+) -> Simulation {
+    let n = setup.model.dof();
+    let np = setup.g.planet_count();
+    Simulation {
+        model: setup.model.kind.name().into(),
+        sample_rate: settings.sample_rate,
+        time_s: Vec::with_capacity(samples),
+        sun_rpm: Vec::with_capacity(samples),
+        sun_revolutions: Vec::with_capacity(samples),
+        acceleration: Vec::new(),
+        acceleration_clean: Vec::with_capacity(samples),
+        ring_mesh_force: vec![Vec::with_capacity(samples); np],
+        coordinates: settings
+            .keep_coordinates
+            .then(|| vec![Vec::with_capacity(samples); n]),
+        coordinate_names: setup
+            .model
+            .coordinates
+            .iter()
+            .map(|c| c.name.clone())
+            .collect(),
+        impacts_s: Vec::new(),
+        step_s: h,
+        highest_natural_hz: setup.highest,
+        static_sun_mesh_deflection_m: setup.static_sun,
+    }
+}
+
+/// The bearing faults' impacts due by relative revolution `rel_revs` (planet against
+/// carrier) at time `t`: `force` is the load plus each impact's impulse force.
+fn bearing_impacts(
+    faults: &mut [BearingFault],
+    rel_revs: f64,
+    t: f64,
+    load: &[f64],
+    force: &mut [f64],
+    rng: &mut rng::Rng,
+    impacts: &mut Vec<f64>,
+) {
+    force.copy_from_slice(load);
+    for bf in faults.iter_mut() {
+        if rel_revs * bf.order < bf.next {
+            continue;
+        }
+        bf.next += 1.0 + bf.slip * rng.symmetric();
+        let gain = if bf.modulation > 0.0 {
+            0.5 * (1.0 + (TAU * rel_revs * bf.modulation).cos())
+        } else {
+            1.0
+        };
+        for &(i, a) in &bf.form {
+            force[i] += bf.force * gain * a;
+        }
+        impacts.push(t);
+    }
+}
+
+/// The Newmark integration from the static deflection, each sample recorded by the
+/// sensor.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn integrate(
+    setup: &Setup,
+    settings: &SimulationSettings,
+    schedule: &MeshSchedule,
+    meshes: &Meshes,
+    damping: &[f64],
+    mut faults: Vec<BearingFault>,
+    rng: &mut rng::Rng,
+    progress: &dyn Fn(f64),
+) -> Result<Simulation, AnalysisError> {
+    let n = setup.model.dof();
+    let kin = Kinematics::of(&setup.g);
+    let steps = settings.steps_per_sample;
+    let h = 1.0 / (settings.sample_rate * steps as f64);
+    let samples = (settings.duration * settings.sample_rate).round() as usize;
+    let mesh_tau = |t: f64| settings.speed.revolutions(t, settings.duration) * kin.mesh_per_sun;
+    let mut tracker = Tracker::new(schedule, mesh_tau(0.0));
+    let mut k = vec![0.0; n * n];
+    meshes.build(&tracker.values, &mut k);
+    let mass = dense(&setup.mats.mass);
+    let mut integ = Newmark::new(&mass, damping, n, h);
+    let model = &setup.model;
+    let bad =
+        |e: newmark::NotPositiveDefinite| crate::modal::mass_broken_by_rounding(model, e.pivot);
+    integ
+        .init(&setup.x0, &vec![0.0; n], &k, &setup.load)
+        .map_err(bad)?;
+    // M, C and K are finite and M is positive definite (the modal analysis checked them),
+    // so an effective stiffness that fails its factorisation is one rounding has broken.
+    let bad_step = |e: newmark::NotPositiveDefinite| {
+        AnalysisError::IllConditioned(format!(
+            "{e} at coordinate {}. {}",
+            model.coordinate_name(e.pivot),
+            crate::modal::scale_spread(model)
+        ))
+    };
+    let sensor = Sensor::new(setup, settings, schedule, meshes);
+    let mut out = empty_output(setup, settings, samples, h);
+    sensor.record(0.0, &integ.x, &tracker.values, &mut out)?;
+    let load = &setup.load;
+    let mut force = load.clone();
+    let total = samples.saturating_sub(1) * steps;
+    let report_every = (total / 100).max(1);
+    // With a constant load and a piecewise-constant stiffness (a few recurring states),
+    // each state's one-step map is reused.
+    let reuse = faults.is_empty() && schedule.piecewise_constant();
+    let mut cache: Vec<(Vec<u64>, newmark::Propagator)> = Vec::new();
+    let mut key: Vec<u64> = vec![0; meshes.terms.len()];
+    let mut current: Option<usize> = None;
+    for step in 1..=total {
+        let t = step as f64 * h;
+        let changed = tracker.update(mesh_tau(t));
+        if changed {
+            meshes.build(&tracker.values, &mut k);
+        }
+        if !faults.is_empty() {
+            let rel_revs =
+                settings.speed.revolutions(t, settings.duration) * kin.planet_relative_per_sun;
+            bearing_impacts(
+                &mut faults,
+                rel_revs,
+                t,
+                load,
+                &mut force,
+                rng,
+                &mut out.impacts_s,
+            );
+        }
+        match current {
+            Some(i) if reuse && !changed => integ.step_with(&cache[i].1),
+            _ if reuse => {
+                for (kb, v) in key.iter_mut().zip(&tracker.values) {
+                    *kb = v.to_bits();
+                }
+                let i = match cache.iter().position(|(kk, _)| *kk == key) {
+                    Some(i) => i,
+                    None => {
+                        // A new state: the only allocation, a few times per run.
+                        if cache.len() >= MAX_CACHED_STATES {
+                            cache.clear();
+                        }
+                        cache.push((key.clone(), integ.propagator(&k, load).map_err(bad_step)?));
+                        cache.len() - 1
+                    }
+                };
+                current = Some(i);
+                integ.step_with(&cache[i].1);
+            }
+            _ => {
+                let f = if faults.is_empty() { load } else { &force };
+                integ.step(&k, changed, f).map_err(bad_step)?;
+            }
+        }
+        if step % steps == 0 {
+            sensor.record(t, &integ.x, &tracker.values, &mut out)?;
+        }
+        if step % report_every == 0 {
+            progress(step as f64 / total as f64);
+        }
+    }
+    progress(1.0);
+    Ok(out)
+}

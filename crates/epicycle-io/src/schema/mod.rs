@@ -1,0 +1,251 @@
+//! The gearbox file (TOML), read in two stages.
+//!
+//! Stage 1 walks the TOML tree: known keys only, every value of the right type with a
+//! unit of the right kind. Stage 2 builds the typed [`Gearbox`] and runs its rules
+//! ([`Gearbox::validate`]). Each stage reports all of its errors at once, each with the
+//! field's path, the value and the rule. Consistency findings (tooth counts, radii,
+//! modules, assembly, plausible inertias) are warnings, not errors.
+//!
+//! A bare number is read in SI units (m, kg, kg m², N/m, N m/rad, rad, rad/s).
+
+use std::path::Path;
+
+use epicycle_core::gearbox::{Gearbox, Warning};
+use epicycle_core::{FieldError, InvalidGearbox};
+use thiserror::Error;
+use toml::Table;
+
+mod gears;
+mod operating;
+mod reader;
+mod simulation;
+mod variation;
+
+use reader::{cut, Reader};
+
+/// The schema version this build reads.
+pub const SCHEMA_VERSION: i64 = 1;
+
+/// A gearbox read from a file, with the consistency warnings found.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The validated gearbox.
+    pub gearbox: Gearbox,
+    /// Simulation settings from the file's `[simulation]` section (command-line flags
+    /// override them).
+    pub simulation: SimulationDefaults,
+    /// Consistency findings (not errors).
+    pub warnings: Vec<Warning>,
+    /// Where it came from (a path, or `built-in example 'paper'`).
+    pub source: String,
+}
+
+/// The `[simulation]` section: defaults for `epicycle simulate`, all in SI.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SimulationDefaults {
+    /// Duration, s.
+    pub duration: Option<f64>,
+    /// Sample rate, Hz.
+    pub sample_rate: Option<f64>,
+    /// Run-up of the sun speed `(from, to)`, rpm.
+    pub run_up_rpm: Option<(f64, f64)>,
+    /// Input torque, N m.
+    pub torque: Option<f64>,
+    /// Faults, in the syntax of `--fault`.
+    pub faults: Vec<epicycle_core::simulate::Fault>,
+    /// Signal-to-noise ratio, dB.
+    pub snr_db: Option<f64>,
+    /// Noise seed.
+    pub seed: Option<u64>,
+    /// Rayleigh instead of modal damping.
+    pub rayleigh: Option<bool>,
+    /// Sensor angle, rad.
+    pub sensor_angle: Option<f64>,
+}
+
+/// Why a gearbox file could not be read.
+#[derive(Debug, Error)]
+pub enum LoadError {
+    /// The file could not be opened.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The path.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML.
+    #[error("{source_name} is not valid TOML: {message}")]
+    Syntax {
+        /// The file.
+        source_name: String,
+        /// The parser's message, with line and column.
+        message: String,
+    },
+    /// The file breaks schema or gearbox rules.
+    #[error("{source_name}: {invalid}")]
+    Invalid {
+        /// The file.
+        source_name: String,
+        /// Every error found.
+        invalid: InvalidGearbox,
+    },
+}
+
+impl LoadError {
+    /// The field errors, when the file was readable TOML.
+    pub fn field_errors(&self) -> &[FieldError] {
+        match self {
+            LoadError::Invalid { invalid, .. } => &invalid.errors,
+            _ => &[],
+        }
+    }
+}
+
+/// The largest gearbox file read, in bytes (1 MiB). The built-in examples are 2 to 3 kB
+/// and a file that sets every key with long comments stays under 20 kB; the limit is
+/// fifty times that, and keeps the time and memory of reading and parsing small.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// Reads a gearbox file.
+///
+/// Only a regular file is opened: a FIFO, a directory, a socket or a device is refused
+/// from its metadata, before opening (opening a FIFO would block until a writer comes).
+/// Files over [`MAX_FILE_BYTES`] and text that is not UTF-8 are refused with a message.
+pub fn load_file(path: &Path) -> Result<Loaded, LoadError> {
+    let text = read_file(path)?;
+    load_str(&text, &path.display().to_string())
+}
+
+/// Reads the text of a gearbox file, as [`load_file`] does before parsing it (the same
+/// checks: a regular file, at most [`MAX_FILE_BYTES`], UTF-8). `load_str(&text,
+/// &path.display().to_string())` on it is `load_file(path)`; the Python package keeps the
+/// text so that a gearbox can be pickled without its file.
+pub fn read_file(path: &Path) -> Result<String, LoadError> {
+    read_text_file(path).map_err(|source| LoadError::Io {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// What a file that is not a regular file is, for messages.
+fn file_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+        if t.is_char_device() || t.is_block_device() {
+            return "a device";
+        }
+    }
+    if t.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+fn refuse(message: String) -> std::io::Error {
+    std::io::Error::new(std::io::ErrorKind::InvalidInput, message)
+}
+
+/// Checks that `meta` is a regular file no larger than [`MAX_FILE_BYTES`].
+fn check_file(meta: &std::fs::Metadata) -> std::io::Result<()> {
+    let t = meta.file_type();
+    if !t.is_file() {
+        return Err(refuse(format!(
+            "it is {}, not a regular file; give a gearbox file (TOML)",
+            file_kind(t)
+        )));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(refuse(format!(
+            "the file has {} bytes; a gearbox file is at most {MAX_FILE_BYTES} bytes (1 MiB)",
+            meta.len()
+        )));
+    }
+    Ok(())
+}
+
+/// Reads a regular file of at most [`MAX_FILE_BYTES`] as UTF-8 text.
+fn read_text_file(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    // Looked at before opening: opening a FIFO blocks.
+    check_file(&std::fs::metadata(path)?)?;
+    let file = std::fs::File::open(path)?;
+    // Looked at again on the open file, in case the path changed in between.
+    check_file(&file.metadata()?)?;
+    let mut bytes = Vec::new();
+    // A file can grow, and some (in /proc) report no size: never read more than the limit.
+    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(refuse(format!(
+            "the file has more than {MAX_FILE_BYTES} bytes; a gearbox file is at most {MAX_FILE_BYTES} bytes (1 MiB)"
+        )));
+    }
+    if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            "the file is UTF-16 text; save it as UTF-8",
+        ));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let bytes = e.as_bytes();
+        let line = 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count();
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "the file is not UTF-8 text: byte {at} (line {line}) is 0x{:02X}; save it as UTF-8",
+                bytes[at]
+            ),
+        )
+    })
+}
+
+/// Reads a gearbox from TOML text; `source_name` names it in messages.
+pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
+    let table: Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| LoadError::Syntax {
+            source_name: source_name.to_string(),
+            // The parser quotes the offending line; a very long one is cut.
+            message: e
+                .to_string()
+                .trim()
+                .lines()
+                .map(|l| cut(l.to_string()))
+                .collect::<Vec<_>>()
+                .join("\n"),
+        })?;
+    let invalid = |errors| LoadError::Invalid {
+        source_name: source_name.to_string(),
+        invalid: InvalidGearbox { errors },
+    };
+    let mut r = Reader::default();
+    let raw = r.read(&table);
+    let simulation = r.simulation(&table);
+    if !r.errors.is_empty() {
+        return Err(invalid(r.errors));
+    }
+    let Some(gearbox) = raw else {
+        // Every path that reads nothing reports an error; this is a bug if it happens.
+        return Err(invalid(vec![FieldError::new(
+            "(file)",
+            "no gearbox",
+            "internal error: the file was read without errors but no gearbox was built; please report this",
+        )]));
+    };
+    gearbox.validate().map_err(|e| invalid(e.errors))?;
+    Ok(Loaded {
+        warnings: gearbox.consistency(),
+        gearbox,
+        simulation: simulation.unwrap_or_default(),
+        source: source_name.to_string(),
+    })
+}

@@ -1,0 +1,112 @@
+//! The `[simulation]` section: the defaults of `epicycle simulate`.
+
+use toml::{Table, Value};
+
+use super::reader::*;
+use super::SimulationDefaults;
+use crate::units::Kind;
+
+impl Reader {
+    pub(super) fn simulation(&mut self, root: &Table) -> Option<SimulationDefaults> {
+        let t = self.table(root, "", "simulation", false)?;
+        let p = "simulation";
+        self.keys(
+            p,
+            t,
+            &[
+                "duration",
+                "sample_rate",
+                "run_up",
+                "torque",
+                "faults",
+                "snr_db",
+                "seed",
+                "damping",
+                "sensor_angle",
+            ],
+        );
+        let mut d = SimulationDefaults {
+            duration: self.quantity(p, t, "duration", Kind::Time, Sign::Positive, false),
+            sample_rate: self.quantity(p, t, "sample_rate", Kind::Frequency, Sign::Positive, false),
+            torque: self.quantity(p, t, "torque", Kind::Torque, Sign::Any, false),
+            sensor_angle: self.quantity(p, t, "sensor_angle", Kind::Angle, Sign::Any, false),
+            snr_db: self.quantity(p, t, "snr_db", Kind::Number, Sign::Any, false),
+            ..Default::default()
+        };
+        if let Some(v) = t.get("seed") {
+            match v {
+                Value::Integer(i) if *i >= 0 => d.seed = Some(*i as u64),
+                other => self.err(
+                    "simulation.seed",
+                    show(other),
+                    "must be a non-negative integer",
+                ),
+            }
+        }
+        if let Some(Some(name)) = self.string(p, t, "damping", &["modal", "rayleigh"]) {
+            d.rayleigh = Some(name == "rayleigh");
+        }
+        match t.get("run_up") {
+            None => {}
+            Some(Value::Array(items)) if items.len() == 2 => {
+                let to_rpm = 60.0 / std::f64::consts::TAU;
+                let a = self.value(
+                    "simulation.run_up[0]",
+                    &items[0],
+                    Kind::Speed,
+                    Sign::NonNegative,
+                );
+                let b = self.value(
+                    "simulation.run_up[1]",
+                    &items[1],
+                    Kind::Speed,
+                    Sign::Positive,
+                );
+                if let (Some(a), Some(b)) = (a, b) {
+                    let (a, b) = (a * to_rpm, b * to_rpm);
+                    for (i, x) in [a, b].into_iter().enumerate() {
+                        if !x.is_finite() {
+                            self.err(
+                                format!("simulation.run_up[{i}]"),
+                                show(&items[i]),
+                                "must be a finite number: in rpm it overflows the largest double, about 1.8e308",
+                            );
+                        }
+                    }
+                    if a.is_finite() && b.is_finite() {
+                        d.run_up_rpm = Some((a, b));
+                    }
+                }
+            }
+            Some(v) => self.err(
+                "simulation.run_up",
+                show(v),
+                "must be [from, to], e.g. [\"500 rpm\", \"3000 rpm\"]",
+            ),
+        }
+        match t.get("faults") {
+            None => {}
+            Some(Value::Array(items)) => {
+                for (i, it) in items.iter().enumerate() {
+                    match it {
+                        Value::String(spec) => match crate::faults::parse(spec) {
+                            Ok(f) => d.faults.push(f),
+                            Err(e) => self.err(format!("simulation.faults[{i}]"), show(it), e),
+                        },
+                        other => self.err(
+                            format!("simulation.faults[{i}]"),
+                            show(other),
+                            "must be a fault string, e.g. \"sun-tooth:depth=0.3\"",
+                        ),
+                    }
+                }
+            }
+            Some(v) => self.err(
+                "simulation.faults",
+                show(v),
+                "must be a list of fault strings",
+            ),
+        }
+        Some(d)
+    }
+}
