@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
-use epicycle_core::gearbox::Speed;
+use epicycle_core::operating::Speed;
 use epicycle_core::simulate::Fault;
 use epicycle_core::ModelKind;
 use epicycle_io::{examples, units, LoadError, Loaded};
@@ -57,10 +57,10 @@ impl Input {
                     names.join(", ")
                 ))
             })?;
-            loaded.gearbox.model = kind;
+            loaded.settings.model = kind;
             loaded
-                .gearbox
-                .validate()
+                .settings
+                .validate(&loaded.gearbox)
                 .map_err(|e| InputError(format!("{} with --model {m}: {e}", loaded.source)))?;
         }
         Ok(loaded)
@@ -289,8 +289,8 @@ impl SunSpeed {
 
     /// The sun speed (rpm) a command runs at: the flag, or the file's operating speed (the
     /// middle of its range).
-    pub(crate) fn rpm(&self, g: &epicycle_core::Gearbox) -> Result<f64> {
-        match (self.given_rpm()?, g.speed) {
+    pub(crate) fn rpm(&self, file_speed: Option<Speed>) -> Result<f64> {
+        match (self.given_rpm()?, file_speed) {
             (Some(rpm), _) => Ok(rpm),
             (None, Some(Speed::Constant { sun })) => Ok(sun * TO_RPM),
             (None, Some(Speed::Range { min, max })) => Ok(0.5 * (min + max) * TO_RPM),

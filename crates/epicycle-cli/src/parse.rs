@@ -20,9 +20,9 @@ pub(crate) fn parse_value(flag: &str, text: &str, kind: units::Kind) -> Result<f
 }
 
 /// The error for a positive sun speed (rad/s) outside the limits every analysis takes
-/// ([`epicycle_core::gearbox::MIN_SUN_RPM`] to [`epicycle_core::gearbox::MAX_SUN_RPM`]).
+/// ([`epicycle_core::operating::MIN_SUN_RPM`] to [`epicycle_core::operating::MAX_SUN_RPM`]).
 pub(crate) fn beyond_limits(flag: &str, text: &str, rad_s: f64) -> Option<InputError> {
-    use epicycle_core::gearbox::{MAX_SUN_RPM, MIN_SUN_RPM};
+    use epicycle_core::operating::{MAX_SUN_RPM, MIN_SUN_RPM};
     let rpm = rad_s * TO_RPM;
     if rpm > MAX_SUN_RPM {
         Some(InputError(format!(

@@ -389,8 +389,9 @@ fn timed<T>(name: &'static str, f: impl FnOnce() -> T) -> T {
 
 fn analyses(loaded: &Loaded) -> Result<bool, String> {
     let g = &loaded.gearbox;
+    let a = &loaded.settings;
     let mut ill = false;
-    let model = Model::new(g);
+    let model = Model::new(g, a.model);
     match timed("matrices", || model.checked_matrices()) {
         Ok(m) => {
             for a in [&m.mass, &m.stiffness, &m.mesh_stiffness] {
@@ -414,9 +415,9 @@ fn analyses(loaded: &Loaded) -> Result<bool, String> {
     )?;
     finite_or(
         "stiffness",
-        &timed("stiffness", || g.mesh_variation.revolution(g, 20)),
+        &timed("stiffness", || a.mesh_variation.revolution(g, a.speed, 20)),
     )?;
-    let resonances = match timed("resonances", || perturbation::analyse(g)) {
+    let resonances = match timed("resonances", || perturbation::analyse(g, a)) {
         Ok(r) => {
             finite_or("resonances", &r)?;
             Some(r)
@@ -426,26 +427,20 @@ fn analyses(loaded: &Loaded) -> Result<bool, String> {
             None
         }
     };
-    let rpm = match g.speed {
-        Some(epicycle_core::gearbox::Speed::Constant { sun }) => sun * 60.0 / std::f64::consts::TAU,
-        Some(epicycle_core::gearbox::Speed::Range { min, max }) => {
-            0.5 * (min + max) * 60.0 / std::f64::consts::TAU
-        }
-        None => 1500.0,
-    };
+    let rpm = a.speed.map_or(1500.0, |s| s.representative_rpm());
     if let Ok(c) = timed("frequencies", || frequencies::characteristic(g, rpm, 5, 3)) {
         finite_or("frequencies", &c)?;
     }
     if let Some(r) = &resonances {
         let targets = frequencies::campbell::targets_from_resonances(r);
         if let Ok(c) = timed("campbell", || {
-            frequencies::campbell::campbell(g, &targets, (0.0, 2.0 * rpm), 5)
+            frequencies::campbell::campbell(g, a.speed, &targets, (0.0, 2.0 * rpm), 5)
         }) {
             finite_or("campbell", &c)?;
         }
     }
     match timed("stability", || {
-        stability::stability_map(g, &[rpm, 2.0 * rpm], &[0.0, 0.1], &|_| {})
+        stability::stability_map(g, a, &[rpm, 2.0 * rpm], &[0.0, 0.1], &|_| {})
     }) {
         Ok(m) => finite_or("stability", &m)?,
         Err(e) => ill |= judge_analysis("stability", &e)?,
@@ -472,7 +467,7 @@ fn analyses(loaded: &Loaded) -> Result<bool, String> {
         sensor_width: 0.0,
         keep_coordinates: false,
     };
-    match timed("simulate", || simulate::simulate(g, &settings, &|_| {})) {
+    match timed("simulate", || simulate::simulate(g, a, &settings, &|_| {})) {
         Ok(s) => finite_or("simulate", &s)?,
         Err(e) => ill |= judge_analysis("simulate", &e)?,
     }

@@ -43,12 +43,16 @@
 
 mod common;
 
+// The gearboxes of the core's integration tests, with the settings they are studied under.
+#[path = "../tests/common.rs"]
+mod gearboxes;
+
 use common::*;
+use gearboxes::Case;
 use std::collections::HashMap;
 use std::hint::black_box;
 use std::time::Instant;
 
-use epicycle_core::gearbox::Gearbox;
 use epicycle_core::model::Model;
 use epicycle_core::perturbation::{self, Coupling, ResonanceAnalysis, ZerothOrder};
 use epicycle_core::stability::{self, StabilityMap};
@@ -74,8 +78,8 @@ const EPS_VALUES: usize = 200;
 const SUBSET_ROWS: usize = 10;
 
 /// The paper's gearbox (Table 1), as in the crate's doc example: 2 + 3 * 3 = 11 DOF.
-fn paper_gearbox() -> Gearbox {
-    Gearbox::paper_table1()
+fn paper_gearbox() -> Case {
+    gearboxes::paper()
 }
 
 /// `n` equally spaced values from `a` to `b` inclusive.
@@ -96,11 +100,11 @@ fn form_json(form: &[(usize, f64)]) -> Value {
 }
 
 /// The reference's inputs for the resonance analysis.
-fn resonance_input(g: &Gearbox) -> Value {
-    assert_eq!(g.perturbation.zeroth_order, ZerothOrder::EqualEnergy);
-    let model = Model::new(g);
+fn resonance_input(g: &Case) -> Value {
+    assert_eq!(g.a.perturbation.zeroth_order, ZerothOrder::EqualEnergy);
+    let model = Model::new(g, g.a.model);
     let matrices = model.matrices();
-    let prepared = perturbation::prepare(g, &model).expect("prepare");
+    let prepared = perturbation::prepare(g, &g.a.mesh_variation, &model).expect("prepare");
     let meshes: Vec<Value> = prepared
         .mesh_forms
         .iter()
@@ -126,7 +130,7 @@ fn resonance_input(g: &Gearbox) -> Value {
         "meshes": meshes,
         "period": prepared.schedule.period,
         "damping_ratio": g.damping_ratio,
-        "threshold": g.perturbation.threshold,
+        "threshold": g.a.perturbation.threshold,
         "rigid_tolerance": options.rigid_tolerance,
         "repeat_tolerance": options.repeat_tolerance,
         "channels": channels,
@@ -141,14 +145,14 @@ fn subset_rows() -> Vec<usize> {
 }
 
 /// The reference's inputs for the map rows `rows`, as `stability_map` sets them up.
-fn stability_input(g: &Gearbox, map: &StabilityMap, rows: &[usize]) -> Value {
-    let model = Model::new(g);
-    let prepared = perturbation::prepare(g, &model).expect("prepare");
+fn stability_input(g: &Case, map: &StabilityMap, rows: &[usize]) -> Value {
+    let model = Model::new(g, g.a.model);
+    let prepared = perturbation::prepare(g, &g.a.mesh_variation, &model).expect("prepare");
     let coupling = Coupling::new(
         &prepared,
         &model,
         g.damping_ratio,
-        g.perturbation.zeroth_order,
+        g.a.perturbation.zeroth_order,
     );
     let nm = prepared.schedule.meshes.len();
     let reference: Vec<f64> = (0..nm).map(|m| prepared.schedule.mean(m)).collect();
@@ -156,8 +160,8 @@ fn stability_input(g: &Gearbox, map: &StabilityMap, rows: &[usize]) -> Value {
         .iter()
         .map(|&r| {
             let mut gi = g.clone();
-            gi.mesh_variation.amplitude = map.eps[r];
-            let schedule = gi.mesh_variation.schedule(&gi);
+            gi.a.mesh_variation.amplitude = map.eps[r];
+            let schedule = gi.a.mesh_variation.schedule(&gi);
             assert!(schedule.piecewise_constant());
             let q = f64::from(schedule.period);
             let bp = schedule.breakpoints();
@@ -347,8 +351,8 @@ struct MapTiming {
 }
 
 /// Times the map after a warm-up run, whose result is returned.
-fn time_map(g: &Gearbox, speeds: &[f64], eps: &[f64]) -> (StabilityMap, MapTiming) {
-    let run = || stability::stability_map(g, speeds, eps, &|_| {}).expect("stability map");
+fn time_map(g: &Case, speeds: &[f64], eps: &[f64]) -> (StabilityMap, MapTiming) {
+    let run = || stability::stability_map(g, &g.a, speeds, eps, &|_| {}).expect("stability map");
     let map = run();
     let (mut wall, mut cpu) = (f64::INFINITY, None::<f64>);
     for _ in 0..MAP_RUNS {
@@ -390,23 +394,23 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// The damaged-tooth row: the fast amplitudes against the dense sum; false on a mismatch.
-fn damaged_row(g: &Gearbox) -> bool {
+fn damaged_row(g: &Case) -> bool {
     let mut g = g.clone();
-    g.mesh_variation.damage = Some(Damage {
+    g.a.mesh_variation.damage = Some(Damage {
         gear: DamagedGear::Sun,
         depth: 0.3,
         extent: 1.0,
     });
     g.validate().expect("damaged bench gearbox is valid");
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).expect("modes");
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
-    black_box(perturbation::analyse_prepared(&g, &model, &p, &c));
+    let model = Model::new(&g, g.a.model);
+    let p = perturbation::prepare(&g, &g.a.mesh_variation, &model).expect("modes");
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.a.perturbation.zeroth_order);
+    black_box(perturbation::analyse_prepared(&g, &g.a, &model, &p, &c));
     let t = Instant::now();
-    let fast = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let fast = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
     let fast_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
+    let dense = perturbation::analyse_prepared_dense(&g, &g.a, &model, &p, &c);
     let dense_s = t.elapsed().as_secs_f64();
     let same = fast.realised_hz == dense.realised_hz
         && fast.max_amplitude == dense.max_amplitude
@@ -441,17 +445,17 @@ fn main() {
         }
         return;
     }
-    assert_eq!(g.mesh_variation.waveform, Waveform::Rectangular);
+    assert_eq!(g.a.mesh_variation.waveform, Waveform::Rectangular);
 
     // 1. Resonance analysis.
-    let analysis = perturbation::analyse(&g).expect("resonance analysis");
+    let analysis = perturbation::analyse(&g, &g.a).expect("resonance analysis");
     let resonance_s = seconds_per_call(BATCH_SECONDS, BATCHES, || {
-        black_box(perturbation::analyse(black_box(&g)).unwrap());
+        black_box(perturbation::analyse(black_box(&g), &g.a).unwrap());
     });
     println!(
         "resonance analysis, {} ({} DOF): {} candidates, {} harmonics, natural frequencies (Hz) {}",
         g.name,
-        Model::new(&g).dof(),
+        Model::new(&g, g.a.model).dof(),
         analysis.resonances.len(),
         analysis.harmonics,
         analysis
@@ -470,7 +474,7 @@ fn main() {
     let speeds = linspace(100.0, 6000.0, SPEEDS);
     let mut g_map = g.clone();
     g_map.damping_ratio = 0.01;
-    g_map.mesh_variation.waveform = Waveform::Rectangular;
+    g_map.a.mesh_variation.waveform = Waveform::Rectangular;
     let eps = linspace(0.0, 0.3, EPS_VALUES);
     let threads = rayon::current_num_threads();
     let (map, map_t) = time_map(&g_map, &speeds, &eps);

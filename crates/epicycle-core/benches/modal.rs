@@ -36,7 +36,6 @@ mod gearboxes;
 use common::*;
 use std::hint::black_box;
 
-use epicycle_core::gearbox::Gearbox;
 use epicycle_core::modal::{self, ModalOptions};
 use epicycle_core::model::{Matrices, Model};
 use serde_json::{json, Value};
@@ -66,9 +65,12 @@ fn time_solve(model: &Model, matrices: &Matrices) -> f64 {
     })
 }
 
-fn run_case(name: &'static str, gearbox: Gearbox) -> Case {
-    gearbox.validate().expect("bench gearbox is valid");
-    let model = Model::new(&gearbox);
+fn run_case(name: &'static str, gearbox: gearboxes::Case) -> Case {
+    gearbox
+        .a
+        .validate(&gearbox)
+        .expect("bench gearbox is valid");
+    let model = gearbox.model();
     let matrices = model.matrices();
     let (k, m) = (matrices.stiffness.as_ref(), matrices.mass.as_ref());
     let eigenvalues = modal::model_eigh(&model, k, m).expect("eigen solve").values;

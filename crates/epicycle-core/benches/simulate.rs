@@ -57,10 +57,14 @@
 
 mod common;
 
+// The gearboxes of the core's integration tests, with the settings they are studied under.
+#[path = "../tests/common.rs"]
+mod gearboxes;
+
 use common::*;
+use gearboxes::Case;
 use std::time::Instant;
 
-use epicycle_core::gearbox::Gearbox;
 use epicycle_core::geometry::Kinematics;
 use epicycle_core::modal::{self, ModeClass};
 use epicycle_core::model::{Component, Model};
@@ -96,8 +100,8 @@ const SENSOR_TOLERANCE: f64 = 1e-12;
 const CONVERGENCE_FACTOR: f64 = 16.0;
 
 /// The paper's gearbox (Table 1), as in the crate's doc example: 2 + 3 * 3 = 11 DOF.
-fn paper_gearbox() -> Gearbox {
-    Gearbox::paper_table1()
+fn paper_gearbox() -> Case {
+    gearboxes::paper()
 }
 
 fn settings(duration: f64, steps_per_sample: usize, keep_coordinates: bool) -> SimulationSettings {
@@ -135,15 +139,15 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
-fn equations(g: &Gearbox, s: &SimulationSettings) -> Equations {
+fn equations(g: &Case, s: &SimulationSettings) -> Equations {
     let SpeedProfile::Constant { sun_rpm } = s.speed else {
         panic!("the bench runs at constant speed");
     };
-    let model = Model::new(g);
+    let model = Model::new(g, g.a.model);
     let mats = model.matrices();
     let modes = modal::analyse_with(&model, &mats, Default::default()).expect("modes");
     let n = model.dof();
-    let schedule = g.mesh_variation.schedule(g);
+    let schedule = g.a.mesh_variation.schedule(g);
     assert!(schedule.piecewise_constant());
     // The bearing and support stiffness: K0 without its mesh part.
     let k_fixed: Vec<f64> = (0..n * n)
@@ -376,7 +380,7 @@ impl Observable {
 /// the ring mass, here as per-sample weights on each ring-planet deflection), and the first
 /// sun-planet mesh deflection.
 fn observables(
-    g: &Gearbox,
+    g: &Case,
     eq: &Equations,
     s: &SimulationSettings,
     time_s: &[f64],
@@ -449,7 +453,7 @@ fn main() {
     let full = settings(DURATION_S, 1, false);
     let run = || {
         let t = Instant::now();
-        let out = simulate::simulate(&g, &full, &|_| {}).expect("simulation");
+        let out = simulate::simulate(&g, &g.a, &full, &|_| {}).expect("simulation");
         (t.elapsed().as_secs_f64(), out)
     };
     let (_, out) = run();
@@ -472,10 +476,10 @@ fn main() {
     // 2. The equations, replayed against simulate.
     let coarse_settings = settings(SPAN_S, 1, true);
     let fine_settings = settings(SPAN_S, FINE_STEPS, true);
-    let coarse = simulate::simulate(&g, &coarse_settings, &|_| {}).expect("simulation");
-    let fine = simulate::simulate(&g, &fine_settings, &|_| {}).expect("simulation");
-    let finest =
-        simulate::simulate(&g, &settings(SPAN_S, FINEST_STEPS, true), &|_| {}).expect("simulation");
+    let coarse = simulate::simulate(&g, &g.a, &coarse_settings, &|_| {}).expect("simulation");
+    let fine = simulate::simulate(&g, &g.a, &fine_settings, &|_| {}).expect("simulation");
+    let finest = simulate::simulate(&g, &g.a, &settings(SPAN_S, FINEST_STEPS, true), &|_| {})
+        .expect("simulation");
     let eq = equations(&g, &coarse_settings);
     // Compared on the mesh deflection and the clean acceleration: `simulate` steps with
     // each stiffness state's one-step map, the replay with `Newmark::step`; the two are

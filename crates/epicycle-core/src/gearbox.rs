@@ -7,10 +7,6 @@
 use serde::Serialize;
 
 use crate::error::{FieldError, InvalidGearbox};
-use crate::geometry::ToothForm;
-use crate::model::ModelKind;
-use crate::perturbation::PerturbationSettings;
-use crate::stiffness::MeshVariation;
 
 /// The most teeth a gear may have. The largest gears built have a few thousand teeth; the
 /// bound also caps the size of the analyses, which grows with the tooth count of a damaged
@@ -25,26 +21,6 @@ pub const MAX_PLANETS: usize = 64;
 
 /// The rule message of [`MAX_PLANETS`].
 pub const PLANETS_RULE: &str = "at most 64 planets";
-
-/// The slowest sun speed an analysis takes, rpm (one turn in a thousand minutes): below it
-/// the shaft and mesh frequencies underflow into meaningless orders.
-pub const MIN_SUN_RPM: f64 = 1e-3;
-
-/// The fastest sun speed an analysis takes, rpm: ten times the fastest gear trains (turbine
-/// reduction gears run at up to about 1e5 rpm); beyond it the excitation frequencies
-/// reach the overflow of double precision long before they mean anything.
-pub const MAX_SUN_RPM: f64 = 1e6;
-
-/// The rule of [`MIN_SUN_RPM`] and [`MAX_SUN_RPM`], for messages.
-pub const SPEED_RULE: &str =
-    "a sun speed must lie from 0.001 rpm to 1e6 rpm (ten times the fastest gear trains)";
-
-/// `None` when `rpm` is a sun speed an analysis takes ([`MIN_SUN_RPM`] to [`MAX_SUN_RPM`]),
-/// otherwise the error for field `path`.
-pub fn speed_error(path: &str, rpm: f64) -> Option<FieldError> {
-    (!(MIN_SUN_RPM..=MAX_SUN_RPM).contains(&rpm))
-        .then(|| FieldError::new(path, format!("{} rpm", short_number(rpm)), SPEED_RULE))
-}
 
 /// A number for messages: as Rust prints it between 1e-4 and 1e7, in scientific notation
 /// outside (so 1e308 is not written out in 309 digits).
@@ -63,6 +39,24 @@ fn mm(metres: f64) -> String {
         format!("{x:.3} mm")
     } else {
         format!("{x:.3e} mm")
+    }
+}
+
+/// Tooth proportions as multiples of the module.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ToothForm {
+    /// Addendum coefficient `h_a` (standard 1.0).
+    pub addendum: f64,
+    /// Dedendum coefficient `h_f` (standard 1.25).
+    pub dedendum: f64,
+}
+
+impl Default for ToothForm {
+    fn default() -> Self {
+        ToothForm {
+            addendum: 1.0,
+            dedendum: 1.25,
+        }
     }
 }
 
@@ -160,32 +154,12 @@ impl MeshStiffness {
     }
 }
 
-/// The operating speed of the input member (the sun), rad/s.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Speed {
-    /// One operating speed, rad/s.
-    Constant {
-        /// Sun speed, rad/s.
-        sun: f64,
-    },
-    /// A speed range, rad/s.
-    Range {
-        /// Lowest sun speed, rad/s.
-        min: f64,
-        /// Highest sun speed, rad/s.
-        max: f64,
-    },
-}
-
 /// A single-stage planetary gearbox with a fixed ring (paper models) or a ring on
 /// supports (planar model). All values SI.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Gearbox {
     /// A name for outputs.
     pub name: String,
-    /// Which lumped model this gearbox is analysed with.
-    pub model: ModelKind,
     /// Sun gear.
     pub sun: Gear,
     /// One planet (all planets are identical).
@@ -198,6 +172,8 @@ pub struct Gearbox {
     pub planet_angles: Vec<f64>,
     /// Pressure angle of both meshes, rad.
     pub pressure_angle: f64,
+    /// Tooth proportions of all three gears (addendum and dedendum, in modules).
+    pub tooth: ToothForm,
     /// Sun-planet mesh stiffness.
     pub sun_planet_mesh: MeshStiffness,
     /// Ring-planet mesh stiffness.
@@ -214,12 +190,6 @@ pub struct Gearbox {
     pub carrier_support: Support,
     /// Modal damping ratio (fraction of critical) used by the dynamic analyses.
     pub damping_ratio: f64,
-    /// Operating speed of the sun, when known.
-    pub speed: Option<Speed>,
-    /// Time-varying mesh stiffness settings.
-    pub mesh_variation: MeshVariation,
-    /// Settings of the perturbation analysis.
-    pub perturbation: PerturbationSettings,
 }
 
 impl Gearbox {
@@ -230,7 +200,6 @@ impl Gearbox {
     pub fn paper_table1() -> Gearbox {
         Gearbox {
             name: "Paper case study (Table 1 as printed)".into(),
-            model: ModelKind::Paper,
             sun: Gear {
                 teeth: 23,
                 pitch_radius: 0.02285,
@@ -256,6 +225,7 @@ impl Gearbox {
             },
             planet_angles: Gearbox::equally_spaced(3),
             pressure_angle: 20f64.to_radians(),
+            tooth: ToothForm::default(),
             sun_planet_mesh: MeshStiffness::direct(1e8),
             ring_planet_mesh: MeshStiffness::direct(1e8),
             planet_bearing: PlanetBearing {
@@ -267,9 +237,6 @@ impl Gearbox {
             ring_support: Support::default(),
             carrier_support: Support::default(),
             damping_ratio: 0.01,
-            speed: None,
-            mesh_variation: MeshVariation::default(),
-            perturbation: PerturbationSettings::default(),
         }
     }
 
@@ -295,29 +262,49 @@ impl Gearbox {
     /// Checks the rules every gearbox must obey and returns all violations at once.
     ///
     /// The rules come in groups: values (finite, positive), counts (teeth, planets),
-    /// settings (pressure angle, damping), planet angles, the bearing's own geometry, the
-    /// gear geometry ([`Gearbox::geometry_errors`]), the operating speed and the model's
-    /// needs; then, when all of those hold, the mesh variation's and the perturbation
-    /// settings' rules. The file reader in `epicycle-io` runs the same rules with the
-    /// file's field paths.
+    /// settings (pressure angle, damping, tooth form), planet angles, the bearing's own
+    /// geometry and the gear geometry ([`Gearbox::geometry_errors`]). The settings a
+    /// gearbox is studied under have their own rules
+    /// ([`AnalysisSettings::validate`](crate::settings::AnalysisSettings::validate)). The
+    /// file reader in `epicycle-io` runs the same rules with the file's field paths.
     pub fn validate(&self) -> Result<(), InvalidGearbox> {
-        let mut errors = self.value_errors();
-        errors.extend(self.count_errors());
-        errors.extend(self.setting_errors());
-        errors.extend(self.planet_angle_errors());
-        errors.extend(self.bearing_errors());
-        errors.extend(self.geometry_errors());
-        errors.extend(self.operating_errors());
-        errors.extend(self.model_errors());
-        if errors.is_empty() {
-            errors.extend(self.mesh_variation.validate(self));
-            errors.extend(self.perturbation.validate());
-        }
+        let errors = self.errors();
         if errors.is_empty() {
             Ok(())
         } else {
             Err(InvalidGearbox { errors })
         }
+    }
+
+    /// Every violation of the rules [`Gearbox::validate`] checks.
+    pub fn errors(&self) -> Vec<FieldError> {
+        let mut errors = self.value_errors();
+        errors.extend(self.count_errors());
+        errors.extend(self.setting_errors());
+        errors.extend(self.tooth_errors());
+        errors.extend(self.planet_angle_errors());
+        errors.extend(self.bearing_errors());
+        errors.extend(self.geometry_errors());
+        errors
+    }
+
+    /// The tooth form: addendum and dedendum positive multiples of the module below 3
+    /// (paths of the file, where they sit in `[mesh_variation]`).
+    fn tooth_errors(&self) -> Vec<FieldError> {
+        let mut e = Vec::new();
+        for (name, v) in [
+            ("addendum", self.tooth.addendum),
+            ("dedendum", self.tooth.dedendum),
+        ] {
+            if !(v.is_finite() && v > 0.0 && v < 3.0) {
+                e.push(FieldError::new(
+                    format!("mesh_variation.{name}"),
+                    format!("{v}"),
+                    "must lie in (0, 3): a positive multiple of the module",
+                ));
+            }
+        }
+        e
     }
 
     /// Radii, masses, inertias and stiffnesses: finite, and positive (supports: >= 0).
@@ -617,58 +604,16 @@ impl Gearbox {
         errors
     }
 
-    /// The tooth form of the geometry rules: the mesh variation's, or the standard one
-    /// while that is invalid (its own rules report it).
+    /// The tooth form of the geometry rules: the gearbox's, or the standard one while that
+    /// is invalid (its own rules report it).
     fn tooth_form(&self) -> ToothForm {
-        let t = self.mesh_variation.tooth;
+        let t = self.tooth;
         let ok = |x: f64| x.is_finite() && x > 0.0 && x < 3.0;
         if ok(t.addendum) && ok(t.dedendum) {
             t
         } else {
             ToothForm::default()
         }
-    }
-
-    /// The operating speed: positive, or a range `0 <= low < high`.
-    fn operating_errors(&self) -> Vec<FieldError> {
-        let mut errors = Vec::new();
-        let rpm = 60.0 / std::f64::consts::TAU;
-        match self.speed {
-            Some(Speed::Constant { sun }) => {
-                errors.extend(speed_error("operating.speed", sun * rpm))
-            }
-            Some(Speed::Range { min, max })
-                if !(min.is_finite() && max.is_finite() && min >= 0.0 && max > min) =>
-            {
-                errors.push(FieldError::new(
-                    "operating.speed_range",
-                    format!("[{} rpm, {} rpm]", min * rpm, max * rpm),
-                    "must be [low, high] with 0 <= low < high",
-                ))
-            }
-            Some(Speed::Range { min, max }) => {
-                // The low end may be 0 (a run from standstill); both ends obey the limits.
-                if min > 0.0 {
-                    errors.extend(speed_error("operating.speed_range[0]", min * rpm));
-                }
-                errors.extend(speed_error("operating.speed_range[1]", max * rpm));
-            }
-            None => {}
-        }
-        errors
-    }
-
-    /// What the chosen model needs (the planar model: the carrier's mass).
-    fn model_errors(&self) -> Vec<FieldError> {
-        let mut errors = Vec::new();
-        if self.model == ModelKind::Planar && self.carrier.mass.is_none() {
-            errors.push(FieldError::new(
-                "carrier.mass",
-                "missing",
-                "the planar model needs the carrier's mass",
-            ));
-        }
-        errors
     }
 
     /// Pairs of neighbouring planets whose tip circles would overlap.

@@ -28,17 +28,26 @@
 //!   rotation of the whole gearbox (every body 1 rad); effective-mass ratio
 //!   `Gamma^2 / r^T M r` (they add up to 1 over all modes).
 //!
+//! ## Layers
+//!
+//! A [`Gearbox`] is the physical system alone. How it is studied (the lumped model, the
+//! operating speed, the mesh variation, the perturbation settings) is an
+//! [`AnalysisSettings`]; the analyses take both. Modules import downward only: `error`,
+//! `finite`, `gearbox` and `operating` at the bottom; `geometry`; `model` and
+//! `stiffness`; `settings`; then the analyses (`modal`, `perturbation`, `stability`,
+//! `simulate`, `frequencies`, `signal`, `symbolic`).
+//!
 //! ## Example
 //!
 //! ```
-//! use epicycle_core::{gearbox::Gearbox, model::Model, modal};
+//! use epicycle_core::{gearbox::Gearbox, model::{Model, ModelKind}, modal};
 //!
 //! // The paper's Table 1; any field can be changed.
 //! let mut gearbox = Gearbox::paper_table1();
 //! gearbox.planet_angles = Gearbox::equally_spaced(3);
 //! gearbox.sun.pitch_radius = 0.02285; // m
 //! gearbox.validate().unwrap();
-//! let modes = modal::analyse(&Model::new(&gearbox)).unwrap();
+//! let modes = modal::analyse(&Model::new(&gearbox, ModelKind::Paper)).unwrap();
 //! assert_eq!(modes.modes.len(), 11);
 //! assert_eq!(modes.rigid_body_modes, 1);
 //! assert!(modes.checks.orthonormality_error < 1e-10);
@@ -53,7 +62,9 @@ pub mod gearbox;
 pub mod geometry;
 pub mod modal;
 pub mod model;
+pub mod operating;
 pub mod perturbation;
+pub mod settings;
 pub mod signal;
 pub mod simulate;
 pub mod stability;
@@ -63,3 +74,4 @@ pub mod symbolic;
 pub use error::{AnalysisError, FieldError, InvalidGearbox};
 pub use gearbox::Gearbox;
 pub use model::{Model, ModelKind};
+pub use settings::AnalysisSettings;

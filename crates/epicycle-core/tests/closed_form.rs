@@ -53,7 +53,7 @@ fn paper_model_planet_x_mode_is_sqrt_kb_plus_2k_cos2_over_m() {
     // With sun and carrier at rest and k_sp = k_rp = k, each planet's tangential
     // coordinate decouples: omega^2 = (k_b + 2 k cos^2 alpha) / m_p, multiplicity n - 1.
     let g = common::paper();
-    let modes = modal::analyse(&Model::new(&g)).unwrap();
+    let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
     let k = g.sun_planet_mesh.value;
     let w2 =
         (g.planet_bearing.tangential + 2.0 * k * g.pressure_angle.cos().powi(2)) / g.planet.mass;
@@ -71,7 +71,7 @@ fn paper_model_planet_theta_y_block_is_a_two_by_two_problem() {
     // The (theta_i, y_i) block with sun and carrier at rest:
     // M = diag(I_p, m_p), K = [[2 k r_p^2, 2 k r_p s], [2 k r_p s, k_b + 2 k s^2]].
     let g = common::paper();
-    let modes = modal::analyse(&Model::new(&g)).unwrap();
+    let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
     let (k, kb, rp, s) = (
         g.sun_planet_mesh.value,
         g.planet_bearing.radial,
@@ -102,9 +102,9 @@ fn paper_model_planet_theta_y_block_is_a_two_by_two_problem() {
 fn torsional_planet_modes_closed_form() {
     // Sun and carrier at rest: I_p theta'' + (k_sp + k_rp) r_bp^2 theta = 0 per planet.
     let mut g = common::paper();
-    g.model = ModelKind::Torsional;
+    g.a.model = ModelKind::Torsional;
     g.planet_angles = epicycle_core::Gearbox::equally_spaced(4);
-    let modes = modal::analyse(&Model::new(&g)).unwrap();
+    let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
     let rbp = g.planet.base_radius(g.pressure_angle);
     let w2 = (g.sun_planet_mesh.value + g.ring_planet_mesh.value) * rbp * rbp / g.planet.inertia;
     let f = w2.sqrt() / TAU;
@@ -135,8 +135,8 @@ fn rigid_body_kinematics_paper_and_consistent() {
             2.0 * g.carrier.radius / g.sun.pitch_radius,
         ),
     ] {
-        g.model = kind;
-        let modes = modal::analyse(&Model::new(&g)).unwrap();
+        g.a.model = kind;
+        let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
         assert_eq!(modes.rigid_body_modes, 1, "{kind}");
         let a = &modes.modes[0].shape;
         assert!(
@@ -153,7 +153,7 @@ fn rigid_body_kinematics_paper_and_consistent() {
 fn consistent_model_rigid_ratio_equals_tooth_ratio_for_consistent_geometry() {
     // With Z_r = Z_s + 2 Z_p and one module, 2 r_c / r_s = 1 + Z_r / Z_s.
     let mut g = common::paper();
-    g.model = ModelKind::PaperConsistent;
+    g.a.model = ModelKind::PaperConsistent;
     let m = 0.002;
     g.sun.teeth = 20;
     g.planet.teeth = 25;
@@ -162,7 +162,7 @@ fn consistent_model_rigid_ratio_equals_tooth_ratio_for_consistent_geometry() {
     g.planet.pitch_radius = m * 25.0 / 2.0;
     g.ring.pitch_radius = m * 70.0 / 2.0;
     g.carrier.radius = g.sun.pitch_radius + g.planet.pitch_radius;
-    let modes = modal::analyse(&Model::new(&g)).unwrap();
+    let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
     let a = &modes.modes[0].shape;
     assert!((a[0] / a[1] - (1.0 + 70.0 / 20.0)).abs() < 1e-9);
 }

@@ -2,15 +2,56 @@
 #![allow(dead_code)]
 
 use epicycle_core::gearbox::*;
+use epicycle_core::{AnalysisSettings, ModelKind};
 
-/// The paper's Table 1 as printed (inertias read as kg m^2).
-pub fn paper() -> Gearbox {
-    Gearbox::paper_table1()
+/// A gearbox with the settings it is studied under, as a gearbox file holds them: the
+/// tests change either part through one value. It dereferences to the gearbox, so `&case`
+/// passes where a `&Gearbox` is asked for and `case.sun` reads the gearbox's sun; the
+/// settings are `case.a`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Case {
+    /// The physical gearbox.
+    pub g: Gearbox,
+    /// Model, speed, mesh variation and perturbation settings.
+    pub a: AnalysisSettings,
+}
+
+impl Case {
+    /// `g` under the default settings with model `model`.
+    pub fn new(g: Gearbox, model: ModelKind) -> Case {
+        Case {
+            g,
+            a: AnalysisSettings::with_model(model),
+        }
+    }
+
+    /// The lumped model the settings name.
+    pub fn model(&self) -> epicycle_core::Model {
+        epicycle_core::Model::new(&self.g, self.a.model)
+    }
+}
+
+impl std::ops::Deref for Case {
+    type Target = Gearbox;
+    fn deref(&self) -> &Gearbox {
+        &self.g
+    }
+}
+
+impl std::ops::DerefMut for Case {
+    fn deref_mut(&mut self) -> &mut Gearbox {
+        &mut self.g
+    }
+}
+
+/// The paper's Table 1 as printed (inertias read as kg m^2), with the paper model.
+pub fn paper() -> Case {
+    Case::new(Gearbox::paper_table1(), ModelKind::Paper)
 }
 
 /// Lin & Parker (1999), Table 1, `planets` equally spaced planets (the planar model), on
 /// the gear set of `examples/lin_parker_1999_n5.toml` (module 2 mm, Z = 40 / 50 / 140).
-pub fn lin_parker(planets: usize) -> Gearbox {
+pub fn lin_parker(planets: usize) -> Case {
     let module = 2e-3;
     let alpha = 24.6f64.to_radians();
     let pitch = |teeth: u32| module * f64::from(teeth) / 2.0;
@@ -24,9 +65,8 @@ pub fn lin_parker(planets: usize) -> Gearbox {
         inertia: i_over_r2 * base(r).powi(2),
     };
     let bearing = 1e8;
-    Gearbox {
+    let g = Gearbox {
         name: format!("Lin & Parker, {planets} planets"),
-        model: epicycle_core::ModelKind::Planar,
         sun: gear(40, r_s, 0.4, 0.39),
         planet: gear(50, r_p, 0.66, 0.61),
         ring: gear(140, r_r, 2.35, 3.00),
@@ -37,6 +77,7 @@ pub fn lin_parker(planets: usize) -> Gearbox {
         },
         planet_angles: Gearbox::equally_spaced(planets),
         pressure_angle: alpha,
+        tooth: ToothForm::default(),
         sun_planet_mesh: MeshStiffness::direct(5e8),
         ring_planet_mesh: MeshStiffness::direct(5e8),
         planet_bearing: PlanetBearing {
@@ -57,26 +98,24 @@ pub fn lin_parker(planets: usize) -> Gearbox {
             torsional: 0.0,
         },
         damping_ratio: 0.01,
-        speed: None,
-        mesh_variation: Default::default(),
-        perturbation: Default::default(),
-    }
+    };
+    Case::new(g, ModelKind::Planar)
 }
 
 /// The paper model at `eps` and damping `zeta` with its strongest realisable principal
 /// tongue of mesh order 1 below 1 kHz: the gearbox, that tongue's mesh frequency (Hz)
 /// and its Floquet growth rate (1/s).
-pub fn strongest_principal_tongue(eps: f64, zeta: f64) -> (Gearbox, f64, f64) {
+pub fn strongest_principal_tongue(eps: f64, zeta: f64) -> (Case, f64, f64) {
     use epicycle_core::perturbation::{self, CombinationKind, Coupling};
     use epicycle_core::stability::ParametricSystem;
     use epicycle_core::Model;
     let mut g = paper();
-    g.mesh_variation.amplitude = eps;
+    g.a.mesh_variation.amplitude = eps;
     g.damping_ratio = zeta;
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
-    let r = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let model = Model::new(&g, g.a.model);
+    let p = perturbation::prepare(&g, &g.a.mesh_variation, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.a.perturbation.zeroth_order);
+    let r = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
     let sys = ParametricSystem::new(&c, p.schedule.clone());
     let x = r
         .resonances

@@ -3,12 +3,13 @@
 //! failed and where the extreme values are, instead of returning NaN or spurious modes.
 
 mod common;
+use common::Case;
 
-use epicycle_core::gearbox::{Gearbox, MeshStiffness, Support};
+use epicycle_core::gearbox::{MeshStiffness, Support};
 use epicycle_core::{modal, AnalysisError, Model, ModelKind};
 
-fn ill_conditioned(g: &Gearbox) -> String {
-    match modal::analyse(&Model::new(g)) {
+fn ill_conditioned(g: &Case) -> String {
+    match modal::analyse(&Model::new(g, g.a.model)) {
         Err(AnalysisError::IllConditioned(m)) => m,
         Err(e) => panic!("expected an ill-conditioning error, got {e}"),
         Ok(m) => panic!(
@@ -70,8 +71,8 @@ fn the_structural_rigid_body_count_matches_every_model_on_valid_gearboxes() {
         } else {
             common::paper()
         };
-        g.model = kind;
-        let model = Model::new(&g);
+        g.a.model = kind;
+        let model = Model::new(&g, g.a.model);
         let modes = modal::analyse(&model).expect("a valid gearbox resolves");
         assert_eq!(
             modes.rigid_body_modes,
@@ -83,11 +84,11 @@ fn the_structural_rigid_body_count_matches_every_model_on_valid_gearboxes() {
     // support more motions are free, and the rank of the strain forms and the eigen
     // solution (two independent counts) agree on how many.
     let mut g = common::lin_parker(4);
-    assert_eq!(Model::new(&g).structural_rigid_body_modes(), 1);
+    assert_eq!(Model::new(&g, g.a.model).structural_rigid_body_modes(), 1);
     g.ring_support = Support::default();
     g.sun_support = Support::default();
     g.carrier_support = Support::default();
-    let model = Model::new(&g);
+    let model = Model::new(&g, g.a.model);
     let modes = modal::analyse(&model).unwrap();
     assert!(model.structural_rigid_body_modes() > 1);
     assert_eq!(modes.rigid_body_modes, model.structural_rigid_body_modes());

@@ -8,6 +8,7 @@
 //! as `3 K_t r_c^2 cos(alpha)^2` or a bracketed sum of such terms).
 
 mod common;
+use common::Case;
 
 use std::collections::HashMap;
 
@@ -41,7 +42,7 @@ impl Rng {
 
 /// A random valid gearbox: consistent tooth counts, unequal mesh stiffnesses, supports,
 /// and (every other one) planets moved off equal spacing.
-fn random_gearbox(rng: &mut Rng) -> Gearbox {
+fn random_gearbox(rng: &mut Rng) -> Case {
     let (zs, zp) = (rng.int(15, 40), rng.int(15, 40));
     let zr = zs + 2 * zp;
     let module = rng.range(1e-3, 4e-3);
@@ -70,43 +71,43 @@ fn random_gearbox(rng: &mut Rng) -> Gearbox {
         }
     }
     let mc = rng.log(0.5, 20.0);
-    Gearbox {
-        name: "random".into(),
-        model: ModelKind::Paper,
-        sun,
-        planet,
-        ring,
-        carrier: Carrier {
-            radius: rc,
-            mass: Some(mc),
-            inertia: rng.range(0.2, 3.0) * 0.5 * mc * rc * rc,
+    Case::new(
+        Gearbox {
+            name: "random".into(),
+            sun,
+            planet,
+            ring,
+            carrier: Carrier {
+                radius: rc,
+                mass: Some(mc),
+                inertia: rng.range(0.2, 3.0) * 0.5 * mc * rc * rc,
+            },
+            planet_angles: angles,
+            pressure_angle: rng.range(14.5, 30.0).to_radians(),
+            tooth: ToothForm::default(),
+            sun_planet_mesh: MeshStiffness::direct(rng.log(1e7, 1e9)),
+            ring_planet_mesh: MeshStiffness::direct(rng.log(1e7, 1e9)),
+            planet_bearing: PlanetBearing {
+                radial: rng.log(1e7, 1e10),
+                tangential: rng.log(1e7, 1e10),
+            },
+            bearing_geometry: None,
+            sun_support: Support {
+                translational: rng.log(1e6, 1e9),
+                torsional: 0.0,
+            },
+            ring_support: Support {
+                translational: rng.log(1e6, 1e9),
+                torsional: rng.log(1e6, 1e9) * r(zr).powi(2),
+            },
+            carrier_support: Support {
+                translational: rng.log(1e6, 1e9),
+                torsional: 0.0,
+            },
+            damping_ratio: 0.01,
         },
-        planet_angles: angles,
-        pressure_angle: rng.range(14.5, 30.0).to_radians(),
-        sun_planet_mesh: MeshStiffness::direct(rng.log(1e7, 1e9)),
-        ring_planet_mesh: MeshStiffness::direct(rng.log(1e7, 1e9)),
-        planet_bearing: PlanetBearing {
-            radial: rng.log(1e7, 1e10),
-            tangential: rng.log(1e7, 1e10),
-        },
-        bearing_geometry: None,
-        sun_support: Support {
-            translational: rng.log(1e6, 1e9),
-            torsional: 0.0,
-        },
-        ring_support: Support {
-            translational: rng.log(1e6, 1e9),
-            torsional: rng.log(1e6, 1e9) * r(zr).powi(2),
-        },
-        carrier_support: Support {
-            translational: rng.log(1e6, 1e9),
-            torsional: 0.0,
-        },
-        damping_ratio: 0.01,
-        speed: None,
-        mesh_variation: Default::default(),
-        perturbation: Default::default(),
-    }
+        ModelKind::Paper,
+    )
 }
 
 /// Splits `s` at the top-level (outside brackets) `" + "` and `" - "`, keeping each part's
@@ -330,9 +331,12 @@ fn printed_equations_equal_the_assembled_matrices_on_random_gearboxes() {
     for case in 0..48 {
         let mut g = random_gearbox(&mut rng);
         for kind in MODELS {
-            g.model = kind;
+            g.a.model = kind;
             assert!(g.validate().is_ok(), "case {case}: {:?}", g.validate());
-            check(&Model::new(&g), &format!("case {case}, {kind:?}"));
+            check(
+                &Model::new(&g, g.a.model),
+                &format!("case {case}, {kind:?}"),
+            );
             checked += 1;
         }
     }
@@ -351,9 +355,9 @@ fn printed_equations_equal_the_assembled_matrices_on_the_examples() {
     ] {
         for kind in MODELS {
             let mut g = g.clone();
-            g.model = kind;
+            g.a.model = kind;
             if g.validate().is_ok() {
-                check(&Model::new(&g), &format!("{}, {kind:?}", g.name));
+                check(&Model::new(&g, g.a.model), &format!("{}, {kind:?}", g.name));
                 checked += 1;
             }
         }

@@ -3,8 +3,9 @@
 //! ill-conditioned naming where the overflow sits. Every rule is tried on several gear sets.
 
 mod common;
+use common::Case;
 
-use epicycle_core::gearbox::{Gearbox, MAX_SUN_RPM, MIN_SUN_RPM};
+use epicycle_core::operating::{MAX_SUN_RPM, MIN_SUN_RPM};
 use epicycle_core::perturbation::{self, study};
 use epicycle_core::signal::{self, SignalError, Window};
 use epicycle_core::simulate::{self, Fault, SimulationSettings};
@@ -12,7 +13,7 @@ use epicycle_core::stiffness::{Damage, DamagedGear};
 use epicycle_core::{finite, frequencies, modal, stability, AnalysisError, Model, ModelKind};
 
 /// The paper's gearbox in its three models and Lin & Parker's with 3, 4 and 5 planets.
-fn gear_sets() -> Vec<Gearbox> {
+fn gear_sets() -> Vec<Case> {
     let mut sets = Vec::new();
     for kind in [
         ModelKind::Paper,
@@ -20,7 +21,7 @@ fn gear_sets() -> Vec<Gearbox> {
         ModelKind::Torsional,
     ] {
         let mut g = common::paper();
-        g.model = kind;
+        g.a.model = kind;
         sets.push(g);
     }
     for n in [3, 4, 5] {
@@ -44,7 +45,7 @@ fn resonance_amplitudes_refuse_a_damping_ratio_rounding_would_decide() {
             let mut g = base.clone();
             g.damping_ratio = zeta;
             assert_eq!(
-                fields(perturbation::analyse(&g)),
+                fields(perturbation::analyse(&g, &g.a)),
                 ["damping_ratio"],
                 "{}, zeta {zeta}",
                 g.name
@@ -53,7 +54,7 @@ fn resonance_amplitudes_refuse_a_damping_ratio_rounding_would_decide() {
         // At the limit the amplitudes are large but finite.
         let mut g = base.clone();
         g.damping_ratio = study::MIN_DAMPING_RATIO;
-        let (r, grid) = study::resonances(&g, Some(study::ResponseGrid::default()))
+        let (r, grid) = study::resonances(&g, &g.a, Some(study::ResponseGrid::default()))
             .unwrap_or_else(|e| panic!("{}: {e}", g.name));
         assert_eq!(finite::first_non_finite(&r), None, "{}", g.name);
         assert_eq!(finite::first_non_finite(&grid), None, "{}", g.name);
@@ -62,7 +63,7 @@ fn resonance_amplitudes_refuse_a_damping_ratio_rounding_would_decide() {
     // The stability map takes an undamped gearbox (its neutral points are tested apart).
     let mut g = common::paper();
     g.damping_ratio = 0.0;
-    assert!(stability::stability_map(&g, &[1000.0], &[0.05], &|_| {}).is_ok());
+    assert!(stability::stability_map(&g, &g.a, &[1000.0], &[0.05], &|_| {}).is_ok());
 }
 
 #[test]
@@ -76,7 +77,7 @@ fn a_response_grid_out_of_range_is_refused_with_every_error() {
         let mut g = g.clone();
         g.damping_ratio = 0.0;
         assert_eq!(
-            fields(study::resonances(&g, Some(grid))),
+            fields(study::resonances(&g, &g.a, Some(grid))),
             ["damping_ratio", "response.max_hz", "response.points"],
             "max_hz {max_hz}"
         );
@@ -85,7 +86,7 @@ fn a_response_grid_out_of_range_is_refused_with_every_error() {
         max_hz: Some(study::MAX_RESPONSE_HZ),
         points: Some(50),
     };
-    let (_, resp) = study::resonances(&g, Some(grid)).unwrap();
+    let (_, resp) = study::resonances(&g, &g.a, Some(grid)).unwrap();
     let resp = resp.unwrap();
     assert_eq!(resp.mesh_hz.len(), 50);
     assert_eq!(finite::first_non_finite(&resp), None);
@@ -113,6 +114,7 @@ fn sun_speeds_outside_the_rule_are_refused_and_inside_give_finite_results() {
             assert_eq!(
                 fields(stability::stability_map(
                     &g,
+                    &g.a,
                     &[1000.0, rpm],
                     &[0.0],
                     &|_| {}
@@ -122,17 +124,19 @@ fn sun_speeds_outside_the_rule_are_refused_and_inside_give_finite_results() {
                 g.name
             );
         }
-        assert!(frequencies::campbell::campbell(&g, &[], (0.0, 2.0 * MAX_SUN_RPM), 5).is_err());
+        assert!(
+            frequencies::campbell::campbell(&g, None, &[], (0.0, 2.0 * MAX_SUN_RPM), 5).is_err()
+        );
         for rpm in [MIN_SUN_RPM, MAX_SUN_RPM] {
             let c = frequencies::characteristic(&g, rpm, 5, 3).unwrap();
             assert_eq!(finite::first_non_finite(&c), None, "{}: {rpm} rpm", g.name);
         }
         for rpm in [1.0, MAX_SUN_RPM] {
-            let m = stability::stability_map(&g, &[rpm], &[0.0, 0.1], &|_| {}).unwrap();
+            let m = stability::stability_map(&g, &g.a, &[rpm], &[0.0, 0.1], &|_| {}).unwrap();
             assert_eq!(finite::first_non_finite(&m), None, "{}: {rpm} rpm", g.name);
         }
         // So slow that the multipliers underflow: refused as such, never -inf.
-        match stability::stability_map(&g, &[MIN_SUN_RPM], &[0.1], &|_| {}) {
+        match stability::stability_map(&g, &g.a, &[MIN_SUN_RPM], &[0.1], &|_| {}) {
             Ok(m) => assert_eq!(finite::first_non_finite(&m), None, "{}", g.name),
             Err(AnalysisError::IllConditioned(m)) => {
                 assert!(m.contains("underflows to zero"), "{m}");
@@ -150,7 +154,7 @@ fn a_support_stiffness_whose_matrix_entry_overflows_is_ill_conditioned() {
         g.sun_support.torsional = 1e308;
         g.sun_support.translational = 1e308;
         // Each is finite, but the sun's diagonal adds the support to the meshes.
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let e = model.checked_matrices().unwrap_err();
         let m = match &e {
             AnalysisError::IllConditioned(m) => m.clone(),
@@ -163,13 +167,13 @@ fn a_support_stiffness_whose_matrix_entry_overflows_is_ill_conditioned() {
             Err(AnalysisError::IllConditioned(_))
         ));
         assert!(matches!(
-            perturbation::analyse(&g),
+            perturbation::analyse(&g, &g.a),
             Err(AnalysisError::IllConditioned(_))
         ));
     }
     // A valid gearbox's checked matrices are its matrices.
     for g in gear_sets() {
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let (a, b) = (model.matrices(), model.checked_matrices().unwrap());
         assert_eq!(a.stiffness, b.stiffness);
         assert_eq!(a.mass, b.mass);
@@ -214,7 +218,7 @@ fn a_tooth_fault_that_breaks_the_damage_rules_is_named_as_the_fault() {
             depth: 0.3,
             extent: 1e308,
         })];
-        match simulate::simulate(&g, &s, &|_| {}) {
+        match simulate::simulate(&g, &g.a, &s, &|_| {}) {
             Err(AnalysisError::Invalid(i)) => {
                 assert_eq!(i.errors.len(), 1, "{i}");
                 assert_eq!(i.errors[0].path, "fault", "{i}");
@@ -236,7 +240,7 @@ fn a_damaged_gear_with_too_many_base_harmonics_is_refused_up_front() {
             DamagedGear::Ring => g.ring.teeth = 401,
             _ => g.sun.teeth = 401,
         }
-        g.mesh_variation.damage = Some(Damage {
+        g.a.mesh_variation.damage = Some(Damage {
             gear,
             depth: 0.3,
             extent: 1.0,
@@ -245,16 +249,25 @@ fn a_damaged_gear_with_too_many_base_harmonics_is_refused_up_front() {
             // The tooth count alone must not be what is refused.
             panic!("{}: {:?}", g.name, g.validate());
         }
-        let e = study::base_harmonics_error(&g).expect("over the limit");
+        let e = study::base_harmonics_error(&g, &g.a.mesh_variation).expect("over the limit");
         assert!(e.value.contains("401 teeth with 5 harmonics: 2005"), "{e}");
         assert!(e.rule.contains("at most 4"), "{e}");
-        assert_eq!(fields(perturbation::analyse(&g)), ["mesh_variation.damage"]);
         assert_eq!(
-            fields(stability::stability_map(&g, &[1000.0], &[0.1], &|_| {})),
+            fields(perturbation::analyse(&g, &g.a)),
+            ["mesh_variation.damage"]
+        );
+        assert_eq!(
+            fields(stability::stability_map(
+                &g,
+                &g.a,
+                &[1000.0],
+                &[0.1],
+                &|_| {}
+            )),
             ["mesh_variation.damage"]
         );
         // Four harmonics are within it.
-        g.mesh_variation.harmonics = 4;
-        assert!(study::base_harmonics_error(&g).is_none());
+        g.a.mesh_variation.harmonics = 4;
+        assert!(study::base_harmonics_error(&g, &g.a.mesh_variation).is_none());
     }
 }

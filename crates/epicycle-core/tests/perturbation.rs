@@ -2,20 +2,21 @@
 //! differences of modal frequencies, and Parker & Lin's planet-phasing cancellations.
 
 mod common;
+use common::Case;
 
 use epicycle_core::geometry::Kinematics;
 use epicycle_core::modal::ModeClass;
 use epicycle_core::perturbation::{self, response, CombinationKind, Coupling};
 use epicycle_core::stiffness::Phasing;
-use epicycle_core::{Gearbox, Model};
+use epicycle_core::Model;
 
 #[test]
 fn results_do_not_depend_on_the_basis_inside_repeated_modes() {
     let g = common::paper();
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
-    let base = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let model = Model::new(&g, g.a.model);
+    let p = perturbation::prepare(&g, &g.a.mesh_variation, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.a.perturbation.zeroth_order);
+    let base = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
     // Rotate every repeated pair by an arbitrary angle (still M-orthonormal).
     let mut rotated = p.clone();
     let mut rotated_any = false;
@@ -45,9 +46,9 @@ fn results_do_not_depend_on_the_basis_inside_repeated_modes() {
         &rotated,
         &model,
         g.damping_ratio,
-        g.perturbation.zeroth_order,
+        g.a.perturbation.zeroth_order,
     );
-    let other = perturbation::analyse_prepared(&g, &model, &rotated, &c2);
+    let other = perturbation::analyse_prepared(&g, &g.a, &model, &rotated, &c2);
     assert_eq!(base.resonances.len(), other.resonances.len());
     let scale = base
         .resonances
@@ -76,10 +77,10 @@ fn response_peaks_are_sums_and_differences_of_modal_frequencies() {
     // grid of the low band lies at one of them (harmonic 1 of the mesh frequency, or a
     // higher harmonic h reaching f_a +- f_b at f_mesh = (f_a +- f_b) / h).
     let g = common::paper();
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
-    let r = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let model = Model::new(&g, g.a.model);
+    let p = perturbation::prepare(&g, &g.a.mesh_variation, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.a.perturbation.zeroth_order);
+    let r = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
     let step = 0.02;
     let grid = response::grid(&c, &Kinematics::of(&g), 300.0, (300.0 / step) as usize);
     // Each candidate with its half-power half-width in mesh frequency, zeta f / h for the
@@ -116,7 +117,8 @@ fn response_peaks_are_sums_and_differences_of_modal_frequencies() {
 
 #[test]
 fn realised_resonances_obey_the_threshold() {
-    let r = perturbation::analyse(&common::paper()).unwrap();
+    let p = common::paper();
+    let r = perturbation::analyse(&p, &p.a).unwrap();
     for (gi, name) in r.groups.iter().enumerate() {
         let max = r.max_amplitude[gi];
         assert!(max > 0.0);
@@ -147,10 +149,10 @@ fn realised_resonances_obey_the_threshold() {
     }
 }
 
-fn rotational_sum_coupling(g: &Gearbox, h: usize) -> f64 {
-    let model = Model::new(g);
-    let p = perturbation::prepare(g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
+fn rotational_sum_coupling(g: &Case, h: usize) -> f64 {
+    let model = Model::new(g, g.a.model);
+    let p = perturbation::prepare(g, &g.a.mesh_variation, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.a.perturbation.zeroth_order);
     let rot: Vec<_> = c
         .mode_groups
         .iter()
@@ -166,9 +168,13 @@ fn sequential_phasing_cancels_rotational_coupling_where_h_zs_over_n_is_fractiona
     // rotational modes are coupled at mesh harmonic h only when h Z_s / N is an integer.
     // A planar model with N = 3 on a consistent gear set 40/50/140 ((Z_s + Z_r)/3 = 60).
     let mut g = common::paper();
-    g.model = epicycle_core::ModelKind::Planar;
+    g.a.model = epicycle_core::ModelKind::Planar;
     let m = 0.002;
-    for (gear, z) in [(&mut g.sun, 40u32), (&mut g.planet, 50), (&mut g.ring, 140)] {
+    for (gear, z) in [
+        (&mut g.g.sun, 40u32),
+        (&mut g.g.planet, 50),
+        (&mut g.g.ring, 140),
+    ] {
         gear.teeth = z;
         gear.pitch_radius = m * f64::from(z) / 2.0;
         gear.inertia = 0.5 * gear.mass * gear.pitch_radius.powi(2);
@@ -182,7 +188,7 @@ fn sequential_phasing_cancels_rotational_coupling_where_h_zs_over_n_is_fractiona
     g.ring_support.torsional = 1e6;
     g.validate().unwrap();
     let in_phase = rotational_sum_coupling(&g, 1);
-    g.mesh_variation.phasing = Phasing::ParkerLin { sun_ring: 0.0 };
+    g.a.mesh_variation.phasing = Phasing::ParkerLin { sun_ring: 0.0 };
     let phased_h1 = rotational_sum_coupling(&g, 1);
     let phased_h3 = rotational_sum_coupling(&g, 3);
     assert!(in_phase > 0.0);
@@ -200,12 +206,12 @@ fn sequential_phasing_cancels_rotational_coupling_where_h_zs_over_n_is_fractiona
 fn damaged_tooth_recurs_at_the_damaged_gears_period() {
     use epicycle_core::stiffness::{Damage, DamagedGear};
     let mut g = common::paper();
-    g.mesh_variation.damage = Some(Damage {
+    g.a.mesh_variation.damage = Some(Damage {
         gear: DamagedGear::Sun,
         depth: 0.3,
         extent: 1.0,
     });
-    let rev = g.mesh_variation.revolution(&g, 10);
+    let rev = g.a.mesh_variation.revolution(&g, g.a.speed, 10);
     let (_, healthy, damaged) = &rev.meshes[0];
     let damaged = damaged.as_ref().unwrap();
     // Each sun-planet mesh loses 30 % for one mesh period in every Z_s = 23 mesh periods.

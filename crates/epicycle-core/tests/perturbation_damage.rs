@@ -5,28 +5,29 @@
 //! reference runs in a second.
 
 mod common;
+use common::Case;
 
 use epicycle_core::perturbation::{self, Coupling, ResonanceAnalysis, AMPLITUDE_TOLERANCE};
 use epicycle_core::stiffness::{Damage, DamagedGear, Phasing};
-use epicycle_core::{Gearbox, Model, ModelKind};
+use epicycle_core::{Model, ModelKind};
 
 /// The dense sum's own rounding, allowed on top of the fast path's bound.
 const DENSE_ROUNDING: f64 = 1e-12;
 
 /// Small tooth counts (a consistent set: `Z_r = Z_s + 2 Z_p`) and two mesh harmonics, so
 /// that the base period is at most 17 mesh periods.
-fn small(g: Gearbox, gear: DamagedGear, phasing: Phasing) -> Gearbox {
+fn small(g: Case, gear: DamagedGear, phasing: Phasing) -> Case {
     small_with(g, gear, phasing, 2)
 }
 
 /// [`small`] with `harmonics` mesh harmonics.
-fn small_with(mut g: Gearbox, gear: DamagedGear, phasing: Phasing, harmonics: usize) -> Gearbox {
+fn small_with(mut g: Case, gear: DamagedGear, phasing: Phasing, harmonics: usize) -> Case {
     g.sun.teeth = 7;
     g.planet.teeth = 5;
     g.ring.teeth = 17;
-    g.mesh_variation.harmonics = harmonics;
-    g.mesh_variation.phasing = phasing;
-    g.mesh_variation.damage = Some(Damage {
+    g.a.mesh_variation.harmonics = harmonics;
+    g.a.mesh_variation.phasing = phasing;
+    g.a.mesh_variation.damage = Some(Damage {
         gear,
         depth: 0.3,
         extent: 1.0,
@@ -34,23 +35,23 @@ fn small_with(mut g: Gearbox, gear: DamagedGear, phasing: Phasing, harmonics: us
     g
 }
 
-fn with_model(mut g: Gearbox, kind: ModelKind) -> Gearbox {
-    g.model = kind;
+fn with_model(mut g: Case, kind: ModelKind) -> Case {
+    g.a.model = kind;
     g
 }
 
-fn setup(g: &Gearbox) -> (Model, perturbation::Prepared, Coupling) {
-    let model = Model::new(g);
-    let p = perturbation::prepare(g, &model).unwrap();
-    let c = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
+fn setup(g: &Case) -> (Model, perturbation::Prepared, Coupling) {
+    let model = Model::new(g, g.a.model);
+    let p = perturbation::prepare(g, &g.a.mesh_variation, &model).unwrap();
+    let c = Coupling::new(&p, &model, g.damping_ratio, g.a.perturbation.zeroth_order);
     (model, p, c)
 }
 
 /// Compares the fast and the dense analyses; returns how many candidates kept a fast value.
-fn compare(name: &str, g: &Gearbox) -> usize {
+fn compare(name: &str, g: &Case) -> usize {
     let (model, p, c) = setup(g);
-    let dense = perturbation::analyse_prepared_dense(g, &model, &p, &c);
-    let fast = perturbation::analyse_prepared_fast(g, &model, &p, &c);
+    let dense = perturbation::analyse_prepared_dense(g, &g.a, &model, &p, &c);
+    let fast = perturbation::analyse_prepared_fast(g, &g.a, &model, &p, &c);
     assert_same(name, &dense, &fast);
     let f: Vec<f64> = dense.resonances.iter().map(|r| r.mesh_hz).collect();
     let b = c.bounded_group_amplitudes_fast(&f);
@@ -89,7 +90,7 @@ fn assert_same(name: &str, dense: &ResonanceAnalysis, fast: &ResonanceAnalysis) 
     }
 }
 
-fn check(name: &str, g: Gearbox) {
+fn check(name: &str, g: Case) {
     let (_, _, c) = setup(&g);
     let candidates = c.d.len() * c.mode_groups.len().pow(2);
     let kept = compare(name, &g);
@@ -145,7 +146,7 @@ fn heavier_damping_and_equal_amplitudes() {
     let mut g = small(common::lin_parker(3), DamagedGear::Sun, PARKER_LIN);
     g.damping_ratio = 0.08;
     check("lin-parker 3, zeta 0.08", g.clone());
-    g.perturbation.zeroth_order = perturbation::ZerothOrder::EqualAmplitude;
+    g.a.perturbation.zeroth_order = perturbation::ZerothOrder::EqualAmplitude;
     check("lin-parker 3, zeta 0.08, equal amplitudes", g);
 }
 
@@ -154,8 +155,8 @@ fn undamped_falls_back_to_the_dense_sum() {
     let mut g = small(common::paper(), DamagedGear::Sun, Phasing::InPhase);
     g.damping_ratio = 0.0;
     let (model, p, c) = setup(&g);
-    let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
-    let fast = perturbation::analyse_prepared_fast(&g, &model, &p, &c);
+    let dense = perturbation::analyse_prepared_dense(&g, &g.a, &model, &p, &c);
+    let fast = perturbation::analyse_prepared_fast(&g, &g.a, &model, &p, &c);
     for (d, f) in dense.resonances.iter().zip(&fast.resonances) {
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&d.amplitudes), bits(&f.amplitudes));
@@ -170,7 +171,7 @@ fn fast_amplitudes_on_a_response_grid_lie_within_their_bounds() {
         small(common::lin_parker(4), DamagedGear::Sun, PARKER_LIN),
     ] {
         let (model, p, c) = setup(&g);
-        let r = perturbation::analyse_prepared(&g, &model, &p, &c);
+        let r = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
         let top = r.response_max_hz();
         let f: Vec<f64> = (1..=400).map(|i| top * i as f64 / 400.0).collect();
         let fast = c.group_amplitudes_fast(&f).unwrap();
@@ -204,8 +205,8 @@ fn healthy_gearboxes_keep_the_dense_sum_bit_for_bit() {
         common::lin_parker(5),
     ] {
         let (model, p, c) = setup(&g);
-        let dense = perturbation::analyse_prepared_dense(&g, &model, &p, &c);
-        let default = perturbation::analyse_prepared(&g, &model, &p, &c);
+        let dense = perturbation::analyse_prepared_dense(&g, &g.a, &model, &p, &c);
+        let default = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
         for (d, f) in dense.resonances.iter().zip(&default.resonances) {
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&d.amplitudes), bits(&f.amplitudes), "{}", g.name);
@@ -231,7 +232,7 @@ fn repeated_healthy_periods_give_the_monodromy_of_every_segment() {
         ),
         {
             let mut g = common::paper();
-            g.mesh_variation.damage = Some(Damage {
+            g.a.mesh_variation.damage = Some(Damage {
                 gear: DamagedGear::Sun,
                 depth: 0.3,
                 extent: 1.5,
@@ -240,7 +241,7 @@ fn repeated_healthy_periods_give_the_monodromy_of_every_segment() {
         },
     ];
     for mut g in cases {
-        g.mesh_variation.amplitude = 0.2;
+        g.a.mesh_variation.amplitude = 0.2;
         let (_, p, c) = setup(&g);
         let system = ParametricSystem::new(&c, p.schedule.clone());
         let kin = Kinematics::of(&g);
@@ -282,8 +283,8 @@ fn repeated_runs_of_the_segment_sweep_give_the_same_spectral_radius() {
         (DamagedGear::Planet(0), 1.5),
     ] {
         let mut g = common::paper();
-        g.mesh_variation.amplitude = 0.2;
-        g.mesh_variation.damage = Some(Damage {
+        g.a.mesh_variation.amplitude = 0.2;
+        g.a.mesh_variation.damage = Some(Damage {
             gear,
             depth: 0.3,
             extent,
@@ -320,7 +321,7 @@ fn shallow_damage_keeps_the_fast_path_and_the_dense_results() {
             ),
         ] {
             let mut g = small_with(base, gear, Phasing::InPhase, 1);
-            if let Some(d) = &mut g.mesh_variation.damage {
+            if let Some(d) = &mut g.a.mesh_variation.damage {
                 d.depth = depth;
             }
             check(&format!("{name} {gear:?} depth {depth}"), g);
@@ -331,18 +332,18 @@ fn shallow_damage_keeps_the_fast_path_and_the_dense_results() {
 #[test]
 fn a_damage_of_depth_zero_is_the_healthy_gearbox() {
     for mut g in [common::paper(), common::lin_parker(4)] {
-        g.mesh_variation.phasing = PARKER_LIN;
-        g.mesh_variation.damage = Some(Damage {
+        g.a.mesh_variation.phasing = PARKER_LIN;
+        g.a.mesh_variation.damage = Some(Damage {
             gear: DamagedGear::Ring,
             depth: 0.0,
             extent: 1.0,
         });
         let mut healthy = g.clone();
-        healthy.mesh_variation.damage = None;
-        assert_eq!(g.mesh_variation.schedule(&g).period, 1);
+        healthy.a.mesh_variation.damage = None;
+        assert_eq!(g.a.mesh_variation.schedule(&g).period, 1);
         let (a, b) = (
-            perturbation::analyse(&g).unwrap(),
-            perturbation::analyse(&healthy).unwrap(),
+            perturbation::analyse(&g, &g.a).unwrap(),
+            perturbation::analyse(&healthy, &healthy.a).unwrap(),
         );
         assert_eq!(a.realised_hz, b.realised_hz);
         assert_eq!(a.max_amplitude, b.max_amplitude);

@@ -2,6 +2,7 @@
 //! modal analysis.
 
 mod common;
+use common::Case;
 
 use epicycle_core::gearbox::*;
 use epicycle_core::modal::{self, ModeClass};
@@ -23,7 +24,7 @@ fn config() -> ProptestConfig {
 }
 
 /// A random gearbox with a consistent gear set; `kind` decides the model.
-fn gearbox(kind: ModelKind) -> impl Strategy<Value = Gearbox> {
+fn gearbox(kind: ModelKind) -> impl Strategy<Value = Case> {
     (
         (
             15u32..40,
@@ -62,48 +63,48 @@ fn gearbox(kind: ModelKind) -> impl Strategy<Value = Gearbox> {
                 let n_max = (std::f64::consts::PI / (tip * (1.0 + 1e-9) / rc).min(1.0).asin())
                     .floor() as usize;
                 let n = n.min(n_max.max(1));
-                Gearbox {
-                    name: "random".into(),
-                    model: kind,
-                    sun: gear(zs, ms, is_),
-                    planet: gear(zp, mp, ip),
-                    ring: gear(zr, mr, ir),
-                    carrier: Carrier {
-                        radius: rc,
-                        mass: Some(mc),
-                        inertia: ic * 0.5 * mc * rc * rc,
+                Case::new(
+                    Gearbox {
+                        name: "random".into(),
+                        sun: gear(zs, ms, is_),
+                        planet: gear(zp, mp, ip),
+                        ring: gear(zr, mr, ir),
+                        carrier: Carrier {
+                            radius: rc,
+                            mass: Some(mc),
+                            inertia: ic * 0.5 * mc * rc * rc,
+                        },
+                        planet_angles: Gearbox::equally_spaced(n),
+                        pressure_angle: alpha_deg.to_radians(),
+                        tooth: ToothForm::default(),
+                        sun_planet_mesh: MeshStiffness::direct(ksp),
+                        ring_planet_mesh: MeshStiffness::direct(krp),
+                        planet_bearing: PlanetBearing {
+                            radial: kbr,
+                            tangential: kbt,
+                        },
+                        bearing_geometry: None,
+                        sun_support: Support {
+                            translational: k_s,
+                            torsional: 0.0,
+                        },
+                        ring_support: Support {
+                            translational: k_r,
+                            torsional: k_ru * r(zr).powi(2),
+                        },
+                        carrier_support: Support {
+                            translational: k_c,
+                            torsional: 0.0,
+                        },
+                        damping_ratio: 0.01,
                     },
-                    planet_angles: Gearbox::equally_spaced(n),
-                    pressure_angle: alpha_deg.to_radians(),
-                    sun_planet_mesh: MeshStiffness::direct(ksp),
-                    ring_planet_mesh: MeshStiffness::direct(krp),
-                    planet_bearing: PlanetBearing {
-                        radial: kbr,
-                        tangential: kbt,
-                    },
-                    bearing_geometry: None,
-                    sun_support: Support {
-                        translational: k_s,
-                        torsional: 0.0,
-                    },
-                    ring_support: Support {
-                        translational: k_r,
-                        torsional: k_ru * r(zr).powi(2),
-                    },
-                    carrier_support: Support {
-                        translational: k_c,
-                        torsional: 0.0,
-                    },
-                    damping_ratio: 0.01,
-                    speed: None,
-                    mesh_variation: Default::default(),
-                    perturbation: Default::default(),
-                }
+                    kind,
+                )
             },
         )
 }
 
-fn any_model() -> impl Strategy<Value = Gearbox> {
+fn any_model() -> impl Strategy<Value = Case> {
     prop_oneof![
         gearbox(ModelKind::Paper),
         gearbox(ModelKind::PaperConsistent),
@@ -118,7 +119,7 @@ proptest! {
     #[test]
     fn matrices_symmetric_and_mass_positive_definite(g in any_model()) {
         prop_assert!(g.validate().is_ok(), "{:?}", g.validate());
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let mx = model.matrices();
         let n = model.dof();
         for i in 0..n {
@@ -138,7 +139,7 @@ proptest! {
 
     #[test]
     fn modes_are_m_orthonormal_and_effective_masses_add_up(g in any_model()) {
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let modes = modal::analyse(&model).unwrap();
         prop_assert_eq!(modes.modes.len(), model.dof());
         prop_assert!(modes.checks.orthonormality_error < 1e-9, "{:?}", modes.checks);
@@ -157,7 +158,7 @@ proptest! {
         // (m (a . a)^2) and a^T M a, with omega from the reported frequency. The energy
         // shares are these per-term energies divided by their sums, so they are checked too:
         // share times omega^2 a^T M a is the component's strain energy.
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let modes = modal::analyse(&model).unwrap();
         let mx = model.matrices();
         let n = model.dof();
@@ -204,7 +205,7 @@ proptest! {
     fn expected_rigid_body_modes(g in any_model()) {
         // Ring fixed (paper models, torsional): the free rotation of sun + carrier + planets.
         // Planar: sun and carrier torsionally free, ring held: the same single rotation.
-        let modes = modal::analyse(&Model::new(&g)).unwrap();
+        let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
         prop_assert_eq!(modes.rigid_body_modes, 1);
         prop_assert_eq!(modes.modes[0].class, ModeClass::RigidBody);
     }
@@ -215,11 +216,11 @@ proptest! {
         // translational modes double, planet modes have multiplicity N - 3.
         let n = g.planet_count();
         prop_assume!(n >= 3);
-        let modes = modal::analyse(&Model::new(&g)).unwrap();
+        let modes = modal::analyse(&Model::new(&g, g.a.model)).unwrap();
         // Away from accidental near-degeneracies: a planet mode that falls within 1e-6 of a
         // rotational one (random parameters can do that) is grouped with it. True symmetric
         // repeats agree to rounding, so a much finer tolerance leaves the groups unchanged.
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let fine = modal::analyse_with(&model, &model.matrices(), modal::ModalOptions { repeat_tolerance: 1e-10, ..Default::default() }).unwrap();
         prop_assume!(fine.groups.len() == modes.groups.len());
         let count = |c: ModeClass| modes.modes.iter().filter(|m| m.class == c).count();
@@ -243,7 +244,7 @@ proptest! {
     fn paper_model_planet_modes_have_multiplicity_n_minus_1(g in gearbox(ModelKind::Paper)) {
         let n = g.planet_count();
         prop_assume!(n >= 3);
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let modes = modal::analyse(&model).unwrap();
         // Away from accidental near-degeneracies (see planar_multiplicities).
         let fine = modal::analyse_with(&model, &model.matrices(), modal::ModalOptions { repeat_tolerance: 1e-10, ..Default::default() }).unwrap();

@@ -3,6 +3,7 @@
 //! frequencies of the faults.
 
 mod common;
+use common::Case;
 
 use epicycle_core::frequencies;
 use epicycle_core::gearbox::BearingGeometry;
@@ -112,7 +113,7 @@ fn energy_is_conserved_without_damping() {
     // Constant stiffness, no damping: Newmark's average acceleration conserves
     // 1/2 v M v + 1/2 x K x exactly (to rounding) on the full paper model.
     let g = common::paper();
-    let model = Model::new(&g);
+    let model = Model::new(&g, g.a.model);
     let mats = model.matrices();
     let n = model.dof();
     let dense = |a: &faer::Mat<f64>| (0..n * n).map(|k| a[(k / n, k % n)]).collect::<Vec<f64>>();
@@ -150,7 +151,7 @@ fn simulation_reproduces_a_floquet_growth_rate() {
     s.sample_rate = 20_000.0;
     s.steps_per_sample = 2;
     s.keep_coordinates = true;
-    let sim = simulate::simulate(&g, &s, &|_| {}).unwrap();
+    let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
     // Peak |sun angle - its static value| in two late windows.
     let phi = &sim.coordinates.as_ref().unwrap()[0];
     let base = phi[0];
@@ -169,8 +170,8 @@ fn simulation_reproduces_a_floquet_growth_rate() {
     );
 }
 
-fn spectrum_lines(g: &epicycle_core::Gearbox, s: &SimulationSettings) -> (Vec<f64>, f64) {
-    let sim = simulate::simulate(g, s, &|_| {}).unwrap();
+fn spectrum_lines(g: &Case, s: &SimulationSettings) -> (Vec<f64>, f64) {
+    let sim = simulate::simulate(g, &g.a, s, &|_| {}).unwrap();
     // Drop the first 0.1 s (start transient).
     let skip = (0.1 * s.sample_rate) as usize;
     (sim.acceleration[skip..].to_vec(), s.sample_rate)
@@ -187,8 +188,8 @@ const TRANSIENT_S: f64 = 1.0;
 const FAULT_RUN_S: f64 = 5.0;
 
 /// The signal of a fault test's run after [`TRANSIENT_S`].
-fn steady(g: &epicycle_core::Gearbox, s: &SimulationSettings) -> (Vec<f64>, f64) {
-    let sim = simulate::simulate(g, s, &|_| {}).unwrap();
+fn steady(g: &Case, s: &SimulationSettings) -> (Vec<f64>, f64) {
+    let sim = simulate::simulate(g, &g.a, s, &|_| {}).unwrap();
     after_transient(&sim, s.sample_rate)
 }
 
@@ -290,7 +291,11 @@ fn envelope(x: &[f64], fs: f64) -> Spectrum {
 #[test]
 fn bad_inputs_are_refused_with_the_rule() {
     let g = common::paper();
-    let err = |s: &SimulationSettings| simulate::simulate(&g, s, &|_| {}).unwrap_err().to_string();
+    let err = |s: &SimulationSettings| {
+        simulate::simulate(&g, &g.a, s, &|_| {})
+            .unwrap_err()
+            .to_string()
+    };
     let mut s = SimulationSettings::new(1500.0);
     s.duration = -1.0;
     assert!(
@@ -442,7 +447,7 @@ fn outer_race_defect_with_random_slip() {
         force: 500.0,
         slip,
     });
-    let sim = simulate::simulate(&g, &s, &|_| {}).unwrap();
+    let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
     // The impact intervals: within the slip (plus one integration step, the resolution of
     // the impact times), spread as a uniform distribution, averaging 1 / BPFO.
     let t = &sim.impacts_s;
@@ -516,7 +521,7 @@ fn sun_tooth_fault_peak_list() {
         depth: 0.3,
         extent: 1.0,
     }));
-    let sim = simulate::simulate(&g, &s, &|_| {}).unwrap();
+    let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
     let spec = spectrum(&sim.acceleration, s.sample_rate);
     let df = spec.freq_hz[1];
     let c = frequencies::characteristic(&g, rpm, 10, 3).unwrap();

@@ -6,12 +6,13 @@
 //! numbers; and the memory estimate is checked against a counting allocator.
 
 mod common;
+use common::Case;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use epicycle_core::gearbox::{BearingGeometry, Gearbox};
+use epicycle_core::gearbox::BearingGeometry;
 use epicycle_core::simulate::{
     self, analysis, BearingLocation, Fault, SimulationSettings, SpeedProfile,
 };
@@ -60,7 +61,7 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
     ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
 }
 
-fn with_bearing(mut g: Gearbox) -> Gearbox {
+fn with_bearing(mut g: Case) -> Case {
     g.bearing_geometry = Some(BearingGeometry {
         rollers: 10,
         roller_diameter: 6e-3,
@@ -80,11 +81,11 @@ fn bearing(location: BearingLocation, force: f64) -> Fault {
 }
 
 /// The rules broken, as `path: rule, got value` lines.
-fn invalid(g: &Gearbox, s: &SimulationSettings) -> String {
-    match simulate::simulate(g, s, &|_| {}) {
+fn invalid(g: &Case, s: &SimulationSettings) -> String {
+    match simulate::simulate(g, &g.a, s, &|_| {}) {
         Err(AnalysisError::Invalid(i)) => {
             // `check` reports the same, without running.
-            match simulate::check(g, s) {
+            match simulate::check(g, &g.a, s) {
                 Err(AnalysisError::Invalid(j)) => assert_eq!(i, j),
                 other => panic!("check disagrees with simulate: {other:?}"),
             }
@@ -105,7 +106,7 @@ fn short(rpm: f64) -> SimulationSettings {
 fn bearing_faults_on_the_torsional_model_are_input_errors() {
     let _g = serial();
     let mut g = with_bearing(common::paper());
-    g.model = ModelKind::Torsional;
+    g.a.model = ModelKind::Torsional;
     for (location, kind) in [
         (BearingLocation::OuterRace, "bearing-outer"),
         (BearingLocation::InnerRace, "bearing-inner"),
@@ -122,14 +123,14 @@ fn bearing_faults_on_the_torsional_model_are_input_errors() {
     }
     // The same faults run on the models that have planet bearings.
     for model in [ModelKind::Paper, ModelKind::Planar] {
-        g.model = model;
+        g.a.model = model;
         if model == ModelKind::Planar {
             g = with_bearing(common::lin_parker(3));
         }
         let mut s = short(1500.0);
         s.sample_rate = 102_400.0;
         s.faults.push(bearing(BearingLocation::OuterRace, 200.0));
-        let sim = simulate::simulate(&g, &s, &|_| {}).expect("a bearing fault runs");
+        let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).expect("a bearing fault runs");
         assert!(!sim.impacts_s.is_empty());
     }
 }
@@ -142,7 +143,7 @@ fn long_runs_are_refused_up_front_with_the_memory_they_need() {
         let mut s = SimulationSettings::new(1500.0);
         s.duration = duration;
         s.sample_rate = rate;
-        let need = s.memory_bytes(&g);
+        let need = s.memory_bytes(&g, g.a.model);
         assert!(
             need > simulate::MEMORY_LIMIT_BYTES,
             "{duration} s at {rate} Hz"
@@ -163,9 +164,9 @@ fn long_runs_are_refused_up_front_with_the_memory_they_need() {
     // Kept coordinates count too: a run that fits without them does not with them.
     let mut s = SimulationSettings::new(1500.0);
     s.duration = 180.0;
-    assert!(s.memory_bytes(&g) < simulate::MEMORY_LIMIT_BYTES);
+    assert!(s.memory_bytes(&g, g.a.model) < simulate::MEMORY_LIMIT_BYTES);
     s.keep_coordinates = true;
-    assert!(s.memory_bytes(&g) > simulate::MEMORY_LIMIT_BYTES);
+    assert!(s.memory_bytes(&g, g.a.model) > simulate::MEMORY_LIMIT_BYTES);
     assert!(invalid(&g, &s).contains("would need about"));
 }
 
@@ -224,11 +225,11 @@ fn the_memory_estimate_bounds_the_measured_peak() {
     for (name, s) in &cases {
         let run_up = matches!(s.speed, SpeedProfile::RunUp { .. });
         let (result, peak) = peak_of(|| {
-            let sim = simulate::simulate(&g, s, &|_| {}).expect("runs");
+            let sim = simulate::simulate(&g, &g.a, s, &|_| {}).expect("runs");
             let a = analysis::analyse(&sim, run_up).expect("analyses");
             (sim.time_s.len(), a.order.map_or(0, |o| o.order.len()))
         });
-        let estimate = s.memory_bytes(&g);
+        let estimate = s.memory_bytes(&g, g.a.model);
         let (samples, orders) = result;
         println!(
             "{name}: {samples} samples, {orders} order bins: peak {:.1} MB, estimate {:.1} MB, {:.1} bytes per sample",
@@ -269,7 +270,7 @@ fn loads_beyond_the_linear_model_are_refused_with_the_rule() {
     let mut s = short(1500.0);
     s.input_torque = 1e4;
     assert!(
-        simulate::simulate(&g, &s, &|_| {}).is_ok(),
+        simulate::simulate(&g, &g.a, &s, &|_| {}).is_ok(),
         "10 kN m is in range"
     );
     // A bearing impulse beyond the bearing stiffness times a module.
@@ -291,7 +292,7 @@ fn loads_beyond_the_linear_model_are_refused_with_the_rule() {
     for snr in [-100.0, 300.0] {
         let mut s = short(1500.0);
         s.snr_db = Some(snr);
-        let sim = simulate::simulate(&g, &s, &|_| {}).expect("in range");
+        let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).expect("in range");
         assert!(sim.acceleration.iter().all(|v| v.is_finite()));
     }
     // A mesh period shorter than two integration steps.
@@ -308,7 +309,7 @@ fn loads_beyond_the_linear_model_are_refused_with_the_rule() {
     s.steps_per_sample = 2;
     s.faults.clear();
     assert!(
-        simulate::check(&g, &s).is_ok(),
+        simulate::check(&g, &g.a, &s).is_ok(),
         "two steps per sample resolve it"
     );
     // A sensor angle is a position on the ring.
@@ -321,7 +322,7 @@ fn loads_beyond_the_linear_model_are_refused_with_the_rule() {
 fn every_settings_error_is_reported_at_once_and_small_values_read_well() {
     let _g = serial();
     let mut g = with_bearing(common::paper());
-    g.model = ModelKind::Torsional;
+    g.a.model = ModelKind::Torsional;
     let mut s = SimulationSettings::new(1500.0);
     s.duration = 1e-300;
     s.snr_db = Some(f64::NAN);
@@ -355,7 +356,7 @@ fn a_response_that_leaves_the_linear_range_fails_naming_the_cause() {
     s.duration = 60.0;
     s.sample_rate = 20_000.0;
     s.steps_per_sample = 2;
-    match simulate::simulate(&g, &s, &|_| {}) {
+    match simulate::simulate(&g, &g.a, &s, &|_| {}) {
         Err(AnalysisError::SimulationFailed { cause }) => assert!(
             cause.contains("mesh")
                 && cause.contains("more than the smallest module (1.917 mm)")
@@ -378,7 +379,7 @@ fn an_acceleration_that_overflows_fails_naming_the_ring_mass() {
     let mut g = common::paper();
     g.ring.mass = 1e-310;
     let s = short(1500.0);
-    match simulate::simulate(&g, &s, &|_| {}) {
+    match simulate::simulate(&g, &g.a, &s, &|_| {}) {
         Err(AnalysisError::SimulationFailed { cause }) => assert!(
             cause.contains("acceleration without noise is not finite")
                 && cause.contains("over the ring mass 1e-310 kg"),
@@ -389,7 +390,7 @@ fn an_acceleration_that_overflows_fails_naming_the_ring_mass() {
     }
     // Large but finite: the analyses refuse what they cannot hold in double precision.
     g.ring.mass = 1e-150;
-    let sim = simulate::simulate(&g, &s, &|_| {}).expect("finite");
+    let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).expect("finite");
     match analysis::analyse(&sim, false) {
         Err(AnalysisError::SimulationFailed { cause }) => {
             // The signal analyses take samples up to 1e150 (their squares must stay finite).

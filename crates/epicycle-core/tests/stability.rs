@@ -3,6 +3,7 @@
 //! and planar models.
 
 mod common;
+use common::Case;
 
 use epicycle_core::geometry::ContactRatios;
 use epicycle_core::model::Component;
@@ -103,18 +104,18 @@ fn mathieu_principal_growth_matches_perturbation() {
 
 /// A gearbox's parametric system and its perturbation data at `eps` and `zeta`.
 /// The gearbox at `eps` and `zeta`, its model, prepared schedule and coupling.
-fn setup(g: &Gearbox, eps: f64, zeta: f64) -> (Gearbox, Model, perturbation::Prepared, Coupling) {
+fn setup(g: &Case, eps: f64, zeta: f64) -> (Case, Model, perturbation::Prepared, Coupling) {
     let mut g = g.clone();
-    g.mesh_variation.amplitude = eps;
+    g.a.mesh_variation.amplitude = eps;
     g.damping_ratio = zeta;
-    let model = Model::new(&g);
-    let p = perturbation::prepare(&g, &model).unwrap();
-    let c = Coupling::new(&p, &model, zeta, g.perturbation.zeroth_order);
+    let model = Model::new(&g, g.a.model);
+    let p = perturbation::prepare(&g, &g.a.mesh_variation, &model).unwrap();
+    let c = Coupling::new(&p, &model, zeta, g.a.perturbation.zeroth_order);
     (g, model, p, c)
 }
 
 fn system(
-    g: &Gearbox,
+    g: &Case,
     eps: f64,
     zeta: f64,
 ) -> (
@@ -123,7 +124,7 @@ fn system(
     perturbation::ResonanceAnalysis,
 ) {
     let (g, model, p, c) = setup(g, eps, zeta);
-    let r = perturbation::analyse_prepared(&g, &model, &p, &c);
+    let r = perturbation::analyse_prepared(&g, &g.a, &model, &p, &c);
     (
         ParametricSystem::new(&c, p.schedule.clone()),
         Prediction::new(&c),
@@ -133,9 +134,9 @@ fn system(
 
 /// `g` with a 30 % damaged tooth on `gear`, at one mesh harmonic (the base period is
 /// the damaged gear's tooth count).
-fn damaged(mut g: Gearbox, gear: DamagedGear) -> Gearbox {
-    g.mesh_variation.harmonics = 1;
-    g.mesh_variation.damage = Some(Damage {
+fn damaged(mut g: Case, gear: DamagedGear) -> Case {
+    g.a.mesh_variation.harmonics = 1;
+    g.a.mesh_variation.damage = Some(Damage {
         gear,
         depth: 0.3,
         extent: 1.0,
@@ -143,16 +144,16 @@ fn damaged(mut g: Gearbox, gear: DamagedGear) -> Gearbox {
     g
 }
 
-fn lin_parker_4() -> Gearbox {
+fn lin_parker_4() -> Case {
     let mut g = common::paper();
-    g.model = epicycle_core::ModelKind::Planar;
+    g.a.model = epicycle_core::ModelKind::Planar;
     let m = 0.002;
     let alpha = 24.6f64.to_radians();
     g.pressure_angle = alpha;
     for (gear, z, mass, ir2) in [
-        (&mut g.sun, 40u32, 0.4, 0.39),
-        (&mut g.planet, 50, 0.66, 0.61),
-        (&mut g.ring, 140, 2.35, 3.0),
+        (&mut g.g.sun, 40u32, 0.4, 0.39),
+        (&mut g.g.planet, 50, 0.66, 0.61),
+        (&mut g.g.ring, 140, 2.35, 3.0),
     ] {
         gear.teeth = z;
         gear.pitch_radius = m * f64::from(z) / 2.0;
@@ -179,7 +180,7 @@ fn lin_parker_4() -> Gearbox {
 
 /// Floquet growth rates at exact tuning of the strongest sum-type and principal
 /// combinations, against the first-order prediction, undamped and damped.
-fn growth_rates_agree(g: &Gearbox) {
+fn growth_rates_agree(g: &Case) {
     for zeta in [0.0, 0.0005] {
         let eps = 0.01;
         let (sys, pred, r) = system(g, eps, zeta);
@@ -327,7 +328,8 @@ fn stability_map_marks_the_predicted_tongues() {
         .map(|i| centre * (0.99 + 0.0005 * i as f64))
         .collect();
     let map =
-        epicycle_core::stability::stability_map(&g, &speeds, &[0.0, 0.05, 0.1], &|_| {}).unwrap();
+        epicycle_core::stability::stability_map(&g, &g.a, &speeds, &[0.0, 0.05, 0.1], &|_| {})
+            .unwrap();
     assert!(
         map.growth_rate[0].iter().all(|&x| x < 0.0),
         "eps = 0 is stable everywhere"
@@ -342,7 +344,7 @@ fn stability_map_marks_the_predicted_tongues() {
 /// The split map (independent parts, copies once) against the full monodromy at every
 /// point: the spectral radii agree to 1e-9 relative. Returns the number of parts of the
 /// last eps row's system.
-fn split_map_equals_full_map(g: &Gearbox, label: &str) {
+fn split_map_equals_full_map(g: &Case, label: &str) {
     use epicycle_core::stability::{stability_map_with, MapOptions};
     let kin = epicycle_core::geometry::Kinematics::of(g);
     // Speeds whose mesh frequencies sweep the low band's sums (incl. principal tongues)
@@ -351,9 +353,10 @@ fn split_map_equals_full_map(g: &Gearbox, label: &str) {
         .map(|i| kin.sun_rpm(40.0 * 1.23f64.powi(i)))
         .collect();
     let eps = [0.0, 0.05, 0.17, 0.3];
-    let split = stability_map_with(g, &speeds, &eps, MapOptions::default(), &|_| {}).unwrap();
+    let split = stability_map_with(g, &g.a, &speeds, &eps, MapOptions::default(), &|_| {}).unwrap();
     let full = stability_map_with(
         g,
+        &g.a,
         &speeds,
         &eps,
         MapOptions {
@@ -386,16 +389,16 @@ fn split_map_equals_full_map(g: &Gearbox, label: &str) {
     assert!(unstable > 0, "{label}: the grid should reach some tongue");
 }
 
-fn with_phasing(mut g: Gearbox, parker_lin: bool, zeta: f64) -> Gearbox {
+fn with_phasing(mut g: Case, parker_lin: bool, zeta: f64) -> Case {
     if parker_lin {
-        g.mesh_variation.phasing = epicycle_core::stiffness::Phasing::ParkerLin { sun_ring: 0.3 };
+        g.a.mesh_variation.phasing = epicycle_core::stiffness::Phasing::ParkerLin { sun_ring: 0.3 };
     }
     g.damping_ratio = zeta;
     g
 }
 
 /// The parts of a gearbox's parametric system: `(modes per part, copies)`.
-fn parts_of(g: &Gearbox) -> Vec<(usize, usize)> {
+fn parts_of(g: &Case) -> Vec<(usize, usize)> {
     let (sys, _, _) = system(g, 0.1, g.damping_ratio);
     let mut parts: Vec<(usize, usize)> = sys
         .split()
@@ -434,9 +437,11 @@ fn damaged_map_sweep_equals_matrix_exponentials() {
         let kin = epicycle_core::geometry::Kinematics::of(&g);
         let speeds: Vec<f64> = (0..9).map(|i| kin.sun_rpm(60.0 * 1.5f64.powi(i))).collect();
         let eps = [0.0, 0.12, 0.25];
-        let swept = stability_map_with(&g, &speeds, &eps, MapOptions::default(), &|_| {}).unwrap();
+        let swept =
+            stability_map_with(&g, &g.a, &speeds, &eps, MapOptions::default(), &|_| {}).unwrap();
         let reference = stability_map_with(
             &g,
+            &g.a,
             &speeds,
             &eps,
             MapOptions {
@@ -508,7 +513,7 @@ fn in_phase_meshes_split_by_planet_harmonic() {
     );
     // A damaged tooth on one planet breaks the symmetry too.
     let mut g = common::paper();
-    g.mesh_variation.damage = Some(epicycle_core::stiffness::Damage {
+    g.a.mesh_variation.damage = Some(epicycle_core::stiffness::Damage {
         gear: epicycle_core::stiffness::DamagedGear::Planet(0),
         depth: 0.3,
         extent: 0.5,
@@ -599,7 +604,7 @@ fn map_two_methods_agree_at_99_5_percent_of_the_200_x_200_points() {
     // header). Measured: 39802 of 40000 points (99.505 %).
     let g = common::paper();
     let (speeds, eps) = cli_default_grid();
-    let map = epicycle_core::stability::stability_map(&g, &speeds, &eps, &|_| {}).unwrap();
+    let map = epicycle_core::stability::stability_map(&g, &g.a, &speeds, &eps, &|_| {}).unwrap();
     assert_eq!(map.damping_ratio, 0.01);
     let agreement = map.agreement();
     println!("200 x 200 map, damping 0.01: agreement {agreement:.5}");
@@ -615,7 +620,7 @@ fn undamped_map_reads_neutral_as_neutral() {
     let mut g = common::paper();
     g.damping_ratio = 0.0;
     let (speeds, eps) = cli_default_grid();
-    let map = epicycle_core::stability::stability_map(&g, &speeds, &eps, &|_| {}).unwrap();
+    let map = epicycle_core::stability::stability_map(&g, &g.a, &speeds, &eps, &|_| {}).unwrap();
     let (mut neutral, mut unstable) = (0, 0);
     for (r, e) in eps.iter().enumerate() {
         for (c, rpm) in speeds.iter().enumerate() {

@@ -3,20 +3,21 @@
 //! with small residuals; and the fall-back when the symmetry does not hold.
 
 mod common;
+use common::Case;
 
 use epicycle_core::gearbox::Gearbox;
 use epicycle_core::modal::{self, CyclicSymmetry, GeneralizedEigen};
 use epicycle_core::{Model, ModelKind};
 use faer::Mat;
 
-fn with(mut g: Gearbox, kind: ModelKind, planets: usize) -> Gearbox {
-    g.model = kind;
+fn with(mut g: Case, kind: ModelKind, planets: usize) -> Case {
+    g.a.model = kind;
     g.planet_angles = Gearbox::equally_spaced(planets);
     g
 }
 
 /// Every case the split must handle: `(label, gearbox)`.
-fn cases() -> Vec<(String, Gearbox)> {
+fn cases() -> Vec<(String, Case)> {
     let mut out = Vec::new();
     for n in [3, 4, 5] {
         out.push((
@@ -118,7 +119,7 @@ fn compare(label: &str, k: &Mat<f64>, m: &Mat<f64>, ours: &GeneralizedEigen) {
 #[test]
 fn split_solve_agrees_with_the_dense_solver() {
     for (label, g) in cases() {
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let mats = model.matrices();
         let sym = CyclicSymmetry::of(&model).unwrap_or_else(|| panic!("{label}: no layout"));
         let ours = sym
@@ -136,19 +137,19 @@ fn block_structure_of_the_planar_model() {
     // N = 5: k = 0 (3 central rotations + 3 planet coordinates), k = 1 (3 central
     // translation pairs + 3, complex), k = 2 (planets only, complex: the planet modes of
     // multiplicity N - 3 = 2).
-    let sym = CyclicSymmetry::of(&Model::new(&common::lin_parker(5))).unwrap();
+    let sym = CyclicSymmetry::of(&common::lin_parker(5).model()).unwrap();
     assert_eq!(
         sym.blocks(),
         vec![(0, 6, false), (1, 6, true), (2, 3, true)]
     );
     // N = 4: the k = 2 = N/2 class is real (multiplicity 1).
-    let sym = CyclicSymmetry::of(&Model::new(&common::lin_parker(4))).unwrap();
+    let sym = CyclicSymmetry::of(&common::lin_parker(4).model()).unwrap();
     assert_eq!(
         sym.blocks(),
         vec![(0, 6, false), (1, 6, true), (2, 3, false)]
     );
     // The paper model, 3 planets: 5 and 3 (twice).
-    let sym = CyclicSymmetry::of(&Model::new(&common::paper())).unwrap();
+    let sym = CyclicSymmetry::of(&common::paper().model()).unwrap();
     assert_eq!(sym.blocks(), vec![(0, 5, false), (1, 3, true)]);
 }
 
@@ -156,7 +157,7 @@ fn block_structure_of_the_planar_model() {
 fn unequally_spaced_planets_fall_back_in_the_planar_model() {
     let mut g = common::lin_parker(4);
     g.planet_angles = vec![0.0, 1.5, 3.2, 4.6];
-    let model = Model::new(&g);
+    let model = Model::new(&g, g.a.model);
     let mats = model.matrices();
     let sym = CyclicSymmetry::of(&model).expect("the layout is still cyclic");
     assert!(!sym.commutes(mats.stiffness.as_ref()));
@@ -175,7 +176,7 @@ fn paper_model_does_not_depend_on_the_spacing() {
     // any spacing, and it must agree with the dense solver there too.
     let mut g = common::paper();
     g.planet_angles = vec![0.0, 1.9, 4.4];
-    let model = Model::new(&g);
+    let model = Model::new(&g, g.a.model);
     let mats = model.matrices();
     let sym = CyclicSymmetry::of(&model).unwrap();
     let ours = sym
@@ -187,7 +188,7 @@ fn paper_model_does_not_depend_on_the_spacing() {
 #[test]
 fn a_different_planet_breaks_the_symmetry() {
     for g in [common::paper(), common::lin_parker(3)] {
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let mut mats = model.matrices();
         // Stiffen one planet coordinate of the last planet by 1e-9: far above rounding.
         let last = model.dof() - 1;
@@ -213,7 +214,7 @@ fn a_different_planet_breaks_the_symmetry() {
 #[test]
 fn an_asymmetric_or_coupling_change_is_refused() {
     for g in [common::paper(), common::lin_parker(5)] {
-        let model = Model::new(&g);
+        let model = Model::new(&g, g.a.model);
         let sym = CyclicSymmetry::of(&model).unwrap();
         let last = model.dof() - 1;
         // One triangle only: K is no longer symmetric.
@@ -236,7 +237,7 @@ fn an_asymmetric_or_coupling_change_is_refused() {
 fn another_coordinate_order_goes_to_the_dense_solver() {
     // The planar model with its coordinates reversed: the same gearbox, but not the
     // crate's layout, so no split; the modal analysis gives the same frequencies.
-    let model = Model::new(&common::lin_parker(4));
+    let model = common::lin_parker(4).model();
     let mats = model.matrices();
     let n = model.dof();
     let mut reversed = model.clone();
@@ -260,5 +261,5 @@ fn another_coordinate_order_goes_to_the_dense_solver() {
 #[test]
 fn one_planet_has_no_split() {
     let g = with(common::paper(), ModelKind::Paper, 1);
-    assert!(CyclicSymmetry::of(&Model::new(&g)).is_none());
+    assert!(CyclicSymmetry::of(&Model::new(&g, g.a.model)).is_none());
 }

@@ -196,7 +196,6 @@ pub fn lumped_gearbox(
     ));
     let mut g = gearbox.clone();
     g.name = format!("{} (lumped model of the FE geometry)", gearbox.name);
-    g.model = ModelKind::Planar;
     let gear = |teeth: u32, r: f64, b: usize| epicycle_core::gearbox::Gear {
         teeth,
         pitch_radius: r,
@@ -442,9 +441,10 @@ fn describe(parts: &[(String, f64)], bodies: &[(&str, f64)], rigid_fraction: f64
 }
 
 /// Compares the FE results with the planar lumped model of the same geometry and with the
-/// gearbox file's own model.
+/// gearbox file's own model `file_model`.
 pub fn compare(
     gearbox: &Gearbox,
+    file_model: ModelKind,
     geo: &FeGeometry,
     s: &FeSettings,
     mesh: &Mesh,
@@ -452,7 +452,7 @@ pub fn compare(
     frd: &FrdModes,
 ) -> Result<Comparison, FeError> {
     let (lumped, params) = lumped_gearbox(gearbox, geo, s, mesh)?;
-    let model = Model::new(&lumped);
+    let model = Model::new(&lumped, ModelKind::Planar);
     let matrices = model.matrices();
     let modes = modal::analyse_with(&model, &matrices, modal::ModalOptions::default())
         .map_err(|e| FeError::Lumped(e.to_string()))?;
@@ -465,8 +465,8 @@ pub fn compare(
                 && m.class != modal::ModeClass::RigidBody
         })
         .collect();
-    let file_modes: Modes =
-        modal::analyse(&Model::new(gearbox)).map_err(|e| FeError::Lumped(e.to_string()))?;
+    let file_modes: Modes = modal::analyse(&Model::new(gearbox, file_model))
+        .map_err(|e| FeError::Lumped(e.to_string()))?;
     let file_freqs: Vec<f64> = file_modes
         .modes
         .iter()
@@ -603,7 +603,7 @@ pub fn compare(
         lumped_toml: lumped_toml(&lumped, &params),
         lumped_parameters: params,
         lumped_frequencies_hz: elastic.iter().map(|m| m.frequency_hz).collect(),
-        file_model: (gearbox.model.name().to_string(), file_freqs),
+        file_model: (file_model.name().to_string(), file_freqs),
         rows,
         mac_matrix,
     })

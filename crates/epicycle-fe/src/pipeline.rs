@@ -7,6 +7,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use epicycle_core::gearbox::Gearbox;
+use epicycle_core::ModelKind;
 use serde::Serialize;
 
 use crate::calculix::{self, DatResults, Deck, Fix, FrdModes, Tie};
@@ -386,9 +387,11 @@ pub fn mesh_size_problem(geo: &FeGeometry, s: &FeSettings) -> Option<(String, St
     })
 }
 
-/// Runs the FE modal analysis of `gearbox` in `dir` and compares it with the lumped models.
+/// Runs the FE modal analysis of `gearbox` in `dir` and compares it with the lumped models
+/// (the planar model of the FE geometry and the file's own model `file_model`).
 pub fn run(
     gearbox: &Gearbox,
+    file_model: ModelKind,
     s: &FeSettings,
     dir: &Path,
     progress: Progress<'_>,
@@ -449,7 +452,7 @@ pub fn run(
     timings.solve_s = t.elapsed().as_secs_f64();
     progress(&format!("CalculiX done ({:.1} s)", timings.solve_s));
     let t = Instant::now();
-    let comparison = compare::compare(gearbox, &geo, &settings, &mesh, &dat, &frd)?;
+    let comparison = compare::compare(gearbox, file_model, &geo, &settings, &mesh, &dat, &frd)?;
     if let Some(toml) = &comparison.lumped_toml {
         std::fs::write(dir.join("lumped.toml"), toml).map_err(|e| FeError::Io(e.to_string()))?;
         progress(&format!(
@@ -688,7 +691,13 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("epicycle-fe-too-fine-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         let (_, s) = paper(1e-6, None);
-        match run(&Gearbox::paper_table1(), &s, &dir, &|_| {}) {
+        match run(
+            &Gearbox::paper_table1(),
+            ModelKind::Paper,
+            &s,
+            &dir,
+            &|_| {},
+        ) {
             Err(FeError::Settings(p)) => assert_eq!(p[0].0, "size"),
             Err(FeError::MissingProgram { .. }) => {}
             other => panic!("{other:?}"),

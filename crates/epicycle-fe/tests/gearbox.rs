@@ -24,8 +24,14 @@ fn paper_gearbox_on_a_coarse_mesh() {
     };
     let log = std::cell::RefCell::new(Vec::new());
     let progress = |m: &str| log.borrow_mut().push(m.to_string());
-    let report = pipeline::run(&Gearbox::paper_table1(), &settings, &dir, &progress)
-        .unwrap_or_else(|e| panic!("{e}"));
+    let report = pipeline::run(
+        &Gearbox::paper_table1(),
+        epicycle_core::ModelKind::Paper,
+        &settings,
+        &dir,
+        &progress,
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     println!("{}", report.table("paper"));
 
     // Every generated file is kept.
@@ -128,7 +134,11 @@ fn paper_gearbox_on_a_coarse_mesh() {
     // file loader and gives the same frequencies.
     let loaded =
         epicycle_io::schema::load_file(&dir.join("lumped.toml")).unwrap_or_else(|e| panic!("{e}"));
-    let modes = epicycle_core::modal::analyse(&epicycle_core::Model::new(&loaded.gearbox)).unwrap();
+    let modes = epicycle_core::modal::analyse(&epicycle_core::Model::new(
+        &loaded.gearbox,
+        loaded.settings.model,
+    ))
+    .unwrap();
     let from_file: Vec<f64> = modes
         .modes
         .iter()

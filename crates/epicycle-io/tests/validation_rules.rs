@@ -152,7 +152,7 @@ fn every_required_section_is_reported_when_missing() {
 #[test]
 fn the_operating_section_is_optional() {
     let loaded = load_paper();
-    assert!(loaded.gearbox.speed.is_none());
+    assert!(loaded.settings.speed.is_none());
 }
 
 #[test]
@@ -316,7 +316,7 @@ fn model_must_be_a_string() {
 #[test]
 fn model_defaults_to_paper() {
     let loaded = paper_ok(|t| remove(t, "model"));
-    assert_eq!(loaded.gearbox.model, epicycle_core::ModelKind::Paper);
+    assert_eq!(loaded.settings.model, epicycle_core::ModelKind::Paper);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1669,8 +1669,8 @@ fn reversed_speed_range() {
         "t",
     )
     .unwrap();
-    match l.gearbox.speed {
-        Some(epicycle_core::gearbox::Speed::Range { min, max }) => {
+    match l.settings.speed {
+        Some(epicycle_core::operating::Speed::Range { min, max }) => {
             assert_eq!(min, 0.0);
             assert!((max - 100.0 * std::f64::consts::PI).abs() < 1e-9, "{max}");
         }
@@ -1700,8 +1700,8 @@ fn speed_range_must_be_a_pair() {
 #[test]
 fn speeds_are_read() {
     let l = load_str(&text(&with_operating(&[("speed", "1500 rpm".into())])), "t").unwrap();
-    match l.gearbox.speed {
-        Some(epicycle_core::gearbox::Speed::Constant { sun }) => {
+    match l.settings.speed {
+        Some(epicycle_core::operating::Speed::Constant { sun }) => {
             assert!((sun - 50.0 * std::f64::consts::PI).abs() < 1e-9)
         }
         other => panic!("{other:?}"),
@@ -1743,6 +1743,16 @@ fn validate_errors(edit: impl FnOnce(&mut epicycle_core::Gearbox)) -> Vec<FieldE
     edit(&mut g);
     g.validate()
         .expect_err("the edited gearbox must be invalid")
+        .errors
+}
+
+/// The errors of the paper gearbox under its file's settings edited by `edit`.
+fn settings_errors(edit: impl FnOnce(&mut epicycle_core::AnalysisSettings)) -> Vec<FieldError> {
+    let loaded = load_paper();
+    let mut a = loaded.settings;
+    edit(&mut a);
+    a.validate(&loaded.gearbox)
+        .expect_err("the edited settings must be invalid")
         .errors
 }
 
@@ -1842,8 +1852,8 @@ fn validate_non_finite_support() {
 
 #[test]
 fn validate_non_finite_speed() {
-    let errors = validate_errors(|g| {
-        g.speed = Some(epicycle_core::gearbox::Speed::Constant { sun: f64::INFINITY })
+    let errors = settings_errors(|a| {
+        a.speed = Some(epicycle_core::operating::Speed::Constant { sun: f64::INFINITY })
     });
     only(
         &errors,
@@ -1861,8 +1871,8 @@ fn validate_speeds_beyond_the_limits() {
         (1e-4, "0.0001 rpm"),
         (1e-300, "9.999999999999999e-301 rpm"),
     ] {
-        let errors = validate_errors(|g| {
-            g.speed = Some(epicycle_core::gearbox::Speed::Constant {
+        let errors = settings_errors(|a| {
+            a.speed = Some(epicycle_core::operating::Speed::Constant {
                 sun: rpm * tau / 60.0,
             })
         });
@@ -1871,14 +1881,15 @@ fn validate_speeds_beyond_the_limits() {
         assert_eq!(errors[0].value, shown);
     }
     // A range from standstill to the limit is valid; past it, its high end is named.
-    let mut g = load_paper().gearbox;
-    g.speed = Some(epicycle_core::gearbox::Speed::Range {
+    let loaded = load_paper();
+    let mut a = loaded.settings.clone();
+    a.speed = Some(epicycle_core::operating::Speed::Range {
         min: 0.0,
         max: 1e6 * tau / 60.0,
     });
-    assert_eq!(g.validate(), Ok(()));
-    let errors = validate_errors(|g| {
-        g.speed = Some(epicycle_core::gearbox::Speed::Range {
+    assert_eq!(a.validate(&loaded.gearbox), Ok(()));
+    let errors = settings_errors(|a| {
+        a.speed = Some(epicycle_core::operating::Speed::Range {
             min: 0.0,
             max: 3e6 * tau / 60.0,
         })
@@ -2391,7 +2402,7 @@ fn pairs(items: &[(f64, f64)]) -> Value {
 }
 
 fn damage_of(l: &Loaded) -> Damage {
-    l.gearbox
+    l.settings
         .mesh_variation
         .damage
         .expect("the gearbox has a damaged tooth")
@@ -2400,8 +2411,11 @@ fn damage_of(l: &Loaded) -> Damage {
 #[test]
 fn the_new_sections_are_optional_and_default() {
     let loaded = load_paper();
-    assert_eq!(loaded.gearbox.mesh_variation, MeshVariation::default());
-    assert_eq!(loaded.gearbox.perturbation, PerturbationSettings::default());
+    assert_eq!(loaded.settings.mesh_variation, MeshVariation::default());
+    assert_eq!(
+        loaded.settings.perturbation,
+        PerturbationSettings::default()
+    );
     // The defaults the files document.
     let d = MeshVariation::default();
     assert_eq!(d.waveform, Waveform::Rectangular);
@@ -2409,7 +2423,7 @@ fn the_new_sections_are_optional_and_default() {
     assert_eq!(d.harmonics, 5);
     assert_eq!(d.phasing, Phasing::InPhase);
     assert_eq!(
-        d.tooth,
+        loaded.gearbox.tooth,
         ToothForm {
             addendum: 1.0,
             dedendum: 1.25
@@ -2425,8 +2439,11 @@ fn the_new_sections_are_optional_and_default() {
         t.insert("mesh_variation".into(), Value::Table(Table::new()));
         t.insert("perturbation".into(), Value::Table(Table::new()));
     });
-    assert_eq!(loaded.gearbox.mesh_variation, MeshVariation::default());
-    assert_eq!(loaded.gearbox.perturbation, PerturbationSettings::default());
+    assert_eq!(loaded.settings.mesh_variation, MeshVariation::default());
+    assert_eq!(
+        loaded.settings.perturbation,
+        PerturbationSettings::default()
+    );
 }
 
 #[test]
@@ -2457,7 +2474,7 @@ grid_points = 2000
     );
     let loaded = load_str(&text, "all.toml").unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(
-        loaded.gearbox.mesh_variation,
+        loaded.settings.mesh_variation,
         MeshVariation {
             waveform: Waveform::Fourier {
                 coefficients: vec![(0.5, 0.25), (0.1, -0.2)]
@@ -2465,10 +2482,6 @@ grid_points = 2000
             amplitude: 0.05,
             harmonics: 7,
             phasing: Phasing::ParkerLin { sun_ring: 0.25 },
-            tooth: ToothForm {
-                addendum: 1.1,
-                dedendum: 1.3
-            },
             damage: Some(Damage {
                 gear: DamagedGear::Planet(1),
                 depth: 0.3,
@@ -2477,7 +2490,14 @@ grid_points = 2000
         }
     );
     assert_eq!(
-        loaded.gearbox.perturbation,
+        loaded.gearbox.tooth,
+        ToothForm {
+            addendum: 1.1,
+            dedendum: 1.3
+        }
+    );
+    assert_eq!(
+        loaded.settings.perturbation,
         PerturbationSettings {
             zeroth_order: ZerothOrder::EqualAmplitude,
             threshold: 0.7,
@@ -2498,7 +2518,7 @@ fn the_other_choices_arrive_in_the_gearbox() {
         ("mesh_variation.damage.depth", 0.5.into()),
         ("perturbation.zeroth_order", "equal-energy".into()),
     ]);
-    let mv = &loaded.gearbox.mesh_variation;
+    let mv = &loaded.settings.mesh_variation;
     assert_eq!(mv.waveform, Waveform::Cosine);
     assert_eq!(mv.phasing, Phasing::InPhase);
     assert_eq!(
@@ -2510,7 +2530,7 @@ fn the_other_choices_arrive_in_the_gearbox() {
         }
     );
     assert_eq!(
-        loaded.gearbox.perturbation.zeroth_order,
+        loaded.settings.perturbation.zeroth_order,
         ZerothOrder::EqualEnergy
     );
     let loaded = paper_ok_with_keys(&[
@@ -2520,7 +2540,7 @@ fn the_other_choices_arrive_in_the_gearbox() {
         ("mesh_variation.damage.extent", "2.5".into()),
     ]);
     assert_eq!(
-        loaded.gearbox.mesh_variation.waveform,
+        loaded.settings.mesh_variation.waveform,
         Waveform::Rectangular
     );
     assert_eq!(
@@ -2534,7 +2554,7 @@ fn the_other_choices_arrive_in_the_gearbox() {
     // Parker & Lin phasing without a sun-ring phase: 0.
     let loaded = paper_ok_with_keys(&[("mesh_variation.phasing", "parker-lin".into())]);
     assert_eq!(
-        loaded.gearbox.mesh_variation.phasing,
+        loaded.settings.mesh_variation.phasing,
         Phasing::ParkerLin { sun_ring: 0.0 }
     );
 }
@@ -2645,7 +2665,7 @@ fn eps_must_lie_in_0_1() {
         (Value::from("0.05"), 0.05),
     ] {
         let loaded = paper_ok_with_keys(&[("mesh_variation.eps", v)]);
-        assert_eq!(loaded.gearbox.mesh_variation.amplitude, eps);
+        assert_eq!(loaded.settings.mesh_variation.amplitude, eps);
     }
 }
 
@@ -2686,7 +2706,7 @@ fn harmonics_is_an_integer_from_1_to_200() {
     }
     for h in [1, 200] {
         let loaded = paper_ok_with_keys(&[("mesh_variation.harmonics", h.into())]);
-        assert_eq!(loaded.gearbox.mesh_variation.harmonics, h as usize);
+        assert_eq!(loaded.settings.mesh_variation.harmonics, h as usize);
     }
 }
 
@@ -2762,7 +2782,7 @@ fn sun_ring_phase_must_lie_in_0_1() {
         ("mesh_variation.sun_ring_phase", 0.into()),
     ]);
     assert_eq!(
-        loaded.gearbox.mesh_variation.phasing,
+        loaded.settings.mesh_variation.phasing,
         Phasing::ParkerLin { sun_ring: 0.0 }
     );
 }
@@ -2902,7 +2922,7 @@ fn fourier_coefficients_must_keep_the_stiffness_positive() {
         ("mesh_variation.fourier", pairs(&[(3.0, 4.0)])),
     ]);
     assert_eq!(
-        loaded.gearbox.mesh_variation.waveform,
+        loaded.settings.mesh_variation.waveform,
         Waveform::Fourier {
             coefficients: vec![(3.0, 4.0)]
         }
@@ -2935,7 +2955,7 @@ fn addendum_and_dedendum_must_lie_in_0_3() {
         ("mesh_variation.dedendum", 2.99.into()),
     ]);
     assert_eq!(
-        loaded.gearbox.mesh_variation.tooth,
+        loaded.gearbox.tooth,
         ToothForm {
             addendum: 1.2,
             dedendum: 2.99
@@ -2988,11 +3008,11 @@ fn a_contact_ratio_below_1_is_refused_for_the_rectangular_waveform() {
         ("mesh_variation.waveform", "cosine".into()),
         ("mesh_variation.addendum", 0.2.into()),
     ]);
-    assert_eq!(loaded.gearbox.mesh_variation.tooth.addendum, 0.2);
+    assert_eq!(loaded.gearbox.tooth.addendum, 0.2);
     // The standard addendum gives 1.597 and 1.826: fine.
     let loaded = paper_ok_with_keys(&[("mesh_variation.addendum", 1.into())]);
     assert_eq!(
-        loaded.gearbox.mesh_variation.waveform,
+        loaded.settings.mesh_variation.waveform,
         Waveform::Rectangular
     );
 }
@@ -3245,7 +3265,7 @@ fn threshold_must_lie_in_0_1_closed() {
     );
     for v in [1.0, 0.01] {
         let loaded = paper_ok_with_keys(&[("perturbation.threshold", v.into())]);
-        assert_eq!(loaded.gearbox.perturbation.threshold, v);
+        assert_eq!(loaded.settings.perturbation.threshold, v);
     }
 }
 
@@ -3269,7 +3289,7 @@ fn grid_points_is_an_integer_from_10_to_a_million() {
     }
     for n in [10, 1_000_000] {
         let loaded = paper_ok_with_keys(&[("perturbation.grid_points", n.into())]);
-        assert_eq!(loaded.gearbox.perturbation.grid_points, n as usize);
+        assert_eq!(loaded.settings.perturbation.grid_points, n as usize);
     }
 }
 

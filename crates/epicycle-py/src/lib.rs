@@ -17,7 +17,7 @@
 #![warn(missing_docs)]
 
 use epicycle_core::frequencies::{self, campbell, FrequencyError};
-use epicycle_core::gearbox::Speed;
+use epicycle_core::operating::Speed;
 use epicycle_core::simulate::{self, Damping, SimulationSettings, SpeedProfile};
 use epicycle_core::{
     modal, perturbation, signal, stability, AnalysisError as CoreAnalysisError, FieldError, Model,
@@ -180,8 +180,8 @@ fn with_model(py: Python<'_>, mut loaded: Loaded, model: Option<&str>) -> PyResu
                 format!("unknown model; expected one of: {}", names.join(", ")),
             )
         })?;
-        loaded.gearbox.model = kind;
-        loaded.gearbox.validate().map_err(|e| {
+        loaded.settings.model = kind;
+        loaded.settings.validate(&loaded.gearbox).map_err(|e| {
             input_error(
                 py,
                 &format!("{} with model {m}: {e}", loaded.source),
@@ -815,6 +815,12 @@ impl GearboxCore {
         &self.loaded.gearbox
     }
 
+    /// The settings the gearbox is studied under (model, speed, mesh variation,
+    /// perturbation).
+    fn a(&self) -> &epicycle_core::AnalysisSettings {
+        &self.loaded.settings
+    }
+
     /// The sun speed (rpm) of an analysis: the argument, or the file's operating speed.
     fn sun_rpm(
         &self,
@@ -823,7 +829,7 @@ impl GearboxCore {
     ) -> Option<f64> {
         match (
             opt_quantity(speed, "speed", units::Kind::Speed, errors)?,
-            self.g().speed,
+            self.a().speed,
         ) {
             (Some(s), _) if s > 0.0 && (s * TO_RPM).is_finite() => Some(s * TO_RPM),
             (Some(s), _) => {
@@ -865,7 +871,7 @@ impl GearboxCore {
     /// The model name (`paper`, `paper-consistent`, `planar`, `torsional`).
     #[getter]
     fn model(&self) -> String {
-        self.g().model.name().to_string()
+        self.a().model.name().to_string()
     }
 
     /// Number of planets.
@@ -877,13 +883,13 @@ impl GearboxCore {
     /// Number of degrees of freedom of the model.
     #[getter]
     fn dof(&self) -> usize {
-        Model::new(self.g()).dof()
+        Model::new(self.g(), self.a().model).dof()
     }
 
     /// Coordinate names, in DOF order.
     #[getter]
     fn coordinates(&self) -> Vec<String> {
-        Model::new(self.g())
+        Model::new(self.g(), self.a().model)
             .coordinates
             .iter()
             .map(|c| c.name.clone())
@@ -902,12 +908,20 @@ impl GearboxCore {
 
     /// The gearbox in SI units as JSON text.
     fn to_json(&self) -> PyResult<String> {
-        serde_json::to_string(self.g()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        // The gearbox's fields with the settings it is studied under beside them.
+        let err = |e: serde_json::Error| PyRuntimeError::new_err(e.to_string());
+        let mut v = serde_json::to_value(self.g()).map_err(err)?;
+        let a = serde_json::to_value(self.a()).map_err(err)?;
+        if let (Some(v), serde_json::Value::Object(a)) = (v.as_object_mut(), a) {
+            v.extend(a);
+        }
+        serde_json::to_string(&v).map_err(err)
     }
 
-    /// Whether two gearboxes are the same (every SI field equal; name and model included).
+    /// Whether two gearboxes are the same (every SI field equal; name and settings, the
+    /// model included).
     fn same_as(&self, other: &GearboxCore) -> bool {
-        self.g() == other.g()
+        self.g() == other.g() && self.a() == other.a()
     }
 
     /// The same gearbox with another model.
@@ -944,7 +958,7 @@ impl GearboxCore {
 
     /// Mass, mean stiffness and mesh stiffness matrices (SI, DOF order).
     fn matrices<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let m = Model::new(self.g())
+        let m = Model::new(self.g(), self.a().model)
             .checked_matrices()
             .map_err(|e| analysis_error(py, e))?;
         let d = PyDict::new(py);
@@ -957,8 +971,9 @@ impl GearboxCore {
     /// Modal analysis (as `epicycle modes`).
     fn modes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let g = self.g().clone();
+        let kind = self.a().model;
         let modes = py
-            .detach(move || modal::analyse(&Model::new(&g)))
+            .detach(move || modal::analyse(&Model::new(&g, kind)))
             .map_err(|e| analysis_error(py, e))?;
         let n = modes.modes.len();
         let dof = modes.coordinates.len();
@@ -1072,13 +1087,14 @@ impl GearboxCore {
         let response_points = points.flatten().map(|p| p as usize);
         let response_max_hz = max_hz.flatten();
         let g = self.g().clone();
+        let a = self.a().clone();
         let (r, grid) = py
             .detach(move || -> Result<_, CoreAnalysisError> {
                 let grid = perturbation::study::ResponseGrid {
                     max_hz: response_max_hz,
                     points: response_points,
                 };
-                let (r, grid) = perturbation::study::resonances(&g, Some(grid))?;
+                let (r, grid) = perturbation::study::resonances(&g, &a, Some(grid))?;
                 Ok((r, grid.expect("a response grid was asked for")))
             })
             .map_err(|e| analysis_error(py, e))?;
@@ -1188,10 +1204,10 @@ impl GearboxCore {
             grid_axis(
                 ("speeds_rpm", " rpm"),
                 v,
-                |s| epicycle_core::gearbox::speed_error("speeds_rpm", s).is_none(),
+                |s| epicycle_core::operating::speed_error("speeds_rpm", s).is_none(),
                 (
                     "give at least one sun speed",
-                    epicycle_core::gearbox::SPEED_RULE,
+                    epicycle_core::operating::SPEED_RULE,
                 ),
                 &mut errors,
             );
@@ -1208,8 +1224,9 @@ impl GearboxCore {
         check(py, "the stability options", errors)?;
         let (speeds, epss) = (speeds.expect("checked"), epss.expect("checked"));
         let g = self.g().clone();
+        let a = self.a().clone();
         let map = py
-            .detach(move || stability::stability_map(&g, &speeds, &epss, &|_| {}))
+            .detach(move || stability::stability_map(&g, &a, &speeds, &epss, &|_| {}))
             .map_err(|e| analysis_error(py, e))?;
         let d = PyDict::new(py);
         let ns = map.sun_rpm.len();
@@ -1248,7 +1265,7 @@ impl GearboxCore {
         let span = match given(speed_range) {
             Some(r) => range(r, "speed_range", units::Kind::Speed, &mut errors)
                 .map(|(a, b)| (a * TO_RPM, b * TO_RPM)),
-            None => match g.speed {
+            None => match self.a().speed {
                 Some(Speed::Range { min, max }) => Some((min * TO_RPM, max * TO_RPM)),
                 Some(Speed::Constant { sun }) => Some((0.0, 2.0 * sun * TO_RPM)),
                 None => rpm.map(|r| (0.0, r.max(6000.0))),
@@ -1261,12 +1278,13 @@ impl GearboxCore {
         let c = frequencies::characteristic(g, rpm, harmonics, sidebands)
             .map_err(|e| frequency_error(py, e))?;
         let gc = g.clone();
+        let a = self.a().clone();
         let r = py
-            .detach(move || perturbation::analyse(&gc))
+            .detach(move || perturbation::analyse(&gc, &a))
             .map_err(|e| analysis_error(py, e))?;
         let targets = campbell::targets_from_resonances(&r);
-        let v =
-            campbell::campbell(g, &targets, span, harmonics).map_err(|e| frequency_error(py, e))?;
+        let v = campbell::campbell(g, self.a().speed, &targets, span, harmonics)
+            .map_err(|e| frequency_error(py, e))?;
         let d = PyDict::new(py);
         let s = &c.speeds;
         let speeds = PyDict::new(py);
@@ -1530,9 +1548,10 @@ impl GearboxCore {
             }
         };
         let gc = g.clone();
+        let a = self.a().clone();
         let st = settings.clone();
         let sim = py
-            .detach(move || simulate::simulate(&gc, &st, &|_| {}))
+            .detach(move || simulate::simulate(&gc, &a, &st, &|_| {}))
             .map_err(|e| match e {
                 CoreAnalysisError::Invalid(i) => {
                     let errors = i

@@ -7,8 +7,8 @@ use epicycle_core::perturbation::{self, response::FrequencyResponse, ResonanceAn
 use epicycle_core::signal::{self, Spectrum};
 use epicycle_core::simulate::{self, Simulation, SimulationSettings};
 use epicycle_core::stability::{self, map::StabilityMap};
-use epicycle_core::stiffness::{Damage, DamagedGear, Revolution};
-use epicycle_core::{AnalysisError, Gearbox, Model};
+use epicycle_core::stiffness::{Damage, DamagedGear, MeshVariation, Revolution};
+use epicycle_core::{AnalysisError, AnalysisSettings, Gearbox, Model};
 use epicycle_io::Loaded;
 
 use crate::{Progress, ReportError, Settings};
@@ -29,6 +29,8 @@ pub struct Peak {
 pub struct Results {
     /// The gearbox.
     pub gearbox: Gearbox,
+    /// The settings it was analysed under.
+    pub settings: AnalysisSettings,
     /// Its consistency warnings.
     pub warnings: Vec<String>,
     /// Where it came from.
@@ -88,13 +90,14 @@ fn analysis(what: &'static str) -> impl Fn(AnalysisError) -> ReportError {
 
 pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results, ReportError> {
     let g = &loaded.gearbox;
+    let a = &loaded.settings;
     progress("modes", 0.0);
-    let model = Model::new(g);
+    let model = Model::new(g, a.model);
     let modes = modal::analyse(&model).map_err(analysis("modal analysis"))?;
     let equations = equations::derive(&model);
 
     progress("mesh stiffness", 0.02);
-    let (damage, own) = match g.mesh_variation.damage {
+    let (damage, own) = match a.mesh_variation.damage {
         Some(d) => (d, true),
         None => (
             Damage {
@@ -105,13 +108,15 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
             false,
         ),
     };
-    let mut gd = g.clone();
-    gd.mesh_variation.damage = Some(damage);
-    let stiffness = gd.mesh_variation.revolution(&gd, 20);
+    let damaged = MeshVariation {
+        damage: Some(damage),
+        ..a.mesh_variation.clone()
+    };
+    let stiffness = damaged.revolution(g, a.speed, 20);
 
     progress("resonances", 0.04);
     let (resonances, response) =
-        perturbation::study::resonances(g, Some(perturbation::study::ResponseGrid::default()))
+        perturbation::study::resonances(g, a, Some(perturbation::study::ResponseGrid::default()))
             .map_err(analysis("resonance analysis"))?;
     let response = response.expect("a response grid was asked for");
 
@@ -120,14 +125,14 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     let speeds = linspace(s.stability_rpm.0, s.stability_rpm.1, ns);
     let epss = linspace(s.eps.0, s.eps.1, ne);
     let total = (ns * ne) as f64;
-    let stability = stability::stability_map(g, &speeds, &epss, &|done| {
+    let stability = stability::stability_map(g, a, &speeds, &epss, &|done| {
         progress("stability map", 0.08 + 0.5 * done as f64 / total)
     })
     .map_err(analysis("stability analysis"))?;
 
     progress("Campbell diagram", 0.58);
     let targets = campbell::targets_from_resonances(&resonances);
-    let campbell = campbell::campbell(g, &targets, s.range_rpm, s.harmonics)
+    let campbell = campbell::campbell(g, a.speed, &targets, s.range_rpm, s.harmonics)
         .map_err(|e| ReportError::Input(e.to_string()))?;
     let c = frequencies::characteristic(g, s.speed_rpm, 10, 3)
         .map_err(|e| ReportError::Input(e.to_string()))?;
@@ -136,7 +141,7 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     progress("simulation", 0.6);
     let settings = s.simulation();
     let sim: Simulation =
-        simulate::simulate(g, &settings, &|f| progress("simulation", 0.6 + 0.28 * f))
+        simulate::simulate(g, a, &settings, &|f| progress("simulation", 0.6 + 0.28 * f))
             .map_err(analysis("simulation"))?;
     let x = &sim.acceleration;
     let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
@@ -177,6 +182,7 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
 
     Ok(Results {
         gearbox: g.clone(),
+        settings: a.clone(),
         warnings: loaded.warnings.iter().map(|w| w.to_string()).collect(),
         source: loaded.source.clone(),
         model,

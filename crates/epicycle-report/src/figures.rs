@@ -383,7 +383,7 @@ fn stiffness(r: &Results) -> (String, String, XyPlot, (f64, f64)) {
     let end = rev.tau.last().copied().unwrap_or(1.0);
     let window = ((first - 3.0).max(0.0), (first + 5.0).min(end));
     let (d, own) = r.damage;
-    let mv = &r.gearbox.mesh_variation;
+    let mv = &r.settings.mesh_variation;
     let caption = format!(
         "Mesh stiffness k(t) of a sun-planet and a ring-planet mesh (the first the damage \
          reaches) over one carrier \

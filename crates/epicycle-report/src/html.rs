@@ -3,7 +3,7 @@
 use std::fmt::Write;
 
 use epicycle_core::frequencies::Kind;
-use epicycle_core::gearbox::Speed;
+use epicycle_core::operating::Speed;
 
 use crate::compute::Results;
 use crate::{
@@ -386,7 +386,7 @@ fn gearbox_section(o: &mut String, r: &Results) {
         .iter()
         .map(|a| format!("{:.1} deg", a.to_degrees()))
         .collect();
-    let speed = match g.speed {
+    let speed = match r.settings.speed {
         Some(Speed::Constant { sun }) => format!("{:.1} rpm", sun * 60.0 / std::f64::consts::TAU),
         Some(Speed::Range { min, max }) => format!(
             "{:.1} to {:.1} rpm",
@@ -426,10 +426,10 @@ fn gearbox_section(o: &mut String, r: &Results) {
             "mesh stiffness variation",
             format!(
                 "{} waveform, eps = {} (1), {} harmonics, {:?} phasing",
-                g.mesh_variation.waveform.name(),
-                g.mesh_variation.amplitude,
-                g.mesh_variation.harmonics,
-                g.mesh_variation.phasing
+                r.settings.mesh_variation.waveform.name(),
+                r.settings.mesh_variation.amplitude,
+                r.settings.mesh_variation.harmonics,
+                r.settings.mesh_variation.phasing
             ),
         ),
     ] {

@@ -15,7 +15,7 @@
 //!
 //! ```no_run
 //! let loaded = epicycle_io::examples::default_gearbox();
-//! let settings = epicycle_report::Settings::for_gearbox(&loaded.gearbox, None);
+//! let settings = epicycle_report::Settings::for_loaded(&loaded, None);
 //! let report = epicycle_report::build(&loaded, &settings, &|_, _| {}).unwrap();
 //! report.write(std::path::Path::new("report")).unwrap();
 //! ```
@@ -29,7 +29,7 @@ pub mod plot;
 
 use std::path::{Path, PathBuf};
 
-use epicycle_core::gearbox::Speed;
+use epicycle_core::operating::Speed;
 use epicycle_core::simulate::{Fault, SimulationSettings};
 use epicycle_core::Gearbox;
 use epicycle_io::Loaded;
@@ -67,12 +67,13 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// The defaults for a gearbox: its operating speed (or 1500 rpm), its speed range (or
-    /// 0 to 6000 rpm, at least twice the operating speed), eps 0 to 0.3 on a 60 x 60
+    /// The defaults for a gearbox file: its operating speed (or 1500 rpm), its speed range
+    /// (or 0 to 6000 rpm, at least twice the operating speed), eps 0 to 0.3 on a 60 x 60
     /// grid, 5 mesh harmonics, 1 s of signal at 51.2 kHz without faults, 10 peaks.
-    pub fn for_gearbox(g: &Gearbox, fe: Option<(PathBuf, serde_json::Value)>) -> Settings {
+    pub fn for_loaded(loaded: &Loaded, fe: Option<(PathBuf, serde_json::Value)>) -> Settings {
         let to_rpm = 60.0 / std::f64::consts::TAU;
-        let (speed_rpm, speed_source) = match g.speed {
+        let speed = loaded.settings.speed;
+        let (speed_rpm, speed_source) = match speed {
             Some(Speed::Constant { sun }) => (sun * to_rpm, "the file's operating speed".into()),
             Some(Speed::Range { min, max }) => (
                 0.5 * (min + max) * to_rpm,
@@ -83,7 +84,7 @@ impl Settings {
                 "the report's default (the file gives no operating speed)".into(),
             ),
         };
-        let range_rpm = match g.speed {
+        let range_rpm = match speed {
             Some(Speed::Range { min, max }) => (min * to_rpm, max * to_rpm),
             _ => (0.0, (2.0 * speed_rpm).max(6000.0)),
         };
@@ -300,11 +301,10 @@ pub fn build(
 }
 
 /// True when the gearbox is the paper's case study (Table 1 as printed, whatever its
-/// name and model): then the paper's values stand beside epicycle's.
+/// name; the model is a setting): then the paper's values stand beside epicycle's.
 pub fn is_paper_case(g: &Gearbox) -> bool {
     let mut p = Gearbox::paper_table1();
     p.name = g.name.clone();
-    p.model = g.model;
     *g == p
 }
 

@@ -4,7 +4,7 @@
 use epicycle_report::{build, is_paper_case, Settings, PAPER_TABLE2_HZ};
 
 fn quick(loaded: &epicycle_io::Loaded) -> Settings {
-    let mut s = Settings::for_gearbox(&loaded.gearbox, None);
+    let mut s = Settings::for_loaded(loaded, None);
     s.grid = (8, 6);
     s.duration = 0.1;
     s

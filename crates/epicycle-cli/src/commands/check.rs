@@ -17,7 +17,7 @@ pub(crate) struct CheckArgs {
 /// consistency warnings.
 pub(crate) fn exec(args: CheckArgs) -> Result<()> {
     let loaded = args.input.load()?;
-    let model = Model::new(&loaded.gearbox);
+    let model = Model::new(&loaded.gearbox, loaded.settings.model);
     outln!(
         "{}: valid gearbox '{}' ({} planets, model {}, {} DOF)",
         loaded.source,

@@ -29,7 +29,7 @@ pub(crate) struct EquationsArgs {
 /// Runs `epicycle equations`.
 pub(crate) fn exec(args: EquationsArgs) -> Result<()> {
     let loaded = args.input.load()?;
-    let model = Model::new(&loaded.gearbox);
+    let model = Model::new(&loaded.gearbox, loaded.settings.model);
     let eq = equations::derive(&model);
     match args.format {
         EqFormat::Json => outln!("{}", serde_json::to_string_pretty(&eq)?),

@@ -178,15 +178,20 @@ pub(crate) fn exec(args: FeArgs) -> Result<()> {
             bail!(InputError(format!("--{f} {given}: {r}")));
         }
     }
-    run(&loaded.gearbox, &settings, &args)
+    run(&loaded.gearbox, loaded.settings.model, &settings, &args)
 }
 
 /// Runs the FE analysis into the output folder (checked: a folder, empty or `--force`)
 /// and prints the tables (or JSON).
-fn run(gearbox: &epicycle_core::Gearbox, settings: &FeSettings, args: &FeArgs) -> Result<()> {
+fn run(
+    gearbox: &epicycle_core::Gearbox,
+    model: epicycle_core::ModelKind,
+    settings: &FeSettings,
+    args: &FeArgs,
+) -> Result<()> {
     let dir = &args.out.output_dir;
     let progress = |msg: &str| args.quiet.note(format_args!("fe: {msg}"));
-    let report = pipeline::run(gearbox, settings, dir, &progress).map_err(|e| match e {
+    let report = pipeline::run(gearbox, model, settings, dir, &progress).map_err(|e| match e {
         // Settings the pipeline refuses (a mesh too fine) are bad input.
         epicycle_fe::FeError::Settings(_) => anyhow::Error::new(InputError(e.to_string())),
         other => anyhow::Error::new(other),

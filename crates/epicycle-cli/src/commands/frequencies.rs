@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use epicycle_core::gearbox::Speed;
+use epicycle_core::operating::Speed;
 use epicycle_core::{frequencies, perturbation, Model};
 use epicycle_io::output::{frequencies as ofreq, Provenance};
 
@@ -50,12 +50,12 @@ struct Settings {
 
 impl FrequenciesArgs {
     /// The settings the options and the file give, every problem reported at once.
-    fn settings(&self, g: &epicycle_core::Gearbox) -> Result<Settings> {
+    fn settings(&self, file_speed: Option<Speed>) -> Result<Settings> {
         let mut pr = Problems::default();
         let harmonics = pr.take(parse_usize("harmonics", &self.harmonics, 1, 100));
         let sidebands = pr.take(parse_usize("sidebands", &self.sidebands, 0, 20));
-        let rpm = pr.take(self.speed.rpm(g));
-        let span = match (&self.range.range, g.speed) {
+        let rpm = pr.take(self.speed.rpm(file_speed));
+        let span = match (&self.range.range, file_speed) {
             (Some(_), _) => pr.take(self.range.given_rpm()).flatten(),
             (None, Some(Speed::Range { min, max })) => Some((min * TO_RPM, max * TO_RPM)),
             (None, Some(Speed::Constant { sun })) => Some((0.0, 2.0 * sun * TO_RPM)),
@@ -88,14 +88,15 @@ impl FrequenciesArgs {
 pub(crate) fn exec(args: FrequenciesArgs) -> Result<()> {
     let loaded = args.input.load()?;
     let g = &loaded.gearbox;
-    let s = args.settings(g)?;
-    let model = Model::new(g);
+    let a = &loaded.settings;
+    let s = args.settings(a.speed)?;
+    let model = Model::new(g, a.model);
     let p = Provenance::new(&g.name, &loaded.source, &model);
     let c = frequencies::characteristic(g, s.rpm, s.harmonics, s.sidebands)
         .map_err(|e| InputError(e.to_string()))?;
-    let r = perturbation::analyse(g).context("perturbation analysis failed")?;
+    let r = perturbation::analyse(g, a).context("perturbation analysis failed")?;
     let targets = frequencies::campbell::targets_from_resonances(&r);
-    let v = frequencies::campbell::campbell(g, &targets, s.span, s.harmonics)
+    let v = frequencies::campbell::campbell(g, a.speed, &targets, s.span, s.harmonics)
         .map_err(|e| InputError(e.to_string()))?;
     let text = args.format.render(
         || {

@@ -19,7 +19,7 @@ pub(crate) struct ModesArgs {
 /// Runs `epicycle modes`.
 pub(crate) fn exec(args: ModesArgs) -> Result<()> {
     let loaded = args.input.load()?;
-    let model = Model::new(&loaded.gearbox);
+    let model = Model::new(&loaded.gearbox, loaded.settings.model);
     let modes = modal::analyse(&model).context("modal analysis failed")?;
     let p = Provenance::new(&loaded.gearbox.name, &loaded.source, &model);
     let text = args.format.render(

@@ -109,7 +109,7 @@ impl ReportArgs {
                 None
             }
         });
-        let mut s = Settings::for_gearbox(&loaded.gearbox, fe);
+        let mut s = Settings::for_loaded(loaded, fe);
         if let Some(rpm) = pr.take(self.speed.given_rpm()).flatten() {
             s.speed_rpm = rpm;
             s.speed_source = "--speed".into();
@@ -155,7 +155,7 @@ impl ReportArgs {
     /// The simulation's own rules (its memory, the faults the model can simulate), with the
     /// settings' names turned into the flags (or file keys) they came from.
     fn simulation_rules(&self, loaded: &Loaded, s: &Settings, pr: &mut Problems) -> Result<()> {
-        let errors = match simulate::check(&loaded.gearbox, &s.simulation()) {
+        let errors = match simulate::check(&loaded.gearbox, &loaded.settings, &s.simulation()) {
             Ok(()) => return Ok(()),
             Err(epicycle_core::AnalysisError::Invalid(i)) => i.errors,
             Err(other) => return Err(anyhow::Error::new(other).context("the simulation")),

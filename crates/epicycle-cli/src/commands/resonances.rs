@@ -41,17 +41,18 @@ pub(crate) fn exec(args: ResonancesArgs) -> Result<()> {
         bail!(InputError(p));
     }
     let g = &loaded.gearbox;
-    let model = Model::new(g);
+    let a = &loaded.settings;
+    let model = Model::new(g, a.model);
     let p = Provenance::new(&g.name, &loaded.source, &model);
     let grid = args
         .response
         .is_some()
         .then(perturbation::study::ResponseGrid::default);
     let (r, grid) =
-        perturbation::study::resonances(g, grid).context("resonance analysis failed")?;
+        perturbation::study::resonances(g, a, grid).context("resonance analysis failed")?;
     let text = args.format.render(
-        || dynamics::resonances_table(&p, &g.mesh_variation, &r, args.all),
-        || dynamics::resonances_json(&p, &g.mesh_variation, &r),
+        || dynamics::resonances_table(&p, &a.mesh_variation, &r, args.all),
+        || dynamics::resonances_json(&p, &a.mesh_variation, &r),
         || dynamics::resonances_csv(&p, &r),
     )?;
     out!("{text}");

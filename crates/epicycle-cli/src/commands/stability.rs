@@ -84,18 +84,19 @@ fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 pub(crate) fn exec(args: StabilityArgs) -> Result<()> {
     let loaded = args.input.load()?;
     let g = &loaded.gearbox;
+    let a = &loaded.settings;
     let grid = args.grid()?;
     let points = grid.speeds.len() * grid.eps.len();
     let bar = args
         .quiet
         .bar(points as u64, "{msg} [{bar:40}] {pos}/{len} ({eta})");
     bar.set_message("Floquet map");
-    let map = stability::stability_map(g, &grid.speeds, &grid.eps, &|done| {
+    let map = stability::stability_map(g, a, &grid.speeds, &grid.eps, &|done| {
         bar.set_position(done as u64)
     })
     .context("stability analysis failed")?;
     bar.finish_and_clear();
-    let model = Model::new(g);
+    let model = Model::new(g, a.model);
     let p = Provenance::new(&g.name, &loaded.source, &model);
     let text = args.format.render(
         || dynamics::stability_csv(&p, &map),

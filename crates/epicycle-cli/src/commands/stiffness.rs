@@ -33,12 +33,13 @@ pub(crate) fn exec(args: StiffnessArgs) -> Result<()> {
     pr.finish("stiffness options", false)?;
     let samples = samples.unwrap_or(20);
     let g = &loaded.gearbox;
-    let model = Model::new(g);
+    let a = &loaded.settings;
+    let model = Model::new(g, a.model);
     let p = Provenance::new(&g.name, &loaded.source, &model);
-    let rev = g.mesh_variation.revolution(g, samples);
+    let rev = a.mesh_variation.revolution(g, a.speed, samples);
     let text = args.format.render(
-        || dynamics::stiffness_csv(&p, &g.mesh_variation, &rev),
-        || dynamics::stiffness_json(&p, &g.mesh_variation, &rev),
+        || dynamics::stiffness_csv(&p, &a.mesh_variation, &rev),
+        || dynamics::stiffness_json(&p, &a.mesh_variation, &rev),
     )?;
     args.out.write(&text)?;
     eprintln!(

@@ -12,7 +12,8 @@
 use serde::Serialize;
 
 use super::{build, check, FrequencyError, Kind};
-use crate::gearbox::{Gearbox, Speed};
+use crate::gearbox::Gearbox;
+use crate::operating::Speed;
 use crate::perturbation::ResonanceAnalysis;
 
 const RAD_PER_S_TO_RPM: f64 = 60.0 / std::f64::consts::TAU;
@@ -240,7 +241,11 @@ pub struct Campbell {
 }
 
 fn check_range((lo, hi): (f64, f64)) -> Result<(), FrequencyError> {
-    if lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi > lo && hi <= crate::gearbox::MAX_SUN_RPM
+    if lo.is_finite()
+        && hi.is_finite()
+        && lo >= 0.0
+        && hi > lo
+        && hi <= crate::operating::MAX_SUN_RPM
     {
         Ok(())
     } else {
@@ -252,16 +257,17 @@ fn check_range((lo, hi): (f64, f64)) -> Result<(), FrequencyError> {
 /// `speed_range_rpm` (inclusive), ascending in speed (then in order and target
 /// frequency). Targets that are not positive and finite are skipped. Errors for a range
 /// that is not `0 <= low < high` (finite) and for unusable tooth counts, planets or
-/// bearing geometry.
+/// bearing geometry. `speed` (the operating speed, when known) marks the crossings in it.
 pub fn vulnerability(
     g: &Gearbox,
+    speed: Option<Speed>,
     targets: &[Target],
     speed_range_rpm: (f64, f64),
     mesh_harmonics: usize,
 ) -> Result<Vec<Crossing>, FrequencyError> {
     check_range(speed_range_rpm)?;
     let (lo, hi) = speed_range_rpm;
-    let operating = g.speed.map(OperatingSpeed::of);
+    let operating = speed.map(OperatingSpeed::of);
     let mut out = Vec::new();
     for e in excitations(g, mesh_harmonics)? {
         for t in targets.iter().filter(|t| t.hz.is_finite() && t.hz > 0.0) {
@@ -310,18 +316,20 @@ pub fn campbell_lines(
         .collect())
 }
 
-/// The lines, the targets and their crossings in one result.
+/// The lines, the targets and their crossings in one result, with the operating speed
+/// `speed` when known.
 pub fn campbell(
     g: &Gearbox,
+    speed: Option<Speed>,
     targets: &[Target],
     speed_range_rpm: (f64, f64),
     mesh_harmonics: usize,
 ) -> Result<Campbell, FrequencyError> {
     let lines = campbell_lines(g, speed_range_rpm, mesh_harmonics)?;
-    let crossings = vulnerability(g, targets, speed_range_rpm, mesh_harmonics)?;
+    let crossings = vulnerability(g, speed, targets, speed_range_rpm, mesh_harmonics)?;
     Ok(Campbell {
         speed_range_rpm: [speed_range_rpm.0, speed_range_rpm.1],
-        operating: g.speed.map(OperatingSpeed::of),
+        operating: speed.map(OperatingSpeed::of),
         mesh_harmonics,
         bearing_geometry: g.bearing_geometry.is_some(),
         targets: targets.to_vec(),
@@ -373,7 +381,7 @@ mod tests {
         let g = paper();
         let o_mesh = 73.0 * 23.0 / 96.0; // 17.4895833
         let targets = [Target::natural("natural 1", 500.0)];
-        let c = vulnerability(&g, &targets, (0.0, 100_000.0), 3).unwrap();
+        let c = vulnerability(&g, None, &targets, (0.0, 100_000.0), 3).unwrap();
         // Every excitation crosses the one target (none is out of range).
         assert_eq!(c.len(), excitations(&g, 3).unwrap().len());
         for x in &c {
@@ -403,7 +411,7 @@ mod tests {
             Target::natural("bad", -1.0),
             Target::natural("nan", f64::NAN),
         ];
-        let c = vulnerability(&g, &targets, (1000.0, 2000.0), 3).unwrap();
+        let c = vulnerability(&g, None, &targets, (1000.0, 2000.0), 3).unwrap();
         assert!(c.iter().all(|x| (1000.0..=2000.0).contains(&x.sun_rpm)));
         let pairs: Vec<(&str, &str)> = c
             .iter()
@@ -438,11 +446,12 @@ mod tests {
     fn in_range_flags() {
         let targets = [Target::natural("n", 500.0)];
         // mesh x1 meets 500 Hz at 1715.31 rpm; mesh x2 at 857.65; mesh x3 at 571.77.
-        let mut g = paper();
-        g.speed = Some(Speed::Constant {
+        let g = paper();
+        let mut speed;
+        speed = Some(Speed::Constant {
             sun: 1700.0 * TO_RAD_PER_S,
         });
-        let c = vulnerability(&g, &targets, (500.0, 2000.0), 3).unwrap();
+        let c = vulnerability(&g, speed, &targets, (500.0, 2000.0), 3).unwrap();
         let flag = |name: &str| {
             c.iter()
                 .find(|x| x.excitation == name)
@@ -452,10 +461,10 @@ mod tests {
         // Within 5 % of 1700 rpm: [1615, 1785].
         assert_eq!(flag("mesh x1"), Some(true));
         assert_eq!(flag("mesh x2"), Some(false));
-        g.speed = Some(Speed::Constant {
+        speed = Some(Speed::Constant {
             sun: 1600.0 * TO_RAD_PER_S,
         });
-        let c = vulnerability(&g, &targets, (500.0, 2000.0), 3).unwrap();
+        let c = vulnerability(&g, speed, &targets, (500.0, 2000.0), 3).unwrap();
         // [1520, 1680] does not reach 1715.31.
         assert_eq!(
             c.iter()
@@ -464,11 +473,11 @@ mod tests {
                 .in_operating_range,
             Some(false)
         );
-        g.speed = Some(Speed::Range {
+        speed = Some(Speed::Range {
             min: 800.0 * TO_RAD_PER_S,
             max: 1000.0 * TO_RAD_PER_S,
         });
-        let c = vulnerability(&g, &targets, (500.0, 2000.0), 3).unwrap();
+        let c = vulnerability(&g, speed, &targets, (500.0, 2000.0), 3).unwrap();
         let flags: Vec<(&str, Option<bool>)> = c
             .iter()
             .filter(|x| x.excitation.starts_with("mesh"))
@@ -509,12 +518,12 @@ mod tests {
     fn campbell_bundles_and_bad_ranges_are_errors() {
         let g = paper();
         let t = [Target::natural("n", 500.0)];
-        let c = campbell(&g, &t, (0.0, 3000.0), 3).unwrap();
+        let c = campbell(&g, None, &t, (0.0, 3000.0), 3).unwrap();
         assert_eq!(c.speed_range_rpm, [0.0, 3000.0]);
         assert_eq!(c.lines.len(), excitations(&g, 3).unwrap().len());
         assert_eq!(
             c.crossings,
-            vulnerability(&g, &t, (0.0, 3000.0), 3).unwrap()
+            vulnerability(&g, None, &t, (0.0, 3000.0), 3).unwrap()
         );
         assert!(!c.bearing_geometry);
         for r in [
@@ -525,16 +534,16 @@ mod tests {
             (f64::NAN, 100.0),
         ] {
             assert!(matches!(
-                vulnerability(&g, &t, r, 3),
+                vulnerability(&g, None, &t, r, 3),
                 Err(FrequencyError::InvalidSpeedRange { .. })
             ));
             assert!(campbell_lines(&g, r, 3).is_err());
-            assert!(campbell(&g, &t, r, 3).is_err());
+            assert!(campbell(&g, None, &t, r, 3).is_err());
         }
         let mut bad = paper();
         bad.ring.teeth = 0;
         assert!(matches!(
-            vulnerability(&bad, &t, (0.0, 3000.0), 3),
+            vulnerability(&bad, None, &t, (0.0, 3000.0), 3),
             Err(FrequencyError::Gearbox(_))
         ));
     }

@@ -150,15 +150,15 @@ pub struct CharacteristicFrequencies {
 /// Failures of the frequency computations.
 #[derive(Debug, Clone, PartialEq, Error, Serialize)]
 pub enum FrequencyError {
-    /// A sun speed outside [`crate::gearbox::MIN_SUN_RPM`] to [`crate::gearbox::MAX_SUN_RPM`]
+    /// A sun speed outside [`crate::operating::MIN_SUN_RPM`] to [`crate::operating::MAX_SUN_RPM`]
     /// (zero, negative, not finite, or beyond any gear train).
-    #[error("speed: {}, got {} rpm", crate::gearbox::SPEED_RULE, crate::gearbox::short_number(*.rpm))]
+    #[error("speed: {}, got {} rpm", crate::operating::SPEED_RULE, crate::gearbox::short_number(*.rpm))]
     InvalidSpeed {
         /// The speed given, rpm.
         rpm: f64,
     },
     /// A speed range that is not `[low, high]` with `0 <= low < high`, the high end at most
-    /// [`crate::gearbox::MAX_SUN_RPM`].
+    /// [`crate::operating::MAX_SUN_RPM`].
     #[error("range: the speed range must be [low, high] with 0 <= low < high <= 1e6 rpm, got [{low} rpm, {high} rpm]")]
     InvalidSpeedRange {
         /// Low end, rpm.
@@ -472,7 +472,7 @@ pub fn characteristic(
     mesh_harmonics: usize,
     sidebands: usize,
 ) -> Result<CharacteristicFrequencies, FrequencyError> {
-    if crate::gearbox::speed_error("speed", sun_rpm).is_some() {
+    if crate::operating::speed_error("speed", sun_rpm).is_some() {
         return Err(FrequencyError::InvalidSpeed { rpm: sun_rpm });
     }
     check(g)?;

@@ -13,24 +13,7 @@
 use serde::Serialize;
 
 use crate::gearbox::Gearbox;
-
-/// Tooth proportions as multiples of the module.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ToothForm {
-    /// Addendum coefficient `h_a` (standard 1.0).
-    pub addendum: f64,
-    /// Dedendum coefficient `h_f` (standard 1.25).
-    pub dedendum: f64,
-}
-
-impl Default for ToothForm {
-    fn default() -> Self {
-        ToothForm {
-            addendum: 1.0,
-            dedendum: 1.25,
-        }
-    }
-}
+pub use crate::gearbox::ToothForm;
 
 /// Contact ratios of the two meshes.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -65,7 +48,8 @@ pub fn internal(r1: f64, r2: f64, m: f64, alpha: f64, tooth: ToothForm) -> f64 {
 }
 
 /// Contact ratios of the gearbox's sun-planet and ring-planet meshes.
-pub fn contact_ratios(g: &Gearbox, tooth: ToothForm) -> ContactRatios {
+pub fn contact_ratios(g: &Gearbox) -> ContactRatios {
+    let tooth = g.tooth;
     let msp = 0.5 * (g.sun.module() + g.planet.module());
     let mrp = 0.5 * (g.ring.module() + g.planet.module());
     ContactRatios {

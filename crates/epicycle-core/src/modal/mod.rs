@@ -16,7 +16,7 @@ use faer::{Mat, MatRef};
 use serde::Serialize;
 
 use crate::error::AnalysisError;
-use crate::model::{EnergyKind, Matrices, Model, ModelKind};
+use crate::model::{Matrices, Model, ModelKind};
 
 pub use classify::ModeClass;
 pub use eigen::{generalized_eigh, GeneralizedEigen};
@@ -218,13 +218,10 @@ fn check_conditioning(
     };
     Err(AnalysisError::IllConditioned(format!(
         "{finding}. {}",
-        scale_spread(model)
+        model.scale_spread()
     )))
 }
 
-/// Where the extreme energy coefficients lie, for the ill-conditioning message: each term's
-/// coefficient per unit displacement (`c sum_j (a_j / r_j)^2`, rotations referred to their
-/// radius), the smallest and largest of the kinetic terms (kg) and of the strain terms (N/m).
 /// The error for a mass matrix whose Cholesky factorisation fails at coordinate `pivot`
 /// although every mass and inertia is positive (the gearbox's rules): rounding has broken
 /// it, so the combination of values is ill-conditioned.
@@ -232,48 +229,8 @@ pub(crate) fn mass_broken_by_rounding(model: &Model, pivot: usize) -> AnalysisEr
     AnalysisError::IllConditioned(format!(
         "the mass matrix is not positive definite in double precision (at coordinate {}), although every mass and inertia is positive. {}",
         model.coordinate_name(pivot),
-        scale_spread(model)
+        model.scale_spread()
     ))
-}
-
-pub(crate) fn scale_spread(model: &Model) -> String {
-    let extremes = |kind: EnergyKind| {
-        let mut lo: Option<(f64, &str)> = None;
-        let mut hi: Option<(f64, &str)> = None;
-        for t in model.terms.iter().filter(|t| t.kind == kind) {
-            let c = t.coefficient.eval(&model.symbols);
-            let weight: f64 = model
-                .numeric_form(t)
-                .iter()
-                .map(|&(j, a)| (a / model.coordinates[j].radius).powi(2))
-                .sum();
-            // An overflowing coefficient is the extreme one: keep it as inf.
-            let v = c * weight;
-            if v.is_nan() || v <= 0.0 {
-                continue;
-            }
-            if lo.is_none_or(|(x, _)| v < x) {
-                lo = Some((v, &t.label));
-            }
-            if hi.is_none_or(|(x, _)| v > x) {
-                hi = Some((v, &t.label));
-            }
-        }
-        match (lo, hi) {
-            (Some((l, a)), Some((h, b))) => {
-                format!(
-                    "from {l:.3e} ({a}) to {h:.3e} ({b}), a ratio of {:.1e}",
-                    h / l
-                )
-            }
-            _ => "with no positive finite value".into(),
-        }
-    };
-    format!(
-        "Per unit displacement the kinetic terms range {} kg and the strain terms {} N/m; values this far apart or this extreme leave double precision no digits for the modes: check the gearbox's masses, inertias and stiffnesses",
-        extremes(EnergyKind::Kinetic),
-        extremes(EnergyKind::Strain)
-    )
 }
 
 /// Runs the modal analysis of a model with the default tolerances.
@@ -297,7 +254,7 @@ pub fn analyse_with(
         // arithmetic; when it does not, the entries span too many orders of magnitude.
         AnalysisError::EigenNoConvergence { size } => AnalysisError::IllConditioned(format!(
             "the symmetric eigen solver did not converge on the {size} x {size} problem. {}",
-            scale_spread(model)
+            model.scale_spread()
         )),
         other => other,
     })?;

@@ -218,13 +218,8 @@ pub struct Model {
 }
 
 impl Model {
-    /// Builds the model the gearbox asks for.
-    pub fn new(gearbox: &Gearbox) -> Model {
-        Model::of_kind(gearbox, gearbox.model)
-    }
-
-    /// Builds a given model of the gearbox (whatever model the gearbox names).
-    pub fn of_kind(gearbox: &Gearbox, kind: ModelKind) -> Model {
+    /// Builds the lumped model `kind` of a gearbox.
+    pub fn new(gearbox: &Gearbox, kind: ModelKind) -> Model {
         match kind {
             ModelKind::Paper => paper::build(gearbox, false),
             ModelKind::PaperConsistent => paper::build(gearbox, true),
@@ -266,13 +261,56 @@ impl Model {
                             "the {name} matrix's entry ({}, {}) is {v}: the values overflow double precision. {}",
                             self.coordinate_name(i),
                             self.coordinate_name(j),
-                            crate::modal::scale_spread(self)
+                            self.scale_spread()
                         )));
                     }
                 }
             }
         }
         Ok(m)
+    }
+
+    /// Where the extreme energy coefficients lie, for the ill-conditioning message: each term's
+    /// coefficient per unit displacement (`c sum_j (a_j / r_j)^2`, rotations referred to their
+    /// radius), the smallest and largest of the kinetic terms (kg) and of the strain terms (N/m).
+    pub(crate) fn scale_spread(&self) -> String {
+        let extremes = |kind: EnergyKind| {
+            let mut lo: Option<(f64, &str)> = None;
+            let mut hi: Option<(f64, &str)> = None;
+            for t in self.terms.iter().filter(|t| t.kind == kind) {
+                let c = t.coefficient.eval(&self.symbols);
+                let weight: f64 = self
+                    .numeric_form(t)
+                    .iter()
+                    .map(|&(j, a)| (a / self.coordinates[j].radius).powi(2))
+                    .sum();
+                // An overflowing coefficient is the extreme one: keep it as inf.
+                let v = c * weight;
+                if v.is_nan() || v <= 0.0 {
+                    continue;
+                }
+                if lo.is_none_or(|(x, _)| v < x) {
+                    lo = Some((v, &t.label));
+                }
+                if hi.is_none_or(|(x, _)| v > x) {
+                    hi = Some((v, &t.label));
+                }
+            }
+            match (lo, hi) {
+                (Some((l, a)), Some((h, b))) => {
+                    format!(
+                        "from {l:.3e} ({a}) to {h:.3e} ({b}), a ratio of {:.1e}",
+                        h / l
+                    )
+                }
+                _ => "with no positive finite value".into(),
+            }
+        };
+        format!(
+            "Per unit displacement the kinetic terms range {} kg and the strain terms {} N/m; values this far apart or this extreme leave double precision no digits for the modes: check the gearbox's masses, inertias and stiffnesses",
+            extremes(EnergyKind::Kinetic),
+            extremes(EnergyKind::Strain)
+        )
     }
 
     /// The numerical linear form of a term.

@@ -32,81 +32,19 @@ pub mod study;
 use num_complex::Complex64 as C64;
 use serde::Serialize;
 
-use crate::error::{AnalysisError, FieldError};
-use crate::gearbox::{Gearbox, Speed};
+use crate::error::AnalysisError;
+use crate::gearbox::Gearbox;
 use crate::geometry::Kinematics;
 use crate::modal::{self, Modes};
 use crate::model::{Component, EnergyKind, Model};
-use crate::stiffness::MeshSchedule;
+use crate::settings::{AnalysisSettings, Speed};
+pub use crate::settings::{PerturbationSettings, ZerothOrder};
+use crate::stiffness::{MeshSchedule, MeshVariation};
 
 pub use fast::{Bounded, AMPLITUDE_TOLERANCE};
 pub use response::FrequencyResponse;
 
 const TAU: f64 = std::f64::consts::TAU;
-
-/// How the zeroth-order modal amplitudes `C_k` are chosen (the paper gives none).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ZerothOrder {
-    /// Every elastic mode carries the same energy, 1 J: `|C_k| = sqrt(2) / omega_k`.
-    EqualEnergy,
-    /// Every elastic mode has modal amplitude 1 (kg^½ m).
-    EqualAmplitude,
-}
-
-impl ZerothOrder {
-    /// Name in files and outputs.
-    pub fn name(self) -> &'static str {
-        match self {
-            ZerothOrder::EqualEnergy => "equal-energy",
-            ZerothOrder::EqualAmplitude => "equal-amplitude",
-        }
-    }
-}
-
-/// Settings of the perturbation analysis.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct PerturbationSettings {
-    /// Zeroth-order modal amplitudes.
-    pub zeroth_order: ZerothOrder,
-    /// A resonance is realised for a component when its amplitude is at least this
-    /// fraction of the component's largest (the paper: 0.8).
-    pub threshold: f64,
-    /// Points of the frequency-response grid (the paper: 1200).
-    pub grid_points: usize,
-}
-
-impl Default for PerturbationSettings {
-    fn default() -> Self {
-        PerturbationSettings {
-            zeroth_order: ZerothOrder::EqualEnergy,
-            threshold: 0.8,
-            grid_points: 1200,
-        }
-    }
-}
-
-impl PerturbationSettings {
-    /// Checks the settings.
-    pub fn validate(&self) -> Vec<FieldError> {
-        let mut e = Vec::new();
-        if !(self.threshold > 0.0 && self.threshold <= 1.0) {
-            e.push(FieldError::new(
-                "perturbation.threshold",
-                format!("{}", self.threshold),
-                "must lie in (0, 1]",
-            ));
-        }
-        if !(10..=1_000_000).contains(&self.grid_points) {
-            e.push(FieldError::new(
-                "perturbation.grid_points",
-                self.grid_points.to_string(),
-                "must lie in [10, 1000000]",
-            ));
-        }
-        e
-    }
-}
 
 /// The kind of a combination resonance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -304,9 +242,14 @@ pub struct Prepared {
     pub mesh_forms: Vec<(f64, Vec<(usize, f64)>)>,
 }
 
-/// Builds the mean-stiffness modes and the mesh schedule of a gearbox.
-pub fn prepare(g: &Gearbox, model: &Model) -> Result<Prepared, AnalysisError> {
-    let schedule = g.mesh_variation.schedule(g);
+/// Builds the mean-stiffness modes and the mesh schedule of a gearbox under a mesh
+/// variation.
+pub fn prepare(
+    g: &Gearbox,
+    variation: &MeshVariation,
+    model: &Model,
+) -> Result<Prepared, AnalysisError> {
+    let schedule = variation.schedule(g);
     let mut mats = model.checked_matrices()?;
     let mut mesh_forms = Vec::new();
     for (m, sig) in schedule.meshes.iter().enumerate() {
@@ -534,18 +477,19 @@ pub fn sum_instability(s: f64, wa: f64, wb: f64, zeta: f64) -> (f64, bool) {
 
 /// Runs the perturbation analysis of a gearbox, checked as [`study::resonances`] checks
 /// it (the damping the amplitudes need, every number finite).
-pub fn analyse(g: &Gearbox) -> Result<ResonanceAnalysis, AnalysisError> {
-    study::resonances(g, None).map(|(r, _)| r)
+pub fn analyse(g: &Gearbox, s: &AnalysisSettings) -> Result<ResonanceAnalysis, AnalysisError> {
+    study::resonances(g, s, None).map(|(r, _)| r)
 }
 
 /// The perturbation analysis on prepared data.
 pub fn analyse_prepared(
     g: &Gearbox,
+    s: &AnalysisSettings,
     model: &Model,
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
-    analyse_with(g, model, prepared, coupling, |f| {
+    analyse_with(g, s, model, prepared, coupling, |f| {
         coupling.bounded_group_amplitudes(f)
     })
 }
@@ -555,11 +499,12 @@ pub fn analyse_prepared(
 #[doc(hidden)]
 pub fn analyse_prepared_dense(
     g: &Gearbox,
+    s: &AnalysisSettings,
     model: &Model,
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
-    analyse_with(g, model, prepared, coupling, |f| {
+    analyse_with(g, s, model, prepared, coupling, |f| {
         Bounded::dense(coupling, f)
     })
 }
@@ -569,17 +514,19 @@ pub fn analyse_prepared_dense(
 #[doc(hidden)]
 pub fn analyse_prepared_fast(
     g: &Gearbox,
+    s: &AnalysisSettings,
     model: &Model,
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
-    analyse_with(g, model, prepared, coupling, |f| {
+    analyse_with(g, s, model, prepared, coupling, |f| {
         coupling.bounded_group_amplitudes_fast(f)
     })
 }
 
 fn analyse_with(
     g: &Gearbox,
+    settings: &AnalysisSettings,
     model: &Model,
     prepared: &Prepared,
     coupling: &Coupling,
@@ -621,7 +568,7 @@ fn analyse_with(
                         mesh_order: h as f64 / f64::from(q),
                         mesh_hz,
                         sun_rpm,
-                        in_operating_range: in_range(g.speed, sun_rpm),
+                        in_operating_range: in_range(settings.speed, sun_rpm),
                         kind,
                         groups: (mg[a].2, mg[b].2),
                         mode_frequencies_hz: (wa / TAU, wb / TAU),
@@ -662,7 +609,7 @@ fn analyse_with(
         .map(|&i| std::mem::take(&mut errors[i]))
         .collect();
     let ng = coupling.groups.len();
-    let threshold = g.perturbation.threshold;
+    let threshold = settings.perturbation.threshold;
     let max_amplitude = certify(coupling, &mut res, &mut taken, ng, threshold);
     for r in res.iter_mut().filter(|r| r.realisable) {
         for (gi, name) in coupling.groups.iter().enumerate() {
@@ -696,12 +643,12 @@ fn analyse_with(
         .collect();
     ResonanceAnalysis {
         model: model.kind.name().into(),
-        eps: g.mesh_variation.amplitude,
+        eps: settings.mesh_variation.amplitude,
         waveform: prepared.schedule.waveform.name().into(),
         base_period: q,
         harmonics: coupling.d.len(),
         damping_ratio: g.damping_ratio,
-        zeroth_order: g.perturbation.zeroth_order.name().into(),
+        zeroth_order: settings.perturbation.zeroth_order.name().into(),
         threshold,
         groups: coupling.groups.clone(),
         max_amplitude,

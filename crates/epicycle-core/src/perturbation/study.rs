@@ -8,6 +8,8 @@ use crate::error::{AnalysisError, FieldError, InvalidGearbox};
 use crate::gearbox::Gearbox;
 use crate::geometry::Kinematics;
 use crate::model::Model;
+use crate::settings::AnalysisSettings;
+use crate::stiffness::MeshVariation;
 
 /// The smallest damping ratio the resonance amplitudes take. Undamped, the amplitude at
 /// each resonance is infinite; with a ratio `zeta` the amplitude's denominator
@@ -20,7 +22,7 @@ pub const MIN_DAMPING_RATIO: f64 = 1e-6;
 pub const DAMPING_RULE: &str = "the resonance amplitudes need a damping ratio of at least 1e-6 (undamped, the amplitude at a resonance is infinite, and below 1e-6 rounding decides it); the stability map takes 0";
 
 /// The highest mesh frequency a response grid may reach, Hz: a sun at 1e6 rpm
-/// ([`crate::gearbox::MAX_SUN_RPM`]) with 10,000 teeth meshes at about 1.7e8 Hz.
+/// ([`crate::operating::MAX_SUN_RPM`]) with 10,000 teeth meshes at about 1.7e8 Hz.
 pub const MAX_RESPONSE_HZ: f64 = 1e9;
 
 /// The most base harmonics (`mesh_variation.harmonics` times the damaged gear's tooth
@@ -31,15 +33,15 @@ pub const MAX_RESPONSE_HZ: f64 = 1e9;
 pub const MAX_BASE_HARMONICS: usize = 2000;
 
 /// The error of a damaged gear whose base harmonics exceed [`MAX_BASE_HARMONICS`].
-pub fn base_harmonics_error(g: &Gearbox) -> Option<FieldError> {
-    let q = g.mesh_variation.damage_period(g) as usize;
-    let h = g.mesh_variation.harmonics.saturating_mul(q);
+pub fn base_harmonics_error(g: &Gearbox, variation: &MeshVariation) -> Option<FieldError> {
+    let q = variation.damage_period(g) as usize;
+    let h = variation.harmonics.saturating_mul(q);
     (q > 1 && h > MAX_BASE_HARMONICS).then(|| {
         FieldError::new(
             "mesh_variation.damage",
             format!(
                 "a damaged tooth on a gear of {q} teeth with {} harmonics: {h} base harmonics",
-                g.mesh_variation.harmonics
+                variation.harmonics
             ),
             format!(
                 "the resonance analysis and the stability map take at most {MAX_BASE_HARMONICS} base harmonics (harmonics x the damaged gear's teeth); lower mesh_variation.harmonics to at most {}, or analyse the damage on the simulation alone",
@@ -60,8 +62,10 @@ pub struct ResponseGrid {
 }
 
 /// The errors of the settings the amplitudes need (the damping ratio) and of the grid.
-fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
-    let mut errors: Vec<FieldError> = base_harmonics_error(g).into_iter().collect();
+fn errors(g: &Gearbox, s: &AnalysisSettings, grid: Option<ResponseGrid>) -> Vec<FieldError> {
+    let mut errors: Vec<FieldError> = base_harmonics_error(g, &s.mesh_variation)
+        .into_iter()
+        .collect();
     if g.damping_ratio < MIN_DAMPING_RATIO {
         errors.push(FieldError::new(
             "damping_ratio",
@@ -91,7 +95,8 @@ fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
     errors
 }
 
-/// Runs the resonance analysis of `g` and, when `grid` is given, its frequency response.
+/// Runs the resonance analysis of `g` under settings `s` and, when `grid` is given, its
+/// frequency response.
 ///
 /// # Errors
 /// [`AnalysisError::Invalid`] for a gearbox that breaks its rules, a damping ratio below
@@ -99,31 +104,32 @@ fn errors(g: &Gearbox, grid: Option<ResponseGrid>) -> Vec<FieldError> {
 /// [`AnalysisError::IllConditioned`] when a number of either result is not finite.
 pub fn resonances(
     g: &Gearbox,
+    s: &AnalysisSettings,
     grid: Option<ResponseGrid>,
 ) -> Result<(ResonanceAnalysis, Option<FrequencyResponse>), AnalysisError> {
-    let mut all = match g.validate() {
+    let mut all = match s.validate(g) {
         Ok(()) => Vec::new(),
         Err(e) => e.errors,
     };
-    all.extend(errors(g, grid));
+    all.extend(errors(g, s, grid));
     if !all.is_empty() {
         return Err(InvalidGearbox { errors: all }.into());
     }
-    let model = Model::new(g);
-    let prepared = prepare(g, &model)?;
+    let model = Model::new(g, s.model);
+    let prepared = prepare(g, &s.mesh_variation, &model)?;
     let coupling = Coupling::new(
         &prepared,
         &model,
         g.damping_ratio,
-        g.perturbation.zeroth_order,
+        s.perturbation.zeroth_order,
     );
-    let r = analyse_prepared(g, &model, &prepared, &coupling);
+    let r = analyse_prepared(g, s, &model, &prepared, &coupling);
     crate::finite::check("the resonance analysis", &r)?;
     let response = match grid {
         None => None,
         Some(grid) => {
             let max_hz = grid.max_hz.unwrap_or(r.response_max_hz());
-            let points = grid.points.unwrap_or(g.perturbation.grid_points);
+            let points = grid.points.unwrap_or(s.perturbation.grid_points);
             let resp = response::grid(&coupling, &Kinematics::of(g), max_hz, points);
             crate::finite::check("the frequency response", &resp)?;
             Some(resp)

@@ -31,8 +31,9 @@ use crate::error::{AnalysisError, FieldError, InvalidGearbox};
 use crate::gearbox::{BearingGeometry, Gearbox};
 use crate::geometry::Kinematics;
 use crate::modal::{self, ModeClass};
-use crate::model::{Component, Model};
-use crate::stiffness::{Damage, DamagedGear};
+use crate::model::{Component, Model, ModelKind};
+use crate::settings::AnalysisSettings;
+use crate::stiffness::{Damage, DamagedGear, MeshVariation};
 
 pub use newmark::Newmark;
 
@@ -289,7 +290,7 @@ impl SimulationSettings {
         self.speed.revolutions(self.duration, self.duration)
     }
 
-    /// Estimated peak memory, bytes, of [`simulate`] on `g` followed by
+    /// Estimated peak memory, bytes, of [`simulate`] on `g` (with model `model`) followed by
     /// [`analysis::analyse`] of its signal (what `epicycle simulate` keeps; the report and
     /// the Python package keep less). Per output sample: the time, speed, revolutions and
     /// both accelerations, one ring-planet mesh force per planet, every coordinate when
@@ -299,9 +300,9 @@ impl SimulationSettings {
     /// spectrum; one time per bearing impact; and the one-step maps kept for a
     /// piecewise-constant stiffness. Measured against a counting allocator in
     /// `tests/simulate_limits.rs`.
-    pub fn memory_bytes(&self, g: &Gearbox) -> f64 {
+    pub fn memory_bytes(&self, g: &Gearbox, model: ModelKind) -> f64 {
         let n = g.planet_count() as f64;
-        let dof = Model::new(g).dof() as f64;
+        let dof = Model::new(g, model).dof() as f64;
         let samples = self.sample_count().max(0.0);
         let series = 8.0 * (5.0 + n + if self.keep_coordinates { dof } else { 0.0 });
         let per_sample = series + analysis::BYTES_PER_SAMPLE;
@@ -369,16 +370,17 @@ pub struct Simulation {
     pub static_sun_mesh_deflection_m: f64,
 }
 
-/// Checks simulation settings against the gearbox, all errors at once. The paths are
+/// Checks simulation settings against the gearbox and its model, all errors at once. The paths are
 /// the settings' names (`duration`, `sample_rate`, `steps_per_sample`, `speed`, `torque`,
 /// `snr`, `sensor_angle`, `sensor_width`, `fault`). [`check`] adds the rules that need the
 /// static solution (the torque).
 pub fn validate(
     g: &Gearbox,
+    model: ModelKind,
     s: &SimulationSettings,
     highest_natural_hz: f64,
 ) -> Result<(), InvalidGearbox> {
-    let e = settings_errors(g, s, highest_natural_hz);
+    let e = settings_errors(g, model, s, highest_natural_hz);
     if e.is_empty() {
         Ok(())
     } else {
@@ -390,14 +392,15 @@ pub fn validate(
 /// signal (torque, noise, sensor) and the faults.
 fn settings_errors(
     g: &Gearbox,
+    model: ModelKind,
     s: &SimulationSettings,
     highest_natural_hz: f64,
 ) -> Vec<FieldError> {
     let mut e = Vec::new();
-    let (rate_ok, steps_ok) = run_length_errors(g, s, highest_natural_hz, &mut e);
+    let (rate_ok, steps_ok) = run_length_errors(g, model, s, highest_natural_hz, &mut e);
     speed_errors(g, s, rate_ok && steps_ok, &mut e);
     signal_errors(s, &mut e);
-    fault_errors(g, s, &mut e);
+    fault_errors(g, model, s, &mut e);
     e
 }
 
@@ -405,6 +408,7 @@ fn settings_errors(
 /// give; whether the rate and the steps are valid.
 fn run_length_errors(
     g: &Gearbox,
+    model: ModelKind,
     s: &SimulationSettings,
     highest_natural_hz: f64,
     e: &mut Vec<FieldError>,
@@ -464,7 +468,7 @@ fn run_length_errors(
                 ),
             ));
         }
-        let need = s.memory_bytes(g);
+        let need = s.memory_bytes(g, model);
         if need > MEMORY_LIMIT_BYTES {
             e.push(FieldError::new(
                 "duration",
@@ -576,7 +580,7 @@ fn signal_errors(s: &SimulationSettings, e: &mut Vec<FieldError>) {
 
 /// The faults: at most one damaged tooth, each fault's own rules and what the model needs
 /// for it.
-fn fault_errors(g: &Gearbox, s: &SimulationSettings, e: &mut Vec<FieldError>) {
+fn fault_errors(g: &Gearbox, kind: ModelKind, s: &SimulationSettings, e: &mut Vec<FieldError>) {
     let n = g.planet_count();
     let teeth_faults = s
         .faults
@@ -590,7 +594,7 @@ fn fault_errors(g: &Gearbox, s: &SimulationSettings, e: &mut Vec<FieldError>) {
             "at most one damaged tooth per run",
         ));
     }
-    let model = Model::new(g);
+    let model = Model::new(g, kind);
     let has_planet_bearings = model
         .terms
         .iter()
@@ -704,8 +708,9 @@ fn torque_force(model: &Model, body: Component, t: f64, f: &mut [f64]) {
 /// The model, its modes and the static solution of a run whose settings passed every
 /// check.
 struct Setup {
-    /// The gearbox with the tooth fault as its damage.
     g: Gearbox,
+    /// The mesh variation with the tooth fault as its damage.
+    variation: MeshVariation,
     model: Model,
     mats: crate::model::Matrices,
     modes: modal::Modes,
@@ -774,9 +779,13 @@ fn static_solution(model: &Model, modes: &modal::Modes, torque: f64) -> (Vec<f64
 
 /// Validates the gearbox and the settings (every error at once, including the torque's
 /// static deflection) and solves the modes and the static load.
-fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisError> {
-    g.validate()?;
-    let model = Model::new(g);
+fn setup(
+    g: &Gearbox,
+    a: &AnalysisSettings,
+    settings: &SimulationSettings,
+) -> Result<Setup, AnalysisError> {
+    a.validate(g)?;
+    let model = Model::new(g, a.model);
     let mats = model.checked_matrices()?;
     let modes = modal::analyse_with(&model, &mats, Default::default())?;
     let highest = modes
@@ -784,7 +793,7 @@ fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisEr
         .iter()
         .map(|m| m.frequency_hz)
         .fold(0.0, f64::max);
-    let mut errors = settings_errors(g, settings, highest);
+    let mut errors = settings_errors(g, a.model, settings, highest);
     let (load, x0, static_sun) = static_solution(&model, &modes, settings.input_torque);
     let limit = deflection_limit(g);
     if settings.input_torque.is_finite() && (static_sun.is_nan() || static_sun > limit) {
@@ -802,17 +811,17 @@ fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisEr
         return Err(InvalidGearbox { errors }.into());
     }
     // A tooth fault is the mesh stiffness's damage window.
-    let mut g = g.clone();
+    let mut a = a.clone();
     let mut tooth_fault = false;
     for f in &settings.faults {
         if let Fault::Tooth(d) = f {
-            g.mesh_variation.damage = Some(*d);
+            a.mesh_variation.damage = Some(*d);
             tooth_fault = true;
         }
     }
     // The damage window's rules broken by the tooth fault are the fault's errors (the
     // gearbox's own damage, if any, was checked with it and is replaced).
-    g.validate().map_err(|mut e| {
+    a.validate(g).map_err(|mut e| {
         if tooth_fault {
             for fe in &mut e.errors {
                 if let Some(key) = fe.path.strip_prefix("mesh_variation.damage") {
@@ -827,7 +836,8 @@ fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisEr
         e
     })?;
     Ok(Setup {
-        g,
+        g: g.clone(),
+        variation: a.mesh_variation,
         model,
         mats,
         modes,
@@ -838,15 +848,22 @@ fn setup(g: &Gearbox, settings: &SimulationSettings) -> Result<Setup, AnalysisEr
     })
 }
 
-/// Checks a run without running it: the gearbox, every setting (all errors at once, as
+/// Checks a run without running it: the gearbox and its analysis settings `a` (the model
+/// and the mesh variation), every setting (all errors at once, as
 /// [`AnalysisError::Invalid`]), the memory it needs and the torque's static deflection.
 /// [`simulate`] runs the same checks first; a front end calls this to report the errors
 /// before other work.
-pub fn check(g: &Gearbox, settings: &SimulationSettings) -> Result<(), AnalysisError> {
-    setup(g, settings).map(|_| ())
+pub fn check(
+    g: &Gearbox,
+    a: &AnalysisSettings,
+    settings: &SimulationSettings,
+) -> Result<(), AnalysisError> {
+    setup(g, a, settings).map(|_| ())
 }
 
-/// Runs a simulation; `progress` receives the fraction done (0 to 1) now and then.
+/// Runs a simulation of gearbox `g` under analysis settings `a` (its model and mesh
+/// variation; a tooth fault of `settings` replaces the variation's damage); `progress`
+/// receives the fraction done (0 to 1) now and then.
 ///
 /// The steps: the checks and the static solution ([`check`]); the mesh terms and the
 /// fixed stiffness; the damping matrix; the bearing faults' forms; the time integration
@@ -860,11 +877,12 @@ pub fn check(g: &Gearbox, settings: &SimulationSettings) -> Result<(), AnalysisE
 /// or a resonance driven too hard) or a value is not finite.
 pub fn simulate(
     g: &Gearbox,
+    a: &AnalysisSettings,
     settings: &SimulationSettings,
     progress: &dyn Fn(f64),
 ) -> Result<Simulation, AnalysisError> {
-    let setup = setup(g, settings)?;
-    let schedule = setup.g.mesh_variation.schedule(&setup.g);
+    let setup = setup(g, a, settings)?;
+    let schedule = setup.variation.schedule(&setup.g);
     let meshes = run::Meshes::new(&setup.model, &setup.mats, &schedule);
     let damping = damping_matrix(
         settings.damping,

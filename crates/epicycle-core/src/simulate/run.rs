@@ -338,7 +338,7 @@ pub(super) fn integrate(
         AnalysisError::IllConditioned(format!(
             "{e} at coordinate {}. {}",
             model.coordinate_name(e.pivot),
-            crate::modal::scale_spread(model)
+            model.scale_spread()
         ))
     };
     let sensor = Sensor::new(setup, settings, schedule, meshes);

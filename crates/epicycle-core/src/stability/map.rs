@@ -11,6 +11,8 @@ use crate::error::AnalysisError;
 use crate::gearbox::Gearbox;
 use crate::geometry::Kinematics;
 use crate::perturbation::{self, Coupling};
+use crate::settings::AnalysisSettings;
+use crate::stiffness::MeshVariation;
 use crate::Model;
 
 /// Floquet and perturbation results on a grid.
@@ -96,15 +98,24 @@ impl Default for MapOptions {
     }
 }
 
-/// Computes the map on `speeds x eps_values`; `progress` is called with the number of
-/// points done after each point.
+/// Computes the map of gearbox `g` under settings `s` (its model, waveform, phasing,
+/// damage and zeroth order; the eps of each row replaces `s`'s) on `speeds x eps_values`;
+/// `progress` is called with the number of points done after each point.
 pub fn stability_map(
     g: &Gearbox,
+    s: &AnalysisSettings,
     speeds_rpm: &[f64],
     eps_values: &[f64],
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<StabilityMap, AnalysisError> {
-    stability_map_with(g, speeds_rpm, eps_values, MapOptions::default(), progress)
+    stability_map_with(
+        g,
+        s,
+        speeds_rpm,
+        eps_values,
+        MapOptions::default(),
+        progress,
+    )
 }
 
 /// One row's Floquet data: the independent parts, each with its sweep when it has one.
@@ -120,18 +131,19 @@ struct Row {
 /// [`stability_map`] with options.
 pub fn stability_map_with(
     g: &Gearbox,
+    s: &AnalysisSettings,
     speeds_rpm: &[f64],
     eps_values: &[f64],
     options: MapOptions,
     progress: &(dyn Fn(usize) + Sync),
 ) -> Result<StabilityMap, AnalysisError> {
-    g.validate()?;
-    if let Some(e) = perturbation::study::base_harmonics_error(g) {
+    s.validate(g)?;
+    if let Some(e) = perturbation::study::base_harmonics_error(g, &s.mesh_variation) {
         return Err(crate::error::InvalidGearbox { errors: vec![e] }.into());
     }
     if let Some(e) = speeds_rpm
         .iter()
-        .find_map(|&s| crate::gearbox::speed_error("speed", s))
+        .find_map(|&s| crate::operating::speed_error("speed", s))
     {
         return Err(crate::error::InvalidGearbox { errors: vec![e] }.into());
     }
@@ -148,19 +160,21 @@ pub fn stability_map_with(
         }
         .into());
     }
-    let model = Model::new(g);
-    let prepared = perturbation::prepare(g, &model)?;
+    let model = Model::new(g, s.model);
+    let prepared = perturbation::prepare(g, &s.mesh_variation, &model)?;
     let kin = Kinematics::of(g);
     let mesh_hz: Vec<f64> = speeds_rpm.iter().map(|&r| kin.mesh_hz(r)).collect();
     // Rows in parallel: each sets up its coupling, prediction, parts and sweeps.
     let rows: Vec<Row> = eps_values
         .par_iter()
         .map(|&eps| {
-            let mut gi = g.clone();
-            gi.mesh_variation.amplitude = eps;
+            let variation = MeshVariation {
+                amplitude: eps,
+                ..s.mesh_variation.clone()
+            };
             let mut p = prepared.clone();
-            p.schedule = gi.mesh_variation.schedule(&gi);
-            let coupling = Coupling::new(&p, &model, g.damping_ratio, g.perturbation.zeroth_order);
+            p.schedule = variation.schedule(g);
+            let coupling = Coupling::new(&p, &model, g.damping_ratio, s.perturbation.zeroth_order);
             let mut system = ParametricSystem::new(&coupling, p.schedule.clone());
             // The modes are those of the file's mean stiffness: keep its reference means.
             system.reference = (0..prepared.schedule.meshes.len())
@@ -254,7 +268,7 @@ pub fn stability_map_with(
     }
     let map = StabilityMap {
         model: model.kind.name().into(),
-        waveform: g.mesh_variation.waveform.name().into(),
+        waveform: s.mesh_variation.waveform.name().into(),
         damping_ratio: g.damping_ratio,
         sun_rpm: speeds_rpm.to_vec(),
         mesh_hz,

@@ -30,8 +30,9 @@ use serde::Serialize;
 
 use crate::error::FieldError;
 use crate::gearbox::Gearbox;
-use crate::geometry::{contact_ratios, ContactRatios, ToothForm};
+use crate::geometry::{contact_ratios, ContactRatios};
 use crate::model::Component;
+use crate::operating::Speed;
 
 pub use signal::{MeshSchedule, MeshSignal};
 
@@ -109,8 +110,6 @@ pub struct MeshVariation {
     pub harmonics: usize,
     /// Mesh phasing.
     pub phasing: Phasing,
-    /// Tooth proportions (for the contact ratio).
-    pub tooth: ToothForm,
     /// A damaged tooth, if any.
     pub damage: Option<Damage>,
 }
@@ -122,7 +121,6 @@ impl Default for MeshVariation {
             amplitude: 1e-3,
             harmonics: 5,
             phasing: Phasing::InPhase,
-            tooth: ToothForm::default(),
             damage: None,
         }
     }
@@ -180,18 +178,6 @@ impl MeshVariation {
                 ));
             }
         }
-        for (name, v) in [
-            ("addendum", self.tooth.addendum),
-            ("dedendum", self.tooth.dedendum),
-        ] {
-            if !(v.is_finite() && v > 0.0 && v < 3.0) {
-                e.push(FieldError::new(
-                    format!("{p}.{name}"),
-                    format!("{v}"),
-                    "must lie in (0, 3): a positive multiple of the module",
-                ));
-            }
-        }
         if let Phasing::ParkerLin { sun_ring } = self.phasing {
             if !sun_ring.is_finite() {
                 e.push(FieldError::new(
@@ -230,7 +216,7 @@ impl MeshVariation {
             }
         }
         if self.waveform == Waveform::Rectangular {
-            let c = contact_ratios(g, self.tooth);
+            let c = contact_ratios(g);
             for (name, v) in [("sun-planet", c.sun_planet), ("ring-planet", c.ring_planet)] {
                 if !(v.is_finite() && v >= 1.0) {
                     e.push(FieldError::new(
@@ -259,7 +245,7 @@ impl MeshVariation {
     /// Resolves the settings for a gearbox: one signal per mesh, in the order sun-planet
     /// 1..n, then ring-planet 1..n.
     pub fn schedule(&self, g: &Gearbox) -> MeshSchedule {
-        let ratios: ContactRatios = contact_ratios(g, self.tooth);
+        let ratios: ContactRatios = contact_ratios(g);
         let q = self.damage_period(g);
         let n = g.planet_count();
         let mut meshes = Vec::with_capacity(2 * n);
@@ -351,7 +337,7 @@ pub struct Revolution {
 impl MeshVariation {
     /// Samples `k_m(t)` of every mesh over one carrier revolution, `samples` points per
     /// mesh period.
-    pub fn revolution(&self, g: &Gearbox, samples: usize) -> Revolution {
+    pub fn revolution(&self, g: &Gearbox, speed: Option<Speed>, samples: usize) -> Revolution {
         let damaged = self.schedule(g);
         let healthy = MeshVariation {
             damage: None,
@@ -362,15 +348,7 @@ impl MeshVariation {
         let count = zr * samples;
         let tau: Vec<f64> = (0..count).map(|i| i as f64 / samples as f64).collect();
         let kin = crate::geometry::Kinematics::of(g);
-        let sun_rpm = match g.speed {
-            Some(crate::gearbox::Speed::Constant { sun }) => {
-                Some(sun * 60.0 / std::f64::consts::TAU)
-            }
-            Some(crate::gearbox::Speed::Range { min, max }) => {
-                Some(0.5 * (min + max) * 60.0 / std::f64::consts::TAU)
-            }
-            None => None,
-        };
+        let sun_rpm = speed.map(|s| s.representative_rpm());
         let mesh_hz = sun_rpm.map(|r| kin.mesh_hz(r));
         let k0 = |c: Component| match c {
             Component::SunPlanetMesh(_) => g.sun_planet_mesh.value,

@@ -353,14 +353,15 @@ mod tests {
     use epicycle_core::gearbox::*;
 
     fn paper() -> Gearbox {
-        Gearbox {
-            speed: Some(Speed::Range {
-                min: 100.0,
-                max: 200.0,
-            }),
-            ..Gearbox::paper_table1()
-        }
+        Gearbox::paper_table1()
     }
+
+    /// The operating range of the tests, rad/s.
+    const RANGE: Option<epicycle_core::operating::Speed> =
+        Some(epicycle_core::operating::Speed::Range {
+            min: 100.0,
+            max: 200.0,
+        });
 
     fn prov() -> Provenance {
         Provenance {
@@ -398,7 +399,7 @@ mod tests {
             Target::natural("natural 1", 500.0),
             Target::realised("sun", 437.2),
         ];
-        let v = campbell(&g, &targets, (0.0, 3000.0), 3).unwrap();
+        let v = campbell(&g, RANGE, &targets, (0.0, 3000.0), 3).unwrap();
         let csv = vulnerability_csv(&prov(), &v);
         assert!(csv.starts_with("# epicycle "));
         assert!(csv.contains("sun_rpm,excitation,excitation_kind,order_per_sun_rev,target,target_kind,component,target_hz,in_operating_range\n"));

@@ -1,8 +1,9 @@
 //! The gearbox file (TOML), read in two stages.
 //!
 //! Stage 1 walks the TOML tree: known keys only, every value of the right type with a
-//! unit of the right kind. Stage 2 builds the typed [`Gearbox`] and runs its rules
-//! ([`Gearbox::validate`]). Each stage reports all of its errors at once, each with the
+//! unit of the right kind. Stage 2 builds the typed [`Gearbox`] (the physical system) and
+//! its [`AnalysisSettings`] (model, speed, mesh variation, perturbation), and runs their
+//! rules ([`AnalysisSettings::validate`]). Each stage reports all of its errors at once, each with the
 //! field's path, the value and the rule. Consistency findings (tooth counts, radii,
 //! modules, assembly, plausible inertias) are warnings, not errors.
 //!
@@ -11,7 +12,7 @@
 use std::path::Path;
 
 use epicycle_core::gearbox::{Gearbox, Warning};
-use epicycle_core::{FieldError, InvalidGearbox};
+use epicycle_core::{AnalysisSettings, FieldError, InvalidGearbox};
 use thiserror::Error;
 use toml::Table;
 
@@ -29,8 +30,11 @@ pub const SCHEMA_VERSION: i64 = 1;
 /// A gearbox read from a file, with the consistency warnings found.
 #[derive(Debug, Clone)]
 pub struct Loaded {
-    /// The validated gearbox.
+    /// The validated gearbox: the physical system.
     pub gearbox: Gearbox,
+    /// How the file asks for it to be studied: `[model]`, `[operating]`,
+    /// `[mesh_variation]` and `[perturbation]` (command-line flags override them).
+    pub settings: AnalysisSettings,
     /// Simulation settings from the file's `[simulation]` section (command-line flags
     /// override them).
     pub simulation: SimulationDefaults,
@@ -233,7 +237,7 @@ pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
     if !r.errors.is_empty() {
         return Err(invalid(r.errors));
     }
-    let Some(gearbox) = raw else {
+    let Some((gearbox, settings)) = raw else {
         // Every path that reads nothing reports an error; this is a bug if it happens.
         return Err(invalid(vec![FieldError::new(
             "(file)",
@@ -241,10 +245,11 @@ pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
             "internal error: the file was read without errors but no gearbox was built; please report this",
         )]));
     };
-    gearbox.validate().map_err(|e| invalid(e.errors))?;
+    settings.validate(&gearbox).map_err(|e| invalid(e.errors))?;
     Ok(Loaded {
         warnings: gearbox.consistency(),
         gearbox,
+        settings,
         simulation: simulation.unwrap_or_default(),
         source: source_name.to_string(),
     })

@@ -1,6 +1,6 @@
 //! The `[operating]` section: the speed and its range.
 
-use epicycle_core::gearbox::Speed;
+use epicycle_core::operating::Speed;
 use toml::{Table, Value};
 
 use super::reader::*;

@@ -1,7 +1,7 @@
 //! The file reader: its error list, the typed readers of one value (quantities with units, integers, strings, tooth counts, inertias, torsional stiffnesses) and the whole file in order of its sections.
 
 use epicycle_core::gearbox::{Carrier, Gear, Gearbox, Support, MAX_TEETH, TEETH_RULE};
-use epicycle_core::{FieldError, ModelKind};
+use epicycle_core::{AnalysisSettings, FieldError, ModelKind};
 use toml::{Table, Value};
 
 use super::SCHEMA_VERSION;
@@ -352,7 +352,7 @@ impl Reader {
         }
     }
 
-    pub(super) fn read(&mut self, root: &Table) -> Option<Gearbox> {
+    pub(super) fn read(&mut self, root: &Table) -> Option<(Gearbox, AnalysisSettings)> {
         self.keys(
             "",
             root,
@@ -549,9 +549,9 @@ impl Reader {
             torsional: g.torsional.map(|k| k.si(r)).unwrap_or(0.0),
         };
         let n = count?;
-        Some(Gearbox {
+        let (mesh_variation, tooth) = mesh_variation?;
+        let gearbox = Gearbox {
             name,
-            model: model?,
             sun_support: support(&sun, rs * alpha.cos()),
             ring_support: support(&ring, rr * alpha.cos()),
             carrier_support: Support {
@@ -568,14 +568,19 @@ impl Reader {
             },
             planet_angles: angles?.unwrap_or_else(|| Gearbox::equally_spaced(n)),
             pressure_angle: alpha,
+            tooth,
             sun_planet_mesh: k_sp?,
             ring_planet_mesh: k_rp?,
             planet_bearing: planet_bearing?,
             bearing_geometry: bearing_geometry?,
             damping_ratio: damping_ratio?,
+        };
+        let settings = AnalysisSettings {
+            model: model?,
             speed: speed?,
-            mesh_variation: mesh_variation?,
+            mesh_variation,
             perturbation: perturbation?,
-        })
+        };
+        Some((gearbox, settings))
     }
 }

@@ -9,13 +9,15 @@ use super::reader::*;
 use crate::units::Kind;
 
 impl Reader {
+    /// The `[mesh_variation]` section: the variation settings, and the tooth form
+    /// (addendum and dedendum, physical: the gearbox keeps it) that the file keeps there.
     pub(super) fn mesh_variation(
         &mut self,
         root: &Table,
         planets: Option<usize>,
-    ) -> Option<MeshVariation> {
+    ) -> Option<(MeshVariation, ToothForm)> {
         let Some(t) = self.table(root, "", "mesh_variation", false) else {
-            return Some(MeshVariation::default());
+            return Some((MeshVariation::default(), ToothForm::default()));
         };
         let p = "mesh_variation";
         self.keys(
@@ -160,17 +162,18 @@ impl Reader {
             None => Some(None),
             Some(dt) => self.damage(dt, planets).map(Some),
         };
-        Some(MeshVariation {
+        let variation = MeshVariation {
             waveform: waveform?,
             amplitude: eps?,
             harmonics: harmonics?,
             phasing: phasing?,
-            tooth: ToothForm {
-                addendum: addendum?,
-                dedendum: dedendum?,
-            },
             damage: damage?,
-        })
+        };
+        let tooth = ToothForm {
+            addendum: addendum?,
+            dedendum: dedendum?,
+        };
+        Some((variation, tooth))
     }
 
     pub(super) fn damage(&mut self, dt: &Table, planets: Option<usize>) -> Option<Damage> {

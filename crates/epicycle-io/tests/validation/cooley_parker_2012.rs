@@ -96,7 +96,7 @@ fn natural_frequencies_at_zero_carrier_speed() {
     for (n, rot, trans, planet) in TABLE {
         let g = gearbox(n);
         let w0 = (g.planet_bearing.radial / g.planet.mass).sqrt() / std::f64::consts::TAU;
-        let modes = modal::analyse(&Model::new(&g)).unwrap();
+        let modes = modal::analyse(&Model::new(&g, epicycle_core::ModelKind::Planar)).unwrap();
         assert_eq!(modes.rigid_body_modes, 0, "every central member is held");
         let of = |class: ModeClass| -> Vec<f64> {
             modes

@@ -53,7 +53,7 @@ fn groups(n: usize) -> Vec<(f64, usize, ModeClass)> {
     let t = &TABLES[n - 3];
     let loaded = epicycle_io::load_str(t.file, "lin-parker").unwrap();
     assert_eq!(loaded.gearbox.planet_count(), n);
-    let modes = modal::analyse(&Model::new(&loaded.gearbox)).unwrap();
+    let modes = modal::analyse(&Model::new(&loaded.gearbox, loaded.settings.model)).unwrap();
     modes
         .groups
         .iter()

@@ -14,7 +14,7 @@ use epicycle_core::Model;
 
 fn modes() -> modal::Modes {
     let loaded = epicycle_io::examples::default_gearbox();
-    modal::analyse(&Model::new(&loaded.gearbox)).unwrap()
+    modal::analyse(&Model::new(&loaded.gearbox, loaded.settings.model)).unwrap()
 }
 
 /// `(frequency Hz, multiplicity)` as `epicycle modes` printed them at the commit that
@@ -139,7 +139,7 @@ fn planet_mode_hz(g: &epicycle_core::Gearbox) -> f64 {
 #[test]
 fn paper_consistent_column() {
     let g = epicycle_io::examples::default_gearbox().gearbox;
-    let model = Model::of_kind(&g, epicycle_core::ModelKind::PaperConsistent);
+    let model = Model::new(&g, epicycle_core::ModelKind::PaperConsistent);
     let m = modal::analyse(&model).unwrap();
     assert_groups("paper-consistent", &m, &PINNED_CONSISTENT);
     // The column of docs/validation.md at its two decimals.
@@ -160,7 +160,7 @@ fn paper_consistent_column() {
     let c2 = g.pressure_angle.cos().powi(2);
     scaled.sun.inertia /= c2;
     scaled.planet.inertia /= c2;
-    let p = modal::analyse(&Model::of_kind(&scaled, epicycle_core::ModelKind::Paper)).unwrap();
+    let p = modal::analyse(&Model::new(&scaled, epicycle_core::ModelKind::Paper)).unwrap();
     for (a, b) in m.modes.iter().zip(&p.modes) {
         assert!(
             (a.frequency_hz - b.frequency_hz).abs() <= 1e-9 * b.frequency_hz.max(1.0),
@@ -215,7 +215,7 @@ fn table_1_inertias_read_as_i_over_r_squared() {
     assert_eq!(replaced, 4, "sun, planet, ring and carrier inertias");
     let loaded = epicycle_io::schema::load_str(&edited, "edited").unwrap();
     let g = loaded.gearbox;
-    let m = modal::analyse(&Model::new(&g)).unwrap();
+    let m = modal::analyse(&Model::new(&g, loaded.settings.model)).unwrap();
     assert_eq!(m.modes.len(), PINNED_INERTIA_OVER_R2.len());
     for (mode, f) in m.modes.iter().zip(PINNED_INERTIA_OVER_R2) {
         assert!(

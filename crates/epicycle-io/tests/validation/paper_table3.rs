@@ -11,7 +11,8 @@
 use epicycle_core::modal::{self, ModeClass};
 use epicycle_core::perturbation::{self, CombinationKind, ResonanceAnalysis, ZerothOrder};
 use epicycle_core::stiffness::Waveform;
-use epicycle_core::{Gearbox, Model};
+use epicycle_core::Model;
+use epicycle_io::Loaded;
 
 type Table = [(&'static str, &'static [f64]); 5];
 
@@ -48,13 +49,13 @@ const COSINE: Table = [
     ("bearings y", &[131.0, 3701.4, 3712.7, 3843.7, 3855.0]),
 ];
 
-fn table1() -> Gearbox {
-    epicycle_io::examples::default_gearbox().gearbox
+fn table1() -> Loaded {
+    epicycle_io::examples::default_gearbox()
 }
 
 /// The elastic mode groups of the modal analysis: `(frequency Hz, multiplicity)`.
-fn groups(g: &Gearbox) -> Vec<(f64, usize)> {
-    let m = modal::analyse(&Model::new(g)).unwrap();
+fn groups(g: &Loaded) -> Vec<(f64, usize)> {
+    let m = modal::analyse(&Model::new(&g.gearbox, g.settings.model)).unwrap();
     m.groups
         .iter()
         .filter(|x| x.class != ModeClass::RigidBody)
@@ -65,7 +66,7 @@ fn groups(g: &Gearbox) -> Vec<(f64, usize)> {
 /// Asserts the realised sets at 0.1 Hz, and that each realised frequency is `f_a + f_b` or
 /// `|f_a - f_b|` of the modal analysis's natural frequencies (to 0.05 Hz, the rounding of
 /// the print).
-fn check(label: &str, r: &ResonanceAnalysis, g: &Gearbox, want: &Table) {
+fn check(label: &str, r: &ResonanceAnalysis, g: &Loaded, want: &Table) {
     let names: Vec<&str> = r.realised_hz.iter().map(|(n, _)| n.as_str()).collect();
     let want_names: Vec<&str> = want.iter().map(|(n, _)| *n).collect();
     assert_eq!(names, want_names, "{label}: components");
@@ -100,15 +101,15 @@ fn check(label: &str, r: &ResonanceAnalysis, g: &Gearbox, want: &Table) {
 #[test]
 fn table_3_analogue_with_the_defaults() {
     let g = table1();
-    let r = perturbation::analyse(&g).unwrap();
+    let r = perturbation::analyse(&g.gearbox, &g.settings).unwrap();
     check("defaults", &r, &g, &DEFAULTS);
 }
 
 #[test]
 fn table_3_analogue_with_equal_amplitude_zeroth_order() {
     let mut g = table1();
-    g.perturbation.zeroth_order = ZerothOrder::EqualAmplitude;
-    let r = perturbation::analyse(&g).unwrap();
+    g.settings.perturbation.zeroth_order = ZerothOrder::EqualAmplitude;
+    let r = perturbation::analyse(&g.gearbox, &g.settings).unwrap();
     check("equal amplitude", &r, &g, &EQUAL_AMPLITUDE);
     // docs/validation.md: the gear components' sets move to the high band, the bearings' to the
     // low band.
@@ -124,8 +125,8 @@ fn table_3_analogue_with_equal_amplitude_zeroth_order() {
 #[test]
 fn table_3_analogue_with_the_cosine_waveform() {
     let mut g = table1();
-    g.mesh_variation.waveform = Waveform::Cosine;
-    let r = perturbation::analyse(&g).unwrap();
+    g.settings.mesh_variation.waveform = Waveform::Cosine;
+    let r = perturbation::analyse(&g.gearbox, &g.settings).unwrap();
     check("cosine", &r, &g, &COSINE);
 }
 
@@ -134,7 +135,7 @@ fn forty_nine_possible_and_twenty_five_realisable_resonances() {
     // docs/resonances-and-stability.md: "49 for Table 1, repeated frequencies merged", "25 of
     // the 49 at mesh order 1".
     let g = table1();
-    let r = perturbation::analyse(&g).unwrap();
+    let r = perturbation::analyse(&g.gearbox, &g.settings).unwrap();
     assert_eq!(r.possible_hz.len(), 49, "possible");
     let order1: Vec<_> = r
         .resonances

@@ -51,7 +51,8 @@ impl Run<'_> {
     pub(super) fn write(&self, dir: &Path, count: usize, quiet: &Quiet) -> Result<()> {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let g = &self.loaded.gearbox;
-        let model = Model::new(g);
+        let a = &self.loaded.settings;
+        let model = Model::new(g, a.model);
         let p = Provenance::new(&g.name, &self.loaded.source, &model);
         let desc = self.description();
         let (mut files, full_scale) = self.write_signals(dir, &p, &desc)?;
@@ -194,7 +195,7 @@ impl Run<'_> {
             "source": self.loaded.source,
             "model": model.kind.name(),
             "settings": self.settings,
-            "mesh_variation": g.mesh_variation,
+            "mesh_variation": self.loaded.settings.mesh_variation,
             "damping_ratio": g.damping_ratio,
             "samples": x.len(),
             "integration_step_s": sim.step_s,

@@ -72,10 +72,11 @@ pub(crate) struct SimulateArgs {
 pub(crate) fn exec(args: SimulateArgs) -> Result<()> {
     let loaded = args.input.load()?;
     let g = &loaded.gearbox;
+    let a = &loaded.settings;
     let (settings, peaks) = settings::checked(&args, &loaded)?;
     let bar = args.quiet.bar(1000, "{msg} [{bar:40}] {percent}% ({eta})");
     bar.set_message("simulating");
-    let sim = simulate::simulate(g, &settings, &|f| {
+    let sim = simulate::simulate(g, a, &settings, &|f| {
         bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64)
     })
     .map_err(|e| match e {

@@ -87,18 +87,18 @@ fn profile(
     loaded: &Loaded,
     pr: &mut Problems,
 ) -> (Option<SpeedProfile>, Source) {
-    let g = &loaded.gearbox;
+    let a = &loaded.settings;
     let speed = &args.speed.speed;
     let file_run_up = speed
         .is_none()
         .then_some(loaded.simulation.run_up_rpm)
         .flatten();
     let mut src = Source {
-        name: match (&args.run_up, speed, file_run_up, g.speed) {
+        name: match (&args.run_up, speed, file_run_up, a.speed) {
             (Some(r), _, _, _) => format!("--run-up {r}"),
             (None, Some(t), _, _) => format!("--speed {t}"),
             (None, None, Some(_), _) => "simulation.run_up (the file)".into(),
-            _ => "operating.speed (the file)".into(),
+            _ => "operatina.speed (the file)".into(),
         },
         parsed: true,
     };
@@ -112,7 +112,7 @@ fn profile(
             }),
         (None, Some((from_rpm, to_rpm))) => Some(SpeedProfile::RunUp { from_rpm, to_rpm }),
         (None, None) => pr
-            .take(args.speed.rpm(g))
+            .take(args.speed.rpm(a.speed))
             .map(|sun_rpm| SpeedProfile::Constant { sun_rpm }),
     };
     src.parsed = profile.is_some();
@@ -126,7 +126,14 @@ pub(super) fn checked(args: &SimulateArgs, loaded: &Loaded) -> Result<(Simulatio
     let (settings, sources, peaks) = gather(args, loaded, &mut pr);
     let fault_name = args.fault.source_name(loaded.simulation.faults.len());
     pr.push_some(args.out.problem());
-    core_rules(&loaded.gearbox, &settings, &sources, fault_name, &mut pr)?;
+    core_rules(
+        &loaded.gearbox,
+        &loaded.settings,
+        &settings,
+        &sources,
+        fault_name,
+        &mut pr,
+    )?;
     file_limits(&settings, &sources, &mut pr);
     pr.finish("simulation options", true)?;
     Ok((settings, peaks))
@@ -269,12 +276,13 @@ fn gather(
 /// stands).
 fn core_rules(
     g: &epicycle_core::Gearbox,
+    a: &epicycle_core::AnalysisSettings,
     settings: &SimulationSettings,
     sources: &Sources,
     fault_name: &str,
     pr: &mut Problems,
 ) -> Result<()> {
-    let errors = match simulate::check(g, settings) {
+    let errors = match simulate::check(g, a, settings) {
         Ok(()) => return Ok(()),
         Err(epicycle_core::AnalysisError::Invalid(i)) => i.errors,
         Err(other) => return Err(anyhow::Error::new(other)),
