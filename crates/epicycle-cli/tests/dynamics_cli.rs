@@ -963,3 +963,34 @@ fn a_closed_pipe_ends_resonances_quietly() {
     let line = first_line_then_close(&["resonances", "--format", "csv"]);
     assert!(line.starts_with("# epicycle "), "{line}");
 }
+
+#[test]
+fn the_summary_counts_the_maps_unstable_points_and_not_its_neutral_ones() {
+    // Undamped, most points are neutral: spectral radius 1 within its rounding bound, a
+    // growth rate of rounding size of either sign. The summary counts the map's own
+    // verdict (`floquet_unstable`), so a neutral point is not counted as unstable.
+    let text = include_str!("../../../examples/paper.toml")
+        .replace("damping_ratio = 0.01", "damping_ratio = 0");
+    let dir = common::temp_dir("dynamics", "undamped-summary");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("undamped.toml");
+    std::fs::write(&file, text).unwrap();
+    let r = ok_run(&["stability", file.to_str().unwrap(), "--grid", "6x3"]);
+    let csv = Csv::parse(&r.stdout);
+    let flagged = csv.col("floquet_unstable");
+    let unstable = csv.rows.iter().filter(|row| row[flagged] == "true").count();
+    let growth = csv.num("growth_rate_per_s");
+    let positive = growth.iter().filter(|&&x| x > 0.0).count();
+    // The case must tell the two counts apart: neutral points of positive rounding growth.
+    assert!(positive > unstable, "{positive} positive, {unstable} flagged");
+    let line = r
+        .stderr
+        .lines()
+        .find(|l| l.contains("grid points unstable"))
+        .unwrap_or_else(|| panic!("no summary: {}", r.stderr));
+    assert!(
+        line.starts_with(&format!("{unstable} of 18 grid points unstable")),
+        "{line}: {unstable} flagged, {positive} with a positive growth rate"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -25,6 +25,12 @@ impl Case {
         }
     }
 
+    /// Checks the gearbox and its settings together (every rule a gearbox file obeys;
+    /// `Gearbox::validate` checks the gearbox alone).
+    pub fn validate(&self) -> Result<(), epicycle_core::InvalidGearbox> {
+        self.a.validate(&self.g)
+    }
+
     /// The lumped model the settings name.
     pub fn model(&self) -> epicycle_core::Model {
         epicycle_core::Model::new(&self.g, self.a.model)

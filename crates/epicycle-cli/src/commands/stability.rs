@@ -103,12 +103,9 @@ pub(crate) fn exec(args: StabilityArgs) -> Result<()> {
         || dynamics::stability_json(&p, &map),
     )?;
     args.out.write(&text)?;
-    let unstable = map
-        .growth_rate
-        .iter()
-        .flatten()
-        .filter(|&&x| x > 0.0)
-        .count();
+    // The map's own verdict: a neutral point (undamped, spectral radius 1 within rounding)
+    // is not unstable.
+    let unstable = map.unstable_count();
     args.quiet.note(format_args!(
         "{unstable} of {points} grid points unstable (Floquet); Floquet and perturbation agree at {:.1}% of the points",
         100.0 * map.agreement()
