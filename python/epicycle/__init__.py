@@ -37,7 +37,7 @@ import dataclasses
 import json
 import math
 import os
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Type, Union
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Type, Union
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -54,6 +54,7 @@ __all__ = [
     "FrequencyResponse",
     "Gearbox",
     "InputError",
+    "MeshStiffness",
     "Modes",
     "Quantity",
     "Resonances",
@@ -66,6 +67,9 @@ __all__ = [
     "examples",
     "load",
     "loads",
+    "order_spectrum",
+    "spectrogram",
+    "welch",
 ]
 
 #: A quantity: a string with its unit (``"1500 rpm"``) or a bare number (Python or numpy):
@@ -79,6 +83,8 @@ Real = Union[float, int, "np.floating[Any]", "np.integer[Any]"]
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
+#: A progress callback: called with the fraction done, from 0 to 1.
+Progress = Callable[[float], Any]
 
 
 def _plain(value: Any) -> Any:
@@ -101,17 +107,173 @@ def _plain(value: Any) -> Any:
     return value
 
 
-class _Result:
-    """Base of the result classes: ``to_dict()``."""
+def _with_help(cls: Any) -> Any:
+    """Makes each documented field of a result dataclass a property carrying its
+    docstring, so that ``help(Modes.frequencies_hz)`` shows the field's unit."""
+    import ast
+    import inspect
+    import textwrap
 
-    def to_dict(self) -> Dict[str, Any]:
-        """Every field as plain data: numpy arrays become (nested) lists, NaN and
-        infinities become ``None``, so ``json.dumps(result.to_dict())`` works."""
-        out: Dict[str, Any] = _plain(self)
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    except (OSError, TypeError, SyntaxError):  # no source: the fields stay plain
+        return cls
+    body = tree.body[0].body if tree.body and isinstance(tree.body[0], ast.ClassDef) else []
+    docs: Dict[str, str] = {}
+    for a, b in zip(body, body[1:]):
+        if (
+            isinstance(a, ast.AnnAssign)
+            and isinstance(a.target, ast.Name)
+            and isinstance(b, ast.Expr)
+            and isinstance(b.value, ast.Constant)
+            and isinstance(b.value.value, str)
+        ):
+            docs[a.target.id] = inspect.cleandoc(b.value.value)
+    for f in dataclasses.fields(cls):
+        if f.name not in docs:
+            continue
+
+        def get(self: Any, _n: str = f.name) -> Any:
+            return self.__dict__[_n]
+
+        def put(self: Any, value: Any, _n: str = f.name) -> None:
+            self.__dict__[_n] = value  # only the dataclass's __init__ gets here
+
+        setattr(cls, f.name, property(get, put, doc=docs[f.name]))
+    return cls
+
+
+def _pandas() -> Any:
+    """pandas, imported when a table is asked for (it is not a dependency)."""
+    try:
+        import pandas  # type: ignore[import-untyped, unused-ignore]
+    except ImportError as e:
+        raise ImportError("to_dataframe needs pandas: pip install pandas") from e
+    return pandas
+
+
+def _deprecated(old: str, new: str) -> property:
+    """A read-only alias of a renamed field that warns."""
+
+    def get(self: Any) -> Any:
+        import warnings
+
+        warnings.warn(
+            f"{type(self).__name__}.{old} is now {new} (the command line's JSON key)",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return getattr(self, new)
+
+    return property(get, doc=f"Deprecated: use ``{new}``.")
+
+
+def _short(x: Any) -> str:
+    """A value for a one-line summary or an HTML cell."""
+    if isinstance(x, (float, np.floating)):
+        return f"{float(x):.6g}"
+    if isinstance(x, np.ndarray):
+        return f"array{x.shape}"
+    if isinstance(x, (list, tuple)) and len(x) > 6:
+        return f"[{len(x)} items]"
+    if isinstance(x, dict):
+        return "{" + ", ".join(f"{k}: {_short(v)}" for k, v in x.items()) + "}"
+    return str(x)
+
+
+def _html_table(title: str, rows: Sequence[Tuple[str, Any, str]]) -> str:
+    """A small HTML table: one row per ``(name, value, unit)``."""
+    import html
+
+    cells = "".join(
+        f"<tr><td style='text-align:left'><code>{html.escape(n)}</code></td>"
+        f"<td style='text-align:right'>{html.escape(_short(v))}</td>"
+        f"<td style='text-align:left'>{html.escape(u)}</td></tr>"
+        for n, v, u in rows
+    )
+    return (
+        f"<table><caption style='text-align:left'><b>{html.escape(title)}</b></caption>"
+        f"<tr><th>field</th><th>value</th><th>unit</th></tr>{cells}</table>"
+    )
+
+
+class _Result:
+    """Base of the result classes: ``to_dict()``, ``to_dataframe()``, the one-line
+    ``repr`` and the notebook table.
+
+    A result of an analysis the command line runs keeps that command's JSON document:
+    ``to_dict()`` is that document (the same keys and values as ``epicycle COMMAND
+    --format json``), with what only the package computes added under its own keys."""
+
+    def _document_dict(self) -> Optional[Dict[str, Any]]:
+        text = self.__dict__.get("_document")
+        if text is None:
+            return None
+        out: Dict[str, Any] = json.loads(text)
         return out
 
+    def _extra(self) -> Dict[str, Any]:
+        """What ``to_dict`` adds to the command line's document."""
+        return {}
 
-@dataclasses.dataclass(frozen=True, eq=False)
+    def to_dict(self) -> Dict[str, Any]:
+        """Plain, JSON-serialisable data: the command line's JSON document of this
+        analysis (same keys, same values; see docs/python.md), plus what only the
+        package computes. Numpy arrays become (nested) lists, NaN and infinities
+        ``None``, so ``json.dumps(result.to_dict())`` works."""
+        doc = self._document_dict()
+        if doc is None:
+            out: Dict[str, Any] = _plain(
+                {
+                    f.name: getattr(self, f.name)
+                    for f in dataclasses.fields(self)  # type: ignore[arg-type]
+                    if not f.name.startswith("_")
+                }
+            )
+            return out
+        doc.update(self._extra())
+        plain: Dict[str, Any] = _plain(doc)
+        return plain
+
+    @property
+    def version(self) -> str:
+        """The epicycle version that computed the result (``epicycle_version``)."""
+        return str(getattr(self, "epicycle_version", __version__))
+
+    def _summary(self) -> str:
+        return ", ".join(
+            f"{f.name}={_short(getattr(self, f.name))}"
+            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+            if not f.name.startswith("_")
+        )[:120]
+
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__}: {self._summary()}>"
+
+    def _rows(self) -> List[Tuple[str, Any, str]]:
+        """The rows of the notebook table: ``(name, value, unit)``."""
+        return [
+            (f.name, getattr(self, f.name), "")
+            for f in dataclasses.fields(self)  # type: ignore[arg-type]
+            if not f.name.startswith("_")
+            and not isinstance(getattr(self, f.name), (np.ndarray, list, dict, _Result))
+        ]
+
+    def _repr_html_(self) -> str:
+        return _html_table(f"{type(self).__name__}: {self._summary()}", self._rows())
+
+    def _columns(self) -> Dict[str, Any]:
+        raise TypeError(f"{type(self).__name__} has no table form")
+
+    def to_dataframe(self) -> Any:
+        """The result as a ``pandas.DataFrame`` (pandas is optional: an ``ImportError``
+        says to install it when it is missing)."""
+        pd = _pandas()
+        return pd.DataFrame(self._columns())
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class Modes(_Result):
     """Natural frequencies and modes (``epicycle modes``).
 
@@ -157,17 +319,71 @@ class Modes(_Result):
     """One frequency per group, Hz."""
     rigid_body_modes: int
     """Number of zero-frequency modes."""
-    axis_inertia: float
+    axis_inertia_kg_m2: float
     """``r^T M r`` for the unit rigid rotation, kg m^2."""
-    effective_mass_sum: float
+    effective_mass_ratio_sum: float
     """Sum of the effective-mass ratios (1 up to rounding)."""
     relative_residual: float
     """Largest ``||K a - w^2 M a|| / (||K|| + w^2 ||M||)``."""
     orthonormality_error: float
     """Largest entry of ``|Phi^T M Phi - I|``."""
+    dof: int
+    """Degrees of freedom (coordinates)."""
+    model_description: str
+    """What the model includes."""
+    normalisation: str
+    """How the shapes are normalised."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    axis_inertia = _deprecated("axis_inertia", "axis_inertia_kg_m2")
+    effective_mass_sum = _deprecated("effective_mass_sum", "effective_mass_ratio_sum")
+
+    def _summary(self) -> str:
+        f = self.frequencies_hz
+        span = f"{float(f.min()):.1f}-{float(f.max()):.1f} Hz" if len(f) else "none"
+        return f"{len(f)} modes, {span}, model {self.model}"
+
+    def _rows(self) -> List[Tuple[str, Any, str]]:
+        rows: List[Tuple[str, Any, str]] = [
+            ("gearbox", self.gearbox, ""),
+            ("model", self.model, ""),
+            ("dof", self.dof, ""),
+            ("rigid_body_modes", self.rigid_body_modes, ""),
+            ("axis_inertia_kg_m2", self.axis_inertia_kg_m2, "kg m^2"),
+        ]
+        for k, (hz, c) in enumerate(zip(self.distinct_frequencies_hz, self._group_classes())):
+            rows.append((f"group {k + 1}", float(hz), f"Hz ({c})"))
+        return rows
+
+    def _group_classes(self) -> List[str]:
+        seen: Dict[int, str] = {}
+        for g, c in zip(self.group.tolist(), self.classes):
+            seen.setdefault(int(g), c)
+        return [seen[g] for g in sorted(seen)]
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per mode, the command line's keys (``epicycle modes --format csv``)."""
+        return {
+            "number": np.arange(1, len(self.frequencies_hz) + 1),
+            "frequency_hz": self.frequencies_hz,
+            "group": self.group,
+            "multiplicity": self.multiplicity,
+            "class": self.classes,
+            "dominant_motion": self.dominant_motion,
+            "participation_factor_sqrt_kg_m": self.participation_factors,
+            "effective_mass_ratio": self.effective_mass_ratios,
+            "description": self.descriptions,
+        }
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class FrequencyResponse(_Result):
     """First-order response per component group on a grid of mesh frequencies (the
     paper's Figs. 7 to 11); ``p`` grid points."""
@@ -182,7 +398,8 @@ class FrequencyResponse(_Result):
     """First-order amplitude, m, shape ``(p, len(groups))``."""
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class Resonances(_Result):
     """Possible and realised resonances of the time-varying mesh stiffness
     (``epicycle resonances``); one entry per candidate combination (``r`` of them)."""
@@ -244,9 +461,51 @@ class Resonances(_Result):
     """Natural frequencies, Hz."""
     response: FrequencyResponse
     """The response on a grid of mesh frequencies."""
+    base_period: int
+    """Mesh periods after which the stiffness schedule repeats (1 when healthy)."""
+    mesh_variation: Dict[str, Any]
+    """The mesh stiffness variation analysed (as the file's ``[mesh_variation]``, SI)."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _extra(self) -> Dict[str, Any]:
+        return {"response": self.response.to_dict()}
+
+    def _summary(self) -> str:
+        realised = sorted({float(x) for v in self.realised_hz.values() for x in v})
+        return (
+            f"{len(self.excitation_hz)} candidates, {len(realised)} realised frequencies, "
+            f"eps {self.eps:g}, model {self.model}"
+        )
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per candidate resonance (the command line's keys)."""
+        cols: Dict[str, Any] = {
+            "excitation_hz": self.excitation_hz,
+            "kind": self.kind,
+            "harmonic": self.harmonic,
+            "mesh_order": self.mesh_order,
+            "mesh_hz": self.mesh_hz,
+            "sun_rpm": self.sun_rpm,
+            "coupling": self.coupling,
+            "instability_half_width_hz": self.instability_half_width_hz,
+            "realisable": self.realisable,
+            "unstable_at_eps": self.unstable_at_eps,
+            "in_operating_range": self.in_operating_range,
+            "realised_for": [", ".join(r) for r in self.realised_for],
+        }
+        for j, g in enumerate(self.groups):
+            cols[f"amplitude_{g}_m"] = self.amplitudes[:, j]
+        return cols
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class StabilityMap(_Result):
     """Floquet stability map on a grid of sun speeds (``s``) and eps values (``e``)
     (``epicycle stability``), with the first-order perturbation prediction. Rows are eps
@@ -272,6 +531,39 @@ class StabilityMap(_Result):
     """Perturbation prediction of the growth rate, 1/s, shape ``(e, s)``."""
     agreement: float
     """Fraction of grid points where Floquet and perturbation agree on stability."""
+    spectral_radius_rounding: FloatArray
+    """Rounding bound of each spectral radius, shape ``(e, s)``."""
+    floquet_unstable: BoolArray
+    """Floquet verdict (spectral radius above 1 beyond its rounding), shape ``(e, s)``."""
+    floquet_unstable_rule: str
+    """The rule of ``floquet_unstable``."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _summary(self) -> str:
+        return (
+            f"{len(self.eps)} eps x {len(self.sun_rpm)} speeds "
+            f"({float(self.sun_rpm.min()):.0f}-{float(self.sun_rpm.max()):.0f} rpm), "
+            f"{int(self.floquet_unstable.sum())} unstable, model {self.model}"
+        )
+
+    def _columns(self) -> Dict[str, Any]:
+        """Long form: one row per (eps, speed) grid point."""
+        e, n = len(self.eps), len(self.sun_rpm)
+        return {
+            "eps": np.repeat(self.eps, n),
+            "sun_rpm": np.tile(self.sun_rpm, e),
+            "mesh_hz": np.tile(self.mesh_hz, e),
+            "spectral_radius": self.spectral_radius.reshape(-1),
+            "growth_rate": self.growth_rate.reshape(-1),
+            "perturbation_growth_rate": self.perturbation_growth_rate.reshape(-1),
+            "floquet_unstable": self.floquet_unstable.reshape(-1),
+        }
 
     @property
     def unstable(self) -> BoolArray:
@@ -280,12 +572,13 @@ class StabilityMap(_Result):
         return out
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class Campbell(_Result):
     """Campbell diagram data: excitation lines, targets (natural and realised resonance
     frequencies) and their crossings inside the speed range."""
 
-    speed_range_rpm: FloatArray
+    speed_range_sun_rpm: FloatArray
     """``[low, high]`` sun speed, rpm."""
     target_names: List[str]
     """Targets' names."""
@@ -311,9 +604,39 @@ class Campbell(_Result):
     """Sun speed of the crossing, rpm."""
     crossing_in_operating_range: List[Optional[bool]]
     """Inside the operating range (``None`` without one)."""
+    operating_speed: Optional[Dict[str, Any]]
+    """The gearbox's operating speed and its window, rpm (``None`` without one)."""
+    mesh_harmonics: int
+    """Mesh harmonics drawn."""
+    bearing_geometry_given: bool
+    """Whether the planet bearing geometry was given (defect lines drawn)."""
+    note: Optional[str]
+    """A note on what is missing, or ``None``."""
+    _document: str
+
+    speed_range_rpm = _deprecated("speed_range_rpm", "speed_range_sun_rpm")
+
+    def _summary(self) -> str:
+        lo, hi = self.speed_range_sun_rpm
+        return (
+            f"{len(self.line_names)} lines, {len(self.target_names)} targets, "
+            f"{len(self.crossing_sun_rpm)} crossings in {lo:.0f}-{hi:.0f} rpm"
+        )
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per crossing of an excitation line with a target."""
+        return {
+            "sun_rpm": self.crossing_sun_rpm,
+            "excitation": self.crossing_excitations,
+            "order_per_sun_rev": self.crossing_orders,
+            "target": self.crossing_targets,
+            "target_hz": self.crossing_target_hz,
+            "in_operating_range": self.crossing_in_operating_range,
+        }
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class Frequencies(_Result):
     """Characteristic frequencies at one sun speed and the Campbell/vulnerability data
     (``epicycle frequencies``); ``f`` frequencies."""
@@ -326,7 +649,7 @@ class Frequencies(_Result):
     """Mesh harmonics listed."""
     sidebands: int
     """Sidebands on each side."""
-    bearing_geometry: bool
+    bearing_geometry_given: bool
     """Whether the planet bearing geometry was given (defect frequencies listed)."""
     names: List[str]
     """Name of each frequency."""
@@ -339,10 +662,47 @@ class Frequencies(_Result):
     descriptions: List[str]
     """Formula or description of each."""
     campbell: Campbell
-    """Campbell lines, targets and crossings."""
+    """Campbell lines, targets and crossings (the command line's ``vulnerability``)."""
+    model: str
+    """Model name."""
+    teeth: Dict[str, int]
+    """Tooth counts: ``sun``, ``planet``, ``ring``."""
+    planets: int
+    """Number of planets."""
+    note: Optional[str]
+    """A note on what is missing, or ``None``."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    bearing_geometry = _deprecated("bearing_geometry", "bearing_geometry_given")
+
+    def _summary(self) -> str:
+        return (
+            f"{len(self.names)} frequencies at {self.speeds['sun_rpm']:.1f} rpm, mesh "
+            f"{self.speeds['mesh_hz']:.2f} Hz, model {self.model}"
+        )
+
+    def _rows(self) -> List[Tuple[str, Any, str]]:
+        return [(n, float(h), "Hz") for n, h in zip(self.names, self.hz)]
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per characteristic frequency (the command line's keys)."""
+        return {
+            "name": self.names,
+            "kind": self.kinds,
+            "frequency_hz": self.hz,
+            "order_per_sun_rev": self.orders,
+            "description": self.descriptions,
+        }
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
 class Simulation(_Result):
     """A simulated accelerometer signal on the ring housing (``epicycle simulate``);
     ``t`` samples."""
@@ -369,7 +729,7 @@ class Simulation(_Result):
     """Coordinate names."""
     impacts_s: FloatArray
     """Times of the bearing-defect impacts, s."""
-    step_s: float
+    integration_step_s: float
     """Integration step, s."""
     highest_natural_hz: float
     """Highest natural frequency of the model, Hz."""
@@ -377,6 +737,115 @@ class Simulation(_Result):
     """Static deflection of the first sun-planet mesh under the load, m."""
     settings: Dict[str, Any]
     """The settings that ran, in SI units (speeds in rpm)."""
+    samples: int
+    """Number of samples."""
+    bearing_impacts: int
+    """Number of bearing-defect impacts."""
+    rms_m_per_s2: float
+    """RMS of the signal, m/s^2."""
+    damping_ratio: float
+    """Modal damping ratio."""
+    mesh_variation: Dict[str, Any]
+    """The mesh stiffness variation simulated (SI)."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+    _gearbox: "Gearbox"
+
+    step_s = _deprecated("step_s", "integration_step_s")
+
+    def _extra(self) -> Dict[str, Any]:
+        """The signal's arrays beside the summary (``summary.json``)."""
+        return {
+            "sample_rate": self.sample_rate,
+            "time_s": self.time_s,
+            "sun_rpm": self.sun_rpm,
+            "sun_revolutions": self.sun_revolutions,
+            "acceleration": self.acceleration,
+            "acceleration_clean": self.acceleration_clean,
+            "ring_mesh_force": self.ring_mesh_force,
+            "coordinates": self.coordinates,
+            "coordinate_names": self.coordinate_names,
+            "impacts_s": self.impacts_s,
+        }
+
+    def _summary(self) -> str:
+        return (
+            f"{self.samples} samples at {self.sample_rate:g} Hz "
+            f"({self.samples / self.sample_rate:g} s), rms {self.rms_m_per_s2:.4g} m/s^2, "
+            f"model {self.model}"
+        )
+
+    def _rows(self) -> List[Tuple[str, Any, str]]:
+        return [
+            ("gearbox", self.gearbox, ""),
+            ("model", self.model, ""),
+            ("samples", self.samples, ""),
+            ("sample_rate", self.sample_rate, "Hz"),
+            ("rms_m_per_s2", self.rms_m_per_s2, "m/s^2"),
+            ("integration_step_s", self.integration_step_s, "s"),
+            ("highest_natural_hz", self.highest_natural_hz, "Hz"),
+            ("static_sun_mesh_deflection_m", self.static_sun_mesh_deflection_m, "m"),
+            ("bearing_impacts", self.bearing_impacts, ""),
+        ]
+
+    def _columns(self) -> Dict[str, Any]:
+        """The time series: one row per sample."""
+        cols: Dict[str, Any] = {
+            "time_s": self.time_s,
+            "sun_rpm": self.sun_rpm,
+            "sun_revolutions": self.sun_revolutions,
+            "acceleration": self.acceleration,
+            "acceleration_clean": self.acceleration_clean,
+        }
+        for i, row in enumerate(self.ring_mesh_force):
+            cols[f"ring_mesh_force_{i + 1}_N"] = row
+        return cols
+
+    @property
+    def run_up(self) -> bool:
+        """Whether the sun speed ramps (a run-up) rather than stays constant."""
+        return bool(self.settings.get("speed", {}).get("kind") == "run_up")
+
+    def peaks(self, count: Integer = 15) -> "Peaks":
+        """The ``count`` strongest peaks, labelled with the characteristic frequencies,
+        as ``epicycle simulate`` prints them (and writes ``peaks.csv``): of the order
+        spectrum (orders of the sun shaft) for a run-up, else of the amplitude spectrum,
+        labelled at the highest speed."""
+        d = self._gearbox._core.peaks(
+            self.acceleration,
+            self.sample_rate,
+            self.sun_revolutions,
+            float(np.max(self.sun_rpm)),
+            self.run_up,
+            count,
+        )
+        return Peaks(**d)
+
+    def welch(
+        self, segment: Optional[Integer] = None, overlap: Real = 0.5
+    ) -> Tuple[FloatArray, FloatArray]:
+        """Welch PSD of the signal (as ``welch.csv``): ``(freq_hz, psd in (m/s^2)^2/Hz)``."""
+        return welch(self.acceleration, self.sample_rate, segment, overlap)
+
+    def spectrogram(
+        self, segment: Optional[Integer] = None, overlap: Real = 0.5
+    ) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        """Spectrogram of the signal (as ``spectrogram.csv``): ``(time_s, freq_hz,
+        amplitude in m/s^2 of shape (time, freq))``."""
+        return spectrogram(self.acceleration, self.sample_rate, segment, overlap)
+
+    def order_spectrum(
+        self, samples_per_rev: Optional[Integer] = None
+    ) -> Tuple[FloatArray, FloatArray]:
+        """Order spectrum (orders of the sun shaft) of the signal with its mean removed
+        (as ``order_spectrum.csv`` of a run-up): ``(order, amplitude in m/s^2)``."""
+        x = self.acceleration - float(np.mean(self.acceleration))
+        return order_spectrum(x, self.sample_rate, self.sun_revolutions, samples_per_rev)
 
     def spectrum(self, window: str = "hann") -> Tuple[FloatArray, FloatArray]:
         """Amplitude spectrum of the signal with its mean removed: ``(freq_hz,
@@ -389,6 +858,107 @@ class Simulation(_Result):
     ) -> Tuple[FloatArray, FloatArray]:
         """Envelope spectrum of the signal: ``(freq_hz, amplitude in m/s^2)``."""
         return envelope_spectrum(self.acceleration, self.sample_rate, band)
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class Peaks(_Result):
+    """The strongest spectrum peaks of a simulation, labelled (``epicycle simulate``)."""
+
+    axis: str
+    """What ``at`` is: ``freq (Hz)`` or ``order`` (per sun revolution)."""
+    at: FloatArray
+    """Peak frequency, Hz (or order), shape ``(p,)``."""
+    amplitude: FloatArray
+    """Peak amplitude, m/s^2, shape ``(p,)``."""
+    label: List[Optional[str]]
+    """The characteristic frequency matched, or ``None``."""
+    label_at: List[Optional[float]]
+    """Its frequency, Hz (or order), or ``None``."""
+    table: str
+    """The table as ``epicycle simulate`` prints it."""
+    csv: str
+    """The CSV ``epicycle simulate`` writes to ``peaks.csv``."""
+
+    def _summary(self) -> str:
+        return f"{len(self.at)} peaks ({self.axis})"
+
+    def _columns(self) -> Dict[str, Any]:
+        return {"at": self.at, "amplitude": self.amplitude, "label": self.label,
+                "label_at": self.label_at}
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class MeshStiffness(_Result):
+    """The mesh stiffness over one carrier revolution (``epicycle stiffness``); ``t``
+    samples, one row per mesh."""
+
+    model: str
+    """Model name."""
+    mesh_variation: Dict[str, Any]
+    """The mesh stiffness variation (SI)."""
+    contact_ratio: Dict[str, float]
+    """Contact ratios ``sun_planet`` and ``ring_planet``."""
+    mesh_hz: Optional[float]
+    """Mesh frequency at the operating speed, Hz (``None`` without one)."""
+    tau_mesh_periods: FloatArray
+    """Time in mesh periods, shape ``(t,)``."""
+    carrier_angle_deg: FloatArray
+    """Carrier angle, deg, shape ``(t,)``."""
+    time_s: Optional[FloatArray]
+    """Time at the operating speed, s (``None`` without one)."""
+    meshes: List[str]
+    """Mesh names (``sun-planet 1``, ...)."""
+    healthy_N_per_m: FloatArray
+    """Healthy stiffness of each mesh, N/m, shape ``(meshes, t)``."""
+    damaged_N_per_m: List[Optional[FloatArray]]
+    """Damaged stiffness of each mesh, N/m (``None`` for a healthy mesh)."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _summary(self) -> str:
+        return f"{len(self.meshes)} meshes x {len(self.tau_mesh_periods)} samples"
+
+    def _columns(self) -> Dict[str, Any]:
+        cols: Dict[str, Any] = {
+            "tau_mesh_periods": self.tau_mesh_periods,
+            "carrier_angle_deg": self.carrier_angle_deg,
+        }
+        if self.time_s is not None:
+            cols["time_s"] = self.time_s
+        for name, h, d in zip(self.meshes, self.healthy_N_per_m, self.damaged_N_per_m):
+            cols[f"{name} healthy_N_per_m"] = h
+            if d is not None:
+                cols[f"{name} damaged_N_per_m"] = d
+        return cols
+
+
+def _provenance(doc: Dict[str, Any]) -> Dict[str, Any]:
+    return {
+        "gearbox": doc["gearbox"],
+        "source": doc["source"],
+        "epicycle_version": doc["epicycle_version"],
+    }
+
+
+def _merge(base: Dict[str, Any], changes: Dict[str, Any]) -> Dict[str, Any]:
+    """``base`` with ``changes``: nested dicts merge, ``None`` removes a field (its
+    default applies), anything else replaces."""
+    out = dict(base)
+    for k, v in changes.items():
+        if v is None:
+            out.pop(k, None)
+        elif isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = v
+    return out
 
 
 class Gearbox:
@@ -494,9 +1064,83 @@ class Gearbox:
         return Gearbox._wrap(self._core.with_model(model))
 
     def to_dict(self) -> Dict[str, Any]:
-        """The validated gearbox in SI units (m, kg, kg m^2, N/m, rad, rad/s) as plain data."""
+        """The gearbox's file fields, as ``Gearbox(**fields)`` takes them:
+        ``Gearbox(**g.to_dict()) == g``. These are the fields the gearbox was read
+        from (the file's table, the keyword arguments or the example), values with
+        units as strings as written (``"22.85 mm"``), bare numbers SI, with the model
+        override as ``model``. For the validated gearbox in SI numbers see
+        :meth:`to_si_dict`."""
+        out: Dict[str, Any] = self._core.fields()
+        return out
+
+    def to_si_dict(self) -> Dict[str, Any]:
+        """The validated gearbox in SI units (m, kg, kg m^2, N/m, rad, rad/s) as plain
+        data: every field with its default filled in (not a form ``Gearbox()`` takes)."""
         out: Dict[str, Any] = json.loads(self._core.to_json())
         return out
+
+    def replace(self, **changes: Any) -> "Gearbox":
+        """A new gearbox with the given file fields changed, validated by the same
+        rules: ``g.replace(sun={"teeth": 25})`` changes the sun's tooth count and keeps
+        its other fields (nested dicts merge; ``None`` removes a field so that its
+        default applies; anything else replaces). ``model=...`` changes the model."""
+        return Gearbox(**_merge(self.to_dict(), changes))
+
+    def natural_frequencies(self) -> FloatArray:
+        """The natural frequencies alone, Hz, ascending (rigid-body modes 0 Hz), for
+        design sweeps: the eigenvalues of ``K a = w^2 M a`` without the shapes and
+        checks of :meth:`modes` (the same values to rounding). The model's matrices are
+        built once per gearbox."""
+        return self._core.natural_frequencies()
+
+    def mesh_stiffness(self, samples: Integer = 20) -> MeshStiffness:
+        """The mesh stiffness k(t) of every mesh over one carrier revolution
+        (``epicycle stiffness``), ``samples`` per mesh period (1 to 10000)."""
+        doc = json.loads(self._core.mesh_stiffness(samples))
+        meshes = doc["meshes"]
+        return MeshStiffness(
+            model=doc["model"],
+            mesh_variation=doc["mesh_variation"],
+            contact_ratio=doc["contact_ratio"],
+            mesh_hz=doc["mesh_hz"],
+            tau_mesh_periods=np.array(doc["tau_mesh_periods"], dtype=np.float64),
+            carrier_angle_deg=np.array(doc["carrier_angle_deg"], dtype=np.float64),
+            time_s=None if doc["time_s"] is None else np.array(doc["time_s"], dtype=np.float64),
+            meshes=[m["mesh"] for m in meshes],
+            healthy_N_per_m=np.array([m["healthy_N_per_m"] for m in meshes], dtype=np.float64),
+            damaged_N_per_m=[
+                None if m["damaged_N_per_m"] is None
+                else np.array(m["damaged_N_per_m"], dtype=np.float64)
+                for m in meshes
+            ],
+            _document=json.dumps(doc),
+            **_provenance(doc),
+        )
+
+    def equations(self) -> Dict[str, Any]:
+        """The equations of motion derived from the model's energy terms, as
+        ``epicycle equations --format json``: ``coordinates``, ``parameters`` (SI),
+        ``kinetic``, ``strain``, ``deflections``, ``text`` and ``latex`` (one equation per
+        coordinate) and ``notes``."""
+        out: Dict[str, Any] = json.loads(self._core.equations())
+        return out
+
+    def report(
+        self,
+        folder: Union[str, "os.PathLike[str]"],
+        grid: Optional[Tuple[Integer, Integer]] = None,
+        duration: Optional[Quantity] = None,
+        sample_rate: Optional[Quantity] = None,
+        progress: Optional[Progress] = None,
+    ) -> str:
+        """Writes the report (``epicycle report``: every analysis as figures in one
+        HTML page) into ``folder``, with the command line's defaults; ``grid`` (speeds,
+        eps values) of the stability map (default 60 x 60), ``duration`` (s) and
+        ``sample_rate`` (Hz) of the simulation change them. Returns the path of
+        ``report.html``. Existing files of the folder are replaced. ``progress`` is
+        called with the fraction done; Ctrl-C interrupts it."""
+        written = self._core.report(os.fspath(folder), grid, duration, sample_rate, progress)
+        return written[0]
 
     def matrices(self) -> Dict[str, FloatArray]:
         """The model's ``mass``, mean ``stiffness`` and ``mesh_stiffness`` matrices (SI,
@@ -505,28 +1149,55 @@ class Gearbox:
 
     def modes(self) -> Modes:
         """Natural frequencies and M-orthonormal modes (``epicycle modes``)."""
-        return Modes(**self._core.modes())
+        d = self._core.modes()
+        doc = json.loads(d["document"])
+        d["axis_inertia_kg_m2"] = d.pop("axis_inertia")
+        d["effective_mass_ratio_sum"] = d.pop("effective_mass_sum")
+        d["_document"] = d.pop("document")
+        return Modes(
+            dof=doc["dof"],
+            model_description=doc["model_description"],
+            normalisation=doc["normalisation"],
+            **_provenance(doc),
+            **d,
+        )
 
     def resonances(
         self,
         response_points: Optional[Integer] = None,
         response_max_hz: Optional[Real] = None,
+        progress: Optional[Progress] = None,
     ) -> Resonances:
         """Possible and realised resonances (``epicycle resonances``) with the first-order
         response on ``response_points`` mesh frequencies up to ``response_max_hz`` Hz
         (default: the gearbox's ``[perturbation] grid_points``, up to 1.1 times the
-        highest realisable resonance)."""
-        d = self._core.resonances(response_points, response_max_hz)
+        highest realisable resonance). ``progress`` is called with the fraction done
+        (0, then 1); Ctrl-C interrupts the wait."""
+        d = self._core.resonances(response_points, response_max_hz, progress)
         d["response"] = FrequencyResponse(**d["response"])
-        return Resonances(**d)
+        doc = json.loads(d["document"])
+        d["_document"] = d.pop("document")
+        return Resonances(
+            base_period=doc["analysis"]["base_period"],
+            mesh_variation=doc["mesh_variation"],
+            **_provenance(doc),
+            **d,
+        )
 
-    def stability(self, speeds_rpm: ArrayLike, eps: ArrayLike) -> StabilityMap:
+    def stability(
+        self, speeds_rpm: ArrayLike, eps: ArrayLike, progress: Optional[Progress] = None
+    ) -> StabilityMap:
         """Floquet stability map (``epicycle stability``) on sun speeds ``speeds_rpm``
         (numbers in rpm, positive: a list, a numpy array or one number, as every bare
         speed of the package) times ``eps`` values (in [0, 1)); the work runs without the
-        GIL, in parallel."""
+        GIL, in parallel. ``progress`` is called with the fraction of grid points done
+        (about every 50 ms); Ctrl-C (``KeyboardInterrupt``) stops it within a grid
+        point."""
+        d = self._core.stability(speeds_rpm, eps, progress)
+        doc = json.loads(d["document"])
+        d["_document"] = d.pop("document")
         return StabilityMap(
-            **self._core.stability(speeds_rpm, eps)
+            floquet_unstable_rule=doc["floquet_unstable_rule"], **_provenance(doc), **d
         )
 
     def frequencies(
@@ -535,15 +1206,37 @@ class Gearbox:
         speed_range: Optional[Union[Tuple[Quantity, Quantity], ArrayLike]] = None,
         harmonics: Integer = 5,
         sidebands: Integer = 3,
+        progress: Optional[Progress] = None,
     ) -> Frequencies:
         """Characteristic frequencies at sun speed ``speed`` (default: the gearbox's
         operating speed, or the middle of its range) and the vulnerability/Campbell data
         over ``speed_range`` ``(low, high)`` (default: the gearbox's range, or 0 to twice
         the operating speed) (``epicycle frequencies``). Bare speeds are in rpm
-        (``speed=1500`` is ``"1500 rpm"``)."""
-        d = self._core.frequencies(speed, speed_range, harmonics, sidebands)
-        d["campbell"] = Campbell(**d["campbell"])
-        return Frequencies(**d)
+        (``speed=1500`` is ``"1500 rpm"``). ``progress`` is called with the fraction done
+        (0, then 1); Ctrl-C interrupts the wait."""
+        d = self._core.frequencies(speed, speed_range, harmonics, sidebands, progress)
+        doc = json.loads(d.pop("document"))
+        ch, vu = doc["characteristic"], doc["vulnerability"]
+        cb = d["campbell"]
+        cb["speed_range_sun_rpm"] = cb.pop("speed_range_rpm")
+        d["campbell"] = Campbell(
+            operating_speed=vu["operating_speed"],
+            mesh_harmonics=vu["mesh_harmonics"],
+            bearing_geometry_given=vu["bearing_geometry_given"],
+            note=vu["note"],
+            _document=json.dumps(vu),
+            **cb,
+        )
+        d["bearing_geometry_given"] = d.pop("bearing_geometry")
+        return Frequencies(
+            model=ch["model"],
+            teeth=ch["teeth"],
+            planets=ch["planets"],
+            note=ch["note"],
+            _document=json.dumps(doc),
+            **_provenance(ch),
+            **d,
+        )
 
     def simulate(
         self,
@@ -559,6 +1252,7 @@ class Gearbox:
         steps_per_sample: Integer = 1,
         sensor_angle: Optional[Quantity] = None,
         keep_coordinates: bool = False,
+        progress: Optional[Progress] = None,
     ) -> Simulation:
         """Simulates the accelerometer signal on the ring housing (``epicycle simulate``).
 
@@ -571,7 +1265,8 @@ class Gearbox:
         ``damping`` ``"modal"`` or ``"rayleigh"``; ``seed`` an integer from 0. Options
         left as ``None`` take the gearbox's ``[simulation]`` values, then 1 s, 51.2 kHz,
         100 N m, no noise, seed 1, modal damping, sensor at 0 deg. The integration runs
-        without the GIL.
+        without the GIL; ``progress`` is called with the fraction simulated (about every
+        50 ms) and Ctrl-C (``KeyboardInterrupt``) stops it.
         """
         d = self._core.simulate(
             speed,
@@ -586,9 +1281,22 @@ class Gearbox:
             steps_per_sample,
             sensor_angle,
             keep_coordinates,
+            progress,
         )
         d["settings"] = json.loads(d["settings"])
-        return Simulation(**d)
+        doc = json.loads(d["document"])
+        d["_document"] = d.pop("document")
+        d["integration_step_s"] = d.pop("step_s")
+        return Simulation(
+            samples=doc["samples"],
+            bearing_impacts=doc["bearing_impacts"],
+            rms_m_per_s2=doc["rms_m_per_s2"],
+            damping_ratio=doc["damping_ratio"],
+            mesh_variation=doc["mesh_variation"],
+            _gearbox=self,
+            **_provenance(doc),
+            **d,
+        )
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Gearbox):
@@ -599,9 +1307,33 @@ class Gearbox:
 
     def __repr__(self) -> str:
         return (
-            f"Gearbox(name={self.name!r}, model={self.model!r}, planets={self.planets}, "
-            f"dof={self.dof}, source={self.source!r})"
+            f"<Gearbox {self.name!r}: {self.planets} planets, model {self.model}, "
+            f"{self.dof} dof, from {self.source}>"
         )
+
+    def _repr_html_(self) -> str:
+        d = self.to_si_dict()
+        rows: List[Tuple[str, Any, str]] = [
+            ("name", self.name, ""),
+            ("source", self.source, ""),
+            ("model", self.model, f"{self.dof} dof"),
+            ("planets", self.planets, ""),
+        ]
+        units = {"pitch_radius": "m", "mass": "kg", "inertia": "kg m^2", "teeth": ""}
+        for part in ("sun", "planet", "ring", "carrier"):
+            section = d.get(part)
+            if isinstance(section, dict):
+                for key, value in section.items():
+                    if isinstance(value, (int, float)) and not isinstance(value, bool):
+                        rows.append((f"{part}.{key}", value, units.get(key, "SI")))
+        if isinstance(d.get("pressure_angle"), (int, float)):
+            rows.append(("pressure_angle", math.degrees(d["pressure_angle"]), "deg"))
+        mesh = d.get("mesh")
+        if isinstance(mesh, dict):
+            for key, value in mesh.items():
+                if isinstance(value, (int, float)) and not isinstance(value, bool):
+                    rows.append((f"mesh.{key}", value, "N/m"))
+        return _html_table(repr(self), rows)
 
 
 def _gearbox_from_state(
@@ -651,6 +1383,45 @@ def amplitude_spectrum(
     ``(freq_hz, amplitude)`` (amplitude in the units of ``x``); ``window`` is ``"hann"``
     or ``"rectangular"``."""
     return _epicycle.amplitude_spectrum(x, sample_rate, window)
+
+
+def welch(
+    x: ArrayLike,
+    sample_rate: Real,
+    segment: Optional[Integer] = None,
+    overlap: Real = 0.5,
+) -> Tuple[FloatArray, FloatArray]:
+    """Welch power spectral density of ``x`` sampled at ``sample_rate`` Hz (Hann
+    segments of ``segment`` samples, default 16384 or the signal's length, overlapping
+    by ``overlap``, a fraction in [0, 1)): ``(freq_hz, psd)``, psd in units of ``x``
+    squared per Hz (its integral is the variance)."""
+    return _epicycle.welch(x, sample_rate, segment, overlap)
+
+
+def spectrogram(
+    x: ArrayLike,
+    sample_rate: Real,
+    segment: Optional[Integer] = None,
+    overlap: Real = 0.5,
+) -> Tuple[FloatArray, FloatArray, FloatArray]:
+    """Short-time amplitude spectra of ``x`` (Hann segments of ``segment`` samples,
+    default 4096 or the signal's length, overlapping by ``overlap``): ``(time_s, freq_hz,
+    amplitude)``, ``amplitude[time, freq]`` in the units of ``x``, ``time_s`` each
+    segment's centre."""
+    return _epicycle.spectrogram(x, sample_rate, segment, overlap)
+
+
+def order_spectrum(
+    x: ArrayLike,
+    sample_rate: Real,
+    shaft_revolutions: ArrayLike,
+    samples_per_rev: Optional[Integer] = None,
+) -> Tuple[FloatArray, FloatArray]:
+    """Order spectrum: ``x`` resampled at ``samples_per_rev`` (default 256) points per
+    revolution of a shaft whose revolutions at each sample are ``shaft_revolutions``
+    (increasing), then its amplitude spectrum: ``(order, amplitude)``, order in events
+    per revolution."""
+    return _epicycle.order_spectrum(x, sample_rate, shaft_revolutions, samples_per_rev)
 
 
 def envelope_spectrum(

@@ -1,6 +1,7 @@
 """Tests of the Python package `epicycle` (run by `cargo test --workspace` through
 crates/epicycle-cli/tests/python.rs, which builds the wheel, installs it into a fresh
-virtual environment and sets EPICYCLE_BIN to the `epicycle` binary)."""
+virtual environment and sets EPICYCLE_BIN to the `epicycle` binary; without it the
+`cli` fixture of conftest.py finds or builds the binary)."""
 
 from __future__ import annotations
 
@@ -30,18 +31,6 @@ EXAMPLES = {
 MODELS = ["paper", "paper-consistent", "planar", "torsional"]
 
 
-@pytest.fixture(scope="session")
-def cli() -> str:
-    """The `epicycle` binary, whose JSON output the package must reproduce."""
-    path = os.environ.get("EPICYCLE_BIN")
-    if not path or not Path(path).is_file():
-        pytest.fail(
-            "EPICYCLE_BIN must name the epicycle binary (cargo test --workspace sets it; "
-            "or run `cargo build` and set EPICYCLE_BIN=target/debug/epicycle)"
-        )
-    return path
-
-
 def run_json(cli: str, *args: str) -> Any:
     out = subprocess.run([cli, *args], capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -58,7 +47,9 @@ def close(a: float, b: float, rel: float = 1e-9) -> bool:
 def test_the_installed_package_is_the_built_one() -> None:
     # Imported from the wheel (with its native module), not from the source folder.
     assert Path(epicycle._epicycle.__file__).suffix in {".so", ".pyd"}
-    assert "site-packages" in Path(epicycle.__file__).parts
+    if os.environ.get("EPICYCLE_EXPECT_WHEEL"):
+        # The driver installs the wheel; `maturin develop` links the source folder.
+        assert "site-packages" in Path(epicycle.__file__).parts
 
 
 def test_examples_and_files_load_the_same_gearbox() -> None:
@@ -116,11 +107,11 @@ def test_keyword_gearbox_equals_the_file(tmp_path: Path) -> None:
     # None means "not given" (the default applies).
     fields = tomllib.loads(EXAMPLES["paper"].read_text())
     fields["damping_ratio"] = None
-    assert Gearbox(**fields).to_dict()["damping_ratio"] == 0.01
+    assert Gearbox(**fields).to_si_dict()["damping_ratio"] == 0.01
 
 
-def test_gearbox_to_dict_is_si_and_json() -> None:
-    d = epicycle.example().to_dict()
+def test_gearbox_to_si_dict_is_si_and_json() -> None:
+    d = epicycle.example().to_si_dict()
     json.dumps(d, allow_nan=False)
     assert d["sun"]["teeth"] == 23
     assert close(d["sun"]["mass"], 0.309, 1e-12)
@@ -347,7 +338,7 @@ def test_frequencies_cli_and_kinematics(cli: str) -> None:
     c = f.campbell
     assert c.line_hz.shape == (len(c.line_names), 2)
     assert len(c.crossing_sun_rpm) == len(c.crossing_targets) == len(c.crossing_excitations)
-    assert np.all((c.crossing_sun_rpm >= 0.0) & (c.crossing_sun_rpm <= c.speed_range_rpm[1]))
+    assert np.all((c.crossing_sun_rpm >= 0.0) & (c.crossing_sun_rpm <= c.speed_range_sun_rpm[1]))
     with pytest.raises(InputError) as info:
         g.frequencies()  # Table 1 has no operating speed
     assert info.value.field == "speed"
@@ -443,12 +434,15 @@ def test_to_dict_round_trips_through_json() -> None:
         d = r.to_dict()
         text = json.dumps(d, allow_nan=False)
         assert json.loads(text) == d
+    # The command line's document (epicycle modes --format json), records per mode.
     modes = results[0].to_dict()
-    assert modes["frequencies_hz"] == results[0].frequencies_hz.tolist()
-    assert len(modes["shapes"]) == g.dof
-    # NaN (rigid-body strain shares) become None.
-    assert modes["strain_energy_shares"][0][0] is None
+    assert [m["frequency_hz"] for m in modes["modes"]] == results[0].frequencies_hz.tolist()
+    assert all(len(m["shape"]) == g.dof for m in modes["modes"])
+    # The rigid-body mode stores no strain energy (null, as the command line writes it).
+    assert modes["modes"][0]["strain_energy_share"] is None
+    # What only the package computes is added under its own key.
     assert isinstance(results[1].to_dict()["response"]["amplitudes"], list)
+    assert results[4].to_dict()["acceleration"] == results[4].acceleration.tolist()
 
 
 def stub_names(tree: ast.Module) -> Dict[str, Any]:

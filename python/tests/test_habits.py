@@ -113,7 +113,7 @@ def test_numpy_arrays_are_taken_where_lists_are() -> None:
         fields = lin_parker_fields()
         fields["planets"]["angles"] = angles
         g = Gearbox(**fields)
-        assert np.allclose(g.to_dict()["planet_angles"], np.radians([0, 120, 240]), rtol=1e-6)
+        assert np.allclose(g.to_si_dict()["planet_angles"], np.radians([0, 120, 240]), rtol=1e-6)
     fields = lin_parker_fields()
     fields["planets"]["angles"] = np.radians([0, 120, 240])
     assert np.array_equal(Gearbox(**fields).modes().frequencies_hz, Gearbox(**plain).modes().frequencies_hz)
@@ -221,7 +221,7 @@ def test_a_bare_speed_is_rpm_in_every_analysis() -> None:
     f_unit = g.frequencies(speed="1500 rpm", speed_range=("0 rpm", "3000 rpm"))
     assert f_bare.speeds == f_unit.speeds
     assert math.isclose(f_bare.speeds["sun_rpm"], 1500.0, rel_tol=1e-12)
-    assert np.allclose(f_bare.campbell.speed_range_rpm, [0.0, 3000.0], rtol=1e-12)
+    assert np.allclose(f_bare.campbell.speed_range_sun_rpm, [0.0, 3000.0], rtol=1e-12)
     assert np.array_equal(f_bare.campbell.crossing_sun_rpm, f_unit.campbell.crossing_sun_rpm)
     # A unit-less string is a bare number too; unit strings keep their units.
     assert g.frequencies(speed="1500").speeds == f_unit.speeds

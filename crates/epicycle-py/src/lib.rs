@@ -16,6 +16,11 @@
 
 #![warn(missing_docs)]
 
+mod eigvals;
+mod extra;
+mod run;
+mod signals;
+
 use epicycle_core::frequencies::{self, campbell, FrequencyError};
 use epicycle_core::gearbox::Speed;
 use epicycle_core::simulate::{self, Damping, SimulationSettings, SpeedProfile};
@@ -23,6 +28,7 @@ use epicycle_core::{
     modal, perturbation, signal, stability, AnalysisError as CoreAnalysisError, FieldError, Model,
     ModelKind,
 };
+use epicycle_io::output::{self, dynamics, Provenance};
 use epicycle_io::{examples, units, LoadError, Loaded};
 use numpy::ndarray::Array2;
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
@@ -235,7 +241,7 @@ fn to_toml(v: &Bound<'_, PyAny>, path: &str, errors: &mut Vec<FieldError>) -> to
         return Value::Boolean(v.is_truthy().unwrap_or_default());
     }
     if let Ok(s) = v.cast::<PyString>() {
-        return match s.to_str() {
+        return match s.to_cow() {
             Ok(s) => Value::String(s.to_string()),
             Err(_) => {
                 errors.push(FieldError::new(
@@ -424,7 +430,7 @@ fn text(
     let Some(v) = given(v) else {
         return Some(None);
     };
-    match v.cast::<PyString>().map(|s| s.to_str().map(str::to_string)) {
+    match v.cast::<PyString>().map(|s| s.to_cow().map(|c| c.into_owned())) {
         Ok(Ok(s)) => Some(Some(s)),
         Ok(Err(_)) => {
             errors.push(FieldError::new(
@@ -667,8 +673,8 @@ fn quantity(
     };
     let bare = |x: f64| if speed { x * RPM_TO_RAD_S } else { x };
     let r = if let Ok(s) = v.cast::<PyString>() {
-        match s.to_str() {
-            Ok(text) => units::parse(text)
+        match s.to_cow() {
+            Ok(text) => units::parse(&text)
                 .and_then(|q| {
                     let x = units::convert(&q, kind)?;
                     Ok(if q.bare { bare(x) } else { x })
@@ -798,6 +804,9 @@ pub struct GearboxCore {
     text: String,
     /// The model override applied to it, if any.
     model: Option<String>,
+    /// The model's stiffness and mass matrices, built on first use (the natural
+    /// frequencies of a design sweep need nothing else).
+    mats: std::sync::OnceLock<(faer::Mat<f64>, faer::Mat<f64>)>,
 }
 
 impl GearboxCore {
@@ -808,11 +817,18 @@ impl GearboxCore {
             loaded: with_model(py, loaded, model.as_deref())?,
             text,
             model,
+            mats: std::sync::OnceLock::new(),
         })
     }
 
     fn g(&self) -> &epicycle_core::Gearbox {
         &self.loaded.gearbox
+    }
+
+    /// Where a result came from, as the command line's JSON says it.
+    fn provenance(&self) -> Provenance {
+        let g = self.g();
+        Provenance::new(&g.name, &self.loaded.source, &Model::new(g))
     }
 
     /// The sun speed (rpm) of an analysis: the argument, or the file's operating speed.
@@ -900,6 +916,100 @@ impl GearboxCore {
             .collect()
     }
 
+    /// The file's fields this gearbox was read from (the TOML table, with its model
+    /// override), as `from_fields` takes them.
+    fn fields<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        extra::fields(py, &self.text, self.model.as_deref())
+    }
+
+    /// The natural frequencies alone, Hz, ascending (rigid-body modes 0).
+    fn natural_frequencies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let (k, m) = match self.mats.get() {
+            Some(km) => km,
+            None => {
+                let m = Model::new(self.g())
+                    .checked_matrices()
+                    .map_err(|e| analysis_error(py, e))?;
+                let _ = self.mats.set((m.stiffness, m.mass));
+                self.mats.get().expect("just set")
+            }
+        };
+        let hz = eigvals::natural_frequencies_hz(k, m).map_err(|e| analysis_error(py, e))?;
+        Ok(PyArray1::from_vec(py, hz))
+    }
+
+    /// The mesh stiffness over one carrier revolution (as `epicycle stiffness --format
+    /// json`), `samples` per mesh period: the JSON text.
+    #[pyo3(signature = (samples=None))]
+    fn mesh_stiffness(
+        &self,
+        py: Python<'_>,
+        samples: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<String> {
+        let mut errors = Vec::new();
+        let samples = integer(samples, "samples", (1, 10_000), &mut errors);
+        check(py, "the stiffness options", errors)?;
+        let samples = samples.expect("checked").map_or(20, |s| s as usize);
+        let g = self.g();
+        let rev = g.mesh_variation.revolution(g, samples);
+        Ok(dynamics::stiffness_json(&self.provenance(), &g.mesh_variation, &rev).to_string())
+    }
+
+    /// The equations of motion (as `epicycle equations --format json`): the JSON text.
+    fn equations(&self) -> PyResult<String> {
+        let eq = epicycle_core::model::equations::derive(&Model::new(self.g()));
+        serde_json::to_string(&eq).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Writes the report (as `epicycle report`) into `folder`: the paths written.
+    #[pyo3(signature = (folder, grid=None, duration=None, sample_rate=None, progress=None))]
+    fn report(
+        &self,
+        py: Python<'_>,
+        folder: &Bound<'_, PyAny>,
+        grid: Option<&Bound<'_, PyAny>>,
+        duration: Option<&Bound<'_, PyAny>>,
+        sample_rate: Option<&Bound<'_, PyAny>>,
+        progress: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Vec<String>> {
+        extra::report(
+            py,
+            &self.loaded,
+            folder,
+            grid,
+            duration,
+            sample_rate,
+            progress,
+        )
+    }
+
+    /// The `count` strongest peaks of a simulated signal labelled with the characteristic
+    /// frequencies (as `epicycle simulate`'s table and `peaks.csv`): of the order
+    /// spectrum for a run-up, else of the amplitude spectrum at `max_rpm`.
+    #[pyo3(signature = (x, sample_rate, sun_revolutions, max_rpm, run_up, count=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn peaks<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        sample_rate: &Bound<'py, PyAny>,
+        sun_revolutions: &Bound<'py, PyAny>,
+        max_rpm: f64,
+        run_up: bool,
+        count: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        extra::peaks(
+            py,
+            self.g(),
+            x,
+            sample_rate,
+            sun_revolutions,
+            max_rpm,
+            run_up,
+            count,
+        )
+    }
+
     /// The gearbox in SI units as JSON text.
     fn to_json(&self) -> PyResult<String> {
         serde_json::to_string(self.g()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
@@ -928,6 +1038,7 @@ impl GearboxCore {
             loaded: with_model(py, self.loaded.clone(), model.as_deref())?,
             text: self.text.clone(),
             model,
+            mats: std::sync::OnceLock::new(),
         })
     }
 
@@ -960,6 +1071,8 @@ impl GearboxCore {
         let modes = py
             .detach(move || modal::analyse(&Model::new(&g)))
             .map_err(|e| analysis_error(py, e))?;
+        let document =
+            output::modes_json(&self.provenance(), &modes, &self.loaded.warnings).to_string();
         let n = modes.modes.len();
         let dof = modes.coordinates.len();
         let components: Vec<String> = modes
@@ -1038,18 +1151,20 @@ impl GearboxCore {
         d.set_item("effective_mass_sum", modes.effective_mass_sum)?;
         d.set_item("relative_residual", modes.checks.relative_residual)?;
         d.set_item("orthonormality_error", modes.checks.orthonormality_error)?;
+        d.set_item("document", document)?;
         Ok(d)
     }
 
     /// Resonance analysis (as `epicycle resonances`), with the response on a grid of
     /// `response_points` mesh frequencies up to `response_max_hz` (default: the file's
     /// grid points, up to 1.1 times the highest realisable resonance).
-    #[pyo3(signature = (response_points=None, response_max_hz=None))]
+    #[pyo3(signature = (response_points=None, response_max_hz=None, progress=None))]
     fn resonances<'py>(
         &self,
         py: Python<'py>,
         response_points: Option<&Bound<'py, PyAny>>,
         response_max_hz: Option<&Bound<'py, PyAny>>,
+        progress: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut errors = Vec::new();
         let points = integer(
@@ -1072,16 +1187,17 @@ impl GearboxCore {
         let response_points = points.flatten().map(|p| p as usize);
         let response_max_hz = max_hz.flatten();
         let g = self.g().clone();
-        let (r, grid) = py
-            .detach(move || -> Result<_, CoreAnalysisError> {
-                let grid = perturbation::study::ResponseGrid {
-                    max_hz: response_max_hz,
-                    points: response_points,
-                };
-                let (r, grid) = perturbation::study::resonances(&g, Some(grid))?;
-                Ok((r, grid.expect("a response grid was asked for")))
-            })
-            .map_err(|e| analysis_error(py, e))?;
+        let (r, grid) = run::run(py, progress, move |_| -> Result<_, CoreAnalysisError> {
+            let grid = perturbation::study::ResponseGrid {
+                max_hz: response_max_hz,
+                points: response_points,
+            };
+            let (r, grid) = perturbation::study::resonances(&g, Some(grid))?;
+            Ok((r, grid.expect("a response grid was asked for")))
+        })?
+        .map_err(|e| analysis_error(py, e))?;
+        let document =
+            dynamics::resonances_json(&self.provenance(), &self.g().mesh_variation, &r).to_string();
         let ng = r.groups.len();
         let d = PyDict::new(py);
         d.set_item("model", r.model.clone())?;
@@ -1171,15 +1287,18 @@ impl GearboxCore {
         resp.set_item("sun_rpm", arr1(py, grid.sun_rpm.clone()))?;
         resp.set_item("amplitudes", rows2(py, &grid.amplitudes, grid.groups.len()))?;
         d.set_item("response", resp)?;
+        d.set_item("document", document)?;
         Ok(d)
     }
 
     /// Stability map (as `epicycle stability`) on `speeds_rpm x eps`.
+    #[pyo3(signature = (speeds_rpm, eps, progress=None))]
     fn stability<'py>(
         &self,
         py: Python<'py>,
         speeds_rpm: &Bound<'py, PyAny>,
         eps: &Bound<'py, PyAny>,
+        progress: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut errors = Vec::new();
         let speeds = array1(speeds_rpm, "speeds_rpm", &mut errors);
@@ -1208,9 +1327,12 @@ impl GearboxCore {
         check(py, "the stability options", errors)?;
         let (speeds, epss) = (speeds.expect("checked"), epss.expect("checked"));
         let g = self.g().clone();
-        let map = py
-            .detach(move || stability::stability_map(&g, &speeds, &epss, &|_| {}))
-            .map_err(|e| analysis_error(py, e))?;
+        let total = (speeds.len() * epss.len()).max(1) as f64;
+        let map = run::run(py, progress, move |t| {
+            stability::stability_map(&g, &speeds, &epss, &|done| t.tick(done as f64 / total))
+        })?
+        .map_err(|e| analysis_error(py, e))?;
+        let document = dynamics::stability_json(&self.provenance(), &map).to_string();
         let d = PyDict::new(py);
         let ns = map.sun_rpm.len();
         d.set_item("model", map.model.clone())?;
@@ -1226,12 +1348,26 @@ impl GearboxCore {
             rows2(py, &map.perturbation_growth_rate, ns),
         )?;
         d.set_item("agreement", map.agreement())?;
+        d.set_item(
+            "spectral_radius_rounding",
+            rows2(py, &map.spectral_radius_rounding, ns),
+        )?;
+        d.set_item(
+            "floquet_unstable",
+            PyArray2::from_owned_array(
+                py,
+                Array2::from_shape_fn((map.floquet_unstable.len(), ns), |(i, j)| {
+                    map.floquet_unstable[i][j]
+                }),
+            ),
+        )?;
+        d.set_item("document", document)?;
         Ok(d)
     }
 
     /// Characteristic frequencies and the Campbell/vulnerability data (as
     /// `epicycle frequencies`).
-    #[pyo3(signature = (speed=None, speed_range=None, harmonics=None, sidebands=None))]
+    #[pyo3(signature = (speed=None, speed_range=None, harmonics=None, sidebands=None, progress=None))]
     fn frequencies<'py>(
         &self,
         py: Python<'py>,
@@ -1239,6 +1375,7 @@ impl GearboxCore {
         speed_range: Option<&Bound<'py, PyAny>>,
         harmonics: Option<&Bound<'py, PyAny>>,
         sidebands: Option<&Bound<'py, PyAny>>,
+        progress: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let g = self.g();
         let mut errors = Vec::new();
@@ -1261,13 +1398,19 @@ impl GearboxCore {
         let c = frequencies::characteristic(g, rpm, harmonics, sidebands)
             .map_err(|e| frequency_error(py, e))?;
         let gc = g.clone();
-        let r = py
-            .detach(move || perturbation::analyse(&gc))
+        let r = run::run(py, progress, move |_| perturbation::analyse(&gc))?
             .map_err(|e| analysis_error(py, e))?;
         let targets = campbell::targets_from_resonances(&r);
         let v =
             campbell::campbell(g, &targets, span, harmonics).map_err(|e| frequency_error(py, e))?;
+        let p = self.provenance();
+        let document = serde_json::json!({
+            "characteristic": epicycle_io::output::frequencies::characteristic_json(&p, &c),
+            "vulnerability": epicycle_io::output::frequencies::vulnerability_json(&p, &v),
+        })
+        .to_string();
         let d = PyDict::new(py);
+        d.set_item("document", document)?;
         let s = &c.speeds;
         let speeds = PyDict::new(py);
         speeds.set_item("sun_rpm", s.sun_rpm)?;
@@ -1357,7 +1500,7 @@ impl GearboxCore {
     /// defaults.
     #[pyo3(signature = (speed=None, run_up=None, duration=None, sample_rate=None, torque=None,
         faults=None, snr_db=None, seed=None, damping=None, steps_per_sample=None,
-        sensor_angle=None, keep_coordinates=None))]
+        sensor_angle=None, keep_coordinates=None, progress=None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -1374,6 +1517,7 @@ impl GearboxCore {
         steps_per_sample: Option<&Bound<'py, PyAny>>,
         sensor_angle: Option<&Bound<'py, PyAny>>,
         keep_coordinates: Option<&Bound<'py, PyAny>>,
+        progress: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let g = self.g();
         let file = &self.loaded.simulation;
@@ -1531,22 +1675,25 @@ impl GearboxCore {
         };
         let gc = g.clone();
         let st = settings.clone();
-        let sim = py
-            .detach(move || simulate::simulate(&gc, &st, &|_| {}))
-            .map_err(|e| match e {
-                CoreAnalysisError::Invalid(i) => {
-                    let errors = i
-                        .errors
-                        .into_iter()
-                        .map(|e| FieldError::new(rename(&e.path), e.value, e.rule))
-                        .collect();
-                    check(py, "the simulation options", errors)
-                        .err()
-                        .unwrap_or_else(|| AnalysisError::new_err("invalid settings"))
-                }
-                other => analysis_error(py, other),
-            })?;
+        let sim = run::run(py, progress, move |t| {
+            simulate::simulate(&gc, &st, &|f| t.tick(f))
+        })?
+        .map_err(|e| match e {
+            CoreAnalysisError::Invalid(i) => {
+                let errors = i
+                    .errors
+                    .into_iter()
+                    .map(|e| FieldError::new(rename(&e.path), e.value, e.rule))
+                    .collect();
+                check(py, "the simulation options", errors)
+                    .err()
+                    .unwrap_or_else(|| AnalysisError::new_err("invalid settings"))
+            }
+            other => analysis_error(py, other),
+        })?;
         let n = sim.time_s.len();
+        let rms = signal::rms(&sim.acceleration);
+        let impacts = sim.impacts_s.len();
         let d = PyDict::new(py);
         d.set_item("model", sim.model.clone())?;
         d.set_item("sample_rate", sim.sample_rate)?;
@@ -1572,6 +1719,25 @@ impl GearboxCore {
             "settings",
             serde_json::to_string(&settings).map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
         )?;
+        // As `summary.json` of `epicycle simulate`, without the files' own entries.
+        let p = self.provenance();
+        let document = serde_json::json!({
+            "epicycle_version": env!("CARGO_PKG_VERSION"),
+            "gearbox": p.gearbox,
+            "source": p.source,
+            "model": p.model,
+            "settings": settings,
+            "mesh_variation": g.mesh_variation,
+            "damping_ratio": g.damping_ratio,
+            "samples": n,
+            "integration_step_s": sim.step_s,
+            "highest_natural_hz": sim.highest_natural_hz,
+            "static_sun_mesh_deflection_m": sim.static_sun_mesh_deflection_m,
+            "bearing_impacts": impacts,
+            "rms_m_per_s2": rms,
+        })
+        .to_string();
+        d.set_item("document", document)?;
         Ok(d)
     }
 }
@@ -1845,5 +2011,8 @@ fn _epicycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(examples_list, m)?)?;
     m.add_function(wrap_pyfunction!(amplitude_spectrum, m)?)?;
     m.add_function(wrap_pyfunction!(envelope_spectrum, m)?)?;
+    m.add_function(wrap_pyfunction!(signals::welch, m)?)?;
+    m.add_function(wrap_pyfunction!(signals::spectrogram, m)?)?;
+    m.add_function(wrap_pyfunction!(signals::order_spectrum, m)?)?;
     Ok(())
 }
