@@ -612,6 +612,14 @@ class Campbell(_Result):
     """Whether the planet bearing geometry was given (defect lines drawn)."""
     note: Optional[str]
     """A note on what is missing, or ``None``."""
+    model: str
+    """Model name."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
     _document: str
 
     speed_range_rpm = _deprecated("speed_range_rpm", "speed_range_sun_rpm")
@@ -809,7 +817,7 @@ class Simulation(_Result):
     @property
     def run_up(self) -> bool:
         """Whether the sun speed ramps (a run-up) rather than stays constant."""
-        return bool(self.settings.get("speed", {}).get("kind") == "run_up")
+        return bool(self.settings.get("speed", {}).get("kind") == "run-up")
 
     def peaks(self, count: Integer = 15) -> "Peaks":
         """The ``count`` strongest peaks, labelled with the characteristic frequencies,
@@ -1224,7 +1232,9 @@ class Gearbox:
             mesh_harmonics=vu["mesh_harmonics"],
             bearing_geometry_given=vu["bearing_geometry_given"],
             note=vu["note"],
+            model=vu["model"],
             _document=json.dumps(vu),
+            **_provenance(vu),
             **cb,
         )
         d["bearing_geometry_given"] = d.pop("bearing_geometry")
@@ -1328,11 +1338,17 @@ class Gearbox:
                         rows.append((f"{part}.{key}", value, units.get(key, "SI")))
         if isinstance(d.get("pressure_angle"), (int, float)):
             rows.append(("pressure_angle", math.degrees(d["pressure_angle"]), "deg"))
-        mesh = d.get("mesh")
-        if isinstance(mesh, dict):
-            for key, value in mesh.items():
-                if isinstance(value, (int, float)) and not isinstance(value, bool):
-                    rows.append((f"mesh.{key}", value, "N/m"))
+        for part, key in (
+            ("sun_planet_mesh", "value"),
+            ("ring_planet_mesh", "value"),
+            ("planet_bearing", "radial"),
+            ("planet_bearing", "tangential"),
+        ):
+            value = (d.get(part) or {}).get(key)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                rows.append((f"{part}.{key}", value, "N/m"))
+        if isinstance(d.get("damping_ratio"), (int, float)):
+            rows.append(("damping_ratio", d["damping_ratio"], ""))
         return _html_table(repr(self), rows)
 
 

@@ -98,6 +98,12 @@ fn python_package_passes_pytest() {
         "maturin build --release",
     );
     let wheel = wheel_in(&wheels);
+    // One wheel for every CPython from 3.9 (the stable ABI, pyo3's `abi3-py39`).
+    let wheel_name = wheel.file_name().and_then(|n| n.to_str()).unwrap_or("");
+    assert!(
+        wheel_name.contains("-abi3-"),
+        "the wheel is not an abi3 wheel: {wheel_name}"
+    );
 
     // A fresh virtual environment that sees the system's numpy, pytest and mypy; the
     // wheel is installed from the file only.
@@ -126,6 +132,7 @@ fn python_package_passes_pytest() {
         ])
         .current_dir(&root)
         .env("EPICYCLE_BIN", env!("CARGO_BIN_EXE_epicycle"))
+        .env("EPICYCLE_EXPECT_WHEEL", "1")
         .output()
         .expect("run pytest");
     let text = format!(

@@ -430,7 +430,10 @@ fn text(
     let Some(v) = given(v) else {
         return Some(None);
     };
-    match v.cast::<PyString>().map(|s| s.to_cow().map(|c| c.into_owned())) {
+    match v
+        .cast::<PyString>()
+        .map(|s| s.to_cow().map(|c| c.into_owned()))
+    {
         Ok(Ok(s)) => Some(Some(s)),
         Ok(Err(_)) => {
             errors.push(FieldError::new(
