@@ -56,6 +56,7 @@ __all__ = [
     "InputError",
     "MeshStiffness",
     "Modes",
+    "Peaks",
     "Quantity",
     "Resonances",
     "Simulation",

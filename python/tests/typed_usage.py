@@ -25,6 +25,11 @@ def main() -> None:
     freq, amp = sim.spectrum()
     print(len(r.kind), s.unstable.shape, q.speeds["mesh_hz"], freq.shape, amp.shape)
     print(json.dumps(modes.to_dict())[:40])
+    hz: NDArray[np.float64] = g.replace(sun={"teeth": 25}).natural_frequencies()
+    peaks: epicycle.Peaks = sim.peaks(3)
+    psd_f, psd = epicycle.welch(sim.acceleration, sim.sample_rate, segment=64)
+    k: epicycle.MeshStiffness = g.mesh_stiffness(samples=5)
+    print(hz.shape, peaks.at.shape, psd_f.shape, psd.shape, k.meshes[:1], modes.axis_inertia_kg_m2)
     try:
         epicycle.Gearbox(pressure_angle="20 deg")
     except epicycle.InputError as e:
