@@ -982,7 +982,10 @@ fn the_summary_counts_the_maps_unstable_points_and_not_its_neutral_ones() {
     let growth = csv.num("growth_rate_per_s");
     let positive = growth.iter().filter(|&&x| x > 0.0).count();
     // The case must tell the two counts apart: neutral points of positive rounding growth.
-    assert!(positive > unstable, "{positive} positive, {unstable} flagged");
+    assert!(
+        positive > unstable,
+        "{positive} positive, {unstable} flagged"
+    );
     let line = r
         .stderr
         .lines()
