@@ -807,9 +807,9 @@ pub struct GearboxCore {
     text: String,
     /// The model override applied to it, if any.
     model: Option<String>,
-    /// The model's stiffness and mass matrices, built on first use (the natural
+    /// The model's matrices and symmetry layout, built on first use (the natural
     /// frequencies of a design sweep need nothing else).
-    mats: std::sync::OnceLock<(faer::Mat<f64>, faer::Mat<f64>)>,
+    mats: std::sync::OnceLock<eigvals::Solver>,
 }
 
 impl GearboxCore {
@@ -933,17 +933,18 @@ impl GearboxCore {
 
     /// The natural frequencies alone, Hz, ascending (rigid-body modes 0).
     fn natural_frequencies<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (k, m) = match self.mats.get() {
-            Some(km) => km,
+        let solver = match self.mats.get() {
+            Some(s) => s,
             None => {
-                let m = Model::new(self.g(), self.a().model)
-                    .checked_matrices()
+                let s = eigvals::Solver::new(&Model::new(self.g(), self.a().model))
                     .map_err(|e| analysis_error(py, e))?;
-                let _ = self.mats.set((m.stiffness, m.mass));
+                let _ = self.mats.set(s);
                 self.mats.get().expect("just set")
             }
         };
-        let hz = eigvals::natural_frequencies_hz(k, m).map_err(|e| analysis_error(py, e))?;
+        let hz = solver
+            .natural_frequencies_hz()
+            .map_err(|e| analysis_error(py, e))?;
         Ok(PyArray1::from_vec(py, hz))
     }
 
