@@ -42,13 +42,6 @@ pub(crate) fn exec(args: StiffnessArgs) -> Result<()> {
         || dynamics::stiffness_json(&p, &a.mesh_variation, &rev),
     )?;
     args.out.write(&text)?;
-    eprintln!(
-        "contact ratios: sun-planet {:.4}, ring-planet {:.4}; mesh frequency: {}",
-        rev.contact_ratios.sun_planet,
-        rev.contact_ratios.ring_planet,
-        rev.mesh_hz
-            .map(|f| format!("{f:.3} Hz"))
-            .unwrap_or_else(|| "no operating speed given ([operating] speed)".into())
-    );
+    eprintln!("{}", dynamics::contact_summary(&rev));
     Ok(())
 }

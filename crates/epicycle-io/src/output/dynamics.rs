@@ -38,18 +38,24 @@ pub fn variation_summary(v: &MeshVariation) -> String {
     )
 }
 
-/// Stiffness over one carrier revolution as CSV.
-pub fn stiffness_csv(p: &Provenance, v: &MeshVariation, r: &Revolution) -> String {
-    let mut o = header("mesh stiffness", p);
-    o.push_str(&format!("# {}\n", variation_summary(v)));
-    o.push_str(&format!(
-        "# contact ratios: sun-planet {:.4}, ring-planet {:.4}; mesh frequency: {}\n",
+/// The contact ratios and the mesh frequency of a revolution, one line (the CSV's comment
+/// and `epicycle stiffness`'s note on standard error).
+pub fn contact_summary(r: &Revolution) -> String {
+    format!(
+        "contact ratios: sun-planet {:.4}, ring-planet {:.4}; mesh frequency: {}",
         r.contact_ratios.sun_planet,
         r.contact_ratios.ring_planet,
         r.mesh_hz
             .map(|f| format!("{f:.3} Hz"))
-            .unwrap_or_else(|| "no operating speed given".into())
-    ));
+            .unwrap_or_else(|| "no operating speed given ([operating] speed)".into())
+    )
+}
+
+/// Stiffness over one carrier revolution as CSV.
+pub fn stiffness_csv(p: &Provenance, v: &MeshVariation, r: &Revolution) -> String {
+    let mut o = header("mesh stiffness", p);
+    o.push_str(&format!("# {}\n", variation_summary(v)));
+    o.push_str(&format!("# {}\n", contact_summary(r)));
     let mut cols = vec!["tau_mesh_periods".to_string(), "carrier_angle_deg".into()];
     if r.time_s.is_some() {
         cols.push("time_s".into());
