@@ -428,7 +428,9 @@ fn analyses(loaded: &Loaded) -> Result<bool, String> {
         }
     };
     let rpm = a.speed.map_or(1500.0, |s| s.representative_rpm());
-    if let Ok(c) = timed("frequencies", || frequencies::characteristic(g, rpm, 5, 3)) {
+    if let Ok(c) = timed("frequencies", || {
+        frequencies::characteristic(g, &a.mesh_variation.phasing, rpm, 5, 3)
+    }) {
         finite_or("frequencies", &c)?;
     }
     if let Some(r) = &resonances {

@@ -105,7 +105,7 @@ fn sun_speeds_outside_the_rule_are_refused_and_inside_give_finite_results() {
         ] {
             assert!(
                 matches!(
-                    frequencies::characteristic(&g, rpm, 5, 3),
+                    frequencies::characteristic(&g, &g.a.mesh_variation.phasing, rpm, 5, 3),
                     Err(frequencies::FrequencyError::InvalidSpeed { .. })
                 ),
                 "{}: {rpm} rpm",
@@ -128,7 +128,8 @@ fn sun_speeds_outside_the_rule_are_refused_and_inside_give_finite_results() {
             frequencies::campbell::campbell(&g, None, &[], (0.0, 2.0 * MAX_SUN_RPM), 5).is_err()
         );
         for rpm in [MIN_SUN_RPM, MAX_SUN_RPM] {
-            let c = frequencies::characteristic(&g, rpm, 5, 3).unwrap();
+            let c =
+                frequencies::characteristic(&g, &g.a.mesh_variation.phasing, rpm, 5, 3).unwrap();
             assert_eq!(finite::first_non_finite(&c), None, "{}: {rpm} rpm", g.name);
         }
         for rpm in [1.0, MAX_SUN_RPM] {

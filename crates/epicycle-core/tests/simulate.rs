@@ -524,7 +524,7 @@ fn sun_tooth_fault_peak_list() {
     let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
     let spec = spectrum(&sim.acceleration, s.sample_rate);
     let df = spec.freq_hz[1];
-    let c = frequencies::characteristic(&g, rpm, 10, 3).unwrap();
+    let c = frequencies::characteristic(&g, &g.a.mesh_variation.phasing, rpm, 10, 3).unwrap();
     let list = frequencies::for_labelling(&c.frequencies, 5);
     let found = signal::peaks(&spec, 15, 3.0 * df);
     let got: Vec<(f64, Option<&frequencies::Characteristic>)> = found

@@ -142,7 +142,7 @@ pub(crate) fn report(
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn peaks<'py>(
     py: Python<'py>,
-    g: &epicycle_core::Gearbox,
+    loaded: &epicycle_io::Loaded,
     x: &Bound<'py, PyAny>,
     sample_rate: &Bound<'py, PyAny>,
     sun_revolutions: &Bound<'py, PyAny>,
@@ -172,11 +172,11 @@ pub(crate) fn peaks<'py>(
             freq_hz: o.order,
             amplitude: o.amplitude,
         };
-        crate::signals::labelled_peaks(py, g, spectrum, 60.0, count, step, true)
+        crate::signals::labelled_peaks(py, loaded, spectrum, 60.0, count, step, true)
     } else {
         let spectrum = signal::amplitude_spectrum(&ac, fs, signal::Window::Hann)
             .map_err(|e| crate::signal_error(py, e))?;
         let df = fs / x.len() as f64;
-        crate::signals::labelled_peaks(py, g, spectrum, max_rpm, count, df, false)
+        crate::signals::labelled_peaks(py, loaded, spectrum, max_rpm, count, df, false)
     }
 }

@@ -1010,7 +1010,7 @@ impl GearboxCore {
     ) -> PyResult<Bound<'py, PyDict>> {
         extra::peaks(
             py,
-            self.g(),
+            &self.loaded,
             x,
             sample_rate,
             sun_revolutions,
@@ -1416,8 +1416,14 @@ impl GearboxCore {
         let (rpm, span) = (rpm.expect("checked"), span.expect("checked"));
         let harmonics = harmonics.expect("checked").map_or(5, |h| h as usize);
         let sidebands = sidebands.expect("checked").map_or(3, |s| s as usize);
-        let c = frequencies::characteristic(g, rpm, harmonics, sidebands)
-            .map_err(|e| frequency_error(py, e))?;
+        let c = frequencies::characteristic(
+            g,
+            &self.a().mesh_variation.phasing,
+            rpm,
+            harmonics,
+            sidebands,
+        )
+        .map_err(|e| frequency_error(py, e))?;
         let gc = g.clone();
         let a = self.a().clone();
         let r = run::run(py, progress, move |_| perturbation::analyse(&gc, &a))?

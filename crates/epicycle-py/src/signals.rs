@@ -151,20 +151,27 @@ pub(crate) fn order_spectrum<'py>(
 }
 
 /// The `count` strongest peaks of a spectrum (`at`, `amplitude`; bins of width `step`)
-/// labelled with the characteristic frequencies of `g` at sun speed `rpm` (as
+/// labelled with the characteristic frequencies of the gearbox at sun speed `rpm`, under
+/// its file's mesh phasing (as
 /// `epicycle simulate` does), the value each label takes by `order`. Returns a dict of
 /// lists and the CSV `epicycle simulate` writes to `peaks.csv`.
 pub(crate) fn labelled_peaks<'py>(
     py: Python<'py>,
-    g: &epicycle_core::Gearbox,
+    loaded: &epicycle_io::Loaded,
     spectrum: signal::Spectrum,
     rpm: f64,
     count: usize,
     step: f64,
     order: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let c =
-        frequencies::characteristic(g, rpm, 10, 3).map_err(|e| crate::frequency_error(py, e))?;
+    let c = frequencies::characteristic(
+        &loaded.gearbox,
+        &loaded.settings.mesh_variation.phasing,
+        rpm,
+        10,
+        3,
+    )
+    .map_err(|e| crate::frequency_error(py, e))?;
     let list = frequencies::for_labelling(&c.frequencies, 5);
     let found = signal::peaks(&spectrum, count, 3.0 * step);
     let labelled: Vec<osignals::LabelledPeak> = found

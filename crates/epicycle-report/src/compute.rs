@@ -134,7 +134,7 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     let targets = campbell::targets_from_resonances(&resonances);
     let campbell = campbell::campbell(g, a.speed, &targets, s.range_rpm, s.harmonics)
         .map_err(|e| ReportError::Input(e.to_string()))?;
-    let c = frequencies::characteristic(g, s.speed_rpm, 10, 3)
+    let c = frequencies::characteristic(g, &a.mesh_variation.phasing, s.speed_rpm, 10, 3)
         .map_err(|e| ReportError::Input(e.to_string()))?;
     let mesh_hz = c.speeds.mesh_hz;
 

@@ -92,8 +92,14 @@ pub(crate) fn exec(args: FrequenciesArgs) -> Result<()> {
     let s = args.settings(a.speed)?;
     let model = Model::new(g, a.model);
     let p = Provenance::new(&g.name, &loaded.source, &model);
-    let c = frequencies::characteristic(g, s.rpm, s.harmonics, s.sidebands)
-        .map_err(|e| InputError(e.to_string()))?;
+    let c = frequencies::characteristic(
+        g,
+        &a.mesh_variation.phasing,
+        s.rpm,
+        s.harmonics,
+        s.sidebands,
+    )
+    .map_err(|e| InputError(e.to_string()))?;
     let r = perturbation::analyse(g, a).context("perturbation analysis failed")?;
     let targets = frequencies::campbell::targets_from_resonances(&r);
     let v = frequencies::campbell::campbell(g, a.speed, &targets, s.span, s.harmonics)

@@ -32,6 +32,22 @@
 //! are listed once under both names). Lower sidebands at or below 0 Hz are left out.
 //!
 //! Every frequency carries its order `f / f_s` (events per sun revolution).
+//!
+//! The mesh family a sensor on the ring records ([`ring_mesh_family`]): each planet's
+//! ring-planet mesh vibrates with the mesh harmonics `h f_m`, shifted by its mesh phase
+//! `gamma_i`, and reaches a sensor fixed on the ring through a path that moves with the
+//! planet (`psi_i + 2 pi f_c t`), so it is modulated by every carrier harmonic. Planet `i`
+//! contributes to the line `h f_m + k f_c = (h Z_r + k) f_c` with the factor
+//! `exp(-j (2 pi h gamma_i - k psi_i))`, and the line carries the planet sum
+//! `|sum_i exp(-j (2 pi h gamma_i - k psi_i))| / n`. In phase (`gamma_i = 0`) with equally
+//! spaced planets the sum is 1 for `k` a multiple of `n` (the planet-pass sidebands
+//! `h f_m +- j n f_c`) and 0 otherwise. With Parker & Lin's phasing
+//! (`gamma_i = sun_ring - Z_r psi_i / 2 pi`) it is `|sum_i exp(j (h Z_r + k) psi_i)| / n`:
+//! equally spaced, the line is there only when `h Z_r + k` is a multiple of `n`
+//! (McFadden & Smith 1985): when `Z_r` is not a multiple of `n`, `f_m` itself is
+//! suppressed and the energy sits at the multiples of `n f_c` beside it. Unequally spaced
+//! planets give sums between 0 and 1. A line counts as present when its sum exceeds
+//! [`PRESENT_PLANET_SUM`].
 
 pub mod campbell;
 
@@ -40,6 +56,7 @@ use thiserror::Error;
 
 use crate::error::{FieldError, InvalidGearbox};
 use crate::gearbox::{BearingGeometry, Gearbox};
+use crate::stiffness::Phasing;
 
 pub use campbell::{
     campbell, campbell_lines, excitations, targets_from_resonances, vulnerability, Campbell,
@@ -62,6 +79,9 @@ pub enum Kind {
     BearingDefect,
     /// A sideband of a mesh harmonic.
     Sideband,
+    /// A line `h f_m + k f_c` of the mesh family a sensor on the ring records, with
+    /// whether the planets' phasing lets it through ([`ring_mesh_family`]).
+    MeshFamily,
 }
 
 impl Kind {
@@ -74,6 +94,7 @@ impl Kind {
             Kind::ToothFault => "tooth_fault",
             Kind::BearingDefect => "bearing_defect",
             Kind::Sideband => "sideband",
+            Kind::MeshFamily => "mesh_family",
         }
     }
 }
@@ -92,6 +113,10 @@ pub struct Characteristic {
     pub order: f64,
     /// What it is, with its formula.
     pub description: String,
+    /// For the mesh harmonics and the ring-sensor mesh family: whether the planets'
+    /// phasing lets the line through to a sensor on the ring ([`ring_mesh_family`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub present: Option<bool>,
 }
 
 /// The speeds of the members at one sun speed.
@@ -293,6 +318,7 @@ fn build(g: &Gearbox, sun_hz: f64, mesh_harmonics: usize, sidebands: usize) -> V
             hz,
             order: hz / sun_hz,
             description,
+            present: None,
         })
     };
     push(
@@ -459,15 +485,86 @@ fn build(g: &Gearbox, sun_hz: f64, mesh_harmonics: usize, sidebands: usize) -> V
     out
 }
 
+/// The planet sum below which a line of the ring-sensor mesh family counts as suppressed
+/// (cancelled to rounding; an unequal spacing that weakens a line leaves it well above).
+pub const PRESENT_PLANET_SUM: f64 = 1e-6;
+
+/// One line of the mesh family a sensor on the ring records.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FamilyLine {
+    /// Mesh harmonic `h` (1 = `f_m`).
+    pub harmonic: usize,
+    /// Carrier-order offset `k`: the line is `h f_m + k f_c`.
+    pub offset: i64,
+    /// Carrier order of the line, `h Z_r + k`.
+    pub carrier_order: i64,
+    /// Frequency per sun-speed hertz, i.e. the order per sun revolution,
+    /// `(h Z_r + k) Z_s / (Z_s + Z_r)`.
+    pub order: f64,
+    /// The planet sum `|sum_i exp(-j (2 pi h gamma_i - k psi_i))| / n`, in [0, 1].
+    pub planet_sum: f64,
+    /// Whether the line gets through: `planet_sum > PRESENT_PLANET_SUM`.
+    pub present: bool,
+}
+
+/// The ring-sensor mesh family under mesh phasing `phasing`: for every mesh harmonic
+/// `h = 1..=mesh_harmonics`, the lines `h f_m + k f_c`, `k = -span..=span`, above 0 Hz, with
+/// their planet sums (see the module documentation). The ring-planet mesh phases are those
+/// of the mesh stiffness ([`Phasing::phase`]).
+pub fn ring_mesh_family(
+    g: &Gearbox,
+    phasing: &Phasing,
+    mesh_harmonics: usize,
+    span: usize,
+) -> Vec<FamilyLine> {
+    let n = g.planet_count();
+    let zs = f64::from(g.sun.teeth);
+    let zr = i64::from(g.ring.teeth);
+    let carrier_order = zs / (zs + zr as f64);
+    let phases: Vec<f64> = (0..n).map(|i| phasing.phase(g, i, true)).collect();
+    let span = span as i64;
+    let mut out = Vec::new();
+    for h in 1..=mesh_harmonics {
+        for k in -span..=span {
+            let c = h as i64 * zr + k;
+            if c <= 0 {
+                continue;
+            }
+            let sum = (0..n)
+                .map(|i| {
+                    let a = -(std::f64::consts::TAU * h as f64 * phases[i]
+                        - k as f64 * g.planet_angles[i]);
+                    num_complex::Complex64::from_polar(1.0, a)
+                })
+                .sum::<num_complex::Complex64>()
+                .norm()
+                / n.max(1) as f64;
+            out.push(FamilyLine {
+                harmonic: h,
+                offset: k,
+                carrier_order: c,
+                order: c as f64 * carrier_order,
+                planet_sum: sum,
+                present: sum > PRESENT_PLANET_SUM,
+            });
+        }
+    }
+    out
+}
+
 /// Every characteristic frequency at sun speed `sun_rpm`: shafts, mesh harmonics
 /// `h = 1..=mesh_harmonics`, planet pass, local tooth faults, planet-bearing defects
-/// (only when `g.bearing_geometry` is given) and the sidebands `h f_m +- k m`,
-/// `k = 1..=sidebands` (see the module documentation for every formula).
+/// (only when `g.bearing_geometry` is given), the sidebands `h f_m +- k m`,
+/// `k = 1..=sidebands`, and the ring-sensor mesh family under `phasing`: the lines
+/// `h f_m + k f_c`, `0 < |k| <= sidebands n`, each marked present or suppressed, and the
+/// same mark on the mesh harmonics themselves ([`ring_mesh_family`]; see the module
+/// documentation for every formula).
 ///
 /// Errors for a speed that is not positive and finite, and for tooth counts, planets or
 /// bearing geometry the formulas cannot use.
 pub fn characteristic(
     g: &Gearbox,
+    phasing: &Phasing,
     sun_rpm: f64,
     mesh_harmonics: usize,
     sidebands: usize,
@@ -477,6 +574,42 @@ pub fn characteristic(
     }
     check(g)?;
     let sun_hz = sun_rpm / 60.0;
+    let mut frequencies = build(g, sun_hz, mesh_harmonics, sidebands);
+    let fc = speeds(g, sun_hz).carrier_hz;
+    let n = g.planet_count();
+    for line in ring_mesh_family(g, phasing, mesh_harmonics, sidebands * n) {
+        let verdict = if line.present {
+            format!("present (planet sum {:.3})", line.planet_sum)
+        } else {
+            "suppressed by the planets' phasing (planet sum 0)".to_string()
+        };
+        let h = line.harmonic;
+        if line.offset == 0 {
+            let name = format!("mesh x{h}");
+            if let Some(c) = frequencies.iter_mut().find(|c| c.name == name) {
+                c.description = format!("{}; at a ring sensor {verdict}", c.description);
+                c.present = Some(line.present);
+            }
+            continue;
+        }
+        let (op, k) = if line.offset < 0 {
+            ('-', -line.offset)
+        } else {
+            ('+', line.offset)
+        };
+        let hz = line.carrier_order as f64 * fc;
+        frequencies.push(Characteristic {
+            name: format!("mesh x{h} {op} {k} fc"),
+            kind: Kind::MeshFamily,
+            hz,
+            order: hz / sun_hz,
+            description: format!(
+                "ring-sensor mesh family: {h} f_m {op} {k} f_c = {} f_c, {verdict}",
+                line.carrier_order
+            ),
+            present: Some(line.present),
+        });
+    }
     Ok(CharacteristicFrequencies {
         speeds: speeds(g, sun_hz),
         teeth: Teeth {
@@ -488,7 +621,7 @@ pub fn characteristic(
         mesh_harmonics,
         sidebands,
         bearing_geometry: g.bearing_geometry.is_some(),
-        frequencies: build(g, sun_hz, mesh_harmonics, sidebands),
+        frequencies,
     })
 }
 
@@ -561,6 +694,7 @@ pub fn for_labelling(list: &[Characteristic], harmonics: usize) -> Vec<Character
                     hz: b.hz * k as f64,
                     order: b.order * k as f64,
                     description: format!("{k} x ({})", b.description),
+                    present: None,
                 },
             );
         }
@@ -583,6 +717,7 @@ pub fn for_labelling(list: &[Characteristic], harmonics: usize) -> Vec<Character
                         hz: (f.hz + sign * s.hz).abs(),
                         order: (f.order + sign * s.order).abs(),
                         description: format!("{} {op} {}", f.description, s.description),
+                        present: None,
                     },
                 );
             }
@@ -629,7 +764,7 @@ pub(crate) mod tests {
             g.sun.teeth = zs;
             g.planet.teeth = zp;
             g.ring.teeth = zr;
-            let c = characteristic(&g, rpm, 2, 1).unwrap();
+            let c = characteristic(&g, &Phasing::InPhase, rpm, 2, 1).unwrap();
             let s = c.speeds;
             let (zs, zp, zr) = (f64::from(zs), f64::from(zp), f64::from(zr));
             close(s.mesh_hz, zr * s.carrier_hz, 1e-9 * s.mesh_hz);
@@ -661,7 +796,7 @@ pub(crate) mod tests {
         // f_p,rel = f_m / 24 = 18.2183160 Hz; planet absolute 5.9895833 - 18.2183160
         // = -12.2287326 Hz; planet pass 3 f_c = 17.96875 Hz; f_sf = 3 f_m / 23
         // = 57.03125 Hz; f_pf = 18.2183160 Hz; f_rf = 3 f_m / 73 = 17.96875 Hz.
-        let c = characteristic(&paper(), 1500.0, 3, 3).unwrap();
+        let c = characteristic(&paper(), &Phasing::InPhase, 1500.0, 3, 3).unwrap();
         let s = c.speeds;
         close(s.sun_hz, 25.0, 1e-12);
         close(s.carrier_hz, 5.989_583_333, 1e-8);
@@ -739,7 +874,7 @@ pub(crate) mod tests {
     fn bearing_frequencies_in_the_list_use_the_planet_relative_speed() {
         let mut g = paper();
         g.bearing_geometry = Some(bearing());
-        let c = characteristic(&g, 1500.0, 1, 0).unwrap();
+        let c = characteristic(&g, &Phasing::InPhase, 1500.0, 1, 0).unwrap();
         assert!(c.bearing_geometry);
         let d = bearing_defects(&bearing(), c.speeds.planet_relative_hz);
         close(find(&c, "FTF").hz, d.ftf_hz, 1e-12);
@@ -764,7 +899,7 @@ pub(crate) mod tests {
     fn bad_speeds_and_gearboxes_are_errors() {
         let g = paper();
         for rpm in [0.0, -10.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            match characteristic(&g, rpm, 3, 3) {
+            match characteristic(&g, &Phasing::InPhase, rpm, 3, 3) {
                 Err(FrequencyError::InvalidSpeed { .. }) => {}
                 other => panic!("{rpm}: {other:?}"),
             }
@@ -772,7 +907,7 @@ pub(crate) mod tests {
         let mut bad = paper();
         bad.sun.teeth = 0;
         bad.planet_angles.clear();
-        match characteristic(&bad, 1500.0, 3, 3) {
+        match characteristic(&bad, &Phasing::InPhase, 1500.0, 3, 3) {
             Err(FrequencyError::Gearbox(e)) => assert_eq!(e.errors.len(), 2),
             other => panic!("{other:?}"),
         }
@@ -781,7 +916,7 @@ pub(crate) mod tests {
         b.roller_diameter = b.pitch_diameter;
         bad.bearing_geometry = Some(b);
         assert!(matches!(
-            characteristic(&bad, 1500.0, 3, 3),
+            characteristic(&bad, &Phasing::InPhase, 1500.0, 3, 3),
             Err(FrequencyError::Gearbox(_))
         ));
     }
@@ -791,7 +926,7 @@ pub(crate) mod tests {
         let mut g = paper();
         // Z_s = 3 with 3 planets: f_sf = f_m, so f_m - 1 f_sf = 0 is left out.
         g.sun.teeth = 3;
-        let c = characteristic(&g, 600.0, 1, 2).unwrap();
+        let c = characteristic(&g, &Phasing::InPhase, 600.0, 1, 2).unwrap();
         assert!(c.frequencies.iter().all(|x| x.hz.abs() > 0.0));
         assert!(!c
             .frequencies
@@ -805,7 +940,7 @@ pub(crate) mod tests {
 
     #[test]
     fn label_nearest_within_tolerance() {
-        let c = characteristic(&paper(), 1500.0, 3, 3).unwrap();
+        let c = characteristic(&paper(), &Phasing::InPhase, 1500.0, 3, 3).unwrap();
         let l = &c.frequencies;
         assert_eq!(label(437.0, l, 0.5).unwrap().name, "mesh x1");
         assert!(label(437.0, l, 0.1).is_none());
@@ -832,6 +967,7 @@ pub(crate) mod tests {
             hz,
             order: hz,
             description: String::new(),
+            present: None,
         };
         let list = vec![
             mk("sb", Kind::Sideband, 100.0),

@@ -75,6 +75,26 @@ pub enum Phasing {
     },
 }
 
+impl Phasing {
+    /// The mesh phase `gamma` (mesh periods, in [0, 1)) of planet `i`'s sun-planet mesh
+    /// (`ring = false`) or ring-planet mesh: 0 in phase; with Parker & Lin's relations
+    /// `Z_s psi_i / 2 pi` (sun) and `sun_ring - Z_r psi_i / 2 pi` (ring), modulo 1. Mesh `i`
+    /// varies as `k(tau - gamma)`, `tau` in mesh periods.
+    pub fn phase(&self, g: &Gearbox, i: usize, ring: bool) -> f64 {
+        match *self {
+            Phasing::InPhase => 0.0,
+            Phasing::ParkerLin { sun_ring } => {
+                let turns = g.planet_angles[i] / std::f64::consts::TAU;
+                if ring {
+                    (sun_ring - f64::from(g.ring.teeth) * turns).rem_euclid(1.0)
+                } else {
+                    (f64::from(g.sun.teeth) * turns).rem_euclid(1.0)
+                }
+            }
+        }
+    }
+}
+
 /// Which gear carries the damaged tooth.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -252,17 +272,7 @@ impl MeshVariation {
         for ring in [false, true] {
             for i in 0..n {
                 let psi = g.planet_angles[i];
-                let phase = match self.phasing {
-                    Phasing::InPhase => 0.0,
-                    Phasing::ParkerLin { sun_ring } => {
-                        let turns = psi / std::f64::consts::TAU;
-                        if ring {
-                            (sun_ring - f64::from(g.ring.teeth) * turns).rem_euclid(1.0)
-                        } else {
-                            (f64::from(g.sun.teeth) * turns).rem_euclid(1.0)
-                        }
-                    }
-                };
+                let phase = self.phasing.phase(g, i, ring);
                 let contact = if ring {
                     ratios.ring_planet
                 } else {

@@ -374,7 +374,14 @@ mod tests {
 
     #[test]
     fn characteristic_outputs() {
-        let c = characteristic(&paper(), 1500.0, 2, 1).unwrap();
+        let c = characteristic(
+            &paper(),
+            &epicycle_core::stiffness::Phasing::InPhase,
+            1500.0,
+            2,
+            1,
+        )
+        .unwrap();
         let csv = characteristic_csv(&prov(), &c);
         let mut lines = csv.lines();
         assert!(lines.next().unwrap().starts_with("# epicycle "));

@@ -171,8 +171,14 @@ impl Run<'_> {
         step: f64,
         at: impl Fn(&frequencies::Characteristic) -> f64,
     ) -> Result<Vec<signals::LabelledPeak>> {
-        let c = frequencies::characteristic(&self.loaded.gearbox, rpm, 10, 3)
-            .map_err(|e| InputError(e.to_string()))?;
+        let c = frequencies::characteristic(
+            &self.loaded.gearbox,
+            &self.loaded.settings.mesh_variation.phasing,
+            rpm,
+            10,
+            3,
+        )
+        .map_err(|e| InputError(e.to_string()))?;
         let list = frequencies::for_labelling(&c.frequencies, 5);
         let found = signal::peaks(spectrum, count, 3.0 * step);
         Ok(found

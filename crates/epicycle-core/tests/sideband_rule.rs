@@ -1,0 +1,182 @@
+//! The planetary sideband rule for a sensor on the ring (McFadden & Smith 1985; Parker
+//! 2000): the ring-sensor mesh family of `frequencies::ring_mesh_family`, checked in closed
+//! form on several gear sets and against the simulated spectrum, the independent side.
+//!
+//! The closed form: equally spaced planets with Parker & Lin's phasing pass the line
+//! `h f_m + k f_c = (h Z_r + k) f_c` only when `h Z_r + k` is a multiple of the planet count
+//! `n`; in phase, only when `k` is. The simulation integrates the coupled model with the
+//! mesh stiffness of each phasing and records the ring-planet mesh forces through the
+//! moving sensor path, so its spectrum shows which lines the planets' sum lets through
+//! without knowing the rule.
+
+mod common;
+use common::Case;
+
+use epicycle_core::frequencies::{ring_mesh_family, FamilyLine};
+use epicycle_core::signal::{self, Window};
+use epicycle_core::simulate::{self, SimulationSettings};
+use epicycle_core::stiffness::{Phasing, Waveform};
+
+const PARKER_LIN: Phasing = Phasing::ParkerLin { sun_ring: 0.0 };
+const SUN_RPM: f64 = 1500.0;
+
+/// The gear sets: the paper's (Z_s 23, Z_r 73, three planets: sequential phasing) and Lin
+/// & Parker's 40 / 140 with three (sequential), four and five planets (Z_s and Z_r
+/// multiples of the planet count: in phase).
+fn gear_sets() -> Vec<Case> {
+    vec![
+        common::paper(),
+        common::lin_parker(3),
+        common::lin_parker(4),
+        common::lin_parker(5),
+    ]
+}
+
+fn family(g: &Case, phasing: &Phasing) -> Vec<FamilyLine> {
+    ring_mesh_family(g, phasing, 3, 2 * g.planet_count())
+}
+
+#[test]
+fn equally_spaced_planets_follow_the_divisibility_rule() {
+    for g in gear_sets() {
+        let n = g.planet_count() as i64;
+        let zr = i64::from(g.ring.teeth);
+        for line in family(&g, &PARKER_LIN) {
+            let c = line.harmonic as i64 * zr + line.offset;
+            assert_eq!(line.carrier_order, c);
+            assert_eq!(
+                line.present,
+                c % n == 0,
+                "{}: h {} k {}: planet sum {}",
+                g.name,
+                line.harmonic,
+                line.offset,
+                line.planet_sum
+            );
+            // A line either passes whole or cancels to rounding.
+            let sum = line.planet_sum;
+            assert!(sum < 1e-12 || (sum - 1.0).abs() < 1e-12, "{sum}");
+        }
+        for line in family(&g, &Phasing::InPhase) {
+            assert_eq!(line.present, line.offset % n == 0, "{}", g.name);
+        }
+    }
+}
+
+#[test]
+fn the_mesh_frequency_is_suppressed_only_when_the_ring_teeth_are_not_a_multiple_of_the_planets() {
+    for g in gear_sets() {
+        let n = g.planet_count() as u32;
+        let f_m = family(&g, &PARKER_LIN)
+            .into_iter()
+            .find(|l| l.harmonic == 1 && l.offset == 0)
+            .unwrap();
+        assert_eq!(f_m.present, g.ring.teeth % n == 0, "{}", g.name);
+    }
+    // The paper's gearbox: f_m suppressed, the energy at f_m - f_c (72 f_c) and
+    // f_m + 2 f_c (75 f_c), the multiples of 3 beside 73.
+    let paper = common::paper();
+    let present: Vec<i64> = family(&paper, &PARKER_LIN)
+        .into_iter()
+        .filter(|l| l.harmonic == 1 && l.present && l.offset.abs() <= 3)
+        .map(|l| l.offset)
+        .collect();
+    assert_eq!(present, [-1, 2]);
+}
+
+#[test]
+fn unequal_spacing_weakens_lines_without_cancelling_them() {
+    // The paper's gear set with its planets at 0, 112.5 and 243.75 deg (multiples of
+    // 360 / (Z_s + Z_r) = 3.75 deg, so it assembles): no line cancels any more, and the
+    // lines the equal spacing passes lose strength.
+    let mut g = common::paper();
+    g.planet_angles = vec![0.0, 112.5f64.to_radians(), 243.75f64.to_radians()];
+    let equal = family(&common::paper(), &PARKER_LIN);
+    let unequal = family(&g, &PARKER_LIN);
+    for (e, u) in equal.iter().zip(&unequal) {
+        assert_eq!((e.harmonic, e.offset), (u.harmonic, u.offset));
+        assert!(u.planet_sum > 1e-3 && u.planet_sum <= 1.0 + 1e-12, "{u:?}");
+        if e.present {
+            assert!(u.planet_sum < 1.0 - 1e-3, "{u:?}");
+        }
+    }
+}
+
+/// The simulated amplitude of every family line `h f_m + k f_c`, `|k| <= n`, `h = 1..3`,
+/// from a run whose length holds a whole number of carrier periods (every line on a bin).
+///
+/// The mesh stiffness is a smooth three-harmonic Fourier waveform: the simulation samples
+/// the stiffness at its integration steps, so a rectangular waveform's switching instants
+/// move to the step grid. With the sample rate a whole multiple of `f_c`, as here, that
+/// jitter repeats every carrier period, and in phase (the same on every planet) it puts
+/// lines of about 2 % of the mesh line at every carrier harmonic. That is a limit of the
+/// integrator, not of the rule; equally spaced planets with Parker & Lin's phasing cancel
+/// it.
+fn simulated(g: &Case, phasing: &Phasing) -> Vec<(FamilyLine, f64)> {
+    let mut g = g.clone();
+    g.a.mesh_variation.phasing = *phasing;
+    g.a.mesh_variation.waveform = Waveform::Fourier {
+        coefficients: vec![(1.0, 0.0), (0.5, 0.2), (0.3, -0.1)],
+    };
+    g.a.mesh_variation.harmonics = 3;
+    let zs = f64::from(g.sun.teeth);
+    let zr = f64::from(g.ring.teeth);
+    let f_c = SUN_RPM / 60.0 * zs / (zs + zr);
+    let modes = epicycle_core::modal::analyse(&g.model()).unwrap();
+    let top = modes.modes.last().unwrap().frequency_hz;
+    // 12 carrier periods; a sample rate above twice the highest mode with a whole number
+    // of samples per carrier period.
+    let periods = 12.0;
+    let per_period = (2.2 * top / f_c).ceil();
+    let mut s = SimulationSettings::new(SUN_RPM);
+    s.duration = periods / f_c;
+    s.sample_rate = per_period * f_c;
+    let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
+    let x = &sim.acceleration;
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let ac: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let spectrum = signal::amplitude_spectrum(&ac, sim.sample_rate, Window::Hann).unwrap();
+    let df = spectrum.freq_hz[1];
+    ring_mesh_family(&g, phasing, 3, g.planet_count())
+        .into_iter()
+        .map(|line| {
+            let bin = (line.carrier_order as f64 * f_c / df).round() as usize;
+            (line, spectrum.amplitude[bin])
+        })
+        .collect()
+}
+
+#[test]
+fn the_simulated_spectrum_shows_the_lines_the_rule_passes() {
+    // Per mesh harmonic, the weakest line the rule passes against the strongest it
+    // suppresses, for both phasings on every gear set. A suppressed line is cancelled by
+    // the planets' sum; what the spectrum shows there is rounding, at least 40 dB below any
+    // line that gets through.
+    for g in gear_sets() {
+        for phasing in [PARKER_LIN, Phasing::InPhase] {
+            let lines = simulated(&g, &phasing);
+            for h in 1..=3 {
+                let of = |present: bool| {
+                    lines
+                        .iter()
+                        .filter(|(l, _)| l.harmonic == h && l.present == present)
+                        .map(|(_, a)| *a)
+                        .collect::<Vec<f64>>()
+                };
+                let (passed, cut) = (of(true), of(false));
+                assert!(!passed.is_empty() && !cut.is_empty(), "{}", g.name);
+                let weakest = passed.iter().copied().fold(f64::INFINITY, f64::min);
+                let strongest = cut.iter().copied().fold(0.0, f64::max);
+                println!(
+                    "{} {phasing:?} h {h}: weakest passed {weakest:.3e}, strongest cut {strongest:.3e}",
+                    g.name
+                );
+                assert!(
+                    weakest > 100.0 * strongest,
+                    "{} {phasing:?} h {h}: weakest passed {weakest:.3e}, strongest cut {strongest:.3e}",
+                    g.name
+                );
+            }
+        }
+    }
+}
