@@ -168,8 +168,11 @@ pub struct CharacteristicFrequencies {
     /// listed only then).
     pub bearing_geometry: bool,
     /// The frequencies: shafts, mesh harmonics, planet pass, tooth faults, bearing
-    /// defects, sidebands (in that order).
+    /// defects, sidebands, the ring-sensor mesh family (in that order).
     pub frequencies: Vec<Characteristic>,
+    /// Per mesh harmonic, the mode families it drives (Parker 2000, [`mode_excitation`]);
+    /// `None` for unequally spaced planets.
+    pub mode_excitation: Option<Vec<HarmonicExcitation>>,
 }
 
 /// Failures of the frequency computations.
@@ -552,6 +555,106 @@ pub fn ring_mesh_family(
     out
 }
 
+/// The mode families of Parker (2000) for equally spaced planets, by the planet harmonic
+/// `m` of a mode (its planets moving as `exp(j m psi_i)`): rotational `m = 0`,
+/// translational `m = +-1` (in the paper and torsional models, whose central members do
+/// not translate, the `m = +-1` modes are planet modes), planet modes otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeFamily {
+    /// `m = 0`: the central members rotate, the planets move alike.
+    Rotational,
+    /// `m = +-1`: the central members translate (planar model).
+    Translational,
+    /// Any other `m`: the central members stay at rest.
+    Planet,
+}
+
+impl ModeFamily {
+    /// The family of planet harmonic `m` (`0 <= m <= n / 2`).
+    pub fn of(m: usize) -> ModeFamily {
+        match m {
+            0 => ModeFamily::Rotational,
+            1 => ModeFamily::Translational,
+            _ => ModeFamily::Planet,
+        }
+    }
+
+    /// Name in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeFamily::Rotational => "rotational",
+            ModeFamily::Translational => "translational",
+            ModeFamily::Planet => "planet",
+        }
+    }
+}
+
+/// Which modes one mesh harmonic drives through the mesh-stiffness variation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HarmonicExcitation {
+    /// Mesh harmonic `l` (1 = `f_m`).
+    pub harmonic: usize,
+    /// The planet harmonics `m` (`0 <= m <= n / 2`) it drives.
+    pub planet_harmonics: Vec<usize>,
+    /// Their mode families, in the same order.
+    pub families: Vec<ModeFamily>,
+}
+
+/// The planet harmonics that mesh harmonic `l` drives under `phasing`, for equally spaced
+/// planets (`None` otherwise: the modes then have no single planet harmonic).
+///
+/// Every sun-planet (and ring-planet) mesh varies alike but for its phase `gamma_i`, and
+/// under a symmetric static load each carries the same deflection, so the modal force of
+/// harmonic `l` on a mode of planet harmonic `m` holds the planet sum
+/// `sum_i exp(-j (2 pi l gamma_i -+ m psi_i))`. With Parker & Lin's phasing
+/// (`gamma_i = Z_s psi_i / 2 pi`) it is nonzero only when `l Z_s -+ m` is a multiple of
+/// `n`: rotational modes when `l Z_s / n` is whole, translational when `(l Z_s +- 1) / n`
+/// is, planet modes otherwise (Parker 2000, J. Sound Vib. 236). In phase every harmonic
+/// drives the rotational modes alone.
+pub fn mode_excitation(g: &Gearbox, phasing: &Phasing, l: usize) -> Option<HarmonicExcitation> {
+    let n = g.planet_count();
+    if n == 0 {
+        return None;
+    }
+    let step = std::f64::consts::TAU / n as f64;
+    let first = g.planet_angles[0];
+    let equal = g.planet_angles.iter().enumerate().all(|(i, &a)| {
+        let d = (a - first - step * i as f64) / std::f64::consts::TAU;
+        (d - d.round()).abs() < 1e-9
+    });
+    if !equal {
+        return None;
+    }
+    let sum = |ring: bool, m: f64| {
+        (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * l as f64 * phasing.phase(g, i, ring)
+                    - m * g.planet_angles[i];
+                num_complex::Complex64::from_polar(1.0, -a)
+            })
+            .sum::<num_complex::Complex64>()
+            .norm()
+            / n as f64
+    };
+    let planet_harmonics: Vec<usize> = (0..=n / 2)
+        .filter(|&m| {
+            let m = m as f64;
+            [sum(false, m), sum(false, -m), sum(true, m), sum(true, -m)]
+                .iter()
+                .any(|&s| s > PRESENT_PLANET_SUM)
+        })
+        .collect();
+    Some(HarmonicExcitation {
+        harmonic: l,
+        families: planet_harmonics
+            .iter()
+            .map(|&m| ModeFamily::of(m))
+            .collect(),
+        planet_harmonics,
+    })
+}
+
 /// Every characteristic frequency at sun speed `sun_rpm`: shafts, mesh harmonics
 /// `h = 1..=mesh_harmonics`, planet pass, local tooth faults, planet-bearing defects
 /// (only when `g.bearing_geometry` is given), the sidebands `h f_m +- k m`,
@@ -586,8 +689,19 @@ pub fn characteristic(
         let h = line.harmonic;
         if line.offset == 0 {
             let name = format!("mesh x{h}");
+            let drives = mode_excitation(g, phasing, h).map(|e| {
+                let ms: Vec<String> = e.planet_harmonics.iter().map(|m| m.to_string()).collect();
+                format!(
+                    "; drives the modes of planet harmonic m = {} (Parker 2000: m = 0 rotational, 1 translational in the planar model, others planet modes)",
+                    ms.join(", ")
+                )
+            });
             if let Some(c) = frequencies.iter_mut().find(|c| c.name == name) {
-                c.description = format!("{}; at a ring sensor {verdict}", c.description);
+                c.description = format!(
+                    "{}; at a ring sensor {verdict}{}",
+                    c.description,
+                    drives.unwrap_or_default()
+                );
                 c.present = Some(line.present);
             }
             continue;
@@ -622,6 +736,9 @@ pub fn characteristic(
         sidebands,
         bearing_geometry: g.bearing_geometry.is_some(),
         frequencies,
+        mode_excitation: (1..=mesh_harmonics)
+            .map(|h| mode_excitation(g, phasing, h))
+            .collect(),
     })
 }
 
@@ -841,8 +958,20 @@ pub(crate) mod tests {
             .filter(|x| x.kind == Kind::Sideband)
             .count();
         assert_eq!(n_sb, 54);
-        // 4 shafts + 3 mesh + planet pass + 4 tooth faults + 54 sidebands.
-        assert_eq!(c.frequencies.len(), 4 + 3 + 1 + 4 + 54);
+        // The ring-sensor mesh family: 3 harmonics x offsets +-1 ..= +-9 (3 sidebands x 3
+        // planets), the offset 0 being the mesh harmonic itself.
+        let family = c
+            .frequencies
+            .iter()
+            .filter(|x| x.kind == Kind::MeshFamily)
+            .count();
+        assert_eq!(family, 3 * 18);
+        // In phase only the multiples of the planet count pass: f_m - 3 f_c yes, - 1 no.
+        assert_eq!(find(&c, "mesh x1 - 3 fc").present, Some(true));
+        assert_eq!(find(&c, "mesh x1 - 1 fc").present, Some(false));
+        assert_eq!(find(&c, "mesh x1").present, Some(true));
+        // 4 shafts + 3 mesh + planet pass + 4 tooth faults + 54 sidebands + the family.
+        assert_eq!(c.frequencies.len(), 4 + 3 + 1 + 4 + 54 + 54);
     }
 
     #[test]
@@ -947,11 +1076,11 @@ pub(crate) mod tests {
         assert_eq!(label(57.1, l, 1.0).unwrap().name, "sun tooth fault");
         // Planet absolute speed, -12.2287 Hz, is labelled by its magnitude.
         assert_eq!(label(12.23, l, 0.01).unwrap().name, "planet absolute");
-        // Nearest wins: 437.24 - 17.97 = 419.27 (sideband) vs mesh at 437.24.
-        assert_eq!(
-            label(420.0, l, 20.0).unwrap().name,
-            "mesh x1 - 1 planet pass/ring fault"
-        );
+        // Nearest wins: 437.24 - 17.97 = 419.27 vs mesh at 437.24. There the planet-pass
+        // sideband and the ring-sensor family's f_m - 3 f_c coincide; the family line,
+        // which says whether the phasing lets it through, wins the tie.
+        assert_eq!(label(420.0, l, 20.0).unwrap().name, "mesh x1 - 3 fc");
+        assert_eq!(label(420.0, l, 20.0).unwrap().present, Some(true));
         // Ties: planet pass and ring tooth fault are both at 17.96875 Hz; the earlier wins.
         assert_eq!(label(17.97, l, 0.1).unwrap().name, "planet pass");
         assert!(label(f64::NAN, l, 1.0).is_none());

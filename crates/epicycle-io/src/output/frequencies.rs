@@ -115,8 +115,18 @@ pub fn characteristic_json(p: &Provenance, c: &CharacteristicFrequencies) -> Val
             "frequency_hz": x.hz,
             "order_per_sun_rev": x.order,
             "description": x.description,
+            "present_at_ring_sensor": x.present,
         })).collect::<Vec<_>>(),
+        "mode_excitation": c.mode_excitation.as_ref().map(|all| all.iter().map(|e| json!({
+            "mesh_harmonic": e.harmonic,
+            "planet_harmonics": e.planet_harmonics,
+            "families": e.families.iter().map(|f| f.name()).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>()),
         "units": {"frequency_hz": "Hz", "order_per_sun_rev": "events per sun revolution (f / f_sun)", "sun_rpm": "rpm", "carrier_rpm": "rpm"},
+        "notes": {
+            "present_at_ring_sensor": "mesh harmonics and the ring-sensor mesh family (kind mesh_family): whether the planets' phasing lets the line through to a sensor on the ring (null for other kinds)",
+            "mode_excitation": "per mesh harmonic, the planet harmonics m of the modes it drives (Parker 2000; m = 0 rotational, 1 translational in the planar model, others planet modes); null for unequally spaced planets",
+        },
     })
 }
 
