@@ -10,10 +10,10 @@
 mod common;
 use common::Case;
 
-use epicycle_core::frequencies::{mode_excitation, ModeFamily};
+use epicycle_core::frequencies::{couples, mode_excitation, ModeFamily};
 use epicycle_core::gearbox::Gear;
 use epicycle_core::modal::{self, ModeClass};
-use epicycle_core::perturbation;
+use epicycle_core::perturbation::{self, Coupling};
 use epicycle_core::stiffness::Phasing;
 use epicycle_core::ModelKind;
 use num_complex::Complex64 as C64;
@@ -249,4 +249,85 @@ fn the_rule_needs_equally_spaced_planets() {
     g.planet_angles = vec![0.0, 112.5f64.to_radians(), 243.75f64.to_radians()];
     assert!(mode_excitation(&g, &PARKER_LIN, 1).is_none());
     assert!(mode_excitation(&common::paper(), &PARKER_LIN, 1).is_some());
+}
+
+#[test]
+fn the_perturbations_coupling_blocks_follow_the_selection_rule() {
+    // The blocks D_l[group a, group b] of the perturbation's coupling, against the rule of
+    // `frequencies::couples` for the planet harmonics each group holds (read from its
+    // shapes). A block the rule forbids must vanish to rounding; one it allows must not.
+    let mut checked = 0;
+    let (mut min_allowed, mut max_forbidden) = (f64::INFINITY, 0.0f64);
+    for g in cases() {
+        let n = g.planet_count();
+        for phasing in [PARKER_LIN, Phasing::InPhase] {
+            let mut g = g.clone();
+            g.a.mesh_variation.phasing = phasing;
+            g.a.mesh_variation.harmonics = 2 * n;
+            let model = g.model();
+            let p = perturbation::prepare(&g, &g.a.mesh_variation, &model).unwrap();
+            let c = Coupling::new(&p, &model, 0.01, g.a.perturbation.zeroth_order);
+            let elastic: Vec<&Vec<f64>> = p
+                .modes
+                .modes
+                .iter()
+                .filter(|m| m.class != ModeClass::RigidBody)
+                .map(|m| &m.shape)
+                .collect();
+            let holds: Vec<Vec<usize>> = c
+                .mode_groups
+                .iter()
+                .map(|(members, _, _)| {
+                    let mut held = vec![0.0; n / 2 + 1];
+                    for &k in members {
+                        let x: Vec<C64> = elastic[k].iter().map(|&v| C64::new(v, 0.0)).collect();
+                        for (h, e) in
+                            held.iter_mut()
+                                .zip(by_planet_harmonic(&model, &g.planet_angles, &x))
+                        {
+                            *h += e;
+                        }
+                    }
+                    let total: f64 = held.iter().sum();
+                    (0..held.len())
+                        .filter(|&m| held[m] > 1e-6 * total)
+                        .collect()
+                })
+                .collect();
+            for l in 1..=2 * n {
+                let groups = &c.mode_groups;
+                let norms: Vec<(usize, usize, f64)> = (0..groups.len())
+                    .flat_map(|a| (a..groups.len()).map(move |b| (a, b)))
+                    .map(|(a, b)| (a, b, c.block_norm(l, &groups[a].0, &groups[b].0)))
+                    .collect();
+                let top = norms.iter().map(|x| x.2).fold(0.0, f64::max);
+                assert!(top > 0.0, "{}: no coupling at l = {l}", g.name);
+                for (a, b, norm) in norms {
+                    let allowed = holds[a].iter().any(|&m1| {
+                        holds[b]
+                            .iter()
+                            .any(|&m2| couples(&g, &phasing, l, m1, m2).unwrap())
+                    });
+                    let ratio = norm / top;
+                    assert_eq!(
+                        ratio > 1e-9,
+                        allowed,
+                        "{} ({:?}), {phasing:?}, l = {l}: groups {a} (m {:?}) and {b} (m {:?}): block {ratio:.3e} of the largest",
+                        g.name,
+                        g.a.model,
+                        holds[a],
+                        holds[b]
+                    );
+                    if allowed {
+                        min_allowed = min_allowed.min(ratio);
+                    } else {
+                        max_forbidden = max_forbidden.max(ratio);
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked}");
+    println!("checked {checked} blocks; allowed down to {min_allowed:.1e} of the largest, forbidden up to {max_forbidden:.1e}");
 }

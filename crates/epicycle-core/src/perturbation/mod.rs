@@ -189,6 +189,10 @@ pub struct ResonanceAnalysis {
     pub realised_hz: Vec<(String, Vec<f64>)>,
     /// Natural frequencies of the elastic mode groups, Hz.
     pub natural_hz: Vec<f64>,
+    /// Per mesh harmonic `1..=mesh_variation.harmonics`, the planet harmonics of the modes
+    /// it drives under a static load (Parker 2000, [`crate::stiffness::phasing::mode_excitation`]);
+    /// `None` for unequally spaced planets.
+    pub mode_excitation: Option<Vec<crate::stiffness::phasing::HarmonicExcitation>>,
 }
 
 impl ResonanceAnalysis {
@@ -656,6 +660,11 @@ fn analyse_with(
         possible_hz,
         realised_hz,
         natural_hz: mg.iter().map(|x| x.1 / TAU).collect(),
+        mode_excitation: (1..=settings.mesh_variation.harmonics)
+            .map(|l| {
+                crate::stiffness::phasing::mode_excitation(g, &settings.mesh_variation.phasing, l)
+            })
+            .collect(),
     }
 }
 

@@ -24,6 +24,7 @@
 //! (mod 1), with the sun-ring phase `gamma_rs` an input (it depends on tooth-geometry
 //! details; 0 by default).
 
+pub mod phasing;
 mod signal;
 
 use serde::Serialize;

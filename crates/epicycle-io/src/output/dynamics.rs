@@ -142,6 +142,19 @@ pub fn resonances_table(
         "natural frequencies (Hz): {}\n",
         fmt_list(&r.natural_hz)
     ));
+    if let Some(all) = &r.mode_excitation {
+        let each: Vec<String> = all
+            .iter()
+            .map(|e| {
+                let ms: Vec<String> = e.planet_harmonics.iter().map(|m| m.to_string()).collect();
+                format!("x{} m = {}", e.harmonic, ms.join(","))
+            })
+            .collect();
+        o.push_str(&format!(
+            "mesh harmonics drive the modes of planet harmonic (Parker 2000; m = 0 rotational, 1 translational in the planar model, others planet modes): {}\n",
+            each.join("; ")
+        ));
+    }
     o.push_str(&format!(
         "possible resonances (sums and differences of natural frequencies): {}; realisable (non-zero coupling) at mesh order 1: {}\n\n",
         r.possible_hz.len(),

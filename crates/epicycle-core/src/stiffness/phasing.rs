@@ -1,0 +1,211 @@
+//! What the planets' mesh phasing lets through: the mesh family a sensor on the ring
+//! records ([`ring_mesh_family`], the planetary sideband rule of McFadden & Smith 1985) and
+//! the mode families each mesh harmonic drives ([`mode_excitation`], Parker 2000). Both
+//! rest on one planet sum: every planet's mesh varies alike but for its phase `gamma_i`
+//! ([`Phasing::phase`]), and what reaches a sensor or a mode from planet `i` carries
+//! `exp(-j (2 pi h gamma_i -+ k psi_i))` for a carrier harmonic or planet harmonic `k`.
+//! The characteristic-frequency list ([`crate::frequencies`]) and the resonance analysis
+//! state them.
+
+use serde::Serialize;
+
+use super::Phasing;
+use crate::gearbox::Gearbox;
+
+/// The planet sum below which a line of the ring-sensor mesh family counts as suppressed
+/// (cancelled to rounding; an unequal spacing that weakens a line leaves it well above).
+pub const PRESENT_PLANET_SUM: f64 = 1e-6;
+
+/// One line of the mesh family a sensor on the ring records.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FamilyLine {
+    /// Mesh harmonic `h` (1 = `f_m`).
+    pub harmonic: usize,
+    /// Carrier-order offset `k`: the line is `h f_m + k f_c`.
+    pub offset: i64,
+    /// Carrier order of the line, `h Z_r + k`.
+    pub carrier_order: i64,
+    /// Frequency per sun-speed hertz, i.e. the order per sun revolution,
+    /// `(h Z_r + k) Z_s / (Z_s + Z_r)`.
+    pub order: f64,
+    /// The planet sum `|sum_i exp(-j (2 pi h gamma_i - k psi_i))| / n`, in [0, 1].
+    pub planet_sum: f64,
+    /// Whether the line gets through: `planet_sum > PRESENT_PLANET_SUM`.
+    pub present: bool,
+}
+
+/// The ring-sensor mesh family under mesh phasing `phasing`: for every mesh harmonic
+/// `h = 1..=mesh_harmonics`, the lines `h f_m + k f_c`, `k = -span..=span`, above 0 Hz, with
+/// their planet sums (see [`crate::frequencies`]'s documentation). The ring-planet mesh
+/// phases are those of the mesh stiffness ([`Phasing::phase`]).
+pub fn ring_mesh_family(
+    g: &Gearbox,
+    phasing: &Phasing,
+    mesh_harmonics: usize,
+    span: usize,
+) -> Vec<FamilyLine> {
+    let n = g.planet_count();
+    let zs = f64::from(g.sun.teeth);
+    let zr = i64::from(g.ring.teeth);
+    let carrier_order = zs / (zs + zr as f64);
+    let phases: Vec<f64> = (0..n).map(|i| phasing.phase(g, i, true)).collect();
+    let span = span as i64;
+    let mut out = Vec::new();
+    for h in 1..=mesh_harmonics {
+        for k in -span..=span {
+            let c = h as i64 * zr + k;
+            if c <= 0 {
+                continue;
+            }
+            let sum = (0..n)
+                .map(|i| {
+                    let a = -(std::f64::consts::TAU * h as f64 * phases[i]
+                        - k as f64 * g.planet_angles[i]);
+                    num_complex::Complex64::from_polar(1.0, a)
+                })
+                .sum::<num_complex::Complex64>()
+                .norm()
+                / n.max(1) as f64;
+            out.push(FamilyLine {
+                harmonic: h,
+                offset: k,
+                carrier_order: c,
+                order: c as f64 * carrier_order,
+                planet_sum: sum,
+                present: sum > PRESENT_PLANET_SUM,
+            });
+        }
+    }
+    out
+}
+
+/// The mode families of Parker (2000) for equally spaced planets, by the planet harmonic
+/// `m` of a mode (its planets moving as `exp(j m psi_i)`): rotational `m = 0`,
+/// translational `m = +-1` (in the paper and torsional models, whose central members do
+/// not translate, the `m = +-1` modes are planet modes), planet modes otherwise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModeFamily {
+    /// `m = 0`: the central members rotate, the planets move alike.
+    Rotational,
+    /// `m = +-1`: the central members translate (planar model).
+    Translational,
+    /// Any other `m`: the central members stay at rest.
+    Planet,
+}
+
+impl ModeFamily {
+    /// The family of planet harmonic `m` (`0 <= m <= n / 2`).
+    pub fn of(m: usize) -> ModeFamily {
+        match m {
+            0 => ModeFamily::Rotational,
+            1 => ModeFamily::Translational,
+            _ => ModeFamily::Planet,
+        }
+    }
+
+    /// Name in outputs.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModeFamily::Rotational => "rotational",
+            ModeFamily::Translational => "translational",
+            ModeFamily::Planet => "planet",
+        }
+    }
+}
+
+/// Which modes one mesh harmonic drives through the mesh-stiffness variation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HarmonicExcitation {
+    /// Mesh harmonic `l` (1 = `f_m`).
+    pub harmonic: usize,
+    /// The planet harmonics `m` (`0 <= m <= n / 2`) it drives.
+    pub planet_harmonics: Vec<usize>,
+    /// Their mode families, in the same order.
+    pub families: Vec<ModeFamily>,
+}
+
+/// The planet harmonics that mesh harmonic `l` drives under `phasing`, for equally spaced
+/// planets (`None` otherwise: the modes then have no single planet harmonic).
+///
+/// Every sun-planet (and ring-planet) mesh varies alike but for its phase `gamma_i`, and
+/// under a symmetric static load each carries the same deflection, so the modal force of
+/// harmonic `l` on a mode of planet harmonic `m` holds the planet sum
+/// `sum_i exp(-j (2 pi l gamma_i -+ m psi_i))`. With Parker & Lin's phasing
+/// (`gamma_i = Z_s psi_i / 2 pi`) it is nonzero only when `l Z_s -+ m` is a multiple of
+/// `n`: rotational modes when `l Z_s / n` is whole, translational when `(l Z_s +- 1) / n`
+/// is, planet modes otherwise (Parker 2000, J. Sound Vib. 236). In phase every harmonic
+/// drives the rotational modes alone.
+pub fn mode_excitation(g: &Gearbox, phasing: &Phasing, l: usize) -> Option<HarmonicExcitation> {
+    let n = g.planet_count();
+    if n == 0 {
+        return None;
+    }
+    let step = std::f64::consts::TAU / n as f64;
+    let first = g.planet_angles[0];
+    let equal = g.planet_angles.iter().enumerate().all(|(i, &a)| {
+        let d = (a - first - step * i as f64) / std::f64::consts::TAU;
+        (d - d.round()).abs() < 1e-9
+    });
+    if !equal {
+        return None;
+    }
+    let sum = |ring: bool, m: f64| {
+        (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * l as f64 * phasing.phase(g, i, ring)
+                    - m * g.planet_angles[i];
+                num_complex::Complex64::from_polar(1.0, -a)
+            })
+            .sum::<num_complex::Complex64>()
+            .norm()
+            / n as f64
+    };
+    let planet_harmonics: Vec<usize> = (0..=n / 2)
+        .filter(|&m| {
+            let m = m as f64;
+            [sum(false, m), sum(false, -m), sum(true, m), sum(true, -m)]
+                .iter()
+                .any(|&s| s > PRESENT_PLANET_SUM)
+        })
+        .collect();
+    Some(HarmonicExcitation {
+        harmonic: l,
+        families: planet_harmonics
+            .iter()
+            .map(|&m| ModeFamily::of(m))
+            .collect(),
+        planet_harmonics,
+    })
+}
+
+/// Whether mesh harmonic `l` couples a mode of planet harmonic `m1` with one of planet
+/// harmonic `m2` in the parametric coupling `D_l = sum_meshes 2 c_l k0 b b^T` of the
+/// perturbation analysis, for equally spaced planets (`None` otherwise).
+///
+/// A mesh of planet `i` enters `D_l` with its phase factor `exp(-j 2 pi l gamma_i)` and the
+/// product of the two modes' planet patterns, `exp(j (+-m1 +- m2) psi_i)`, so the block is
+/// nonzero only when one of the planet sums `sum_i exp(-j (2 pi l gamma_i - k psi_i))`,
+/// `k = +-m1 +- m2`, of the sun-planet or the ring-planet meshes is. With Parker & Lin's
+/// phasing: when `l Z_s -+ m1 -+ m2` is a multiple of `n` for some choice of the signs.
+pub fn couples(g: &Gearbox, phasing: &Phasing, l: usize, m1: usize, m2: usize) -> Option<bool> {
+    mode_excitation(g, phasing, l)?;
+    let n = g.planet_count();
+    let (a, b) = (m1 as f64, m2 as f64);
+    let sum = |ring: bool, k: f64| {
+        (0..n)
+            .map(|i| {
+                let x = std::f64::consts::TAU * l as f64 * phasing.phase(g, i, ring)
+                    - k * g.planet_angles[i];
+                num_complex::Complex64::from_polar(1.0, -x)
+            })
+            .sum::<num_complex::Complex64>()
+            .norm()
+            / n as f64
+    };
+    Some(
+        [a + b, a - b, -a + b, -a - b]
+            .iter()
+            .any(|&k| sum(false, k) > PRESENT_PLANET_SUM || sum(true, k) > PRESENT_PLANET_SUM),
+    )
+}
