@@ -3394,3 +3394,42 @@ fn damage_planet_index_is_refused_for_a_sun_or_ring_tooth() {
         "2",
     );
 }
+
+#[test]
+fn a_file_forcing_in_phase_meshing_against_its_teeth_gets_a_warning() {
+    let phasing = |loaded: &Loaded| {
+        loaded
+            .warnings
+            .iter()
+            .filter(|w| w.path == "mesh_variation.phasing")
+            .count()
+    };
+    let forced = |text: &str| format!("{text}\n[mesh_variation]\nphasing = \"in-phase\"\n");
+    // The paper's 23 / 73 with three planets mesh in sequence: asking for in phase is
+    // contradicted, and said so.
+    let paper = load_str(&forced(PAPER), "paper.toml").unwrap();
+    assert_eq!(phasing(&paper), 1, "{:?}", paper.warnings);
+    let w = paper
+        .warnings
+        .iter()
+        .find(|w| w.path == "mesh_variation.phasing")
+        .unwrap();
+    assert!(
+        w.message.contains("at planet 2 (120.00 deg)"),
+        "{}",
+        w.message
+    );
+    assert!(
+        w.message.contains("Z_s psi / 360 deg = 7.667"),
+        "{}",
+        w.message
+    );
+    // Lin & Parker's 40 / 140 with four planets mesh in phase: no warning.
+    let lp4 = load_str(&forced(LIN_PARKER_4), "lp4.toml").unwrap();
+    assert_eq!(phasing(&lp4), 0, "{:?}", lp4.warnings);
+    // The default (no phasing given) and Parker & Lin's phasing are not forced against
+    // the teeth.
+    assert_eq!(phasing(&load_paper()), 0);
+    let parker_lin = format!("{PAPER}\n[mesh_variation]\nphasing = \"parker-lin\"\n");
+    assert_eq!(phasing(&load_str(&parker_lin, "pl.toml").unwrap()), 0);
+}

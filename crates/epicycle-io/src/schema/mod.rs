@@ -212,6 +212,25 @@ fn read_text_file(path: &Path) -> std::io::Result<String> {
     })
 }
 
+/// The warning for a file that asks for in-phase meshing although its teeth make the
+/// planets mesh in sequence: planet `i` meshes in phase with planet 1 only when
+/// `Z_s psi_i / 2 pi` and `Z_r psi_i / 2 pi` are whole (Parker & Lin 2004).
+fn in_phase_contradiction(g: &Gearbox) -> Option<Warning> {
+    let turns = |z: u32, psi: f64| f64::from(z) * psi / std::f64::consts::TAU;
+    let off = |x: f64| (x - x.round()).abs() > 1e-6;
+    g.planet_angles.iter().enumerate().skip(1).find_map(|(i, &psi)| {
+        let (s, r) = (turns(g.sun.teeth, psi), turns(g.ring.teeth, psi));
+        (off(s) || off(r)).then(|| Warning {
+            path: "mesh_variation.phasing".into(),
+            message: format!(
+                "in-phase meshing contradicts the teeth: at planet {} ({:.2} deg), Z_s psi / 360 deg = {s:.3} and Z_r psi / 360 deg = {r:.3} are not both whole, so the planets mesh in sequence; phasing = \"parker-lin\" follows the teeth (in-phase stays an idealisation)",
+                i + 1,
+                psi.to_degrees()
+            ),
+        })
+    })
+}
+
 /// Reads a gearbox from TOML text; `source_name` names it in messages.
 pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
     let table: Table = text
@@ -246,8 +265,17 @@ pub fn load_str(text: &str, source_name: &str) -> Result<Loaded, LoadError> {
         )]));
     };
     settings.validate(&gearbox).map_err(|e| invalid(e.errors))?;
+    let mut warnings = gearbox.consistency();
+    let forced_in_phase = table
+        .get("mesh_variation")
+        .and_then(|t| t.get("phasing"))
+        .and_then(|v| v.as_str())
+        == Some("in-phase");
+    if forced_in_phase {
+        warnings.extend(in_phase_contradiction(&gearbox));
+    }
     Ok(Loaded {
-        warnings: gearbox.consistency(),
+        warnings,
         gearbox,
         settings,
         simulation: simulation.unwrap_or_default(),
