@@ -330,7 +330,18 @@ fn the_error_check_catches_a_broken_page() {
     let clean = errors(&browser.console());
     assert!(clean.is_empty(), "a clean page has no errors: {clean:?}");
     browser.open(&server.url("broken.html"));
-    let found = errors(&browser.console());
+    // The browser may log the page's errors after the load returns (seen on a loaded
+    // machine): gather the console for up to 5 s until both are in.
+    let mut found = Vec::new();
+    for _ in 0..50 {
+        found.extend(errors(&browser.console()));
+        if found.iter().any(|m| m.contains("deliberately broken"))
+            && found.iter().any(|m| m.contains("404"))
+        {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
     assert!(
         found.iter().any(|m| m.contains("deliberately broken")),
         "the thrown error is caught: {found:?}"

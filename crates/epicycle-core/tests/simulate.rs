@@ -489,14 +489,14 @@ fn outer_race_defect_with_random_slip() {
 
 /// The strongest peaks of `epicycle simulate --speed 1500rpm --fault sun-tooth:depth=0.3`
 /// (Table 1, 1 s at 51.2 kHz, the defaults): `(frequency Hz at the printed 0.01 Hz, label)`,
-/// strongest first. Regenerate: that command (it prints the list).
+/// strongest first. Regenerate: that command (it prints the list). Since the sensor takes
+/// the mesh forces less their static part, the planet-pass line (the static load passing
+/// the sensor, 436 m/s^2 before) and its second harmonic are no longer among them.
 const SUN_TOOTH_PEAKS: [(f64, Option<&str>); 15] = [
-    (17.97, Some("planet pass")),
     (82.03, Some("sun tooth fault + sun shaft")),
     (64.07, None),
     (114.07, Some("sun tooth fault x2")),
-    (32.04, Some("sun tooth fault - sun shaft")),
-    (35.92, Some("planet pass x2")),
+    (32.03, Some("sun tooth fault - sun shaft")),
     (25.00, Some("sun shaft")),
     (89.09, None),
     (50.01, Some("sun shaft x2")),
@@ -506,6 +506,8 @@ const SUN_TOOTH_PEAKS: [(f64, Option<&str>); 15] = [
     (132.04, None),
     (71.56, None),
     (56.94, Some("sun tooth fault")),
+    (139.06, None),
+    (53.45, None),
 ];
 
 #[test]
@@ -546,20 +548,17 @@ fn sun_tooth_fault_peak_list() {
     }
     assert_eq!(got.len(), SUN_TOOTH_PEAKS.len());
 
-    // Independent check from the kinematics: sun shaft f_s = rpm / 60, planet pass
+    // Independent check from the kinematics: sun shaft f_s = rpm / 60, ring tooth fault
     // n f_c, sun tooth fault n f_mesh / Z_s; each labelled peak lies within a quarter bin
     // of its combination.
     let kin = Kinematics::of(&g);
     let fs_hz = rpm / 60.0;
-    let fpp = 3.0 * fs_hz * kin.carrier_per_sun;
     let fstf = 3.0 * kin.mesh_hz(rpm) / f64::from(g.sun.teeth);
     let fring = 3.0 * fs_hz * kin.carrier_per_sun; // a ring tooth meets the 3 planets
     for (name, want) in [
-        ("planet pass", fpp),
         ("sun tooth fault + sun shaft", fstf + fs_hz),
         ("sun tooth fault x2", 2.0 * fstf),
         ("sun tooth fault - sun shaft", fstf - fs_hz),
-        ("planet pass x2", 2.0 * fpp),
         ("sun shaft", fs_hz),
         ("sun shaft x2", 2.0 * fs_hz),
         ("ring tooth fault - sun shaft", (fring - fs_hz).abs()),

@@ -136,6 +136,10 @@ struct Sensor<'a> {
     names: Vec<String>,
     limit: f64,
     static_sun: f64,
+    /// The static force of each mesh under the load, N: `k0 e_m . x0`. An accelerometer
+    /// does not see a static force, so the sensor takes each ring-planet mesh force less
+    /// its static part.
+    static_force: Vec<f64>,
 }
 
 impl<'a> Sensor<'a> {
@@ -173,6 +177,11 @@ impl<'a> Sensor<'a> {
             names,
             limit: deflection_limit(g),
             static_sun: setup.static_sun,
+            static_force: meshes
+                .terms
+                .iter()
+                .map(|(k0, form)| k0 * form.iter().map(|&(i, a)| a * setup.x0[i]).sum::<f64>())
+                .collect(),
         }
     }
 
@@ -201,7 +210,8 @@ impl<'a> Sensor<'a> {
                 let fmesh = k0 * s[mi] * d;
                 let ang = self.g.planet_angles[p] + carrier_angle - settings.sensor_angle;
                 let wrapped = ang - TAU * (ang / TAU).round();
-                acc += (-0.5 * (wrapped / self.width).powi(2)).exp() * fmesh;
+                acc +=
+                    (-0.5 * (wrapped / self.width).powi(2)).exp() * (fmesh - self.static_force[mi]);
                 out.ring_mesh_force[p].push(fmesh);
             }
         }
