@@ -331,3 +331,115 @@ fn the_perturbations_coupling_blocks_follow_the_selection_rule() {
     assert!(checked > 1000, "{checked}");
     println!("checked {checked} blocks; allowed down to {min_allowed:.1e} of the largest, forbidden up to {max_forbidden:.1e}");
 }
+
+#[test]
+fn the_simulated_response_follows_the_rule() {
+    // Time integration, the independent side: the simulated coordinates projected on the
+    // modes (q_k = phi_k^T M x), their spectra at the mesh harmonics l f_m, per mode group.
+    // The rule holds to every order in eps, not only the first: turning the gearbox by
+    // 2 pi / n and shifting time by Z_s / n mesh periods maps the steady response onto
+    // itself, so its part at l f_m lies in the planet harmonics the rule names. An undriven
+    // group must stay at the integration's rounding, below 1e-8 of the strongest driven
+    // group at that harmonic (measured: at most 2e-11).
+    // A smooth three-harmonic stiffness (a rectangular one's switching instants move to the
+    // integration steps, see `tests/sideband_rule.rs`), whole carrier periods (every mesh
+    // harmonic on a bin), the start transient left out.
+    use epicycle_core::signal::{self, Window};
+    use epicycle_core::simulate::{self, SimulationSettings};
+    use epicycle_core::stiffness::Waveform;
+    let rpm = 1500.0;
+    for g in [
+        planar((42, 48, 138), 4),
+        planar((43, 47, 137), 5),
+        common::lin_parker(3),
+    ] {
+        let mut g = g.clone();
+        g.a.mesh_variation.phasing = PARKER_LIN;
+        g.a.mesh_variation.waveform = Waveform::Fourier {
+            coefficients: vec![(1.0, 0.0), (0.5, 0.2), (0.3, -0.1)],
+        };
+        g.a.mesh_variation.harmonics = 3;
+        let model = g.model();
+        let mass = model.matrices().mass;
+        let modes = modal::analyse(&model).unwrap();
+        let zs = f64::from(g.sun.teeth);
+        let zr = f64::from(g.ring.teeth);
+        let f_c = rpm / 60.0 * zs / (zs + zr);
+        let top_hz = modes.modes.last().unwrap().frequency_hz;
+        let per_period = (2.5 * top_hz / f_c).ceil();
+        let (settle, keep) = (8.0, 16.0);
+        let mut s = SimulationSettings::new(rpm);
+        s.duration = (settle + keep) / f_c;
+        s.sample_rate = per_period * f_c;
+        s.keep_coordinates = true;
+        let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
+        let x = sim.coordinates.as_ref().unwrap();
+        let start = (settle * per_period) as usize;
+        let len = (keep * per_period) as usize;
+        let n = g.planet_count();
+        let psi = g.planet_angles.clone();
+        for l in 1..=3usize {
+            let rule = mode_excitation(&g, &PARKER_LIN, l).unwrap();
+            let bin = (l as f64 * zr * keep).round() as usize;
+            let mut answers: Vec<(bool, f64, Vec<usize>)> = Vec::new();
+            for group in modes
+                .groups
+                .iter()
+                .filter(|gr| gr.class != ModeClass::RigidBody)
+            {
+                let mut held = vec![0.0; n / 2 + 1];
+                let mut power = 0.0;
+                for &k in &group.modes {
+                    let phi = &modes.modes[k - 1].shape;
+                    let shape: Vec<C64> = phi.iter().map(|&v| C64::new(v, 0.0)).collect();
+                    for (h, e) in held
+                        .iter_mut()
+                        .zip(by_planet_harmonic(&model, &psi, &shape))
+                    {
+                        *h += e;
+                    }
+                    // M phi, then q(t) = (M phi) . x(t).
+                    let mphi: Vec<f64> = (0..model.dof())
+                        .map(|i| (0..model.dof()).map(|j| mass[(i, j)] * phi[j]).sum())
+                        .collect();
+                    let q: Vec<f64> = (start..start + len)
+                        .map(|t| (0..model.dof()).map(|i| mphi[i] * x[i][t]).sum())
+                        .collect();
+                    let mean = q.iter().sum::<f64>() / len as f64;
+                    let ac: Vec<f64> = q.iter().map(|v| v - mean).collect();
+                    let spec =
+                        signal::amplitude_spectrum(&ac, s.sample_rate, Window::Hann).unwrap();
+                    power += spec.amplitude[bin].powi(2);
+                }
+                let total: f64 = held.iter().sum();
+                let holds: Vec<usize> = (0..held.len())
+                    .filter(|&m| held[m] > 1e-6 * total)
+                    .collect();
+                let driven = holds.iter().any(|m| rule.planet_harmonics.contains(m));
+                answers.push((driven, power.sqrt(), holds));
+            }
+            let strongest = answers
+                .iter()
+                .filter(|a| a.0)
+                .map(|a| a.1)
+                .fold(0.0, f64::max);
+            assert!(strongest > 0.0, "{}: l = {l}: no driven group", g.name);
+            for (driven, amplitude, holds) in &answers {
+                if !driven {
+                    assert!(
+                        *amplitude < 1e-8 * strongest,
+                        "{}: l = {l}: a group of m {holds:?} (the rule names {:?}) answers {amplitude:.3e}, the strongest driven {strongest:.3e}",
+                        g.name,
+                        rule.planet_harmonics
+                    );
+                }
+            }
+            let worst = answers
+                .iter()
+                .filter(|a| !a.0)
+                .map(|a| a.1 / strongest)
+                .fold(0.0, f64::max);
+            println!("{} l = {l}: rule {:?}, undriven groups at most {worst:.1e} of the strongest driven", g.name, rule.planet_harmonics);
+        }
+    }
+}
