@@ -18,7 +18,7 @@ fn fails(args: &[&str]) -> String {
 }
 
 #[test]
-fn simulate_writes_every_file_and_labels_the_planet_pass() {
+fn simulate_writes_every_file_and_labels_the_mesh_family() {
     let dir = temp_dir("sim-test", "files");
     let o = run(&[
         "simulate",
@@ -33,7 +33,12 @@ fn simulate_writes_every_file_and_labels_the_planet_pass() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.contains("model:   paper"), "{out}");
-    assert!(out.contains("planet pass (17.97)"), "{out}");
+    // The sensor sees no static load: the healthy spectrum is led by the mesh family, in
+    // phase f_m and its planet-pass sidebands f_m +- 3 f_c (the static load passing the
+    // sensor no longer makes a planet-pass line).
+    assert!(out.contains("mesh x1 (437.24)"), "{out}");
+    assert!(out.contains("mesh x1 - 3 fc (419.27)"), "{out}");
+    assert!(!out.contains("planet pass (17.97)"), "{out}");
     for f in [
         "signal.csv",
         "signal.wav",
@@ -106,8 +111,10 @@ fn a_run_up_writes_an_order_spectrum() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("orders of the sun shaft"), "{out}");
-    // The planet pass is order n Z_s / (Z_s + Z_r) = 3 * 23 / 96 = 0.71875 of the sun.
-    assert!(out.contains("planet pass (0.72)"), "{out}");
+    // The mesh is order Z_r Z_s / (Z_s + Z_r) = 73 * 23 / 96 = 17.49 of the sun, its
+    // planet-pass sideband f_m - 3 f_c order 70 * 23 / 96 = 16.77.
+    assert!(out.contains("mesh x1 (17.49)"), "{out}");
+    assert!(out.contains("mesh x1 - 3 fc (16.77)"), "{out}");
     assert!(dir.join("order_spectrum.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
