@@ -686,6 +686,15 @@ class Frequencies(_Result):
     """Where the gearbox came from (a path, ``keyword arguments``, a built-in example)."""
     epicycle_version: str
     """The epicycle version that computed it."""
+    present_at_ring_sensor: List[Optional[bool]]
+    """Per frequency: for the mesh harmonics and the ring-sensor mesh family (kind
+    ``mesh_family``, ``h f_m + k f_c``), whether the planets' mesh phasing lets the line
+    through to a sensor on the ring (the planetary sideband rule); ``None`` for the other
+    kinds."""
+    mode_excitation: Optional[List[Dict[str, Any]]]
+    """Per mesh harmonic: ``mesh_harmonic``, ``planet_harmonics`` (the planet harmonics m of
+    the modes it drives, Parker 2000) and ``families`` (``rotational``, ``translational``,
+    ``planet``); ``None`` for unequally spaced planets."""
     _document: str
 
     bearing_geometry = _deprecated("bearing_geometry", "bearing_geometry_given")
@@ -1244,6 +1253,8 @@ class Gearbox:
             teeth=ch["teeth"],
             planets=ch["planets"],
             note=ch["note"],
+            present_at_ring_sensor=[x["present_at_ring_sensor"] for x in ch["frequencies"]],
+            mode_excitation=ch["mode_excitation"],
             _document=json.dumps(doc),
             **_provenance(ch),
             **d,

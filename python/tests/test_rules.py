@@ -1,0 +1,55 @@
+"""The planetary rules from Python: the ring-sensor mesh family with the sideband rule and
+Parker's mode-excitation rule, on two gear sets, and the simulated peaks they label."""
+
+import epicycle
+
+
+def _entry(f: epicycle.Frequencies, name: str) -> int:
+    return f.names.index(name)
+
+
+def test_the_sideband_rule_on_the_paper_gear_set() -> None:
+    # Z_r = 73, three planets: with Parker & Lin's phasing f_m is suppressed and the
+    # lines beside it at 72 and 75 f_c (multiples of 3) are present.
+    g = epicycle.example("paper").replace(mesh_variation={"phasing": "parker-lin"})
+    f = g.frequencies(speed="1500 rpm")
+    present = f.present_at_ring_sensor
+    assert present[_entry(f, "mesh x1")] is False
+    assert present[_entry(f, "mesh x1 - 1 fc")] is True
+    assert present[_entry(f, "mesh x1 + 2 fc")] is True
+    assert present[_entry(f, "mesh x1 + 1 fc")] is False
+    assert f.kinds[_entry(f, "mesh x1 - 1 fc")] == "mesh_family"
+    assert abs(f.hz[_entry(f, "mesh x1 - 1 fc")] - 72 * f.speeds["carrier_hz"]) < 1e-9
+    assert present[_entry(f, "sun shaft")] is None
+    # In phase (the default) f_m passes, and only the planet-pass sidebands beside it.
+    d = epicycle.example("paper").frequencies(speed="1500 rpm")
+    assert d.present_at_ring_sensor[_entry(d, "mesh x1")] is True
+    assert d.present_at_ring_sensor[_entry(d, "mesh x1 - 3 fc")] is True
+    assert d.present_at_ring_sensor[_entry(d, "mesh x1 - 1 fc")] is False
+
+
+def test_parkers_rule_on_two_gear_sets() -> None:
+    # The paper's Z_s = 23 with three planets (Parker & Lin): mesh harmonic l drives
+    # planet harmonic 0 when 3 divides 23 l, else 1.
+    g = epicycle.example("paper").replace(mesh_variation={"phasing": "parker-lin"})
+    rule = g.frequencies(speed="1500 rpm", harmonics=4).mode_excitation
+    assert rule is not None
+    assert [r["planet_harmonics"] for r in rule] == [[1], [1], [0], [1]]
+    assert rule[2]["families"] == ["rotational"]
+    # Lin & Parker's 40 / 140 with four planets mesh in phase: every harmonic drives the
+    # rotational modes.
+    lp4 = epicycle.example("lin-parker-4").replace(mesh_variation={"phasing": "parker-lin"})
+    rule4 = lp4.frequencies(speed="1500 rpm").mode_excitation
+    assert rule4 is not None
+    assert all(r["planet_harmonics"] == [0] for r in rule4)
+    # Unequally spaced planets: no rule.
+    uneq = epicycle.example("paper").replace(planets={"angles": ["0 deg", "112.5 deg", "243.75 deg"]})
+    assert uneq.frequencies(speed="1500 rpm").mode_excitation is None
+
+
+def test_the_simulated_peaks_carry_the_family_labels() -> None:
+    g = epicycle.example("paper").replace(mesh_variation={"phasing": "parker-lin"})
+    sim = g.simulate(speed="1500 rpm", duration="1 s")
+    labels = sim.peaks(15).label
+    assert "mesh x1 - 1 fc" in labels
+    assert "mesh x1 + 2 fc" in labels
