@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 
 use epicycle_core::frequencies::campbell::TargetKind;
+use epicycle_core::frequencies::Kind;
 use epicycle_core::model::Component;
 
 use crate::compute::Results;
@@ -798,6 +799,36 @@ fn spectrum(r: &Results, s: &Settings) -> (String, String, XyPlot) {
         })
         .collect();
     let pk: Vec<(f64, f64)> = r.peaks.iter().map(|p| (p.hz, p.amplitude)).collect();
+    // The ring-sensor mesh family of the first three mesh harmonics, k up to the planet
+    // count each side, marked at the spectrum's level there: the lines the planets'
+    // phasing lets through and those it cancels (the planetary sideband rule).
+    let n = r.gearbox.planet_count() as f64;
+    let fc = r.mesh_hz / f64::from(r.gearbox.ring.teeth);
+    let level = |f: f64| {
+        let df = sp.freq_hz.get(1).copied().unwrap_or(1.0);
+        let i = (f / df).round() as usize;
+        let lo = i.saturating_sub(1);
+        let hi = (i + 1).min(sp.amplitude.len().saturating_sub(1));
+        sp.amplitude
+            .get(lo..=hi)
+            .map_or(0.0, |a| a.iter().copied().fold(0.0, f64::max))
+    };
+    let family = |present: bool| -> Vec<(f64, f64)> {
+        r.characteristic
+            .iter()
+            .filter(|c| matches!(c.kind, Kind::Mesh | Kind::MeshFamily))
+            .filter(|c| c.present == Some(present))
+            .filter(|c| c.hz <= (3.0 * r.mesh_hz + n * fc + 1e-9).min(fmax))
+            .filter(|c| {
+                let k = (c.hz / fc).round()
+                    - f64::from(r.gearbox.ring.teeth) * (c.hz / r.mesh_hz).round();
+                k.abs() <= n + 1e-9
+            })
+            .map(|c| (c.hz, level(c.hz)))
+            .filter(|p| p.1 > 0.0)
+            .collect()
+    };
+    let (passed, cut) = (family(true), family(false));
     let ss = &r.simulation_settings;
     let faults: Vec<String> = ss.faults.iter().map(|f| format!("{f:?}")).collect();
     let caption = format!(
@@ -805,7 +836,11 @@ fn spectrum(r: &Results, s: &Settings) -> (String, String, XyPlot) {
          the ring housing: {:.1} rpm (sun, {}), {} s at {} Hz ({} samples, integration step \
          {:.3e} s), input torque {} N m, {:?} damping (ratio {}), faults: {}, no noise; RMS \
          {:.4e} m/s². The {} strongest peaks are labelled with the characteristic frequency \
-         each matches (within a quarter bin). Change with --speed, --duration, --fault.",
+         each matches (within a quarter bin). Dots mark the ring-sensor mesh family \
+         h f_m + k f_c (h = 1 to 3, |k| up to the planet count) that the planets' phasing \
+         ({:?}) lets through to a sensor on the ring, crosses those it cancels (the \
+         planetary sideband rule), each at the spectrum's level there. Change with --speed, \
+         --duration, --fault.",
         s.speed_rpm,
         s.speed_source,
         ss.duration,
@@ -821,7 +856,8 @@ fn spectrum(r: &Results, s: &Settings) -> (String, String, XyPlot) {
             faults.join(" + ")
         },
         r.simulation.rms,
-        r.peaks.len()
+        r.peaks.len(),
+        r.settings.mesh_variation.phasing
     );
     (
         "Simulated spectrum".into(),
@@ -843,6 +879,18 @@ fn spectrum(r: &Results, s: &Settings) -> (String, String, XyPlot) {
                     points: pk,
                     colour: 1,
                     mark: Mark::Circle,
+                },
+                Series {
+                    name: "mesh family: passed".into(),
+                    points: passed,
+                    colour: 2,
+                    mark: Mark::Dot,
+                },
+                Series {
+                    name: "mesh family: cancelled".into(),
+                    points: cut,
+                    colour: 3,
+                    mark: Mark::Cross,
                 },
             ],
             labels,
