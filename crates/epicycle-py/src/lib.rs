@@ -1762,6 +1762,7 @@ impl GearboxCore {
             "integration_step_s": sim.step_s,
             "highest_natural_hz": sim.highest_natural_hz,
             "static_sun_mesh_deflection_m": sim.static_sun_mesh_deflection_m,
+            "sensor": settings.sensor_path(g),
             "bearing_impacts": impacts,
             "rms_m_per_s2": rms,
         })

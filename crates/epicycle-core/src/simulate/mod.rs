@@ -255,6 +255,27 @@ pub struct SimulationSettings {
 }
 
 impl SimulationSettings {
+    /// The width of the sensor's window, rad: `sensor_width`, or `2 pi / (4 n)` for `n`
+    /// planets when it is 0 (the default).
+    pub fn window_width(&self, g: &Gearbox) -> f64 {
+        if self.sensor_width > 0.0 {
+            self.sensor_width
+        } else {
+            TAU / (4.0 * g.planet_count() as f64)
+        }
+    }
+
+    /// The path from the meshes to the sensor that a run takes, in words (for outputs):
+    /// where the sensor sits, its window and what it divides by.
+    pub fn sensor_path(&self, g: &Gearbox) -> String {
+        format!(
+            "accelerometer on the ring at {:.1} deg: each planet's ring-planet mesh force less its static part, weighted by a Gaussian window (standard deviation {:.1} deg) in the planet's angle from the sensor, summed over the planets and divided by the ring mass ({} kg); no housing modes",
+            self.sensor_angle.to_degrees(),
+            self.window_width(g).to_degrees(),
+            g.ring.mass
+        )
+    }
+
     /// Defaults for a constant speed: 1 s at 51.2 kHz, 100 N m, modal damping, no faults,
     /// no noise, sensor at 0 rad with a window of 2 pi / (4 n) for n planets (set later).
     pub fn new(sun_rpm: f64) -> Self {

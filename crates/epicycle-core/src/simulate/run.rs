@@ -162,11 +162,7 @@ impl<'a> Sensor<'a> {
                 other => format!("{other:?}"),
             });
         }
-        let width = if settings.sensor_width > 0.0 {
-            settings.sensor_width
-        } else {
-            TAU / (4.0 * g.planet_count() as f64)
-        };
+        let width = settings.window_width(g);
         Sensor {
             settings,
             g,

@@ -207,6 +207,7 @@ impl Run<'_> {
             "integration_step_s": sim.step_s,
             "highest_natural_hz": sim.highest_natural_hz,
             "static_sun_mesh_deflection_m": sim.static_sun_mesh_deflection_m,
+            "sensor": self.settings.sensor_path(g),
             "bearing_impacts": sim.impacts_s.len(),
             "wav_full_scale_m_per_s2": full_scale,
             "rms_m_per_s2": signal::rms(x),
@@ -230,6 +231,7 @@ impl Run<'_> {
             model.kind.description()
         );
         outln!("{desc}");
+        outln!("sensor: {}", self.settings.sensor_path(g));
         outln!("{} samples, integration step {:.3e} s; static sun-planet mesh deflection {:.3e} m; WAV full scale {:.4e} m/s^2", sim.acceleration.len(), sim.step_s, sim.static_sun_mesh_deflection_m, full_scale);
         outln!(
             "\nstrongest peaks ({}):\n{peaks_table}",
