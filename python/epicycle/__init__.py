@@ -753,6 +753,9 @@ class Simulation(_Result):
     """Highest natural frequency of the model, Hz."""
     static_sun_mesh_deflection_m: float
     """Static deflection of the first sun-planet mesh under the load, m."""
+    sensor: str
+    """The path from the meshes to the sensor that ran, in words (where the sensor sits,
+    its window, what the forces are divided by)."""
     settings: Dict[str, Any]
     """The settings that ran, in SI units (speeds in rpm)."""
     samples: int
@@ -1315,6 +1318,7 @@ class Gearbox:
             rms_m_per_s2=doc["rms_m_per_s2"],
             damping_ratio=doc["damping_ratio"],
             mesh_variation=doc["mesh_variation"],
+            sensor=doc["sensor"],
             _gearbox=self,
             **_provenance(doc),
             **d,
