@@ -102,6 +102,22 @@ fn by_planet_harmonic(model: &epicycle_core::Model, psi: &[f64], x: &[C64]) -> V
         .collect()
 }
 
+/// The planet harmonics a mode group's shapes hold (summed over the group, so free of the
+/// basis of a repeated frequency): those with more than 1e-6 of the group's planet motion.
+fn held_harmonics(model: &epicycle_core::Model, psi: &[f64], shapes: &[&Vec<f64>]) -> Vec<usize> {
+    let mut held = vec![0.0; psi.len() / 2 + 1];
+    for shape in shapes {
+        let x: Vec<C64> = shape.iter().map(|&v| C64::new(v, 0.0)).collect();
+        for (h, e) in held.iter_mut().zip(by_planet_harmonic(model, psi, &x)) {
+            *h += e;
+        }
+    }
+    let total: f64 = held.iter().sum();
+    (0..held.len())
+        .filter(|&m| held[m] > 1e-6 * total)
+        .collect()
+}
+
 /// One mode group's answer to mesh harmonic `l`: the planet harmonics its modes hold
 /// (basis-free: summed over the group), the modal response `u = sum_k phi_k (phi_k . f_l)`
 /// to the harmonic's force `f_l`, and `u`'s planet motion by planet harmonic.
@@ -163,24 +179,16 @@ fn responses(g: &Case, phasing: &Phasing, l: usize) -> Vec<Response> {
                 .iter()
                 .map(|&k| &modes.modes[k - 1].shape)
                 .collect();
-            let mut held = vec![0.0; psi.len() / 2 + 1];
             let mut u = vec![C64::new(0.0, 0.0); model.dof()];
             for shape in &shapes {
-                let as_c: Vec<C64> = shape.iter().map(|&v| C64::new(v, 0.0)).collect();
-                for (h, e) in held.iter_mut().zip(by_planet_harmonic(&model, psi, &as_c)) {
-                    *h += e;
-                }
                 let q: C64 = shape.iter().zip(&f).map(|(&a, &b)| b * a).sum();
                 for (x, &a) in u.iter_mut().zip(shape.iter()) {
                     *x += q * a;
                 }
             }
-            let total: f64 = held.iter().sum();
             Response {
                 class: group.class,
-                holds: (0..held.len())
-                    .filter(|&m| held[m] > 1e-6 * total)
-                    .collect(),
+                holds: held_harmonics(&model, psi, &shapes),
                 norm: u.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt(),
                 by_m: by_planet_harmonic(&model, psi, &u),
             }
@@ -278,20 +286,8 @@ fn the_perturbations_coupling_blocks_follow_the_selection_rule() {
                 .mode_groups
                 .iter()
                 .map(|(members, _, _)| {
-                    let mut held = vec![0.0; n / 2 + 1];
-                    for &k in members {
-                        let x: Vec<C64> = elastic[k].iter().map(|&v| C64::new(v, 0.0)).collect();
-                        for (h, e) in
-                            held.iter_mut()
-                                .zip(by_planet_harmonic(&model, &g.planet_angles, &x))
-                        {
-                            *h += e;
-                        }
-                    }
-                    let total: f64 = held.iter().sum();
-                    (0..held.len())
-                        .filter(|&m| held[m] > 1e-6 * total)
-                        .collect()
+                    let shapes: Vec<&Vec<f64>> = members.iter().map(|&k| elastic[k]).collect();
+                    held_harmonics(&model, &g.planet_angles, &shapes)
                 })
                 .collect();
             for l in 1..=2 * n {
@@ -376,7 +372,6 @@ fn the_simulated_response_follows_the_rule() {
         let x = sim.coordinates.as_ref().unwrap();
         let start = (settle * per_period) as usize;
         let len = (keep * per_period) as usize;
-        let n = g.planet_count();
         let psi = g.planet_angles.clone();
         for l in 1..=3usize {
             let rule = mode_excitation(&g, &PARKER_LIN, l).unwrap();
@@ -387,17 +382,13 @@ fn the_simulated_response_follows_the_rule() {
                 .iter()
                 .filter(|gr| gr.class != ModeClass::RigidBody)
             {
-                let mut held = vec![0.0; n / 2 + 1];
+                let shapes: Vec<&Vec<f64>> = group
+                    .modes
+                    .iter()
+                    .map(|&k| &modes.modes[k - 1].shape)
+                    .collect();
                 let mut power = 0.0;
-                for &k in &group.modes {
-                    let phi = &modes.modes[k - 1].shape;
-                    let shape: Vec<C64> = phi.iter().map(|&v| C64::new(v, 0.0)).collect();
-                    for (h, e) in held
-                        .iter_mut()
-                        .zip(by_planet_harmonic(&model, &psi, &shape))
-                    {
-                        *h += e;
-                    }
+                for phi in &shapes {
                     // M phi, then q(t) = (M phi) . x(t).
                     let mphi: Vec<f64> = (0..model.dof())
                         .map(|i| (0..model.dof()).map(|j| mass[(i, j)] * phi[j]).sum())
@@ -411,10 +402,7 @@ fn the_simulated_response_follows_the_rule() {
                         signal::amplitude_spectrum(&ac, s.sample_rate, Window::Hann).unwrap();
                     power += spec.amplitude[bin].powi(2);
                 }
-                let total: f64 = held.iter().sum();
-                let holds: Vec<usize> = (0..held.len())
-                    .filter(|&m| held[m] > 1e-6 * total)
-                    .collect();
+                let holds = held_harmonics(&model, &psi, &shapes);
                 let driven = holds.iter().any(|m| rule.planet_harmonics.contains(m));
                 answers.push((driven, power.sqrt(), holds));
             }

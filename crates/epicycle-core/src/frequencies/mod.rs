@@ -57,8 +57,8 @@ use thiserror::Error;
 use crate::error::{FieldError, InvalidGearbox};
 use crate::gearbox::{BearingGeometry, Gearbox};
 pub use crate::stiffness::phasing::{
-    couples, mode_excitation, ring_mesh_family, FamilyLine, HarmonicExcitation, ModeFamily,
-    PRESENT_PLANET_SUM,
+    couples, mode_excitation, planet_sum, ring_mesh_family, FamilyLine, HarmonicExcitation,
+    ModeFamily, PRESENT_PLANET_SUM,
 };
 use crate::stiffness::Phasing;
 

@@ -34,6 +34,47 @@ pub struct FamilyLine {
     pub present: bool,
 }
 
+/// The planet sum `|sum_i exp(-j (2 pi h gamma_i - k psi_i))| / n`, in [0, 1], of the
+/// sun-planet (`ring = false`) or ring-planet meshes' phases `gamma_i` under `phasing`, at
+/// mesh harmonic `h` and carrier (or planet) harmonic `k`: the one sum every rule here
+/// rests on.
+pub fn planet_sum(g: &Gearbox, phasing: &Phasing, ring: bool, h: usize, k: f64) -> f64 {
+    let n = g.planet_count();
+    (0..n)
+        .map(|i| {
+            let x = std::f64::consts::TAU * h as f64 * phasing.phase(g, i, ring)
+                - k * g.planet_angles[i];
+            num_complex::Complex64::from_polar(1.0, -x)
+        })
+        .sum::<num_complex::Complex64>()
+        .norm()
+        / n.max(1) as f64
+}
+
+/// Whether harmonic `h`, `k` gets through either mesh set's planet sum
+/// ([`planet_sum`] above [`PRESENT_PLANET_SUM`] for the sun-planet or the ring-planet
+/// meshes).
+fn passes(g: &Gearbox, phasing: &Phasing, h: usize, k: f64) -> bool {
+    [false, true]
+        .iter()
+        .any(|&ring| planet_sum(g, phasing, ring, h, k) > PRESENT_PLANET_SUM)
+}
+
+/// Whether the planets stand at `psi_1 + 2 pi i / n` (to 1e-9 of a turn), the spacing the
+/// planet-harmonic rules need.
+fn equally_spaced(g: &Gearbox) -> bool {
+    let n = g.planet_count();
+    if n == 0 {
+        return false;
+    }
+    let step = std::f64::consts::TAU / n as f64;
+    let first = g.planet_angles[0];
+    g.planet_angles.iter().enumerate().all(|(i, &a)| {
+        let d = (a - first - step * i as f64) / std::f64::consts::TAU;
+        (d - d.round()).abs() < 1e-9
+    })
+}
+
 /// The ring-sensor mesh family under mesh phasing `phasing`: for every mesh harmonic
 /// `h = 1..=mesh_harmonics`, the lines `h f_m + k f_c`, `k = -span..=span`, above 0 Hz, with
 /// their planet sums (see [`crate::frequencies`]'s documentation). The ring-planet mesh
@@ -44,11 +85,9 @@ pub fn ring_mesh_family(
     mesh_harmonics: usize,
     span: usize,
 ) -> Vec<FamilyLine> {
-    let n = g.planet_count();
     let zs = f64::from(g.sun.teeth);
     let zr = i64::from(g.ring.teeth);
     let carrier_order = zs / (zs + zr as f64);
-    let phases: Vec<f64> = (0..n).map(|i| phasing.phase(g, i, true)).collect();
     let span = span as i64;
     let mut out = Vec::new();
     for h in 1..=mesh_harmonics {
@@ -57,15 +96,7 @@ pub fn ring_mesh_family(
             if c <= 0 {
                 continue;
             }
-            let sum = (0..n)
-                .map(|i| {
-                    let a = -(std::f64::consts::TAU * h as f64 * phases[i]
-                        - k as f64 * g.planet_angles[i]);
-                    num_complex::Complex64::from_polar(1.0, a)
-                })
-                .sum::<num_complex::Complex64>()
-                .norm()
-                / n.max(1) as f64;
+            let sum = planet_sum(g, phasing, true, h, k as f64);
             out.push(FamilyLine {
                 harmonic: h,
                 offset: k,
@@ -137,36 +168,13 @@ pub struct HarmonicExcitation {
 /// is, planet modes otherwise (Parker 2000, J. Sound Vib. 236). In phase every harmonic
 /// drives the rotational modes alone.
 pub fn mode_excitation(g: &Gearbox, phasing: &Phasing, l: usize) -> Option<HarmonicExcitation> {
-    let n = g.planet_count();
-    if n == 0 {
+    if !equally_spaced(g) {
         return None;
     }
-    let step = std::f64::consts::TAU / n as f64;
-    let first = g.planet_angles[0];
-    let equal = g.planet_angles.iter().enumerate().all(|(i, &a)| {
-        let d = (a - first - step * i as f64) / std::f64::consts::TAU;
-        (d - d.round()).abs() < 1e-9
-    });
-    if !equal {
-        return None;
-    }
-    let sum = |ring: bool, m: f64| {
-        (0..n)
-            .map(|i| {
-                let a = std::f64::consts::TAU * l as f64 * phasing.phase(g, i, ring)
-                    - m * g.planet_angles[i];
-                num_complex::Complex64::from_polar(1.0, -a)
-            })
-            .sum::<num_complex::Complex64>()
-            .norm()
-            / n as f64
-    };
-    let planet_harmonics: Vec<usize> = (0..=n / 2)
+    let planet_harmonics: Vec<usize> = (0..=g.planet_count() / 2)
         .filter(|&m| {
             let m = m as f64;
-            [sum(false, m), sum(false, -m), sum(true, m), sum(true, -m)]
-                .iter()
-                .any(|&s| s > PRESENT_PLANET_SUM)
+            passes(g, phasing, l, m) || passes(g, phasing, l, -m)
         })
         .collect();
     Some(HarmonicExcitation {
@@ -189,23 +197,13 @@ pub fn mode_excitation(g: &Gearbox, phasing: &Phasing, l: usize) -> Option<Harmo
 /// `k = +-m1 +- m2`, of the sun-planet or the ring-planet meshes is. With Parker & Lin's
 /// phasing: when `l Z_s -+ m1 -+ m2` is a multiple of `n` for some choice of the signs.
 pub fn couples(g: &Gearbox, phasing: &Phasing, l: usize, m1: usize, m2: usize) -> Option<bool> {
-    mode_excitation(g, phasing, l)?;
-    let n = g.planet_count();
+    if !equally_spaced(g) {
+        return None;
+    }
     let (a, b) = (m1 as f64, m2 as f64);
-    let sum = |ring: bool, k: f64| {
-        (0..n)
-            .map(|i| {
-                let x = std::f64::consts::TAU * l as f64 * phasing.phase(g, i, ring)
-                    - k * g.planet_angles[i];
-                num_complex::Complex64::from_polar(1.0, -x)
-            })
-            .sum::<num_complex::Complex64>()
-            .norm()
-            / n as f64
-    };
     Some(
         [a + b, a - b, -a + b, -a - b]
             .iter()
-            .any(|&k| sum(false, k) > PRESENT_PLANET_SUM || sum(true, k) > PRESENT_PLANET_SUM),
+            .any(|&k| passes(g, phasing, l, k)),
     )
 }
