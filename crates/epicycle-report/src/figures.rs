@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use epicycle_core::frequencies::campbell::TargetKind;
-use epicycle_core::frequencies::Kind;
+use epicycle_core::frequencies::ring_mesh_family;
 use epicycle_core::model::Component;
 
 use crate::compute::Results;
@@ -802,7 +802,6 @@ fn spectrum(r: &Results, s: &Settings) -> (String, String, XyPlot) {
     // The ring-sensor mesh family of the first three mesh harmonics, k up to the planet
     // count each side, marked at the spectrum's level there: the lines the planets'
     // phasing lets through and those it cancels (the planetary sideband rule).
-    let n = r.gearbox.planet_count() as f64;
     let fc = r.mesh_hz / f64::from(r.gearbox.ring.teeth);
     let level = |f: f64| {
         let df = sp.freq_hz.get(1).copied().unwrap_or(1.0);
@@ -813,18 +812,19 @@ fn spectrum(r: &Results, s: &Settings) -> (String, String, XyPlot) {
             .get(lo..=hi)
             .map_or(0.0, |a| a.iter().copied().fold(0.0, f64::max))
     };
+    let lines = ring_mesh_family(
+        &r.gearbox,
+        &r.settings.mesh_variation.phasing,
+        3,
+        r.gearbox.planet_count(),
+    );
     let family = |present: bool| -> Vec<(f64, f64)> {
-        r.characteristic
+        lines
             .iter()
-            .filter(|c| matches!(c.kind, Kind::Mesh | Kind::MeshFamily))
-            .filter(|c| c.present == Some(present))
-            .filter(|c| c.hz <= (3.0 * r.mesh_hz + n * fc + 1e-9).min(fmax))
-            .filter(|c| {
-                let k = (c.hz / fc).round()
-                    - f64::from(r.gearbox.ring.teeth) * (c.hz / r.mesh_hz).round();
-                k.abs() <= n + 1e-9
-            })
-            .map(|c| (c.hz, level(c.hz)))
+            .filter(|l| l.present == present)
+            .map(|l| l.carrier_order as f64 * fc)
+            .filter(|&hz| hz <= fmax)
+            .map(|hz| (hz, level(hz)))
             .filter(|p| p.1 > 0.0)
             .collect()
     };

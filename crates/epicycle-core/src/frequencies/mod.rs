@@ -517,6 +517,9 @@ pub fn characteristic(
     let mut frequencies = build(g, sun_hz, mesh_harmonics, sidebands);
     let fc = speeds(g, sun_hz).carrier_hz;
     let n = g.planet_count();
+    let excitation: Vec<Option<HarmonicExcitation>> = (1..=mesh_harmonics)
+        .map(|h| mode_excitation(g, phasing, h))
+        .collect();
     for line in ring_mesh_family(g, phasing, mesh_harmonics, sidebands * n) {
         let verdict = if line.present {
             format!("present (planet sum {:.3})", line.planet_sum)
@@ -526,7 +529,7 @@ pub fn characteristic(
         let h = line.harmonic;
         if line.offset == 0 {
             let name = format!("mesh x{h}");
-            let drives = mode_excitation(g, phasing, h).map(|e| {
+            let drives = excitation[h - 1].as_ref().map(|e| {
                 let ms: Vec<String> = e.planet_harmonics.iter().map(|m| m.to_string()).collect();
                 format!(
                     "; drives the modes of planet harmonic m = {} (Parker 2000: m = 0 rotational, 1 translational in the planar model, others planet modes)",
@@ -573,9 +576,7 @@ pub fn characteristic(
         sidebands,
         bearing_geometry: g.bearing_geometry.is_some(),
         frequencies,
-        mode_excitation: (1..=mesh_harmonics)
-            .map(|h| mode_excitation(g, phasing, h))
-            .collect(),
+        mode_excitation: excitation.into_iter().collect(),
     })
 }
 
