@@ -103,6 +103,52 @@ fn fe_bad_options_are_all_reported() {
 }
 
 #[test]
+fn fe_loaded_contact_checks_its_options() {
+    let dir = std::env::temp_dir().join(format!("epicycle-fe-loaded-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Torque and penalty, each out of its range, reported together.
+    let err = refused(
+        &dir,
+        &[
+            "fe",
+            "--contact",
+            "loaded",
+            "--torque",
+            "-5 N m",
+            "--penalty",
+            "0",
+            "--size",
+            "8mm",
+            "-o",
+        ],
+    );
+    assert!(
+        err.contains("--torque -5 N m") && err.contains("positive"),
+        "{err}"
+    );
+    assert!(err.contains("--penalty 0") && err.contains("0.01"), "{err}");
+    // A torque is a torque.
+    let err = refused(
+        &dir,
+        &["fe", "--contact", "loaded", "--torque", "3 kg", "-o"],
+    );
+    assert!(err.contains("--torque") && err.contains("N m"), "{err}");
+    // The bonded contact has no load to give.
+    let err = refused(&dir, &["fe", "--torque", "100 N m", "-o"]);
+    assert!(
+        err.contains("--torque") && err.contains("--contact loaded"),
+        "{err}"
+    );
+    // Bonding options do not apply to the loaded contact.
+    let o = epicycle()
+        .args(["fe", "--contact", "loaded", "--contact-tolerance", "0.1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn fe_without_the_programs_names_the_packages() {
     let empty = temp_dir("fe-cli", "nopath");
     std::fs::create_dir_all(&empty).unwrap();

@@ -125,8 +125,9 @@ fn fe_results_become_a_table_and_a_missing_fe_folder_is_an_input_error() {
         r#"{"comparison": {"rows": [
             {"mode": 1, "frequency_hz": 1234.5678, "effective_mass_ratio_rz": 0.25,
              "best_match": {"lumped_mode": 2, "lumped_hz": 1200.25, "difference_percent": 2.86, "mac": 0.912},
+             "geometry_match": {"lumped_mode": 2, "lumped_hz": 1187.5, "difference_percent": 3.96, "mac": 0.91},
              "description": "sun rotation"}
-        ]}}"#,
+        ]}, "loaded": {"torque": 102.94}}"#,
     )
     .unwrap();
     let out = dir.join("out3");
@@ -144,6 +145,9 @@ fn fe_results_become_a_table_and_a_missing_fe_folder_is_an_input_error() {
         "334.025",
         "0.9795",
         "here FE mode 1 (1234.57 Hz) carries the most, 0.250",
+        "1187.50",
+        "4.0",
+        "under 102.9 N m on the sun",
     ] {
         assert!(html.contains(part), "{part} in the FE table");
     }

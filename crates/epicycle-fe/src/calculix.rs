@@ -41,6 +41,36 @@ pub struct Tie {
     pub tolerance: f64,
 }
 
+/// A frictionless penalty contact between two element-face surfaces
+/// (`*CONTACT PAIR, TYPE=SURFACE TO SURFACE`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactPair {
+    /// Name.
+    pub name: String,
+    /// Slave faces: element number and face 1..4.
+    pub slave_faces: Vec<(u64, usize)>,
+    /// Master faces: element number and face 1..4.
+    pub master_faces: Vec<(u64, usize)>,
+}
+
+/// A static step before the modes: one degree of freedom of a node set prescribed (for
+/// example the sun bore's tangential displacement, a rotation), every contact pair active
+/// with a linear pressure-overclosure law; the `*FREQUENCY` step is then a perturbation
+/// step about the loaded state, with `fixes` alone as its boundary conditions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preload {
+    /// Node set driven.
+    pub nset: String,
+    /// Degree of freedom driven (1..3, in the set's coordinate system).
+    pub dof: u8,
+    /// Its prescribed value, m.
+    pub value: f64,
+    /// Slope of the contacts' pressure-overclosure law, Pa/m.
+    pub slope: f64,
+    /// Node sets whose reaction forces the static step prints (global axes).
+    pub reactions: Vec<String>,
+}
+
 /// Everything the deck says besides the mesh.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deck {
@@ -56,6 +86,10 @@ pub struct Deck {
     pub fixes: Vec<Fix>,
     /// Ties.
     pub ties: Vec<Tie>,
+    /// Contact pairs (used only with a [`Preload`]).
+    pub contacts: Vec<ContactPair>,
+    /// The static step before the modes; `None`: the modes of the unloaded structure.
+    pub preload: Option<Preload>,
     /// Number of modes.
     pub modes: usize,
     /// Frequency range to search, Hz (CalculiX shifts to its lower end; needed when the
@@ -86,6 +120,14 @@ impl Deck {
             let _ = writeln!(sets, "*SURFACE, NAME={}_MASTER, TYPE=ELEMENT", t.name);
             for (e, f) in &t.master_faces {
                 let _ = writeln!(sets, "{e}, S{f}");
+            }
+        }
+        for c in &self.contacts {
+            for (side, faces) in [("SLAVE", &c.slave_faces), ("MASTER", &c.master_faces)] {
+                let _ = writeln!(sets, "*SURFACE, NAME={}_{side}, TYPE=ELEMENT", c.name);
+                for (e, f) in faces {
+                    let _ = writeln!(sets, "{e}, S{f}");
+                }
             }
         }
         let m = &self.material;
@@ -119,11 +161,43 @@ impl Deck {
         let range = self
             .range_hz
             .map_or(String::new(), |(lo, hi)| format!(", {lo:e}, {hi:e}"));
-        let _ = writeln!(
-            deck,
-            "*STEP\n*FREQUENCY\n{}{range}\n*NODE FILE\nU\n*END STEP",
-            self.modes
-        );
+        let mut frequency = String::from("*STEP\n");
+        if let Some(p) = &self.preload {
+            let _ = writeln!(
+                deck,
+                "*SURFACE INTERACTION, NAME=FLANKS\n*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n{:.10e}",
+                p.slope
+            );
+            for c in &self.contacts {
+                let _ = writeln!(
+                    deck,
+                    "*CONTACT PAIR, INTERACTION=FLANKS, TYPE=SURFACE TO SURFACE\n{n}_SLAVE, {n}_MASTER",
+                    n = c.name
+                );
+            }
+            // Half the load first: the contacts close gradually.
+            let _ = writeln!(
+                deck,
+                "*STEP, INC=200\n*STATIC\n0.5, 1.0, 1e-4, 1.0\n*BOUNDARY\n{}, {d}, {d}, {:.12e}",
+                p.nset,
+                p.value,
+                d = p.dof
+            );
+            for r in &p.reactions {
+                let _ = writeln!(deck, "*NODE PRINT, NSET={r}, GLOBAL=YES\nRF");
+            }
+            deck.push_str("*END STEP\n");
+            // The modes about the loaded state, with the supports alone (the drive released).
+            frequency = String::from("*STEP, PERTURBATION\n");
+        }
+        let _ = write!(deck, "{frequency}*FREQUENCY\n{}{range}\n", self.modes);
+        if self.preload.is_some() {
+            deck.push_str("*BOUNDARY, OP=NEW\n");
+            for f in &self.fixes {
+                let _ = writeln!(deck, "{}, {}, {}", f.nset, f.dofs.0, f.dofs.1);
+            }
+        }
+        deck.push_str("*NODE FILE\nU\n*END STEP\n");
         std::fs::write(dir.join("sets.inp"), sets).map_err(|e| FeError::Io(e.to_string()))?;
         std::fs::write(dir.join("deck.inp"), deck).map_err(|e| FeError::Io(e.to_string()))?;
         Ok(())
@@ -176,6 +250,57 @@ pub struct DatResults {
 fn numbers(line: &str) -> Option<Vec<f64>> {
     let v: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse).collect();
     v.ok().filter(|v| !v.is_empty())
+}
+
+/// One `forces (fx,fy,fz) for set NAME and time T` block of a `.dat` file: the set, the
+/// time and per node its number and the forces in x and y, N.
+pub type ForceBlock = (String, f64, Vec<(u64, f64, f64)>);
+
+/// The `forces (fx,fy,fz) for set NAME and time T` blocks of a `.dat` file (`*NODE PRINT`
+/// of `RF`), in file order.
+pub fn parse_forces(dat: &str) -> Vec<ForceBlock> {
+    let mut out: Vec<ForceBlock> = Vec::new();
+    let mut cur: Option<ForceBlock> = None;
+    for line in dat.lines() {
+        let t = line.trim();
+        if t.starts_with("forces (fx,fy,fz) for set") {
+            if let Some(b) = cur.take() {
+                out.push(b);
+            }
+            let w: Vec<&str> = t.split_whitespace().collect();
+            let set = w.get(4).unwrap_or(&"").to_string();
+            let time = w.last().and_then(|s| s.parse().ok()).unwrap_or(f64::NAN);
+            cur = Some((set, time, Vec::new()));
+            continue;
+        }
+        if t.is_empty() {
+            continue;
+        }
+        if let Some(b) = cur.as_mut() {
+            let w: Vec<&str> = t.split_whitespace().collect();
+            let parsed = (w.len() >= 3)
+                .then(|| {
+                    Some((
+                        w[0].parse::<u64>().ok()?,
+                        w[1].parse::<f64>().ok()?,
+                        w[2].parse::<f64>().ok()?,
+                    ))
+                })
+                .flatten();
+            match parsed {
+                Some(r) => b.2.push(r),
+                None => {
+                    if let Some(b) = cur.take() {
+                        out.push(b);
+                    }
+                }
+            }
+        }
+    }
+    if let Some(b) = cur {
+        out.push(b);
+    }
+    out
 }
 
 /// Reads a `.dat` file of a `*FREQUENCY` step.
@@ -381,6 +506,82 @@ MODE NO.   X-COMPONENT     Y-COMPONENT     Z-COMPONENT     X-ROTATION      Y-ROT
         assert!((m.frequency_hz[0] - 204.534182).abs() < 1e-6);
         assert_eq!(m.shapes[0][1], [3e-3, 4.0, -50.0]);
         assert_eq!(m.shapes[0][0][1], -0.25);
+    }
+
+    #[test]
+    fn the_loaded_deck_turns_the_sun_then_frees_it_for_the_modes() {
+        let dir = std::env::temp_dir().join(format!("epicycle-deck-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let deck = Deck {
+            bodies: vec!["SUN".into(), "PLANET1".into()],
+            material: Material::STRUCTURAL_STEEL,
+            nsets: vec![("SUNBORE".into(), vec![1, 2]), ("OUT".into(), vec![3])],
+            cylindrical: vec!["SUNBORE".into()],
+            fixes: vec![
+                Fix {
+                    nset: "SUNBORE".into(),
+                    dofs: (1, 1),
+                },
+                Fix {
+                    nset: "OUT".into(),
+                    dofs: (1, 3),
+                },
+            ],
+            ties: Vec::new(),
+            contacts: vec![ContactPair {
+                name: "SP1".into(),
+                slave_faces: vec![(7, 2)],
+                master_faces: vec![(9, 4), (10, 1)],
+            }],
+            preload: Some(Preload {
+                nset: "SUNBORE".into(),
+                dof: 2,
+                value: 2.5e-6,
+                slope: 2e15,
+                reactions: vec!["SUNBORE".into(), "OUT".into()],
+            }),
+            modes: 4,
+            range_hz: None,
+        };
+        deck.write(&dir).unwrap();
+        let d = std::fs::read_to_string(dir.join("deck.inp")).unwrap();
+        let sets = std::fs::read_to_string(dir.join("sets.inp")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(sets.contains("*SURFACE, NAME=SP1_SLAVE, TYPE=ELEMENT\n7, S2\n"));
+        assert!(sets.contains("*SURFACE, NAME=SP1_MASTER, TYPE=ELEMENT\n9, S4\n10, S1\n"));
+        assert!(d.contains(
+            "*CONTACT PAIR, INTERACTION=FLANKS, TYPE=SURFACE TO SURFACE\nSP1_SLAVE, SP1_MASTER\n"
+        ));
+        assert!(
+            d.contains("PRESSURE-OVERCLOSURE=LINEAR\n2.0000000000e15\n"),
+            "{d}"
+        );
+        // The static step: the drive prescribed, the reactions printed.
+        let (stat, freq) = d
+            .split_once("*STEP, PERTURBATION")
+            .expect("a perturbation step");
+        assert!(
+            stat.contains("*STATIC") && stat.contains("SUNBORE, 2, 2, 2.5"),
+            "{stat}"
+        );
+        assert!(stat.contains("*NODE PRINT, NSET=OUT, GLOBAL=YES\nRF"));
+        // The modes: every support again, the drive released.
+        assert!(
+            freq.contains("*FREQUENCY\n4\n*BOUNDARY, OP=NEW\nSUNBORE, 1, 1\nOUT, 1, 3\n"),
+            "{freq}"
+        );
+        assert!(!freq.contains("SUNBORE, 2, 2"), "{freq}");
+    }
+
+    #[test]
+    fn reads_reaction_forces_per_set_and_time() {
+        let dat = "\n forces (fx,fy,fz) for set SUNBORE and time  0.5000000E+00\n\n         3  1.000000E+00 -2.000000E+00  0.000000E+00\n         4  3.5E+00  4.0E+00  1.0E+00\n\n forces (fx,fy,fz) for set RINGOUT and time  0.1000000E+01\n\n         9  -1.0E+00  2.0E+00  0.0E+00\n";
+        let f = parse_forces(dat);
+        assert_eq!(f.len(), 2);
+        assert_eq!(f[0].0, "SUNBORE");
+        assert!((f[0].1 - 0.5).abs() < 1e-12 && (f[1].1 - 1.0).abs() < 1e-12);
+        assert_eq!(f[0].2, vec![(3, 1.0, -2.0), (4, 3.5, 4.0)]);
+        assert_eq!(f[1].2, vec![(9, -1.0, 2.0)]);
     }
 
     #[test]

@@ -15,7 +15,9 @@
 
 use std::collections::HashMap;
 
-use epicycle_core::gearbox::{Gearbox, MeshStiffness, PlanetBearing, Support};
+use epicycle_core::gearbox::{
+    GearBody, GearGeometry, Gearbox, MeshStiffness, PlanetBearing, Support,
+};
 use epicycle_core::modal::{self, Modes};
 use epicycle_core::model::{Model, ModelKind};
 use serde::Serialize;
@@ -244,6 +246,140 @@ pub fn lumped_gearbox(
     Ok((g, params))
 }
 
+/// The FE geometry's gears as the potential-energy method takes them (no tip shortening: the
+/// FE outlines have none).
+fn gear_geometry(geo: &FeGeometry, s: &FeSettings) -> GearGeometry {
+    let body = |i: usize, r: f64| GearBody {
+        profile_shift: geo.shift[i],
+        body_radius: r,
+        tip_shortening: 0.0,
+    };
+    GearGeometry {
+        module: geo.module,
+        face_width: geo.face_width,
+        rack_tip_radius: geo.rack.tip_radius,
+        youngs_modulus: s.material.youngs_modulus,
+        poisson_ratio: s.material.poisson_ratio,
+        sun: body(0, geo.sun_bore),
+        planet: body(1, geo.planet_bore),
+        ring: body(2, geo.ring_outer),
+    }
+}
+
+/// `lumped` with the mean mesh stiffnesses of the potential-energy method on the FE's gears,
+/// and the tip shortening (in modules, sun, planet, ring) the method needed.
+///
+/// A tip that reaches below the mating gear's form circle (the FE geometry allows it and
+/// warns, as the paper's ring does by 110 um) has no involute to roll on in the potential-
+/// energy method, which refuses it; that tip is then shortened by the least amount that
+/// clears (bisection to 1e-4 modules), and the amount is reported.
+fn geometry_lumped(
+    lumped: &Gearbox,
+    geo: &FeGeometry,
+    s: &FeSettings,
+) -> Result<(Gearbox, [f64; 3]), String> {
+    use epicycle_core::stiffness::energy::gearbox::{meshes, GearboxMeshes};
+    let mut g = lumped.clone();
+    g.pressure_angle = geo.pressure_angle;
+    g.tooth.addendum = geo.rack.addendum;
+    g.tooth.dedendum = geo.rack.dedendum;
+    let base = gear_geometry(geo, s);
+    let with = |k: [f64; 3]| {
+        let mut gg = base;
+        gg.sun.tip_shortening = k[0];
+        gg.planet.tip_shortening = k[1];
+        gg.ring.tip_shortening = k[2];
+        (gg, meshes(&g, &gg, 1))
+    };
+    let words = |es: &[epicycle_core::error::FieldError]| {
+        es.iter()
+            .map(|e| e.to_string())
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let mut k = [0.0; 3];
+    let mut built: Result<GearboxMeshes, String> = with(k).1.map_err(|e| words(&e));
+    for _ in 0..3 {
+        let Err(message) = &built else { break };
+        let Some(i) = ["the sun's tip", "the planet's tip", "the ring's tip"]
+            .iter()
+            .position(|t| message.contains(t))
+        else {
+            break;
+        };
+        let (mut lo, mut hi) = (k[i], 0.5);
+        let at = |x: f64| {
+            let mut kk = k;
+            kk[i] = x;
+            kk
+        };
+        if with(at(hi)).1.is_err() {
+            break;
+        }
+        while hi - lo > 1e-4 {
+            let mid = 0.5 * (lo + hi);
+            if with(at(mid)).1.is_ok() {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        k = at(hi);
+        built = with(k).1.map_err(|e| words(&e));
+    }
+    let m = built?;
+    g.gear_geometry = Some(with(k).0);
+    g.sun_planet_mesh = MeshStiffness::direct(m.sun_planet_fourier.k0);
+    g.ring_planet_mesh = MeshStiffness::direct(m.ring_planet_fourier.k0);
+    Ok((g, k))
+}
+
+/// The elastic modes of a planar model, with its lumped mass diagonal.
+fn elastic_modes(g: &Gearbox) -> Result<(Vec<modal::Mode>, Vec<f64>), FeError> {
+    let model = Model::new(g, ModelKind::Planar);
+    let matrices = model.matrices();
+    let modes = modal::analyse_with(&model, &matrices, modal::ModalOptions::default())
+        .map_err(|e| FeError::Lumped(e.to_string()))?;
+    let mass_diag: Vec<f64> = (0..model.dof()).map(|i| matrices.mass[(i, i)]).collect();
+    let top = modes.modes.last().map_or(1.0, |l| l.frequency_hz);
+    let elastic = modes
+        .modes
+        .into_iter()
+        .filter(|m| m.frequency_hz > 1e-6 * top && m.class != modal::ModeClass::RigidBody)
+        .collect();
+    Ok((elastic, mass_diag))
+}
+
+/// The lumped mode of `elastic` that matches the FE mode's rigid motions `q` best by MAC
+/// (none for a mode the rigid motions do not explain), with every MAC.
+fn best_match(
+    q: &[f64],
+    f_fe: f64,
+    rigid_fraction: f64,
+    elastic: &[modal::Mode],
+    mass_diag: &[f64],
+) -> (Option<Match>, Vec<f64>) {
+    let macs: Vec<f64> = elastic
+        .iter()
+        .map(|m| mac(q, &m.shape, mass_diag))
+        .collect();
+    let best = macs
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .filter(|(_, &v)| v > 0.0 && rigid_fraction >= 0.6)
+        .map(|(j, &v)| {
+            let lm = &elastic[j];
+            Match {
+                lumped_mode: lm.number,
+                lumped_hz: lm.frequency_hz,
+                difference_percent: 100.0 * (f_fe - lm.frequency_hz) / lm.frequency_hz,
+                mac: v,
+            }
+        });
+    (best, macs)
+}
+
 /// The lumped model of the FE geometry as a gearbox file (TOML, the format `epicycle`
 /// reads), so it can be analysed with every other command. `None` when it cannot be one:
 /// without a carrier the planet bearings have zero stiffness, which a file does not allow.
@@ -395,8 +531,26 @@ pub struct FeModeRow {
     pub description: String,
     /// Best lumped counterpart (planar model of the FE geometry), by MAC.
     pub best_match: Option<Match>,
+    /// Best counterpart in the same lumped model with the mesh stiffness from the geometry
+    /// ([`GeometryLumped`]), by MAC.
+    pub geometry_match: Option<Match>,
     /// Nearest frequency of the gearbox file's own model, and the difference in percent.
     pub file_model_nearest: Option<(f64, f64)>,
+}
+
+/// The planar lumped model of the FE geometry with the mean mesh stiffness of the
+/// potential-energy method (`epicycle_core::stiffness::energy`) on the FE's own gears (module,
+/// teeth, profile shifts, rack, face width, bores and ring rim, material) in place of ISO
+/// 6336-1's.
+#[derive(Debug, Clone, Serialize)]
+pub struct GeometryLumped {
+    /// Mean sun-planet and ring-planet mesh stiffness, N/m.
+    pub mesh_stiffness_n_per_m: [f64; 2],
+    /// Tip shortening the method needed (sun, planet, ring), in modules: zero unless a tip
+    /// of the FE geometry reaches below the mating form circle.
+    pub tip_shortening: [f64; 3],
+    /// Elastic frequencies, Hz, ascending.
+    pub frequencies_hz: Vec<f64>,
 }
 
 /// The comparison.
@@ -408,6 +562,9 @@ pub struct Comparison {
     pub lumped_parameters: LumpedParameters,
     /// Its elastic frequencies, Hz, ascending.
     pub lumped_frequencies_hz: Vec<f64>,
+    /// The same model with the mesh stiffness from the geometry; `None` with the reason
+    /// when the potential-energy method cannot take the FE's gears.
+    pub geometry_stiffness: Result<GeometryLumped, String>,
     /// The gearbox file's own model and its elastic frequencies, Hz.
     pub file_model: (String, Vec<f64>),
     /// One row per FE mode.
@@ -452,19 +609,15 @@ pub fn compare(
     frd: &FrdModes,
 ) -> Result<Comparison, FeError> {
     let (lumped, params) = lumped_gearbox(gearbox, geo, s, mesh)?;
-    let model = Model::new(&lumped, ModelKind::Planar);
-    let matrices = model.matrices();
-    let modes = modal::analyse_with(&model, &matrices, modal::ModalOptions::default())
-        .map_err(|e| FeError::Lumped(e.to_string()))?;
-    let mass_diag: Vec<f64> = (0..model.dof()).map(|i| matrices.mass[(i, i)]).collect();
-    let elastic: Vec<&modal::Mode> = modes
-        .modes
-        .iter()
-        .filter(|m| {
-            m.frequency_hz > 1e-6 * modes.modes.last().map_or(1.0, |l| l.frequency_hz)
-                && m.class != modal::ModeClass::RigidBody
-        })
-        .collect();
+    let (elastic, mass_diag) = elastic_modes(&lumped)?;
+    let geometry = match geometry_lumped(&lumped, geo, s) {
+        Ok((g, k)) => Ok((
+            [g.sun_planet_mesh.value, g.ring_planet_mesh.value],
+            k,
+            elastic_modes(&g)?,
+        )),
+        Err(e) => Err(e),
+    };
     let file_modes: Modes = modal::analyse(&Model::new(gearbox, file_model))
         .map_err(|e| FeError::Lumped(e.to_string()))?;
     let file_freqs: Vec<f64> = file_modes
@@ -559,25 +712,12 @@ pub fn compare(
             motion.push(("carrier", c.energy));
         }
         let q = planar_coordinates(geo, fs, fr, fc, &fp);
-        let macs: Vec<f64> = elastic
-            .iter()
-            .map(|m| mac(&q, &m.shape, &mass_diag))
-            .collect();
-        let best = macs
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(b.1))
-            .filter(|(_, &v)| v > 0.0 && rigid_fraction >= 0.6)
-            .map(|(j, &v)| {
-                let lm = elastic[j];
-                Match {
-                    lumped_mode: lm.number,
-                    lumped_hz: lm.frequency_hz,
-                    difference_percent: 100.0 * (frd.frequency_hz[k] - lm.frequency_hz)
-                        / lm.frequency_hz,
-                    mac: v,
-                }
-            });
+        let f_fe = frd.frequency_hz[k];
+        let (best, macs) = best_match(&q, f_fe, rigid_fraction, &elastic, &mass_diag);
+        let geometry_match = geometry
+            .as_ref()
+            .ok()
+            .and_then(|(_, _, (el, md))| best_match(&q, f_fe, rigid_fraction, el, md).0);
         let d = dat.modes.get(k);
         let ratio =
             |dir: usize| d.map_or(f64::NAN, |d| d.effective_mass[dir] / dat.total_mass[dir]);
@@ -595,6 +735,7 @@ pub fn compare(
             rigid_fraction,
             description: describe(&parts, &motion, rigid_fraction),
             best_match: best,
+            geometry_match,
             file_model_nearest: nearest,
         });
         mac_matrix.push(macs);
@@ -603,6 +744,11 @@ pub fn compare(
         lumped_toml: lumped_toml(&lumped, &params),
         lumped_parameters: params,
         lumped_frequencies_hz: elastic.iter().map(|m| m.frequency_hz).collect(),
+        geometry_stiffness: geometry.map(|(k, tip, (el, _))| GeometryLumped {
+            mesh_stiffness_n_per_m: k,
+            tip_shortening: tip,
+            frequencies_hz: el.iter().map(|m| m.frequency_hz).collect(),
+        }),
         file_model: (file_model.name().to_string(), file_freqs),
         rows,
         mac_matrix,

@@ -70,8 +70,37 @@ pub struct FeSettings {
     pub contact_tolerance: f64,
     /// Which tooth flanks are bonded.
     pub bond: Bond,
+    /// How the tooth contacts are modelled: bonded (`*TIE`s) or loaded frictionless contact.
+    pub contact: ContactModel,
     /// Material of every body.
     pub material: Material,
+}
+
+/// How the FE model joins the meshing teeth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "kebab-case", tag = "kind")]
+pub enum ContactModel {
+    /// Flank nodes within `contact_tolerance` of the mating flank are tied (`*TIE`): the
+    /// paper's bonded contact. The modes move with the tolerance.
+    Bonded,
+    /// Frictionless penalty contact (`*CONTACT PAIR`, surface to surface) between the
+    /// meshing teeth, loaded by turning the sun under a static step (`*STATIC`); the modes
+    /// come from a `*FREQUENCY` perturbation step about that loaded state, so they carry the
+    /// stiffness of the touching flanks and nothing else.
+    Loaded {
+        /// The torque on the sun the static step aims at, N m.
+        torque: f64,
+        /// Penalty factor: the pressure-overclosure slope is `penalty E / contact size`.
+        penalty: f64,
+    },
+}
+
+impl ContactModel {
+    /// The loaded contact at the simulation's default torque (100 N m) and penalty 20.
+    pub const LOADED_DEFAULT: ContactModel = ContactModel::Loaded {
+        torque: 100.0,
+        penalty: 20.0,
+    };
 }
 
 impl Default for FeSettings {
@@ -88,6 +117,7 @@ impl Default for FeSettings {
             carrier_free: false,
             contact_tolerance: 0.05,
             bond: Bond::Both,
+            contact: ContactModel::Bonded,
             material: Material::STRUCTURAL_STEEL,
         }
     }
@@ -135,6 +165,23 @@ impl FeSettings {
                 format!("{}", self.contact_tolerance),
                 "must be in (0, 0.5) modules".into(),
             ));
+        }
+        if let ContactModel::Loaded { torque, penalty } = self.contact {
+            if !(torque.is_finite() && torque > 0.0 && torque <= 1e7) {
+                e.push((
+                    "torque".into(),
+                    format!("{torque} N m"),
+                    "must be positive and at most 1e7 N m".into(),
+                ));
+            }
+            if !(penalty.is_finite() && (0.01..=1e4).contains(&penalty)) {
+                e.push((
+                    "penalty".into(),
+                    format!("{penalty}"),
+                    "must be from 0.01 to 10000 (the contact slope is penalty x E / contact size)"
+                        .into(),
+                ));
+            }
         }
         e
     }

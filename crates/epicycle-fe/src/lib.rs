@@ -43,7 +43,7 @@ pub mod pipeline;
 pub mod profile;
 pub mod ring_modes;
 
-pub use layout::{Bond, FeGeometry, FeSettings, Material};
+pub use layout::{Bond, ContactModel, FeGeometry, FeSettings, Material};
 
 /// Why the FE analysis failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

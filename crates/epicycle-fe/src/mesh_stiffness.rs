@@ -779,7 +779,7 @@ impl Model<'_> {
         })?;
         let dat = std::fs::read_to_string(job.dir.join("deck.dat"))
             .map_err(|e| FeError::Io(e.to_string()))?;
-        let forces = parse_forces(&dat);
+        let forces = crate::calculix::parse_forces(&dat);
         let off = self.offset();
         // Undeformed positions by file node number.
         let mut pos: HashMap<u64, [f64; 2]> = HashMap::new();
@@ -814,54 +814,6 @@ impl Model<'_> {
         let t2 = [torque("BORE2", 1.0)?, torque("BORE2", 2.0)?];
         Ok((t1, t2, t.elapsed().as_secs_f64()))
     }
-}
-
-/// The `forces (fx,fy,fz) for set NAME and time T` blocks of a `.dat` file.
-type ForceBlock = (String, f64, Vec<(u64, f64, f64)>);
-
-fn parse_forces(dat: &str) -> Vec<ForceBlock> {
-    let mut out: Vec<ForceBlock> = Vec::new();
-    let mut cur: Option<ForceBlock> = None;
-    for line in dat.lines() {
-        let t = line.trim();
-        if t.starts_with("forces (fx,fy,fz) for set") {
-            if let Some(b) = cur.take() {
-                out.push(b);
-            }
-            let w: Vec<&str> = t.split_whitespace().collect();
-            let set = w.get(4).unwrap_or(&"").to_string();
-            let time = w.last().and_then(|s| s.parse().ok()).unwrap_or(f64::NAN);
-            cur = Some((set, time, Vec::new()));
-            continue;
-        }
-        if t.is_empty() {
-            continue;
-        }
-        if let Some(b) = cur.as_mut() {
-            let w: Vec<&str> = t.split_whitespace().collect();
-            let parsed = (w.len() >= 3)
-                .then(|| {
-                    Some((
-                        w[0].parse::<u64>().ok()?,
-                        w[1].parse::<f64>().ok()?,
-                        w[2].parse::<f64>().ok()?,
-                    ))
-                })
-                .flatten();
-            match parsed {
-                Some(r) => b.2.push(r),
-                None => {
-                    if let Some(b) = cur.take() {
-                        out.push(b);
-                    }
-                }
-            }
-        }
-    }
-    if let Some(b) = cur {
-        out.push(b);
-    }
-    out
 }
 
 /// One solved position: the sun's torques and the planet's bore torques at the two steps,

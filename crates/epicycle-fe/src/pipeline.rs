@@ -10,10 +10,10 @@ use epicycle_core::gearbox::Gearbox;
 use epicycle_core::ModelKind;
 use serde::Serialize;
 
-use crate::calculix::{self, DatResults, Deck, Fix, FrdModes, Tie};
+use crate::calculix::{self, ContactPair, DatResults, Deck, Fix, FrdModes, Preload, Tie};
 use crate::compare::{self, Comparison};
 use crate::gmsh::{self, planet_name};
-use crate::layout::{Bond, FeGeometry, FeSettings};
+use crate::layout::{iso_mesh_stiffness_per_width, Bond, ContactModel, FeGeometry, FeSettings};
 use crate::mesh::{point_triangle_distance, Face, Mesh, MeshStats};
 use crate::FeError;
 use std::f64::consts::PI;
@@ -28,6 +28,43 @@ pub struct TieStats {
     /// Master faces.
     pub master_faces: usize,
 }
+
+/// A contact pair of the loaded-contact model.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ContactStats {
+    /// Pair name (`SP1` sun-planet 1, `RP1` ring-planet 1).
+    pub name: String,
+    /// Slave faces (on the sun or the ring).
+    pub slave_faces: usize,
+    /// Master faces (on the planet).
+    pub master_faces: usize,
+}
+
+/// The static step of the loaded-contact model ([`ContactModel::Loaded`]) as solved.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LoadedState {
+    /// The torque asked for, N m.
+    pub torque_target: f64,
+    /// The torque on the sun in the loaded state: the moment of the sun bore's reactions
+    /// about the shaft axis, N m.
+    pub torque: f64,
+    /// The sun's rotation that produced it, rad (counter-clockwise).
+    pub rotation: f64,
+    /// The moments about the shaft axis of the reactions at the ring's outer surface and at
+    /// the carrier's bore (zero without a carrier), N m: with the sun's, they balance.
+    pub support_torques: [f64; 2],
+    /// The contacts' pressure-overclosure slope, Pa/m.
+    pub slope: f64,
+    /// CalculiX runs: 2 when the first rotation (from the ISO 6336 stiffness) missed the
+    /// torque by more than [`TORQUE_TOLERANCE`] and the rotation was rescaled.
+    pub runs: usize,
+    /// The contact pairs.
+    pub pairs: Vec<ContactStats>,
+}
+
+/// The relative miss of the loaded state's torque that makes the static step run again
+/// with the rotation rescaled (once).
+pub const TORQUE_TOLERANCE: f64 = 0.1;
 
 /// Wall time per stage, s.
 #[derive(Debug, Clone, PartialEq, Serialize, Default)]
@@ -51,8 +88,10 @@ pub struct FeReport {
     pub geometry: FeGeometry,
     /// Mesh statistics and quality.
     pub mesh: MeshStats,
-    /// Bonded contacts.
+    /// Bonded contacts (the pins only, with the loaded contact).
     pub ties: Vec<TieStats>,
+    /// The loaded state, with [`ContactModel::Loaded`].
+    pub loaded: Option<LoadedState>,
     /// CalculiX's modal results.
     pub results: DatResults,
     /// Comparison with the lumped models.
@@ -152,6 +191,45 @@ fn tie(
     }
 }
 
+/// The faces of `faces` with a corner in `zone` whose normal lies in the plane of the gears
+/// (not the end faces at `z = ±b/2`), as `(element number, face 1..4)`.
+fn contact_faces(
+    mesh: &Mesh,
+    faces: &[Face],
+    zone: &dyn Fn([f64; 3]) -> bool,
+) -> Vec<(u64, usize)> {
+    faces
+        .iter()
+        .copied()
+        .filter(|&f| {
+            let [a, b, c] = mesh.face_corners(f);
+            let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+            let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+            let n = [
+                u[1] * v[2] - u[2] * v[1],
+                u[2] * v[0] - u[0] * v[2],
+                u[0] * v[1] - u[1] * v[0],
+            ];
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+            len > 0.0 && n[2].abs() < 0.5 * len && [a, b, c].iter().any(|&p| zone(p))
+        })
+        .map(|f| (mesh.elements[f.element].id, f.face + 1))
+        .collect()
+}
+
+/// The sun's rotation (rad) that the loaded-contact model starts from: the torque over the
+/// torsional stiffness of the sun with ring and carrier held, from the ISO 6336-1 mesh
+/// stiffnesses (each planet's sun mesh in series with its ring mesh).
+pub fn estimated_rotation(geo: &FeGeometry, torque: f64) -> f64 {
+    let (zs, zp) = (geo.teeth[0], geo.teeth[1]);
+    let b = geo.face_width;
+    let k_sp = iso_mesh_stiffness_per_width(zs, Some(zp), geo.contact_ratio[0]) * b;
+    let k_rp = iso_mesh_stiffness_per_width(zp, None, geo.contact_ratio[1]) * b;
+    let k = k_sp * k_rp / (k_sp + k_rp);
+    let rb = geo.pitch_radius[0] * geo.pressure_angle.cos();
+    torque / (geo.planets.len() as f64 * rb * rb * k)
+}
+
 /// The CalculiX deck of a meshed gearbox.
 pub fn gearbox_deck(
     mesh: &Mesh,
@@ -170,6 +248,7 @@ pub fn gearbox_deck(
     let ring_out = on_cylinder(mesh, &faces[ring], [0.0, 0.0], geo.ring_outer, gtol);
     let mut planets_all = Vec::new();
     let mut ties = Vec::new();
+    let mut contacts = Vec::new();
     let tol = s.contact_tolerance * m;
     let zone_r = 3.0 * m;
     for i in 0..geo.planets.len() {
@@ -189,24 +268,44 @@ pub fn gearbox_deck(
         let zr = move |q: [f64; 3]| {
             xy_dist(q, pr) <= zone_r && (!drive || ccw_side(q, z_ring, rot_ring))
         };
-        ties.push(tie(
-            mesh,
-            format!("SP{}", i + 1),
-            &faces[sun],
-            &faces[p],
-            &zs,
-            Some(tol),
-            2.0 * tol,
-        ));
-        ties.push(tie(
-            mesh,
-            format!("RP{}", i + 1),
-            &faces[ring],
-            &faces[p],
-            &zr,
-            Some(tol),
-            2.0 * tol,
-        ));
+        if let ContactModel::Loaded { .. } = s.contact {
+            // Every flank face near the mesh, both flanks: the contact decides which touch.
+            let near_s = move |q: [f64; 3]| xy_dist(q, ps) <= zone_r;
+            let near_r = move |q: [f64; 3]| xy_dist(q, pr) <= zone_r;
+            for (name, other, zone) in [
+                (
+                    format!("SP{}", i + 1),
+                    sun,
+                    &near_s as &dyn Fn([f64; 3]) -> bool,
+                ),
+                (format!("RP{}", i + 1), ring, &near_r),
+            ] {
+                contacts.push(ContactPair {
+                    name,
+                    slave_faces: contact_faces(mesh, &faces[other], zone),
+                    master_faces: contact_faces(mesh, &faces[p], zone),
+                });
+            }
+        } else {
+            ties.push(tie(
+                mesh,
+                format!("SP{}", i + 1),
+                &faces[sun],
+                &faces[p],
+                &zs,
+                Some(tol),
+                2.0 * tol,
+            ));
+            ties.push(tie(
+                mesh,
+                format!("RP{}", i + 1),
+                &faces[ring],
+                &faces[p],
+                &zr,
+                Some(tol),
+                2.0 * tol,
+            ));
+        }
         if let Some(c) = carrier {
             let centre = geo.planet_centre(i);
             let on_bore = |f: &Face| {
@@ -234,6 +333,15 @@ pub fn gearbox_deck(
         }
     }
     let mut problems = Vec::new();
+    for c in &contacts {
+        if c.slave_faces.is_empty() || c.master_faces.is_empty() {
+            problems.push(format!(
+                "contact {} has no faces within {:.2} mm of its pitch point",
+                c.name,
+                zone_r * 1e3
+            ));
+        }
+    }
     for t in &ties {
         if t.slave_nodes.is_empty() || t.master_faces.is_empty() {
             problems.push(format!(
@@ -298,6 +406,20 @@ pub fn gearbox_deck(
     if !problems.is_empty() {
         return Err(FeError::Geometry(problems.join("; ")));
     }
+    let preload = match s.contact {
+        ContactModel::Bonded => None,
+        ContactModel::Loaded { torque, penalty } => Some(Preload {
+            nset: "SUNBORE".into(),
+            dof: 2,
+            value: geo.sun_bore * estimated_rotation(geo, torque),
+            slope: penalty * s.material.youngs_modulus / contact_size(geo, s),
+            reactions: ["SUNBORE", "RINGOUT", "CARBORE"]
+                .iter()
+                .filter(|n| nsets.iter().any(|(m, _)| m == *n))
+                .map(|n| n.to_string())
+                .collect(),
+        }),
+    };
     let stats = ties
         .iter()
         .map(|t| TieStats {
@@ -314,6 +436,8 @@ pub fn gearbox_deck(
             cylindrical,
             fixes,
             ties,
+            contacts,
+            preload,
             modes: s.modes,
             range_hz: None,
         },
@@ -452,9 +576,18 @@ pub fn run(
         ));
     }
     timings.deck_s = t.elapsed().as_secs_f64();
-    progress(&format!("solving {} modes with CalculiX ...", s.modes));
     let t = Instant::now();
-    let (dat, frd) = solve(dir, &deck)?;
+    let (dat, frd, loaded) = match s.contact {
+        ContactModel::Bonded => {
+            progress(&format!("solving {} modes with CalculiX ...", s.modes));
+            let (dat, frd) = solve(dir, &deck)?;
+            (dat, frd, None)
+        }
+        ContactModel::Loaded { torque, .. } => {
+            let (dat, frd, state) = solve_loaded(dir, deck, &mesh, &geo, torque, progress)?;
+            (dat, frd, Some(state))
+        }
+    };
     timings.solve_s = t.elapsed().as_secs_f64();
     progress(&format!("CalculiX done ({:.1} s)", timings.solve_s));
     let t = Instant::now();
@@ -472,10 +605,124 @@ pub fn run(
         geometry: geo,
         mesh: stats,
         ties,
+        loaded,
         results: dat,
         comparison,
         timings,
     })
+}
+
+/// The moment about the shaft axis of the reactions of node set `nset` at time `time` in
+/// `dir/deck.dat`, N m.
+fn reaction_torque(dir: &Path, mesh: &Mesh, nset: &str, time: f64) -> Result<f64, FeError> {
+    let dat = std::fs::read_to_string(dir.join("deck.dat"))
+        .map_err(|e| FeError::Io(format!("deck.dat: {e}")))?;
+    let blocks = calculix::parse_forces(&dat);
+    let block = blocks
+        .iter()
+        .find(|(s, t, _)| s == nset && (t - time).abs() < 1e-6)
+        .ok_or_else(|| {
+            FeError::Results(format!(
+                "no reaction forces of {nset} at the end of the static step (did it converge? see {})",
+                dir.join("ccx.log").display()
+            ))
+        })?;
+    let index: std::collections::HashMap<u64, usize> = mesh
+        .node_ids
+        .iter()
+        .enumerate()
+        .map(|(i, &id)| (id, i))
+        .collect();
+    let mut torque = 0.0;
+    for &(n, fx, fy) in &block.2 {
+        let i = *index
+            .get(&n)
+            .ok_or_else(|| FeError::Results(format!("reaction at unknown node {n}")))?;
+        let p = mesh.coords[i];
+        torque += p[0] * fy - p[1] * fx;
+    }
+    Ok(torque)
+}
+
+/// Solves the loaded-contact model: the static step turns the sun by the rotation the ISO
+/// stiffness predicts for `torque`, in two increments; when the torque it reaches misses by
+/// more than [`TORQUE_TOLERANCE`], the rotation is moved along the secant of the two
+/// increments and the deck solved once more (the torque reached is reported either way).
+fn solve_loaded(
+    dir: &Path,
+    mut deck: Deck,
+    mesh: &Mesh,
+    geo: &FeGeometry,
+    torque: f64,
+    progress: Progress<'_>,
+) -> Result<(DatResults, FrdModes, LoadedState), FeError> {
+    let r = geo.sun_bore;
+    let mut runs = 0;
+    loop {
+        let Some(p) = deck.preload.as_mut() else {
+            return Err(FeError::Geometry(
+                "the loaded contact needs a static step".into(),
+            ));
+        };
+        let rotation = p.value / r;
+        progress(&format!(
+            "solving the loaded contact with CalculiX: sun turned by {:.3e} rad (aiming at {torque} N m), then {} modes about that state ...",
+            rotation, deck.modes
+        ));
+        let (dat, frd) = solve(dir, &deck)?;
+        runs += 1;
+        // The bore's reactions are the forces that turn the sun (CalculiX's RF: the force
+        // the constraint applies to the structure).
+        let half = reaction_torque(dir, mesh, "SUNBORE", 0.5)?;
+        let reached = reaction_torque(dir, mesh, "SUNBORE", 1.0)?;
+        progress(&format!(
+            "static step: torque on the sun {half:.2} N m at half the rotation, {reached:.2} N m at the whole"
+        ));
+        let miss = reached / torque - 1.0;
+        let p = deck.preload.as_mut().expect("checked above");
+        if runs == 1 && miss.abs() > TORQUE_TOLERANCE && reached > 0.0 && reached.is_finite() {
+            // The secant through the two increments (the contacts close as the sun turns,
+            // so the torque is not proportional to the rotation); proportional scaling
+            // where the secant does not rise.
+            let scale = if reached > half && half > 0.0 {
+                1.0 + 0.5 * (torque - reached) / (reached - half)
+            } else {
+                torque / reached
+            };
+            p.value *= scale.clamp(0.25, 4.0);
+            continue;
+        }
+        if !(reached > 0.0 && reached.is_finite()) {
+            return Err(FeError::Results(format!(
+                "the loaded contact carries no torque ({reached:.3e} N m at a sun rotation of {rotation:.3e} rad): the flanks do not touch"
+            )));
+        }
+        let pairs = deck
+            .contacts
+            .iter()
+            .map(|c| ContactStats {
+                name: c.name.clone(),
+                slave_faces: c.slave_faces.len(),
+                master_faces: c.master_faces.len(),
+            })
+            .collect();
+        let carrier = if deck.nsets.iter().any(|(n, _)| n == "CARBORE") {
+            reaction_torque(dir, mesh, "CARBORE", 1.0)?
+        } else {
+            0.0
+        };
+        let support_torques = [reaction_torque(dir, mesh, "RINGOUT", 1.0)?, carrier];
+        let state = LoadedState {
+            torque_target: torque,
+            torque: reached,
+            rotation,
+            support_torques,
+            slope: p.slope,
+            runs,
+            pairs,
+        };
+        return Ok((dat, frd, state));
+    }
 }
 
 impl FeReport {
@@ -492,7 +739,7 @@ impl FeReport {
         );
         let _ = writeln!(
             t,
-            "# material: {} (E = {} GPa, nu = {}, rho = {} kg/m^3); ring fixed; sun free to turn; carrier {}; planets held axially; bonded contacts",
+            "# material: {} (E = {} GPa, nu = {}, rho = {} kg/m^3); ring fixed; sun free to turn; carrier {}; planets held axially; {} tooth contacts",
             s.material.name,
             s.material.youngs_modulus / 1e9,
             s.material.poisson_ratio,
@@ -501,7 +748,8 @@ impl FeReport {
                 (false, _) => "absent",
                 (true, true) => "free to turn",
                 (true, false) => "fixed at its bore (paper Section C)",
-            }
+            },
+            if self.loaded.is_some() { "loaded" } else { "bonded" }
         );
         let _ = writeln!(
             t,
@@ -537,16 +785,49 @@ impl FeReport {
             .iter()
             .map(|x| format!("{} {}", x.name, x.slave_nodes))
             .collect();
-        let _ = writeln!(
-            t,
-            "# bonded nodes per contact ({} flanks, tolerance {:.3} mm): {}",
-            match s.bond {
-                crate::layout::Bond::Both => "both",
-                crate::layout::Bond::Drive => "drive (lumped line of action)",
-            },
-            s.contact_tolerance * g.module * 1e3,
-            ties.join(", ")
-        );
+        match &self.loaded {
+            None => {
+                let _ = writeln!(
+                    t,
+                    "# bonded nodes per contact ({} flanks, tolerance {:.3} mm): {}",
+                    match s.bond {
+                        crate::layout::Bond::Both => "both",
+                        crate::layout::Bond::Drive => "drive (lumped line of action)",
+                    },
+                    s.contact_tolerance * g.module * 1e3,
+                    ties.join(", ")
+                );
+            }
+            Some(l) => {
+                let pairs: Vec<String> = l
+                    .pairs
+                    .iter()
+                    .map(|p| format!("{} {}/{}", p.name, p.slave_faces, p.master_faces))
+                    .collect();
+                let _ = writeln!(
+                    t,
+                    "# loaded contact: frictionless penalty contact, surface to surface, slope {:.3e} Pa/m (penalty {} x E / contact size); the sun turned by {:.4e} rad carries {:.2} N m (asked {} N m, {} CalculiX run{}; the ring's supports react {:.2} N m, the carrier's {:.2} N m); the modes are a perturbation step about that state",
+                    l.slope,
+                    match s.contact {
+                        ContactModel::Loaded { penalty, .. } => penalty,
+                        ContactModel::Bonded => f64::NAN,
+                    },
+                    l.rotation,
+                    l.torque,
+                    l.torque_target,
+                    l.runs,
+                    if l.runs == 1 { "" } else { "s" },
+                    l.support_torques[0],
+                    l.support_torques[1]
+                );
+                let _ = writeln!(
+                    t,
+                    "# contact faces (slave/master): {}; bonded pin nodes: {}",
+                    pairs.join(", "),
+                    ties.join(", ")
+                );
+            }
+        }
         let tm = &self.timings;
         let _ = writeln!(
             t,
@@ -593,34 +874,39 @@ impl FeReport {
             "sum", "", "", "", sum
         );
         let _ = writeln!(t);
-        let _ = writeln!(t, "Table 6 analogue: FE modes against the lumped model of the same geometry (planar, MAC) and against the file's {} model (nearest frequency)", c.file_model.0);
+        let _ = writeln!(t, "Table 6 analogue: FE modes against the lumped model of the same geometry (planar, MAC; mesh stiffness by ISO 6336-1, and by the potential-energy method from the geometry: PE) and against the file's {} model (nearest frequency)", c.file_model.0);
         let _ = writeln!(
             t,
-            "{:>4}  {:>10}  {:>6}  {:>10}  {:>8}  {:>5}  {:>10}  {:>8}  description",
-            "mode", "FE_Hz", "rigid%", "lumped_Hz", "diff_%", "MAC", "file_Hz", "diff_%"
+            "{:>4}  {:>10}  {:>6}  {:>10}  {:>8}  {:>5}  {:>10}  {:>8}  {:>5}  {:>10}  {:>8}  description",
+            "mode", "FE_Hz", "rigid%", "lumped_Hz", "diff_%", "MAC", "PE_Hz", "diff_%", "MAC", "file_Hz", "diff_%"
         );
+        let matched = |m: &Option<compare::Match>| match m {
+            Some(b) => (
+                format!("{:.2}", b.lumped_hz),
+                format!("{:+.1}", b.difference_percent),
+                format!("{:.2}", b.mac),
+            ),
+            None => ("-".into(), "-".into(), "-".into()),
+        };
         for r in &c.rows {
-            let (lf, ld, mac) = match &r.best_match {
-                Some(b) => (
-                    format!("{:.2}", b.lumped_hz),
-                    format!("{:+.1}", b.difference_percent),
-                    format!("{:.2}", b.mac),
-                ),
-                None => ("-".into(), "-".into(), "-".into()),
-            };
+            let (lf, ld, mac) = matched(&r.best_match);
+            let (pf, pd, pmac) = matched(&r.geometry_match);
             let (ff, fd) = match r.file_model_nearest {
                 Some((f, d)) => (format!("{f:.2}"), format!("{d:+.1}")),
                 None => ("-".into(), "-".into()),
             };
             let _ = writeln!(
                 t,
-                "{:>4}  {:>10.2}  {:>6.0}  {:>10}  {:>8}  {:>5}  {:>10}  {:>8}  {}",
+                "{:>4}  {:>10.2}  {:>6.0}  {:>10}  {:>8}  {:>5}  {:>10}  {:>8}  {:>5}  {:>10}  {:>8}  {}",
                 r.mode,
                 r.frequency_hz,
                 100.0 * r.rigid_fraction,
                 lf,
                 ld,
                 mac,
+                pf,
+                pd,
+                pmac,
                 ff,
                 fd,
                 r.description
@@ -637,6 +923,38 @@ impl FeReport {
             "\n# lumped (same geometry) elastic frequencies, Hz: {}",
             lf.join(", ")
         );
+        match &c.geometry_stiffness {
+            Ok(pe) => {
+                let pf: Vec<String> = pe
+                    .frequencies_hz
+                    .iter()
+                    .take(24)
+                    .map(|f| format!("{f:.1}"))
+                    .collect();
+                let tips: Vec<String> = ["sun", "planet", "ring"]
+                    .iter()
+                    .zip(pe.tip_shortening)
+                    .filter(|(_, k)| *k > 0.0)
+                    .map(|(n, k)| {
+                        format!(
+                            "; the {n}'s tip shortened by {k:.4} modules ({:.1} um) for the PE method, which has no involute below the mating form circle",
+                            k * g.module * 1e6
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(
+                    t,
+                    "# lumped (same geometry, PE mesh stiffness k_sp {:.3e}, k_rp {:.3e} N/m{}) elastic frequencies, Hz: {}",
+                    pe.mesh_stiffness_n_per_m[0],
+                    pe.mesh_stiffness_n_per_m[1],
+                    tips.concat(),
+                    pf.join(", ")
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(t, "# no PE mesh stiffness for these gears: {e}");
+            }
+        }
         let ff: Vec<String> = c.file_model.1.iter().map(|f| format!("{f:.1}")).collect();
         let _ = writeln!(
             t,

@@ -255,6 +255,8 @@ pub fn ring_modes(
         }],
         ties: Vec::new(),
         modes: s.modes,
+        contacts: Vec::new(),
+        preload: None,
         range_hz: None,
     };
     progress(&format!(

@@ -55,6 +55,8 @@ fn run(
             .collect(),
         ties: vec![],
         modes,
+        contacts: Vec::new(),
+        preload: None,
         range_hz: range,
     };
     let (_, frd) = solve(&dir, &deck).unwrap_or_else(|e| panic!("{e}"));

@@ -644,10 +644,17 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
         .and_then(|v| v.as_array())
         .cloned()
         .unwrap_or_default();
+    let contact = match fe.pointer("/loaded/torque").and_then(|v| v.as_f64()) {
+        Some(t) => format!(
+            "loaded frictionless contact: the modes about the static state under {t:.1} N m on the sun"
+        ),
+        None => "bonded tooth contacts (<code>*TIE</code>)".to_string(),
+    };
     let _ = writeln!(
         o,
-        "<p>From <code>{}</code>: {} FE modes (CalculiX), each matched to the lumped mode of \
-         largest MAC.</p>",
+        "<p>From <code>{}</code>: {} FE modes (CalculiX; {contact}), each matched to the mode \
+         of largest MAC of the planar lumped model of the same geometry, with the mesh \
+         stiffness by ISO 6336-1 and by the potential-energy method from the geometry (PE).</p>",
         esc(&path.display().to_string()),
         rows.len()
     );
@@ -657,6 +664,8 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
         "lumped match (Hz)",
         "difference (%)",
         "MAC (1)",
+        "PE match (Hz)",
+        "PE difference (%)",
         "effective-mass ratio about the axis (1)",
         "description",
     ];
@@ -668,6 +677,7 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
     };
     for (i, rw) in rows.iter().enumerate() {
         let bm = rw.get("best_match");
+        let pe = rw.get("geometry_match");
         let cells = [
             rw.get("mode")
                 .and_then(|v| v.as_u64())
@@ -677,6 +687,8 @@ fn fe_section(o: &mut String, s: &Settings, paper: bool) {
             num(bm.and_then(|b| b.get("lumped_hz")), 2),
             num(bm.and_then(|b| b.get("difference_percent")), 1),
             num(bm.and_then(|b| b.get("mac")), 3),
+            num(pe.and_then(|b| b.get("lumped_hz")), 2),
+            num(pe.and_then(|b| b.get("difference_percent")), 1),
             rw.get("effective_mass_ratio_rz")
                 .and_then(|x| x.as_f64())
                 .map(|x| format!("{x:.3e}"))

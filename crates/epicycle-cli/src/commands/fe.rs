@@ -18,6 +18,16 @@ enum BondArg {
     Drive,
 }
 
+/// How the tooth contacts are modelled.
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum ContactArg {
+    /// Flank nodes near the mating flank tied (`*TIE`), as the paper's FE model.
+    Bonded,
+    /// Frictionless penalty contact loaded by a static step under --torque, then the modes
+    /// about the loaded state (`*FREQUENCY` perturbation).
+    Loaded,
+}
+
 /// The options of `epicycle fe`.
 #[derive(Args)]
 #[command(mut_arg("format", |a| a.help(
@@ -62,10 +72,18 @@ pub(crate) struct FeArgs {
     /// Flank nodes closer than this many modules to the mating flank are bonded.
     #[arg(long, default_value = "0.05", allow_hyphen_values = true)]
     contact_tolerance: String,
+    /// The tooth contacts of the modal analysis: bonded (`*TIE`, the paper's) or loaded
+    /// (frictionless penalty contact under --torque; the modes about the loaded state).
+    #[arg(long, value_enum, default_value_t = ContactArg::Bonded, conflicts_with_all = ["bond", "contact_tolerance"])]
+    contact: ContactArg,
+    /// With --contact loaded: the torque on the sun in the static step (default 100 N m,
+    /// the simulation's).
+    #[arg(long, allow_hyphen_values = true)]
+    torque: Option<String>,
     /// Instead of the gearbox: the ring gear alone, bolted into the housing on its outer
     /// surface; writes its elastic modes as ring_modes.json, the sensor path of
     /// `[simulation] housing = "DIR/ring_modes.json"`.
-    #[arg(long, conflicts_with_all = ["no_carrier", "carrier_free", "contact_size", "contact_tolerance"])]
+    #[arg(long, conflicts_with_all = ["no_carrier", "carrier_free", "contact_size", "contact_tolerance", "contact", "torque"])]
     ring_modes: bool,
     /// With --ring-modes: the number of bolted arcs (1 to 64).
     #[arg(
@@ -95,7 +113,7 @@ pub(crate) struct FeArgs {
     /// Instead of the modes: the static mesh stiffness of the sun-planet pair from a 2D
     /// plane-stress CalculiX model with frictionless penalty contact, against the
     /// potential-energy stiffness; writes mesh_stiffness.json and mesh_stiffness.txt.
-    #[arg(long, conflicts_with_all = ["ring_modes", "no_carrier", "carrier_free", "contact_size", "contact_tolerance", "module", "face_width"])]
+    #[arg(long, conflicts_with_all = ["ring_modes", "no_carrier", "carrier_free", "contact_size", "contact_tolerance", "module", "face_width", "contact", "torque"])]
     mesh_stiffness: bool,
     /// With --mesh-stiffness: positions across one mesh period (1 to 360).
     #[arg(
@@ -113,13 +131,9 @@ pub(crate) struct FeArgs {
     /// With --mesh-stiffness: element size away from the loaded teeth (default 2.5mm).
     #[arg(long, allow_hyphen_values = true, requires = "mesh_stiffness")]
     coarse_size: Option<String>,
-    /// With --mesh-stiffness: the contact's penalty factor, slope = PENALTY E / size.
-    #[arg(
-        long,
-        default_value = "20",
-        allow_hyphen_values = true,
-        requires = "mesh_stiffness"
-    )]
+    /// With --mesh-stiffness or --contact loaded: the contact's penalty factor, slope =
+    /// PENALTY E / element size at the contact.
+    #[arg(long, default_value = "20", allow_hyphen_values = true)]
     penalty: String,
     /// With --mesh-stiffness: line-of-action force per face width at the higher of the two
     /// load steps, in N/mm.
@@ -176,6 +190,37 @@ impl FeArgs {
         };
         let tolerance = pr.take(self.tolerance());
         let defaults = FeSettings::default();
+        let contact = match self.contact {
+            ContactArg::Bonded => {
+                for (flag, given) in [
+                    ("torque", self.torque.is_some()),
+                    ("penalty", self.penalty != "20"),
+                ] {
+                    if given && !self.mesh_stiffness {
+                        pr.push(format!(
+                            "--{flag}: applies to --contact loaded (or --penalty to --mesh-stiffness); the bonded contact has no load"
+                        ));
+                    }
+                }
+                epicycle_fe::ContactModel::Bonded
+            }
+            ContactArg::Loaded => {
+                let epicycle_fe::ContactModel::Loaded { torque, penalty } =
+                    epicycle_fe::ContactModel::LOADED_DEFAULT
+                else {
+                    unreachable!("the default loaded contact is loaded")
+                };
+                let t = self
+                    .torque
+                    .as_deref()
+                    .map(|t| pr.take(parse_value("torque", t, units::Kind::Torque)));
+                let p = pr.take(parse_value("penalty", &self.penalty, units::Kind::Number));
+                epicycle_fe::ContactModel::Loaded {
+                    torque: t.flatten().unwrap_or(torque),
+                    penalty: p.unwrap_or(penalty),
+                }
+            }
+        };
         FeSettings {
             modes: modes.unwrap_or(defaults.modes),
             size: size.unwrap_or(defaults.size),
@@ -190,6 +235,7 @@ impl FeArgs {
                 BondArg::Drive => epicycle_fe::Bond::Drive,
             },
             contact_tolerance: tolerance.unwrap_or(defaults.contact_tolerance),
+            contact,
             ..Default::default()
         }
     }
