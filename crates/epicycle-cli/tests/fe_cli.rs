@@ -106,7 +106,7 @@ fn fe_bad_options_are_all_reported() {
 fn fe_loaded_contact_checks_its_options() {
     let dir = std::env::temp_dir().join(format!("epicycle-fe-loaded-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    // Torque and penalty, each out of its range, reported together.
+    // Torque, penalty, backlash and ring tip, each out of its range, reported together.
     let err = refused(
         &dir,
         &[
@@ -117,6 +117,10 @@ fn fe_loaded_contact_checks_its_options() {
             "-5 N m",
             "--penalty",
             "0",
+            "--backlash",
+            "1",
+            "--ring-tip-shortening",
+            "-0.1",
             "--size",
             "8mm",
             "-o",
@@ -127,6 +131,14 @@ fn fe_loaded_contact_checks_its_options() {
         "{err}"
     );
     assert!(err.contains("--penalty 0") && err.contains("0.01"), "{err}");
+    assert!(
+        err.contains("--backlash 1: must be from 0 to 0.3 modules"),
+        "{err}"
+    );
+    assert!(
+        err.contains("--ring-tip-shortening -0.1: must be from 0 to 0.5"),
+        "{err}"
+    );
     // A torque is a torque.
     let err = refused(
         &dir,

@@ -69,6 +69,14 @@ pub struct Preload {
     pub slope: f64,
     /// Node sets whose reaction forces the static step prints (global axes).
     pub reactions: Vec<String>,
+    /// Fixed increments of the static step, as a fraction of the drive (the last one
+    /// shortened to end on it); `None`: CalculiX's automatic increments from half the drive.
+    /// CalculiX builds its contact elements at the start of each increment, so the state
+    /// reached depends a little on the increments: a sweep and the run that follows it
+    /// take the same ones.
+    pub increment: Option<f64>,
+    /// A sweep, not a solution: the deck stops after the static step, without the modes.
+    pub sweep: bool,
 }
 
 /// Everything the deck says besides the mesh.
@@ -175,10 +183,15 @@ impl Deck {
                     n = c.name
                 );
             }
-            // Half the load first: the contacts close gradually.
+            // Half the load first: the contacts close gradually. A sweep takes fixed
+            // increments, so that the reactions are printed at known fractions.
+            let increments = match p.increment {
+                Some(f) => format!("*STATIC, DIRECT\n{:.12e}, 1.0", f.clamp(1e-3, 1.0)),
+                None => "*STATIC\n0.5, 1.0, 1e-4, 1.0".to_string(),
+            };
             let _ = writeln!(
                 deck,
-                "*STEP, INC=200\n*STATIC\n0.5, 1.0, 1e-4, 1.0\n*BOUNDARY\n{}, {d}, {d}, {:.12e}",
+                "*STEP, INC=200\n{increments}\n*BOUNDARY\n{}, {d}, {d}, {:.12e}",
                 p.nset,
                 p.value,
                 d = p.dof
@@ -187,6 +200,13 @@ impl Deck {
                 let _ = writeln!(deck, "*NODE PRINT, NSET={r}, GLOBAL=YES\nRF");
             }
             deck.push_str("*END STEP\n");
+            if p.sweep {
+                std::fs::write(dir.join("sets.inp"), sets)
+                    .map_err(|e| FeError::Io(e.to_string()))?;
+                std::fs::write(dir.join("deck.inp"), deck)
+                    .map_err(|e| FeError::Io(e.to_string()))?;
+                return Ok(());
+            }
             // The modes about the loaded state, with the supports alone (the drive released).
             frequency = String::from("*STEP, PERTURBATION\n");
         }
@@ -539,6 +559,8 @@ MODE NO.   X-COMPONENT     Y-COMPONENT     Z-COMPONENT     X-ROTATION      Y-ROT
                 value: 2.5e-6,
                 slope: 2e15,
                 reactions: vec!["SUNBORE".into(), "OUT".into()],
+                increment: None,
+                sweep: false,
             }),
             modes: 4,
             range_hz: None,

@@ -246,13 +246,14 @@ pub fn lumped_gearbox(
     Ok((g, params))
 }
 
-/// The FE geometry's gears as the potential-energy method takes them (no tip shortening: the
-/// FE outlines have none).
+/// The FE geometry's gears as the potential-energy method takes them (the ring's tip
+/// shortening the FE outline has, none on sun and planet).
 fn gear_geometry(geo: &FeGeometry, s: &FeSettings) -> GearGeometry {
+    let tips = [0.0, 0.0, geo.ring_tip_shortening];
     let body = |i: usize, r: f64| GearBody {
         profile_shift: geo.shift[i],
         body_radius: r,
-        tip_shortening: 0.0,
+        tip_shortening: tips[i],
     };
     GearGeometry {
         module: geo.module,
@@ -297,7 +298,7 @@ fn geometry_lumped(
             .collect::<Vec<_>>()
             .join("; ")
     };
-    let mut k = [0.0; 3];
+    let mut k = [0.0, 0.0, geo.ring_tip_shortening];
     let mut built: Result<GearboxMeshes, String> = with(k).1.map_err(|e| words(&e));
     for _ in 0..3 {
         let Err(message) = &built else { break };
@@ -546,8 +547,8 @@ pub struct FeModeRow {
 pub struct GeometryLumped {
     /// Mean sun-planet and ring-planet mesh stiffness, N/m.
     pub mesh_stiffness_n_per_m: [f64; 2],
-    /// Tip shortening the method needed (sun, planet, ring), in modules: zero unless a tip
-    /// of the FE geometry reaches below the mating form circle.
+    /// Tip shortening the method needed beyond the FE outlines' (sun, planet, ring), in
+    /// modules: zero unless a tip of the FE geometry reaches below the mating form circle.
     pub tip_shortening: [f64; 3],
     /// Elastic frequencies, Hz, ascending.
     pub frequencies_hz: Vec<f64>,
@@ -562,9 +563,11 @@ pub struct Comparison {
     pub lumped_parameters: LumpedParameters,
     /// Its elastic frequencies, Hz, ascending.
     pub lumped_frequencies_hz: Vec<f64>,
-    /// The same model with the mesh stiffness from the geometry; `None` with the reason
-    /// when the potential-energy method cannot take the FE's gears.
-    pub geometry_stiffness: Result<GeometryLumped, String>,
+    /// The same model with the mesh stiffness from the geometry; `None` when the
+    /// potential-energy method cannot take the FE's gears.
+    pub geometry_stiffness: Option<GeometryLumped>,
+    /// Why the potential-energy method could not take them, if it could not.
+    pub geometry_stiffness_error: Option<String>,
     /// The gearbox file's own model and its elastic frequencies, Hz.
     pub file_model: (String, Vec<f64>),
     /// One row per FE mode.
@@ -613,7 +616,7 @@ pub fn compare(
     let geometry = match geometry_lumped(&lumped, geo, s) {
         Ok((g, k)) => Ok((
             [g.sun_planet_mesh.value, g.ring_planet_mesh.value],
-            k,
+            [k[0], k[1], k[2] - geo.ring_tip_shortening],
             elastic_modes(&g)?,
         )),
         Err(e) => Err(e),
@@ -744,7 +747,8 @@ pub fn compare(
         lumped_toml: lumped_toml(&lumped, &params),
         lumped_parameters: params,
         lumped_frequencies_hz: elastic.iter().map(|m| m.frequency_hz).collect(),
-        geometry_stiffness: geometry.map(|(k, tip, (el, _))| GeometryLumped {
+        geometry_stiffness_error: geometry.as_ref().err().cloned(),
+        geometry_stiffness: geometry.ok().map(|(k, tip, (el, _))| GeometryLumped {
             mesh_stiffness_n_per_m: k,
             tip_shortening: tip,
             frequencies_hz: el.iter().map(|m| m.frequency_hz).collect(),

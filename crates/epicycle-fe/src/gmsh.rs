@@ -285,9 +285,17 @@ pub fn gearbox_script(
     let [zs, zp, zr] = geo.teeth;
     let (m, a) = (geo.module, geo.pressure_angle);
     let [x_s, x_p, x_r] = geo.shift;
-    let sun = profile::external(zs, m, a, x_s, geo.rack)?;
-    let planet = profile::external(zp, m, a, x_p, geo.rack)?;
-    let ring = profile::internal(zr, m, a, x_r, geo.rack)?;
+    let sun = profile::external(zs, m, a, x_s, geo.rack, geo.backlash)?;
+    let planet = profile::external(zp, m, a, x_p, geo.rack, 0.0)?;
+    let ring = profile::internal(
+        zr,
+        m,
+        a,
+        x_r,
+        geo.rack,
+        geo.ring_tip_shortening,
+        geo.backlash,
+    )?;
     let b = geo.face_width;
     let z0 = -0.5 * b;
     let slab = Slab { z0, height: b };

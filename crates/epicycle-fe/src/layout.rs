@@ -72,6 +72,18 @@ pub struct FeSettings {
     pub bond: Bond,
     /// How the tooth contacts are modelled: bonded (`*TIE`s) or loaded frictionless contact.
     pub contact: ContactModel,
+    /// The ring's tip shortened by this many modules (its inner circle moved outwards).
+    /// `None`: by as little as clears the planet's form circle (0.01 modules to spare) with
+    /// the loaded contact, where a ring tip that reaches the planet's fillet would be a
+    /// contact of its own; not at all with the bonded one (the paper's geometry).
+    pub ring_tip_shortening: Option<f64>,
+    /// Backlash, modules of arc on the reference circle: the sun's and the ring's teeth
+    /// thinned by it on their clockwise-facing flanks (those the sun's counter-clockwise
+    /// drive leaves unloaded), the loaded flanks kept. `None`: 0.04 modules with the loaded
+    /// contact (a zero-backlash set has its back flanks touching, so that the teeth's
+    /// bending closes a second contact on them and the static state depends on the load
+    /// path), none with the bonded one.
+    pub backlash: Option<f64>,
     /// Material of every body.
     pub material: Material,
 }
@@ -118,6 +130,8 @@ impl Default for FeSettings {
             contact_tolerance: 0.05,
             bond: Bond::Both,
             contact: ContactModel::Bonded,
+            ring_tip_shortening: None,
+            backlash: None,
             material: Material::STRUCTURAL_STEEL,
         }
     }
@@ -165,6 +179,18 @@ impl FeSettings {
                 format!("{}", self.contact_tolerance),
                 "must be in (0, 0.5) modules".into(),
             ));
+        }
+        for (name, v, most) in [
+            ("ring-tip-shortening", self.ring_tip_shortening, 0.5),
+            ("backlash", self.backlash, 0.3),
+        ] {
+            if let Some(v) = v.filter(|v| !(v.is_finite() && (0.0..=most).contains(v))) {
+                e.push((
+                    name.into(),
+                    format!("{v}"),
+                    format!("must be from 0 to {most} modules"),
+                ));
+            }
         }
         if let ContactModel::Loaded { torque, penalty } = self.contact {
             if !(torque.is_finite() && torque > 0.0 && torque <= 1e7) {
@@ -244,6 +270,11 @@ pub struct FeGeometry {
     pub carrier: Option<CarrierPlate>,
     /// Tooth proportions.
     pub rack: RackForm,
+    /// The ring's tip shortening, in modules (its tip circle `k m` further out).
+    pub ring_tip_shortening: f64,
+    /// Backlash on the sun's and the ring's clockwise-facing flanks, modules of arc on the
+    /// reference circle.
+    pub backlash: f64,
     /// Every change made to the gearbox file's numbers to get a consistent solid.
     pub adjustments: Vec<String>,
 }
@@ -370,15 +401,49 @@ impl FeGeometry {
             }
         };
         let (rbs, rbp) = (base(rs), base(rp));
-        let (ras, rap, rai) = (
-            rs + (rack.addendum + x_s) * m,
-            rp + (rack.addendum + x_p) * m,
-            rr - (rack.addendum - x_r) * m,
-        );
         let form_p = crate::profile::form_radius(zp, m, alpha, x_p, rack).unwrap_or(f64::INFINITY);
         let form_s = crate::profile::form_radius(zs, m, alpha, x_s, rack).unwrap_or(f64::INFINITY);
         let sin_sp = a * aw_sp.sin();
         let sin_rp = a * aw_rp.sin();
+        let rai0 = rr - (rack.addendum - x_r) * m;
+        let ring_tip_shortening = match (s.ring_tip_shortening, s.contact) {
+            (Some(k), _) => k,
+            (None, ContactModel::Bonded) => 0.0,
+            (None, ContactModel::Loaded { .. }) => {
+                // The ring tip circle whose contact ends 0.01 modules outside the planet's
+                // form circle: the roll length there, plus the line of action's offset.
+                let target = form_p + 0.01 * m;
+                if form_p.is_finite() && roll(rbp, path(rr, rai0) - sin_rp) < target {
+                    let l = (target * target - rbp * rbp).max(0.0).sqrt() + sin_rp;
+                    let rai = (l * l + base(rr).powi(2)).sqrt();
+                    ((rai - rai0) / m).max(0.0)
+                } else {
+                    0.0
+                }
+            }
+        };
+        let backlash = match (s.backlash, s.contact) {
+            (Some(j), _) => j,
+            (None, ContactModel::Bonded) => 0.0,
+            (None, ContactModel::Loaded { .. }) => 0.04,
+        };
+        if backlash > 0.0 {
+            adjustments.push(format!(
+                "backlash {backlash} modules ({:.1} um of arc on the reference circles): the sun's and the ring's unloaded (clockwise-facing) flanks thinned",
+                backlash * m * 1e6
+            ));
+        }
+        if ring_tip_shortening > 0.0 {
+            adjustments.push(format!(
+                "ring tip shortened by {ring_tip_shortening:.4} modules ({:.1} um)",
+                ring_tip_shortening * m * 1e6
+            ));
+        }
+        let (ras, rap, rai) = (
+            rs + (rack.addendum + x_s) * m,
+            rp + (rack.addendum + x_p) * m,
+            rai0 + ring_tip_shortening * m,
+        );
         let reach = [
             (
                 "sun tip",
@@ -503,6 +568,8 @@ impl FeGeometry {
             planets,
             carrier,
             rack: s.rack,
+            ring_tip_shortening,
+            backlash,
             adjustments,
         })
     }
@@ -675,16 +742,24 @@ mod tests {
             let [zs, zp, zr] = geo.teeth;
             let [xs, xp, xr] = geo.shift;
             let (m, a) = (geo.module, geo.pressure_angle);
-            let sun = profile::external(zs, m, a, xs, geo.rack)
+            let sun = profile::external(zs, m, a, xs, geo.rack, geo.backlash)
                 .unwrap()
                 .polygon(8);
-            let ring: Vec<[f64; 2]> = profile::internal(zr, m, a, xr, geo.rack)
-                .unwrap()
-                .polygon(8)
-                .into_iter()
-                .map(|p| rotate(p, geo.ring_rotation))
-                .collect();
-            let planet = profile::external(zp, m, a, xp, geo.rack)
+            let ring: Vec<[f64; 2]> = profile::internal(
+                zr,
+                m,
+                a,
+                xr,
+                geo.rack,
+                geo.ring_tip_shortening,
+                geo.backlash,
+            )
+            .unwrap()
+            .polygon(8)
+            .into_iter()
+            .map(|p| rotate(p, geo.ring_rotation))
+            .collect();
+            let planet = profile::external(zp, m, a, xp, geo.rack, 0.0)
                 .unwrap()
                 .polygon(8);
             for (i, pl) in geo.planets.iter().enumerate() {

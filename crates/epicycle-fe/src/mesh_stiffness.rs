@@ -894,8 +894,8 @@ pub fn static_mesh_stiffness(
     };
     let (m, alpha) = (sp.module, sp.pressure_angle);
     let (z1, z2) = (sp.gear1.teeth, sp.gear2.teeth);
-    let o1 = profile::external(z1, m, alpha, sp.gear1.profile_shift, rack)?;
-    let o2 = profile::external(z2, m, alpha, sp.gear2.profile_shift, rack)?;
+    let o1 = profile::external(z1, m, alpha, sp.gear1.profile_shift, rack, 0.0)?;
+    let o2 = profile::external(z2, m, alpha, sp.gear2.profile_shift, rack, 0.0)?;
     let r1 = 0.5 * m * f64::from(z1);
     let r2 = 0.5 * m * f64::from(z2);
     let (rb1, rb2) = (r1 * alpha.cos(), r2 * alpha.cos());

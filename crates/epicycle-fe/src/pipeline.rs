@@ -55,15 +55,13 @@ pub struct LoadedState {
     pub support_torques: [f64; 2],
     /// The contacts' pressure-overclosure slope, Pa/m.
     pub slope: f64,
-    /// CalculiX runs: 2 when the first rotation (from the ISO 6336 stiffness) missed the
-    /// torque by more than [`TORQUE_TOLERANCE`] and the rotation was rescaled.
-    pub runs: usize,
+    /// The sweep: the sun's rotation (rad) and the torque on it (N m) at each increment.
+    pub sweep: Vec<(f64, f64)>,
     /// The contact pairs.
     pub pairs: Vec<ContactStats>,
 }
 
-/// The relative miss of the loaded state's torque that makes the static step run again
-/// with the rotation rescaled (once).
+/// The relative miss of the loaded state's torque beyond which the run says so.
 pub const TORQUE_TOLERANCE: f64 = 0.1;
 
 /// Wall time per stage, s.
@@ -418,6 +416,8 @@ pub fn gearbox_deck(
                 .filter(|n| nsets.iter().any(|(m, _)| m == *n))
                 .map(|n| n.to_string())
                 .collect(),
+            increment: None,
+            sweep: false,
         }),
     };
     let stats = ties
@@ -613,10 +613,16 @@ pub fn run(
 }
 
 /// The moment about the shaft axis of the reactions of node set `nset` at time `time` in
-/// `dir/deck.dat`, N m.
-fn reaction_torque(dir: &Path, mesh: &Mesh, nset: &str, time: f64) -> Result<f64, FeError> {
-    let dat = std::fs::read_to_string(dir.join("deck.dat"))
-        .map_err(|e| FeError::Io(format!("deck.dat: {e}")))?;
+/// `dir/file` (a `.dat`), N m.
+fn reaction_torque(
+    dir: &Path,
+    mesh: &Mesh,
+    file: &str,
+    nset: &str,
+    time: f64,
+) -> Result<f64, FeError> {
+    let dat =
+        std::fs::read_to_string(dir.join(file)).map_err(|e| FeError::Io(format!("{file}: {e}")))?;
     let blocks = calculix::parse_forces(&dat);
     let block = blocks
         .iter()
@@ -644,10 +650,21 @@ fn reaction_torque(dir: &Path, mesh: &Mesh, nset: &str, time: f64) -> Result<f64
     Ok(torque)
 }
 
-/// Solves the loaded-contact model: the static step turns the sun by the rotation the ISO
-/// stiffness predicts for `torque`, in two increments; when the torque it reaches misses by
-/// more than [`TORQUE_TOLERANCE`], the rotation is moved along the secant of the two
-/// increments and the deck solved once more (the torque reached is reported either way).
+/// The loaded-contact model's sweep: the sun turned up to this many times the rotation the
+/// ISO 6336-1 stiffness predicts for the torque asked for, in [`SWEEP_STEPS`] increments.
+/// (On the paper's gear set the FE is 2.3 to 2.8 times softer than that estimate at 100 N m:
+/// the contacts close gradually.)
+pub const SWEEP_SPAN: f64 = 4.0;
+/// Fixed increments of the sweep.
+pub const SWEEP_STEPS: usize = 4;
+
+/// Solves the loaded-contact model in two CalculiX runs. The first, a sweep, turns the sun
+/// in [`SWEEP_STEPS`] increments up to [`SWEEP_SPAN`] times the rotation the ISO stiffness
+/// predicts for `torque`, and records the torque at each (`sweep.dat`). The rotation that
+/// gives `torque` is interpolated on that curve (extrapolated along its last secant beyond
+/// it), and the second run turns the sun by it in the sweep's increments and solves the
+/// modes about that state. The torque that run reaches is reported; a miss above
+/// [`TORQUE_TOLERANCE`] is said.
 fn solve_loaded(
     dir: &Path,
     mut deck: Deck,
@@ -657,72 +674,98 @@ fn solve_loaded(
     progress: Progress<'_>,
 ) -> Result<(DatResults, FrdModes, LoadedState), FeError> {
     let r = geo.sun_bore;
-    let mut runs = 0;
-    loop {
-        let Some(p) = deck.preload.as_mut() else {
-            return Err(FeError::Geometry(
-                "the loaded contact needs a static step".into(),
-            ));
-        };
-        let rotation = p.value / r;
-        progress(&format!(
-            "solving the loaded contact with CalculiX: sun turned by {:.3e} rad (aiming at {torque} N m), then {} modes about that state ...",
-            rotation, deck.modes
+    let Some(p) = deck.preload.as_mut() else {
+        return Err(FeError::Geometry(
+            "the loaded contact needs a static step".into(),
         ));
-        let (dat, frd) = solve(dir, &deck)?;
-        runs += 1;
-        // The bore's reactions are the forces that turn the sun (CalculiX's RF: the force
-        // the constraint applies to the structure).
-        let half = reaction_torque(dir, mesh, "SUNBORE", 0.5)?;
-        let reached = reaction_torque(dir, mesh, "SUNBORE", 1.0)?;
-        progress(&format!(
-            "static step: torque on the sun {half:.2} N m at half the rotation, {reached:.2} N m at the whole"
-        ));
-        let miss = reached / torque - 1.0;
-        let p = deck.preload.as_mut().expect("checked above");
-        if runs == 1 && miss.abs() > TORQUE_TOLERANCE && reached > 0.0 && reached.is_finite() {
-            // The secant through the two increments (the contacts close as the sun turns,
-            // so the torque is not proportional to the rotation); proportional scaling
-            // where the secant does not rise.
-            let scale = if reached > half && half > 0.0 {
-                1.0 + 0.5 * (torque - reached) / (reached - half)
-            } else {
-                torque / reached
-            };
-            p.value *= scale.clamp(0.25, 4.0);
-            continue;
-        }
-        if !(reached > 0.0 && reached.is_finite()) {
-            return Err(FeError::Results(format!(
-                "the loaded contact carries no torque ({reached:.3e} N m at a sun rotation of {rotation:.3e} rad): the flanks do not touch"
-            )));
-        }
-        let pairs = deck
-            .contacts
-            .iter()
-            .map(|c| ContactStats {
-                name: c.name.clone(),
-                slave_faces: c.slave_faces.len(),
-                master_faces: c.master_faces.len(),
-            })
-            .collect();
-        let carrier = if deck.nsets.iter().any(|(n, _)| n == "CARBORE") {
-            reaction_torque(dir, mesh, "CARBORE", 1.0)?
-        } else {
-            0.0
-        };
-        let support_torques = [reaction_torque(dir, mesh, "RINGOUT", 1.0)?, carrier];
-        let state = LoadedState {
-            torque_target: torque,
-            torque: reached,
-            rotation,
-            support_torques,
-            slope: p.slope,
-            runs,
-            pairs,
-        };
-        return Ok((dat, frd, state));
+    };
+    let estimate = p.value / r;
+    p.value = SWEEP_SPAN * estimate * r;
+    p.increment = Some(1.0 / SWEEP_STEPS as f64);
+    p.sweep = true;
+    progress(&format!(
+        "loaded contact, run 1 of 2 (CalculiX): the sun turned in {SWEEP_STEPS} steps up to {:.3e} rad, {SWEEP_SPAN} times the rotation ISO 6336-1 predicts for {torque} N m ...",
+        SWEEP_SPAN * estimate
+    ));
+    deck.write(dir)?;
+    calculix::run(dir)?;
+    std::fs::rename(dir.join("deck.dat"), dir.join("sweep.dat"))
+        .map_err(|e| FeError::Io(format!("deck.dat: {e}")))?;
+    let mut curve = vec![(0.0, 0.0)];
+    for k in 1..=SWEEP_STEPS {
+        let f = k as f64 / SWEEP_STEPS as f64;
+        let t = reaction_torque(dir, mesh, "sweep.dat", "SUNBORE", f)?;
+        curve.push((f * SWEEP_SPAN * estimate, t));
     }
+    let points: Vec<String> = curve[1..]
+        .iter()
+        .map(|(a, t)| format!("{t:.2} N m at {a:.3e} rad"))
+        .collect();
+    progress(&format!("torque on the sun: {}", points.join(", ")));
+    // The first point at or above the torque, interpolated from the one before; beyond the
+    // sweep, the last secant.
+    let k = curve
+        .iter()
+        .position(|&(_, t)| t >= torque)
+        .unwrap_or(curve.len() - 1)
+        .max(1);
+    let ((a0, t0), (a1, t1)) = (curve[k - 1], curve[k]);
+    if !(t1 > t0 && t1.is_finite()) {
+        return Err(FeError::Results(format!(
+            "the loaded contact's torque does not rise as the sun turns ({}): the flanks do not touch",
+            points.join(", ")
+        )));
+    }
+    let rotation = a0 + (torque - t0) * (a1 - a0) / (t1 - t0);
+    let p = deck.preload.as_mut().expect("checked above");
+    p.value = rotation * r;
+    // The sweep's increments (one ISO rotation each), the last one shortened.
+    p.increment = Some((SWEEP_SPAN * estimate / SWEEP_STEPS as f64 / rotation).min(1.0));
+    p.sweep = false;
+    progress(&format!(
+        "loaded contact, run 2 of 2 (CalculiX): the sun turned by {rotation:.4e} rad, then {} modes about that state ...",
+        deck.modes
+    ));
+    let (dat, frd) = solve(dir, &deck)?;
+    let reached = reaction_torque(dir, mesh, "deck.dat", "SUNBORE", 1.0)?;
+    let miss = reached / torque - 1.0;
+    progress(&format!(
+        "static step: torque on the sun {reached:.2} N m ({:+.1} % of the {torque} N m asked{})",
+        100.0 * miss,
+        if miss.abs() > TORQUE_TOLERANCE {
+            "; the torque-rotation curve bends between the sweep's points"
+        } else {
+            ""
+        }
+    ));
+    let carrier = if deck.nsets.iter().any(|(n, _)| n == "CARBORE") {
+        reaction_torque(dir, mesh, "deck.dat", "CARBORE", 1.0)?
+    } else {
+        0.0
+    };
+    let support_torques = [
+        reaction_torque(dir, mesh, "deck.dat", "RINGOUT", 1.0)?,
+        carrier,
+    ];
+    let pairs = deck
+        .contacts
+        .iter()
+        .map(|c| ContactStats {
+            name: c.name.clone(),
+            slave_faces: c.slave_faces.len(),
+            master_faces: c.master_faces.len(),
+        })
+        .collect();
+    let state = LoadedState {
+        torque_target: torque,
+        torque: reached,
+        rotation,
+        support_torques,
+        slope: deck.preload.as_ref().map_or(f64::NAN, |p| p.slope),
+        sweep: curve[1..].to_vec(),
+        pairs,
+    };
+    Ok((dat, frd, state))
 }
 
 impl FeReport {
@@ -806,7 +849,7 @@ impl FeReport {
                     .collect();
                 let _ = writeln!(
                     t,
-                    "# loaded contact: frictionless penalty contact, surface to surface, slope {:.3e} Pa/m (penalty {} x E / contact size); the sun turned by {:.4e} rad carries {:.2} N m (asked {} N m, {} CalculiX run{}; the ring's supports react {:.2} N m, the carrier's {:.2} N m); the modes are a perturbation step about that state",
+                    "# loaded contact: frictionless penalty contact, surface to surface, slope {:.3e} Pa/m (penalty {} x E / contact size); the sun turned by {:.4e} rad carries {:.2} N m (asked {} N m, the rotation interpolated on a sweep of {} points; the ring's supports react {:.2} N m, the carrier's {:.2} N m); the modes are a perturbation step about that state",
                     l.slope,
                     match s.contact {
                         ContactModel::Loaded { penalty, .. } => penalty,
@@ -815,8 +858,7 @@ impl FeReport {
                     l.rotation,
                     l.torque,
                     l.torque_target,
-                    l.runs,
-                    if l.runs == 1 { "" } else { "s" },
+                    l.sweep.len(),
                     l.support_torques[0],
                     l.support_torques[1]
                 );
@@ -923,8 +965,8 @@ impl FeReport {
             "\n# lumped (same geometry) elastic frequencies, Hz: {}",
             lf.join(", ")
         );
-        match &c.geometry_stiffness {
-            Ok(pe) => {
+        match (&c.geometry_stiffness, &c.geometry_stiffness_error) {
+            (Some(pe), _) => {
                 let pf: Vec<String> = pe
                     .frequencies_hz
                     .iter()
@@ -951,8 +993,12 @@ impl FeReport {
                     pf.join(", ")
                 );
             }
-            Err(e) => {
-                let _ = writeln!(t, "# no PE mesh stiffness for these gears: {e}");
+            (None, e) => {
+                let _ = writeln!(
+                    t,
+                    "# no PE mesh stiffness for these gears: {}",
+                    e.as_deref().unwrap_or("-")
+                );
             }
         }
         let ff: Vec<String> = c.file_model.1.iter().map(|f| format!("{f:.1}")).collect();

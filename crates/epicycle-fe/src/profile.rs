@@ -265,13 +265,16 @@ fn rack_fillet(
 }
 
 /// The outline of an external gear with `teeth` teeth and profile shift `shift` (in
-/// modules), tooth 0 centred on `+x`.
+/// modules), tooth 0 centred on `+x`. `back_thinning` (modules of arc on the reference
+/// circle) turns every tooth's clockwise-facing flank and its fillet towards the tooth's
+/// centre: backlash on that flank alone, the counter-clockwise-facing (drive) flank kept.
 pub fn external(
     teeth: u32,
     module: f64,
     alpha: f64,
     shift: f64,
     rack: RackForm,
+    back_thinning: f64,
 ) -> Result<Outline, ProfileError> {
     let z = f64::from(teeth);
     let r = module * z / 2.0;
@@ -293,13 +296,15 @@ pub fn external(
         });
     }
     let tip_half = half_angle(teeth, alpha, shift, base, tip);
-    if tip_half <= 0.0 {
+    // The back flank's turn towards the tooth centre.
+    let thin = 2.0 * back_thinning / z;
+    if tip_half - 0.5 * thin <= 0.0 {
         return Err(ProfileError::Pointed { teeth });
     }
     let mut left_flank = involute_points(teeth, alpha, shift, base, form, tip, 10);
     // The flank starts exactly where the fillet ends.
     left_flank[0] = fillet[0];
-    let mirror = |p: &[f64; 2]| [p[0], -p[1]];
+    let mirror = |p: &[f64; 2]| rotate([p[0], -p[1]], thin);
     let right_flank: Vec<[f64; 2]> = left_flank.iter().map(mirror).collect();
     let right_fillet: Vec<[f64; 2]> = fillet.iter().map(mirror).collect();
     let root_end = fillet[fillet.len() - 1];
@@ -312,7 +317,7 @@ pub fn external(
         Curve::Spline(right_flank),
         Curve::Arc {
             radius: tip,
-            start: -tip_half,
+            start: -tip_half + thin,
             end: tip_half,
         },
         Curve::Spline(left_flank.into_iter().rev().collect()),
@@ -320,7 +325,7 @@ pub fn external(
         Curve::Arc {
             radius: root,
             start: root_angle,
-            end: pitch - root_angle,
+            end: pitch - root_angle + thin,
         },
     ];
     let curves = repeat(&one, teeth);
@@ -334,18 +339,22 @@ pub fn external(
 
 /// The inner outline of an internal ring with `teeth` teeth and profile shift `shift` (in
 /// modules; positive moves the profile outwards, widening the tooth spaces), tooth 0
-/// pointing inwards along `+x` (counter-clockwise).
+/// pointing inwards along `+x` (counter-clockwise); its tip circle `tip_shortening`
+/// modules further out than the standard tooth's; `back_thinning` as in [`external`], on the
+/// ring's teeth.
 pub fn internal(
     teeth: u32,
     module: f64,
     alpha: f64,
     shift: f64,
     rack: RackForm,
+    tip_shortening: f64,
+    back_thinning: f64,
 ) -> Result<Outline, ProfileError> {
     let z = f64::from(teeth);
     let r = module * z / 2.0;
     let base = r * alpha.cos();
-    let tip = r - (rack.addendum - shift) * module;
+    let tip = r - (rack.addendum - shift - tip_shortening) * module;
     let root = r + (rack.dedendum + shift) * module;
     if tip <= base {
         return Err(ProfileError::RingTipInsideBase { teeth });
@@ -375,7 +384,11 @@ pub fn internal(
         polar(root, end_angle + delta),
     ];
     let tip_half = tooth_half(tip);
-    let mirror = |p: &[f64; 2]| [p[0], -p[1]];
+    let thin = 2.0 * back_thinning / z;
+    if tip_half - 0.5 * thin <= 0.0 {
+        return Err(ProfileError::Pointed { teeth });
+    }
+    let mirror = |p: &[f64; 2]| rotate([p[0], -p[1]], thin);
     // Counter-clockwise (increasing angle) along the inner outline of the annulus:
     // right flank from the root towards the tip, tip arc, left flank out, fillet, root.
     let right_fillet: Vec<[f64; 2]> = fillet.iter().rev().map(mirror).collect();
@@ -385,7 +398,7 @@ pub fn internal(
         Curve::Spline(right),
         Curve::Arc {
             radius: tip,
-            start: -tip_half,
+            start: -tip_half + thin,
             end: tip_half,
         },
         Curve::Spline(left),
@@ -393,7 +406,7 @@ pub fn internal(
         Curve::Arc {
             radius: root,
             start: end_angle + delta,
-            end: pitch - end_angle - delta,
+            end: pitch - end_angle - delta + thin,
         },
     ];
     let curves = repeat(&one, teeth);
@@ -422,9 +435,45 @@ mod tests {
     }
 
     #[test]
+    fn back_thinning_turns_only_the_clockwise_facing_flank() {
+        let (m, a) = (2e-3, 20f64.to_radians());
+        let j = 0.04;
+        for (full, thin, z) in [
+            (
+                external(23, m, a, 0.1, RackForm::default(), 0.0).unwrap(),
+                external(23, m, a, 0.1, RackForm::default(), j).unwrap(),
+                23.0,
+            ),
+            (
+                internal(73, m, a, -0.2, RackForm::default(), 0.05, 0.0).unwrap(),
+                internal(73, m, a, -0.2, RackForm::default(), 0.05, j).unwrap(),
+                73.0,
+            ),
+        ] {
+            check_closed(&thin);
+            // Per tooth: right fillet, right flank, tip arc, left flank, left fillet, root.
+            let angle = |p: [f64; 2]| p[1].atan2(p[0]);
+            for k in 0..6 {
+                let (c0, c1) = (&full.curves[k], &thin.curves[k]);
+                let turn = angle(c1.first()) - angle(c0.first());
+                let want = match k {
+                    0 | 1 => 2.0 * j / z,
+                    2 => 2.0 * j / z,
+                    _ => 0.0,
+                };
+                assert!(
+                    (turn - want).abs() < 1e-12,
+                    "curve {k}: turned {turn}, not {want}"
+                );
+            }
+            assert_eq!(full.tip_radius, thin.tip_radius);
+        }
+    }
+
+    #[test]
     fn external_outline_is_closed_and_has_standard_thickness() {
         let (m, a) = (2e-3, 20f64.to_radians());
-        let o = external(23, m, a, 0.0, RackForm::default()).unwrap();
+        let o = external(23, m, a, 0.0, RackForm::default(), 0.0).unwrap();
         check_closed(&o);
         assert_eq!(o.curves.len(), 6 * 23);
         // Tooth thickness on the pitch circle is half the circular pitch.
@@ -470,16 +519,16 @@ mod tests {
 
     #[test]
     fn too_few_teeth_undercut() {
-        let e = external(12, 2e-3, 20f64.to_radians(), 0.0, RackForm::default()).unwrap_err();
+        let e = external(12, 2e-3, 20f64.to_radians(), 0.0, RackForm::default(), 0.0).unwrap_err();
         assert!(matches!(e, ProfileError::Undercut { teeth: 12, .. }), "{e}");
     }
 
     #[test]
     fn ring_outline_is_closed_and_leaves_room_for_a_tooth() {
         let (m, a) = (2e-3, 20f64.to_radians());
-        let o = internal(71, m, a, 0.0, RackForm::default()).unwrap();
+        let o = internal(71, m, a, 0.0, RackForm::default(), 0.0, 0.0).unwrap();
         check_closed(&o);
-        let o = internal(73, m, a, -0.2, RackForm::default()).unwrap();
+        let o = internal(73, m, a, -0.2, RackForm::default(), 0.0, 0.0).unwrap();
         check_closed(&o);
         // The ring's space at the pitch circle equals an external tooth's thickness.
         let r = m * 71.0 / 2.0;

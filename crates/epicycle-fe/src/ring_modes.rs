@@ -135,6 +135,8 @@ fn ring_script(geo: &FeGeometry, size: f64, order: u8) -> Result<String, FeError
         geo.pressure_angle,
         geo.shift[2],
         geo.rack,
+        geo.ring_tip_shortening,
+        geo.backlash,
     )?;
     let b = geo.face_width;
     let mut s = GeoScript::new(size, order);

@@ -80,10 +80,18 @@ pub(crate) struct FeArgs {
     /// the simulation's).
     #[arg(long, allow_hyphen_values = true)]
     torque: Option<String>,
+    /// The ring's tip shortened by this many modules (default: with --contact loaded, as
+    /// little as clears the planet's form circle; with bonded contacts, none).
+    #[arg(long, allow_hyphen_values = true)]
+    ring_tip_shortening: Option<String>,
+    /// Backlash in modules of arc: the sun's and ring's unloaded flanks thinned by it
+    /// (default: 0.04 with --contact loaded, none bonded).
+    #[arg(long, allow_hyphen_values = true)]
+    backlash: Option<String>,
     /// Instead of the gearbox: the ring gear alone, bolted into the housing on its outer
     /// surface; writes its elastic modes as ring_modes.json, the sensor path of
     /// `[simulation] housing = "DIR/ring_modes.json"`.
-    #[arg(long, conflicts_with_all = ["no_carrier", "carrier_free", "contact_size", "contact_tolerance", "contact", "torque"])]
+    #[arg(long, conflicts_with_all = ["no_carrier", "carrier_free", "contact_size", "contact_tolerance", "contact", "torque", "backlash"])]
     ring_modes: bool,
     /// With --ring-modes: the number of bolted arcs (1 to 64).
     #[arg(
@@ -113,7 +121,7 @@ pub(crate) struct FeArgs {
     /// Instead of the modes: the static mesh stiffness of the sun-planet pair from a 2D
     /// plane-stress CalculiX model with frictionless penalty contact, against the
     /// potential-energy stiffness; writes mesh_stiffness.json and mesh_stiffness.txt.
-    #[arg(long, conflicts_with_all = ["ring_modes", "no_carrier", "carrier_free", "contact_size", "contact_tolerance", "module", "face_width", "contact", "torque"])]
+    #[arg(long, conflicts_with_all = ["ring_modes", "no_carrier", "carrier_free", "contact_size", "contact_tolerance", "module", "face_width", "contact", "torque", "ring_tip_shortening", "backlash"])]
     mesh_stiffness: bool,
     /// With --mesh-stiffness: positions across one mesh period (1 to 360).
     #[arg(
@@ -236,6 +244,14 @@ impl FeArgs {
             },
             contact_tolerance: tolerance.unwrap_or(defaults.contact_tolerance),
             contact,
+            ring_tip_shortening: self
+                .ring_tip_shortening
+                .as_deref()
+                .and_then(|t| pr.take(parse_value("ring-tip-shortening", t, units::Kind::Number))),
+            backlash: self
+                .backlash
+                .as_deref()
+                .and_then(|t| pr.take(parse_value("backlash", t, units::Kind::Number))),
             ..Default::default()
         }
     }
