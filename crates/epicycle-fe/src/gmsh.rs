@@ -59,7 +59,10 @@ impl GeoScript {
         // Straight-sided quadratic elements: curved ones invert on coarse meshes of teeth.
         let _ = writeln!(text, "Mesh.SecondOrderLinear = 1;");
         let _ = writeln!(text, "Mesh.Optimize = 1;");
-        let _ = writeln!(text, "General.NumThreads = 2;");
+        // One thread: Gmsh then repeats a mesh exactly. On two threads two runs of the same
+        // script gave the gearbox 66,545 to 67,180 nodes, and its first mode moved by
+        // 1.7 %; one thread costs about a second on the 8 mm gearbox mesh.
+        let _ = writeln!(text, "General.NumThreads = 1;");
         GeoScript {
             text,
             next: 1,

@@ -196,3 +196,31 @@ fn consistent_participation_z(mesh: &Mesh, u: &dyn Fn(usize) -> [f64; 3]) -> f64
     }
     total
 }
+
+/// The same gearbox meshed twice gives the same mesh, node for node (Gmsh on one thread),
+/// so an FE run can be repeated.
+#[test]
+fn the_same_script_gives_the_same_mesh() {
+    let settings = FeSettings {
+        size: 8e-3,
+        contact_size: Some(2e-3),
+        ..FeSettings::default()
+    };
+    let geo = epicycle_fe::FeGeometry::of(&Gearbox::paper_table1(), &settings).unwrap();
+    let script = epicycle_fe::gmsh::gearbox_script(&geo, 8e-3, 2e-3, 2).unwrap();
+    let meshes: Vec<Mesh> = (0..2)
+        .map(|k| {
+            let dir =
+                std::env::temp_dir().join(format!("epicycle-fe-repeat-{k}-{}", std::process::id()));
+            let _ = std::fs::remove_dir_all(&dir);
+            std::fs::create_dir_all(&dir).unwrap();
+            let m =
+                pipeline::mesh_script(&dir, "gearbox", &script).unwrap_or_else(|e| panic!("{e}"));
+            let _ = std::fs::remove_dir_all(&dir);
+            m
+        })
+        .collect();
+    assert_eq!(meshes[0].node_ids, meshes[1].node_ids);
+    assert_eq!(meshes[0].coords, meshes[1].coords);
+    assert_eq!(meshes[0].elements.len(), meshes[1].elements.len());
+}
