@@ -153,11 +153,13 @@ impl Deck {
         for n in &self.cylindrical {
             let _ = writeln!(deck, "*TRANSFORM, NSET={n}, TYPE=C\n0., 0., 0., 0., 0., 1.");
         }
+        // The supports, as the model states them and as the modes' step restates them.
+        let mut supports = String::new();
+        for f in &self.fixes {
+            let _ = writeln!(supports, "{}, {}, {}", f.nset, f.dofs.0, f.dofs.1);
+        }
         if !self.fixes.is_empty() {
-            deck.push_str("*BOUNDARY\n");
-            for f in &self.fixes {
-                let _ = writeln!(deck, "{}, {}, {}", f.nset, f.dofs.0, f.dofs.1);
-            }
+            let _ = write!(deck, "*BOUNDARY\n{supports}");
         }
         for t in &self.ties {
             let _ = writeln!(
@@ -200,24 +202,18 @@ impl Deck {
                 let _ = writeln!(deck, "*NODE PRINT, NSET={r}, GLOBAL=YES\nRF");
             }
             deck.push_str("*END STEP\n");
-            if p.sweep {
-                std::fs::write(dir.join("sets.inp"), sets)
-                    .map_err(|e| FeError::Io(e.to_string()))?;
-                std::fs::write(dir.join("deck.inp"), deck)
-                    .map_err(|e| FeError::Io(e.to_string()))?;
-                return Ok(());
-            }
             // The modes about the loaded state, with the supports alone (the drive released).
-            frequency = String::from("*STEP, PERTURBATION\n");
+            frequency = format!(
+                "*STEP, PERTURBATION\n*FREQUENCY\n{}{range}\n*BOUNDARY, OP=NEW\n{supports}",
+                self.modes
+            );
+        } else {
+            let _ = write!(frequency, "*FREQUENCY\n{}{range}\n", self.modes);
         }
-        let _ = write!(deck, "{frequency}*FREQUENCY\n{}{range}\n", self.modes);
-        if self.preload.is_some() {
-            deck.push_str("*BOUNDARY, OP=NEW\n");
-            for f in &self.fixes {
-                let _ = writeln!(deck, "{}, {}, {}", f.nset, f.dofs.0, f.dofs.1);
-            }
+        // A sweep stops after its static step.
+        if !self.preload.as_ref().is_some_and(|p| p.sweep) {
+            let _ = write!(deck, "{frequency}*NODE FILE\nU\n*END STEP\n");
         }
-        deck.push_str("*NODE FILE\nU\n*END STEP\n");
         std::fs::write(dir.join("sets.inp"), sets).map_err(|e| FeError::Io(e.to_string()))?;
         std::fs::write(dir.join("deck.inp"), deck).map_err(|e| FeError::Io(e.to_string()))?;
         Ok(())

@@ -13,8 +13,6 @@
 //! `MAC = (a^T M b)^2 / ((a^T M a) (b^T M b))`, M the lumped mass matrix (an unweighted MAC
 //! would depend on the arbitrary scaling of rotations against translations).
 
-use std::collections::HashMap;
-
 use epicycle_core::gearbox::{
     GearBody, GearGeometry, Gearbox, MeshStiffness, PlanetBearing, Support,
 };
@@ -24,7 +22,7 @@ use serde::Serialize;
 
 use crate::calculix::{DatResults, FrdModes};
 use crate::gmsh::planet_name;
-use crate::layout::{iso_mesh_stiffness_per_width, pin_stiffness, FeGeometry, FeSettings};
+use crate::layout::{pin_stiffness, FeGeometry, FeSettings};
 use crate::mesh::Mesh;
 use crate::FeError;
 
@@ -166,8 +164,7 @@ pub fn lumped_gearbox(
     let alpha = geo.pressure_angle;
     let [eps_sp, eps_rp] = geo.contact_ratio;
     let b = geo.face_width;
-    let k_sp = iso_mesh_stiffness_per_width(zs, Some(zp), eps_sp) * b;
-    let k_rp = iso_mesh_stiffness_per_width(zp, None, eps_rp) * b;
+    let [k_sp, k_rp] = geo.iso_mesh_stiffness();
     let mut notes = vec![
         "masses and inertias: mesh volumes times the density".to_string(),
         format!("mesh stiffness: ISO 6336-1 method B, c_gamma = c' (0.75 eps + 0.25) times face width {:.2} mm", b * 1e3),
@@ -630,12 +627,7 @@ pub fn compare(
         .map(|m| m.frequency_hz)
         .collect();
 
-    let index: HashMap<u64, usize> = mesh
-        .node_ids
-        .iter()
-        .enumerate()
-        .map(|(i, &n)| (n, i))
-        .collect();
+    let index = mesh.node_index();
     let mut row_of = vec![usize::MAX; mesh.coords.len()];
     for (r, n) in frd.nodes.iter().enumerate() {
         if let Some(&i) = index.get(n) {

@@ -108,10 +108,14 @@ pub enum ContactModel {
 }
 
 impl ContactModel {
-    /// The loaded contact at the simulation's default torque (100 N m) and penalty 20.
+    /// The loaded contact's default torque, N m: the simulation's.
+    pub const DEFAULT_TORQUE: f64 = 100.0;
+    /// The loaded contact's default penalty factor.
+    pub const DEFAULT_PENALTY: f64 = 20.0;
+    /// The loaded contact at the default torque and penalty.
     pub const LOADED_DEFAULT: ContactModel = ContactModel::Loaded {
-        torque: 100.0,
-        penalty: 20.0,
+        torque: Self::DEFAULT_TORQUE,
+        penalty: Self::DEFAULT_PENALTY,
     };
 }
 
@@ -628,6 +632,20 @@ impl FeGeometry {
         [
             [rs * psi.cos(), rs * psi.sin()],
             [rr * psi.cos(), rr * psi.sin()],
+        ]
+    }
+}
+
+impl FeGeometry {
+    /// The sun-planet and ring-planet mesh stiffness by ISO 6336-1
+    /// ([`iso_mesh_stiffness_per_width`]) over the face width, at this geometry's contact
+    /// ratios, N/m.
+    pub fn iso_mesh_stiffness(&self) -> [f64; 2] {
+        let [zs, zp, _] = self.teeth;
+        let [eps_sp, eps_rp] = self.contact_ratio;
+        [
+            iso_mesh_stiffness_per_width(zs, Some(zp), eps_sp) * self.face_width,
+            iso_mesh_stiffness_per_width(zp, None, eps_rp) * self.face_width,
         ]
     }
 }

@@ -274,6 +274,15 @@ impl Mesh {
         Ok(mesh)
     }
 
+    /// Node index in [`Mesh::coords`] by file node number.
+    pub fn node_index(&self) -> HashMap<u64, usize> {
+        self.node_ids
+            .iter()
+            .enumerate()
+            .map(|(i, &id)| (id, i))
+            .collect()
+    }
+
     /// Index of a body by name.
     pub fn body(&self, name: &str) -> Option<usize> {
         self.bodies.iter().position(|b| b == name)

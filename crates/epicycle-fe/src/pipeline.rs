@@ -3,6 +3,7 @@
 //! (CalculiX input), `deck.dat`, `deck.frd` (results), `gmsh.log`, `ccx.log`, and
 //! `lumped.toml`: the planar lumped model of the same geometry as a gearbox file.
 
+use std::collections::HashMap;
 use std::path::Path;
 use std::time::Instant;
 
@@ -13,7 +14,7 @@ use serde::Serialize;
 use crate::calculix::{self, ContactPair, DatResults, Deck, Fix, FrdModes, Preload, Tie};
 use crate::compare::{self, Comparison};
 use crate::gmsh::{self, planet_name};
-use crate::layout::{iso_mesh_stiffness_per_width, Bond, ContactModel, FeGeometry, FeSettings};
+use crate::layout::{Bond, ContactModel, FeGeometry, FeSettings};
 use crate::mesh::{point_triangle_distance, Face, Mesh, MeshStats};
 use crate::FeError;
 use std::f64::consts::PI;
@@ -219,10 +220,7 @@ fn contact_faces(
 /// torsional stiffness of the sun with ring and carrier held, from the ISO 6336-1 mesh
 /// stiffnesses (each planet's sun mesh in series with its ring mesh).
 pub fn estimated_rotation(geo: &FeGeometry, torque: f64) -> f64 {
-    let (zs, zp) = (geo.teeth[0], geo.teeth[1]);
-    let b = geo.face_width;
-    let k_sp = iso_mesh_stiffness_per_width(zs, Some(zp), geo.contact_ratio[0]) * b;
-    let k_rp = iso_mesh_stiffness_per_width(zp, None, geo.contact_ratio[1]) * b;
+    let [k_sp, k_rp] = geo.iso_mesh_stiffness();
     let k = k_sp * k_rp / (k_sp + k_rp);
     let rb = geo.pitch_radius[0] * geo.pressure_angle.cos();
     torque / (geo.planets.len() as f64 * rb * rb * k)
@@ -612,42 +610,57 @@ pub fn run(
     })
 }
 
-/// The moment about the shaft axis of the reactions of node set `nset` at time `time` in
-/// `dir/file` (a `.dat`), N m.
-fn reaction_torque(
-    dir: &Path,
-    mesh: &Mesh,
-    file: &str,
-    nset: &str,
-    time: f64,
-) -> Result<f64, FeError> {
-    let dat =
-        std::fs::read_to_string(dir.join(file)).map_err(|e| FeError::Io(format!("{file}: {e}")))?;
-    let blocks = calculix::parse_forces(&dat);
-    let block = blocks
-        .iter()
-        .find(|(s, t, _)| s == nset && (t - time).abs() < 1e-6)
-        .ok_or_else(|| {
-            FeError::Results(format!(
-                "no reaction forces of {nset} at the end of the static step (did it converge? see {})",
-                dir.join("ccx.log").display()
-            ))
-        })?;
-    let index: std::collections::HashMap<u64, usize> = mesh
-        .node_ids
-        .iter()
-        .enumerate()
-        .map(|(i, &id)| (id, i))
-        .collect();
-    let mut torque = 0.0;
-    for &(n, fx, fy) in &block.2 {
-        let i = *index
-            .get(&n)
-            .ok_or_else(|| FeError::Results(format!("reaction at unknown node {n}")))?;
-        let p = mesh.coords[i];
-        torque += p[0] * fy - p[1] * fx;
+/// The reaction forces a `.dat` file prints (`*NODE PRINT` of `RF`), read once, with the
+/// mesh's node positions to take their moments.
+struct Reactions<'a> {
+    blocks: Vec<calculix::ForceBlock>,
+    mesh: &'a Mesh,
+    index: &'a HashMap<u64, usize>,
+    log: std::path::PathBuf,
+}
+
+impl<'a> Reactions<'a> {
+    /// Reads `dir/file`.
+    fn read(
+        dir: &Path,
+        file: &str,
+        mesh: &'a Mesh,
+        index: &'a HashMap<u64, usize>,
+    ) -> Result<Self, FeError> {
+        let dat = std::fs::read_to_string(dir.join(file))
+            .map_err(|e| FeError::Io(format!("{file}: {e}")))?;
+        Ok(Reactions {
+            blocks: calculix::parse_forces(&dat),
+            mesh,
+            index,
+            log: dir.join("ccx.log"),
+        })
     }
-    Ok(torque)
+
+    /// The moment about the shaft axis of the reactions of node set `nset` at time `time`,
+    /// N m.
+    fn torque(&self, nset: &str, time: f64) -> Result<f64, FeError> {
+        let block = self
+            .blocks
+            .iter()
+            .find(|(s, t, _)| s == nset && (t - time).abs() < 1e-6)
+            .ok_or_else(|| {
+                FeError::Results(format!(
+                    "no reaction forces of {nset} at the end of the static step (did it converge? see {})",
+                    self.log.display()
+                ))
+            })?;
+        let mut torque = 0.0;
+        for &(n, fx, fy) in &block.2 {
+            let i = *self
+                .index
+                .get(&n)
+                .ok_or_else(|| FeError::Results(format!("reaction at unknown node {n}")))?;
+            let p = self.mesh.coords[i];
+            torque += p[0] * fy - p[1] * fx;
+        }
+        Ok(torque)
+    }
 }
 
 /// The loaded-contact model's sweep: the sun turned up to this many times the rotation the
@@ -679,7 +692,8 @@ fn solve_loaded(
             "the loaded contact needs a static step".into(),
         ));
     };
-    let estimate = p.value / r;
+    let estimate = estimated_rotation(geo, torque);
+    let slope = p.slope;
     p.value = SWEEP_SPAN * estimate * r;
     p.increment = Some(1.0 / SWEEP_STEPS as f64);
     p.sweep = true;
@@ -691,11 +705,12 @@ fn solve_loaded(
     calculix::run(dir)?;
     std::fs::rename(dir.join("deck.dat"), dir.join("sweep.dat"))
         .map_err(|e| FeError::Io(format!("deck.dat: {e}")))?;
+    let index = mesh.node_index();
+    let sweep = Reactions::read(dir, "sweep.dat", mesh, &index)?;
     let mut curve = vec![(0.0, 0.0)];
     for k in 1..=SWEEP_STEPS {
         let f = k as f64 / SWEEP_STEPS as f64;
-        let t = reaction_torque(dir, mesh, "sweep.dat", "SUNBORE", f)?;
-        curve.push((f * SWEEP_SPAN * estimate, t));
+        curve.push((f * SWEEP_SPAN * estimate, sweep.torque("SUNBORE", f)?));
     }
     let points: Vec<String> = curve[1..]
         .iter()
@@ -727,7 +742,8 @@ fn solve_loaded(
         deck.modes
     ));
     let (dat, frd) = solve(dir, &deck)?;
-    let reached = reaction_torque(dir, mesh, "deck.dat", "SUNBORE", 1.0)?;
+    let loaded = Reactions::read(dir, "deck.dat", mesh, &index)?;
+    let reached = loaded.torque("SUNBORE", 1.0)?;
     let miss = reached / torque - 1.0;
     progress(&format!(
         "static step: torque on the sun {reached:.2} N m ({:+.1} % of the {torque} N m asked{})",
@@ -739,14 +755,11 @@ fn solve_loaded(
         }
     ));
     let carrier = if deck.nsets.iter().any(|(n, _)| n == "CARBORE") {
-        reaction_torque(dir, mesh, "deck.dat", "CARBORE", 1.0)?
+        loaded.torque("CARBORE", 1.0)?
     } else {
         0.0
     };
-    let support_torques = [
-        reaction_torque(dir, mesh, "deck.dat", "RINGOUT", 1.0)?,
-        carrier,
-    ];
+    let support_torques = [loaded.torque("RINGOUT", 1.0)?, carrier];
     let pairs = deck
         .contacts
         .iter()
@@ -761,7 +774,7 @@ fn solve_loaded(
         torque: reached,
         rotation,
         support_torques,
-        slope: deck.preload.as_ref().map_or(f64::NAN, |p| p.slope),
+        slope,
         sweep: curve[1..].to_vec(),
         pairs,
     };
@@ -954,25 +967,21 @@ impl FeReport {
                 r.description
             );
         }
-        let lf: Vec<String> = c
-            .lumped_frequencies_hz
-            .iter()
-            .take(24)
-            .map(|f| format!("{f:.1}"))
-            .collect();
+        // Frequencies as the table lists them: one decimal, at most `n`.
+        let hz = |v: &[f64], n: usize| {
+            v.iter()
+                .take(n)
+                .map(|f| format!("{f:.1}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let _ = writeln!(
             t,
             "\n# lumped (same geometry) elastic frequencies, Hz: {}",
-            lf.join(", ")
+            hz(&c.lumped_frequencies_hz, 24)
         );
         match (&c.geometry_stiffness, &c.geometry_stiffness_error) {
             (Some(pe), _) => {
-                let pf: Vec<String> = pe
-                    .frequencies_hz
-                    .iter()
-                    .take(24)
-                    .map(|f| format!("{f:.1}"))
-                    .collect();
                 let tips: Vec<String> = ["sun", "planet", "ring"]
                     .iter()
                     .zip(pe.tip_shortening)
@@ -990,7 +999,7 @@ impl FeReport {
                     pe.mesh_stiffness_n_per_m[0],
                     pe.mesh_stiffness_n_per_m[1],
                     tips.concat(),
-                    pf.join(", ")
+                    hz(&pe.frequencies_hz, 24)
                 );
             }
             (None, e) => {
@@ -1001,12 +1010,11 @@ impl FeReport {
                 );
             }
         }
-        let ff: Vec<String> = c.file_model.1.iter().map(|f| format!("{f:.1}")).collect();
         let _ = writeln!(
             t,
             "# file model ({}) elastic frequencies, Hz: {}",
             c.file_model.0,
-            ff.join(", ")
+            hz(&c.file_model.1, usize::MAX)
         );
         t
     }

@@ -213,19 +213,15 @@ impl FeArgs {
                 epicycle_fe::ContactModel::Bonded
             }
             ContactArg::Loaded => {
-                let epicycle_fe::ContactModel::Loaded { torque, penalty } =
-                    epicycle_fe::ContactModel::LOADED_DEFAULT
-                else {
-                    unreachable!("the default loaded contact is loaded")
-                };
+                use epicycle_fe::ContactModel as C;
                 let t = self
                     .torque
                     .as_deref()
                     .map(|t| pr.take(parse_value("torque", t, units::Kind::Torque)));
                 let p = pr.take(parse_value("penalty", &self.penalty, units::Kind::Number));
-                epicycle_fe::ContactModel::Loaded {
-                    torque: t.flatten().unwrap_or(torque),
-                    penalty: p.unwrap_or(penalty),
+                C::Loaded {
+                    torque: t.flatten().unwrap_or(C::DEFAULT_TORQUE),
+                    penalty: p.unwrap_or(C::DEFAULT_PENALTY),
                 }
             }
         };
