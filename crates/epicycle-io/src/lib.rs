@@ -4,12 +4,14 @@
 //! two-stage validation ([`schema`]), the built-in examples ([`examples`]) and the
 //! writers of results as text tables, JSON and CSV ([`output`]). Inside, everything is
 //! SI (see `epicycle-core`); units appear only here.
+//! Measured recordings (WAV, CSV, npy) are read by [`recording`].
 
 #![warn(missing_docs)]
 
 pub mod examples;
 pub mod faults;
 pub mod output;
+pub mod recording;
 pub mod ring_modes;
 pub mod schema;
 pub mod units;
