@@ -53,6 +53,10 @@ enum Command {
     /// the time series (CSV, WAV), spectra, envelope and order spectra and a spectrogram
     /// into a folder, and lists the strongest peaks with the frequency each matches.
     Simulate(commands::simulate::SimulateArgs),
+    /// Diagnoses a recorded (or simulated) signal: order tracking, synchronous averages
+    /// of the sun, planets and carrier, envelope in the kurtogram's band, condition
+    /// indicators, the predicted families' levels, and a verdict per component.
+    Diagnose(commands::diagnose::DiagnoseArgs),
     /// Finite-element modal analysis with Gmsh and CalculiX (packages `gmsh`,
     /// `calculix-ccx`), compared with the lumped models: the analogue of the paper's Tables
     /// 5 and 6. Every generated file (geometry script, mesh, deck, results) stays in the
@@ -78,6 +82,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Stability(args) => commands::stability::exec(args),
         Command::Frequencies(args) => commands::frequencies::exec(args),
         Command::Simulate(args) => commands::simulate::exec(args),
+        Command::Diagnose(args) => commands::diagnose::exec(args),
         Command::Fe(args) => commands::fe::exec(args),
         Command::Report(args) => commands::report::exec(args),
         Command::Example(args) => commands::example::exec(args),

@@ -55,6 +55,7 @@
 
 #![warn(missing_docs)]
 
+pub mod diagnose;
 pub mod error;
 pub mod finite;
 pub mod frequencies;

@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 mod compute;
+pub mod diagnosis;
 mod figures;
 mod html;
 pub mod plot;

@@ -1,6 +1,7 @@
 //! One module a subcommand, each with its clap `Args` struct and its `exec`.
 
 pub(crate) mod check;
+pub(crate) mod diagnose;
 pub(crate) mod equations;
 pub(crate) mod example;
 pub(crate) mod fe;

@@ -137,6 +137,71 @@ pub enum SignalError {
     /// The FFT library reported an error (an internal fault, not bad input).
     #[error("FFT failed: {0}")]
     Fft(String),
+    /// Every sample has the same value: a fast kurtogram (of the signal less its mean)
+    /// has no content in any band.
+    #[error("the signal is constant (every sample is {0}): it has no frequency band to analyse")]
+    ConstantSignal(f64),
+    /// The signal is too short for level 1 of the fast kurtogram
+    /// ([`crate::diagnose::kurtogram`]).
+    #[error("the signal has {len} samples: the fast kurtogram needs at least {min} (level 1 splits [0, fs/2] into two bands, each of which must hold at least {band_samples} samples)")]
+    TooShortForKurtogram {
+        /// Length of the signal in samples.
+        len: usize,
+        /// The shortest length accepted, in samples.
+        min: usize,
+        /// The fewest samples a band must hold.
+        band_samples: usize,
+    },
+    /// The fast kurtogram was asked for a level deeper than the signal's length allows.
+    #[error("max_level {max_level} is too deep for a signal of {len} samples: its narrowest bands would hold fewer than {band_samples} samples; the deepest level this length allows is {deepest}")]
+    KurtogramTooDeep {
+        /// The requested deepest level.
+        max_level: usize,
+        /// Length of the signal in samples.
+        len: usize,
+        /// The deepest level the length allows.
+        deepest: usize,
+        /// The fewest samples a band must hold.
+        band_samples: usize,
+    },
+    /// A count (a mesh order, a number of harmonics or sidebands) is zero.
+    #[error("{name} must be at least 1, got 0")]
+    ZeroCount {
+        /// The name of the argument.
+        name: &'static str,
+    },
+    /// The mesh order is above the highest order a time-synchronous average holds.
+    #[error("mesh_order {mesh_order} is above {nyquist}, the highest order (L/2) a time-synchronous average of L = {len} samples holds")]
+    MeshOrderAboveNyquist {
+        /// The requested mesh order (the gear's tooth count).
+        mesh_order: usize,
+        /// Length of the average in samples (one revolution).
+        len: usize,
+        /// The highest order it holds, `len / 2`.
+        nyquist: usize,
+    },
+    /// An order asked of a time-synchronous average (a harmonic of the mesh order or a
+    /// sideband of it) lies outside the orders it holds.
+    #[error("order {order} is outside the orders 1..={nyquist} that a time-synchronous average of {len} samples holds")]
+    OrderOutOfRange {
+        /// The order, in events per revolution (negative below order 0).
+        order: i64,
+        /// Length of the average in samples.
+        len: usize,
+        /// The highest order it holds, `len / 2`.
+        nyquist: usize,
+    },
+    /// An indicator divides by the amplitude of the mesh order, which is zero.
+    #[error("the time-synchronous average has zero amplitude at mesh order {order} (and the harmonics counted): {indicator} divides by it")]
+    ZeroMeshAmplitude {
+        /// The mesh order (or the harmonic) in events per revolution.
+        order: usize,
+        /// The indicator that needs it.
+        indicator: &'static str,
+    },
+    /// The baseline residual variance of NA4 is not positive and finite.
+    #[error("the baseline residual variance must be positive and finite, got {0}")]
+    InvalidBaselineVariance(f64),
 }
 
 /// The window applied to a block of samples before its FFT.
@@ -573,7 +638,7 @@ pub const MAX_SAMPLE: f64 = 1e150;
 /// vibration sensor, and low enough that every bin frequency stays finite).
 pub const MAX_SAMPLE_RATE: f64 = 1e12;
 
-fn check_signal(x: &[f64]) -> Result<(), SignalError> {
+pub(crate) fn check_signal(x: &[f64]) -> Result<(), SignalError> {
     if x.is_empty() {
         return Err(SignalError::EmptySignal);
     }
@@ -586,7 +651,7 @@ fn check_signal(x: &[f64]) -> Result<(), SignalError> {
     }
 }
 
-fn check_fs(fs: f64) -> Result<(), SignalError> {
+pub(crate) fn check_fs(fs: f64) -> Result<(), SignalError> {
     if fs > 0.0 && fs <= MAX_SAMPLE_RATE {
         Ok(())
     } else {
@@ -635,13 +700,13 @@ fn bin_frequencies(n: usize, fs: f64) -> Vec<f64> {
 
 /// Whether a block of `n` samples has a bin at exactly `fs / 2` (`n` even).
 /// (Bitwise rather than `is_multiple_of`, which needs Rust 1.87 > the workspace's 1.80.)
-fn has_nyquist_bin(n: usize) -> bool {
+pub(crate) fn has_nyquist_bin(n: usize) -> bool {
     n & 1 == 0
 }
 
 /// 2 for the bins that stand for a positive and a negative frequency, 1 at DC and at the
 /// Nyquist bin of an even length.
-fn single_sided_factor(k: usize, n: usize) -> f64 {
+pub(crate) fn single_sided_factor(k: usize, n: usize) -> f64 {
     if k == 0 || (has_nyquist_bin(n) && k == n / 2) {
         1.0
     } else {
@@ -667,7 +732,7 @@ fn windowed_amplitudes(
         .collect())
 }
 
-fn fft_forward(
+pub(crate) fn fft_forward(
     r2c: &Arc<dyn RealToComplex<f64>>,
     input: &mut [f64],
     output: &mut [Complex<f64>],
@@ -676,7 +741,7 @@ fn fft_forward(
         .map_err(|e| SignalError::Fft(e.to_string()))
 }
 
-fn fft_inverse(
+pub(crate) fn fft_inverse(
     c2r: &Arc<dyn ComplexToReal<f64>>,
     input: &mut [Complex<f64>],
     output: &mut [f64],

@@ -127,7 +127,7 @@ fn passes(g: &Gearbox, phasing: &Phasing, h: usize, k: f64) -> bool {
 
 /// Whether the planets stand at `psi_1 + 2 pi i / n` (to 1e-9 of a turn), the spacing the
 /// planet-harmonic rules need.
-fn equally_spaced(g: &Gearbox) -> bool {
+pub(crate) fn equally_spaced(g: &Gearbox) -> bool {
     let n = g.planet_count();
     if n == 0 {
         return false;

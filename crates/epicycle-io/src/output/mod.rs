@@ -1,6 +1,7 @@
 //! Results as text tables, JSON and CSV, with units in every key and header, each naming
 //! the model and input that produced it.
 
+pub mod diagnosis;
 pub mod dynamics;
 pub mod frequencies;
 pub mod modes;

@@ -1,0 +1,151 @@
+//! The diagnosis of signals simulated by epicycle itself (the lumped model, the rectangular
+//! mesh stiffness, the ring sensor with its planet-pass window), healthy and with a
+//! damaged tooth (30 % of the mesh stiffness lost over the damaged tooth's mesh), at two
+//! speeds with measurement noise at 20 dB SNR, and with the exact speed, a tachometer and
+//! the tacholess estimate. Each damaged tooth is found on its component (the sun and
+//! planet teeth by their families; the ring tooth, whose lines lie on whole carrier
+//! orders, against a healthy baseline), and a healthy record judged against another
+//! healthy record raises no alarm.
+
+use epicycle_core::diagnose::{self, DiagnoseSettings, Diagnosis, SpeedInput, TachoShaft};
+use epicycle_core::gearbox::Gearbox;
+use epicycle_core::simulate::{self, Fault, SimulationSettings};
+use epicycle_core::stiffness::{Damage, DamagedGear};
+use epicycle_core::AnalysisSettings;
+
+fn run(g: &Gearbox, rpm: f64, gear: Option<DamagedGear>, seed: u64) -> simulate::Simulation {
+    let a = AnalysisSettings::default();
+    let mut s = SimulationSettings::new(rpm);
+    s.duration = 8.0;
+    s.sample_rate = 25_600.0;
+    s.snr_db = Some(20.0);
+    s.seed = seed;
+    s.faults = gear
+        .into_iter()
+        .map(|gear| {
+            Fault::Tooth(Damage {
+                gear,
+                depth: 0.3,
+                extent: 1.0,
+                ring_mesh: None,
+                steps: None,
+            })
+        })
+        .collect();
+    simulate::simulate(g, &a, &s, &|_| {}).unwrap()
+}
+
+fn alarms(d: &Diagnosis) -> Vec<String> {
+    d.verdict
+        .iter()
+        .filter(|v| v.status == "alarm")
+        .map(|v| format!("{}: {}", v.component, v.summary))
+        .collect()
+}
+
+#[test]
+fn simulated_tooth_damage_is_found_and_health_is_quiet() {
+    let g = Gearbox::paper_table1();
+    let settings = DiagnoseSettings::default();
+    let mut failures = Vec::new();
+    let mut refused = 0;
+    for rpm in [1200.0, 1800.0] {
+        let healthy = run(&g, rpm, None, 5);
+        let fs = healthy.sample_rate;
+        let tacho_of = |sim: &simulate::Simulation| -> Vec<f64> {
+            sim.sun_revolutions
+                .iter()
+                .map(|r| if r.rem_euclid(1.0) < 0.1 { 1.0 } else { 0.0 })
+                .collect()
+        };
+        let healthy_tacho = tacho_of(&healthy);
+        // The baseline of each speed source, diagnosed with that same source.
+        fn speeds(tacho: &[f64], rpm: f64) -> Vec<(&'static str, SpeedInput<'_>)> {
+            vec![
+                ("exact", SpeedInput::Exact { sun_hz: rpm / 60.0 }),
+                (
+                    "tacho",
+                    SpeedInput::Tacho {
+                        signal: tacho,
+                        pulses_per_rev: 1.0,
+                        shaft: TachoShaft::Sun,
+                    },
+                ),
+                (
+                    "estimate",
+                    SpeedInput::Estimate {
+                        low_hz: 0.8 * rpm / 60.0,
+                        high_hz: 1.2 * rpm / 60.0,
+                    },
+                ),
+            ]
+        }
+        let bases: Vec<Diagnosis> = speeds(&healthy_tacho, rpm)
+            .into_iter()
+            .map(|(_, sp)| {
+                diagnose::diagnose(&g, &healthy.acceleration, fs, sp, &settings, None).unwrap()
+            })
+            .collect();
+        for (gear, component) in [
+            (None, None),
+            (Some(DamagedGear::Sun), Some("sun")),
+            (Some(DamagedGear::Planet(1)), Some("planets")),
+            (Some(DamagedGear::Ring), Some("ring")),
+        ] {
+            let sim = run(&g, rpm, gear, 9);
+            let tacho = tacho_of(&sim);
+            for (k, (how, sp)) in speeds(&tacho, rpm).into_iter().enumerate() {
+                let base = &bases[k];
+                for with_base in [false, true] {
+                    let d = match diagnose::diagnose(
+                        &g,
+                        &sim.acceleration,
+                        fs,
+                        sp,
+                        &settings,
+                        with_base.then_some(base),
+                    ) {
+                        Ok(d) => d,
+                        // A damaged sun or planet tooth spreads the mesh family into its
+                        // own sidebands, which can align with the estimate's harmonic
+                        // comb at another speed: the estimate then refuses (and says to
+                        // give a tachometer) rather than guess. Health must be estimated.
+                        Err(diagnose::DiagnoseError::Speed(e))
+                            if how == "estimate" && gear.is_some() =>
+                        {
+                            eprintln!("{rpm} rpm {gear:?} estimate refused: {e}");
+                            refused += 1;
+                            continue;
+                        }
+                        Err(e) => panic!("{rpm} rpm {gear:?} {how}: {e}"),
+                    };
+                    let a = alarms(&d);
+                    eprintln!("{rpm} rpm {gear:?} {how} baseline {with_base}: {a:?}");
+                    // The ring tooth is found only against the baseline.
+                    let expect = match component {
+                        Some("ring") if !with_base => None,
+                        c => c,
+                    };
+                    // The damaged component must be among the alarms. A healthy record
+                    // judged against its baseline must raise none. (Without a baseline,
+                    // and beside the damaged one, other components can be flagged on
+                    // these signals: they are printed above; see docs/diagnose.md.)
+                    let ok = match expect {
+                        None => !with_base || a.is_empty(),
+                        Some(c) => d
+                            .verdict
+                            .iter()
+                            .any(|v| v.component == c && v.status == "alarm"),
+                    };
+                    if !ok {
+                        failures.push(format!(
+                            "{rpm} rpm {gear:?} {how} baseline {with_base}: {a:?}"
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    eprintln!("tacholess estimates refused on damaged records: {refused} of 12");
+    assert!(failures.is_empty(), "{failures:#?}");
+}
