@@ -50,6 +50,7 @@ __version__: str = _epicycle.__version__
 __all__ = [
     "AnalysisError",
     "Campbell",
+    "Diagnosis",
     "Frequencies",
     "FrequencyResponse",
     "Gearbox",
@@ -62,6 +63,7 @@ __all__ = [
     "Simulation",
     "StabilityMap",
     "amplitude_spectrum",
+    "diagnose",
     "envelope_spectrum",
     "example",
     "example_toml",
@@ -1181,6 +1183,40 @@ class Gearbox:
                 w[key] = np.array(w[key], dtype=np.float64)
         return doc
 
+    def diagnose(
+        self,
+        x: ArrayLike,
+        sample_rate: Real,
+        speed: Optional[Quantity] = None,
+        speed_range: Optional[Tuple[Quantity, Quantity]] = None,
+        exact_speed: bool = False,
+        tacho: Optional[ArrayLike] = None,
+        pulses_per_rev: Optional[Real] = None,
+        tacho_shaft: Optional[str] = None,
+        baseline: Optional[ArrayLike] = None,
+        harmonics: Optional[Integer] = None,
+    ) -> "Diagnosis":
+        """Diagnoses the record ``x`` of a sensor on the ring, sampled at
+        ``sample_rate`` Hz, as ``epicycle diagnose``: the speed from ``tacho`` (a
+        tachometer channel, ``pulses_per_rev`` per turn of ``tacho_shaft``, "sun" or
+        "carrier"), or ``speed`` taken as exact with ``exact_speed``, or estimated from
+        the signal within +-20 % of ``speed`` (default: the file's) or within
+        ``speed_range``; ``baseline`` (a healthy record of the same gearbox, same
+        sample rate) turns the verdict into a comparison."""
+        d = self._core.diagnose(
+            x,
+            sample_rate,
+            speed,
+            speed_range,
+            exact_speed,
+            tacho,
+            pulses_per_rev,
+            tacho_shaft,
+            baseline,
+            harmonics,
+        )
+        return Diagnosis(d)
+
     def equations(self) -> Dict[str, Any]:
         """The equations of motion derived from the model's energy terms, as
         ``epicycle equations --format json``: ``coordinates``, ``parameters`` (SI),
@@ -1502,6 +1538,64 @@ def spectrogram(
     amplitude)``, ``amplitude[time, freq]`` in the units of ``x``, ``time_s`` each
     segment's centre."""
     return _epicycle.spectrogram(x, sample_rate, segment, overlap)
+
+
+class Diagnosis:
+    """A diagnosis (``Gearbox.diagnose``, ``epicycle.diagnose``): ``verdict`` (one dict
+    per component: ``component``, ``status`` "alarm"/"ok"/"not assessed", ``summary``,
+    ``evidence``), ``families`` (each predicted family's level in dB above the local
+    noise floor, with its lines), ``averages`` (condition indicators of the carrier,
+    sun and planet averages), ``speed``, ``envelope_band``; the spectra and averages as
+    numpy arrays; ``document`` the whole result as ``epicycle diagnose`` writes it in
+    diagnosis.json."""
+
+    def __init__(self, d: Dict[str, Any]) -> None:
+        self.document: Dict[str, Any] = json.loads(d.pop("document"))
+        self.verdict: List[Dict[str, Any]] = self.document["verdict"]
+        self.families: List[Dict[str, Any]] = self.document["families"]
+        self.averages: List[Dict[str, Any]] = self.document["averages"]
+        self.speed: Dict[str, Any] = self.document["speed"]
+        self.envelope_band: Dict[str, Any] = self.document["envelope_band"]
+        self.spectrum_hz: FloatArray = d["spectrum_hz"]
+        self.spectrum: FloatArray = d["spectrum"]
+        self.order: FloatArray = d["order"]
+        self.order_spectrum: FloatArray = d["order_spectrum"]
+        self.envelope_order: FloatArray = d["envelope_order"]
+        self.envelope_order_spectrum: FloatArray = d["envelope_order_spectrum"]
+        self.carrier_average: Optional[FloatArray] = d.get("carrier_average")
+        self.sun_average: Optional[FloatArray] = d.get("sun_average")
+        self.planet_averages: List[FloatArray] = d.get("planet_averages", [])
+
+    def status(self, component: str) -> str:
+        """The status of ``component`` ("sun", "planets", "ring", "planet bearings")."""
+        for v in self.verdict:
+            if v["component"] == component:
+                return str(v["status"])
+        raise KeyError(component)
+
+    def alarms(self) -> List[str]:
+        """The components in alarm."""
+        return [str(v["component"]) for v in self.verdict if v["status"] == "alarm"]
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The whole result (as diagnosis.json holds it)."""
+        return dict(self.document)
+
+    def __repr__(self) -> str:
+        rows = ", ".join(f"{v['component']}: {v['status']}" for v in self.verdict)
+        return f"Diagnosis({rows}; sun {self.speed['sun_rpm_mean']:.1f} rpm, {self.speed['source']})"
+
+
+def diagnose(
+    x: ArrayLike,
+    sample_rate: Real,
+    gearbox: Optional["Gearbox"] = None,
+    **options: Any,
+) -> Diagnosis:
+    """Diagnoses the record ``x`` (numpy array) of a sensor on the ring of ``gearbox``
+    (default: the built-in example ``paper``); ``options`` as ``Gearbox.diagnose``."""
+    g = gearbox if gearbox is not None else example()
+    return g.diagnose(x, sample_rate, **options)
 
 
 def order_spectrum(

@@ -39,6 +39,19 @@ class GearboxCore:
     @property
     def warnings(self) -> List[Tuple[str, str]]: ...
     def to_json(self) -> str: ...
+    def diagnose(
+        self,
+        x: Any,
+        sample_rate: Any,
+        speed: Optional[Any] = None,
+        speed_range: Optional[Any] = None,
+        exact_speed: bool = False,
+        tacho: Optional[Any] = None,
+        pulses_per_rev: Optional[Any] = None,
+        tacho_shaft: Optional[Any] = None,
+        baseline: Optional[Any] = None,
+        harmonics: Optional[Any] = None,
+    ) -> Dict[str, Any]: ...
     def fields(self) -> Dict[str, Any]: ...
     def natural_frequencies(self) -> NDArray[np.float64]: ...
     def mesh_stiffness(self, samples: Optional[Any] = None, fault: Optional[Any] = None) -> str: ...

@@ -16,6 +16,7 @@
 
 #![warn(missing_docs)]
 
+mod diagnose;
 mod eigvals;
 mod extra;
 mod run;
@@ -1214,6 +1215,41 @@ impl GearboxCore {
             max_rpm,
             run_up,
             count,
+        )
+    }
+
+    /// Diagnoses the record `x` of a ring sensor (as `epicycle diagnose`).
+    #[pyo3(signature = (x, sample_rate, speed=None, speed_range=None, exact_speed=false, tacho=None, pulses_per_rev=None, tacho_shaft=None, baseline=None, harmonics=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn diagnose<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        sample_rate: &Bound<'py, PyAny>,
+        speed: Option<&Bound<'py, PyAny>>,
+        speed_range: Option<&Bound<'py, PyAny>>,
+        exact_speed: bool,
+        tacho: Option<&Bound<'py, PyAny>>,
+        pulses_per_rev: Option<&Bound<'py, PyAny>>,
+        tacho_shaft: Option<&Bound<'py, PyAny>>,
+        baseline: Option<&Bound<'py, PyAny>>,
+        harmonics: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        diagnose::run(
+            self,
+            py,
+            diagnose::Args {
+                x,
+                sample_rate,
+                speed,
+                speed_range,
+                exact_speed,
+                tacho,
+                pulses_per_rev,
+                tacho_shaft,
+                baseline,
+                harmonics,
+            },
         )
     }
 

@@ -45,7 +45,8 @@ pub fn rms(x: &[f64]) -> f64 {
 }
 
 /// The deviations of `x` from its mean divided by their largest magnitude (so that
-/// fourth powers stay within double precision), or `None` if `x` is empty or constant.
+/// fourth powers stay within double precision), or `None` if `x` is empty, constant or
+/// not finite.
 fn scaled_deviations(x: &[f64]) -> Option<Vec<f64>> {
     if x.is_empty() {
         return None;
@@ -59,9 +60,9 @@ fn scaled_deviations(x: &[f64]) -> Option<Vec<f64>> {
 /// (x - mean)^2)^2` (Lebold et al. 2000): 3 for a Gaussian, 1.5 for a sinusoid, 1 for a
 /// square wave, large for a signal with isolated peaks.
 ///
-/// A constant or empty `x` has no spread and gets `0.0` (never NaN). Samples are assumed
-/// finite ([`indicators`] checks them); a non-finite sample gives a non-finite result.
-/// The result does not depend on the scale of `x`.
+/// A constant or empty `x` has no spread and gets `0.0` (never NaN); so does a slice with
+/// a non-finite sample, which has no moments (check the samples first, as [`indicators`]
+/// does). The result does not depend on the scale of `x`.
 pub fn kurtosis(x: &[f64]) -> f64 {
     match scaled_deviations(x) {
         None => 0.0,
@@ -80,7 +81,8 @@ pub fn kurtosis(x: &[f64]) -> f64 {
 /// as peak over RMS; the mean is removed here so that an offset does not change it):
 /// `sqrt(2)` for a sinusoid, 1 for a square wave.
 ///
-/// A constant or empty `x` gets `0.0`. Samples are assumed finite.
+/// A constant or empty `x` gets `0.0`, as does a slice with a non-finite sample (see
+/// [`kurtosis`]).
 pub fn crest_factor(x: &[f64]) -> f64 {
     match scaled_deviations(x) {
         None => 0.0,
@@ -606,6 +608,8 @@ mod tests {
         assert_eq!(crest_factor(&[4.0; 10]), 0.0);
         assert_eq!(crest_factor(&[]), 0.0);
         assert_eq!(rms(&[]), 0.0);
+        assert_eq!(kurtosis(&[1.0, f64::NAN, 2.0]), 0.0);
+        assert_eq!(crest_factor(&[1.0, f64::INFINITY]), 0.0);
         assert!((rms(&sine) - 3.0 / SQRT_2).abs() < 1e-12);
         // Scale-free at the edges of double precision.
         let big: Vec<f64> = g.iter().map(|v| v * 1e150).collect();

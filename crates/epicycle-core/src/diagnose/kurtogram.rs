@@ -38,11 +38,23 @@
 //! level costs about one complex FFT of `1.25 n / 2` points, whatever its number of bands.
 //!
 //! `realfft`, the crate's FFT, has no complex transform: the length-`M` complex DFT is
-//! computed by one real FFT of length `2 M` of the interleaved real and imaginary parts,
-//! and one pass that separates the two (see `EnvelopePower` in the source). The levels
-//! run in parallel (rayon). On this project's 2-core test machine a signal of 3 million
-//! samples takes about 0.4 s to the default level 8 (16 levels), a third of it in
-//! planning the FFTs of the new lengths.
+//! computed by one real FFT of length `2 M` of the interleaved real and imaginary parts
+//! and one pass that separates the two, fused with the sums of `|c|^2` and `|c|^4` (see
+//! `EnvelopePower` in the source). The band transforms run in single precision (`f32`:
+//! their FFTs take about 0.6 times as long as in `f64`), except where a level's transform
+//! has the signal's own length (level 0 when `n / 2` is a product of 2, 3 and 5), which
+//! reuses the signal's double-precision plan. The signal's FFT, the band weights and the
+//! sums are in double precision. Floating point keeps the relative precision of every
+//! band whatever its level, so the envelope's power is exact to about `1e-7` of the
+//! band's own and the kurtosis to about `1e-6`, a thousand times below the estimator's
+//! own scatter (`2 / sqrt(M)` for Gaussian noise, at least `1.6e-3`). The levels run in
+//! parallel (rayon).
+//!
+//! Speed: 3 million samples to the default level 8 (16 levels) took about 0.57 s of CPU
+//! time per call (release build) on this project's 2-core test machine while another
+//! build ran beside it, a quarter of it in planning FFTs of new lengths and about 0.11 s
+//! in the signal's own FFT before the levels start; with both cores free that would be
+//! about 0.35 s of wall time.
 //!
 //! - **Taper.** At each interior band edge `e` the weight rises (or falls) over `e ±
 //!   delta`, `delta = bandwidth / 8`, along the quintic smooth step `s(t) = 6 t^5 - 15
@@ -65,8 +77,8 @@
 //!
 //! The number of bins of a band is `n / 2^(k+1)` at level `k` for `n` samples: the number
 //! of samples of its critically decimated envelope. A level is allowed when its narrowest
-//! bands hold at least [`MIN_BAND_SAMPLES`] of them; the kurtosis is taken over `M - 2 g`
-//! envelope samples, `M ≈ 1.25` times the bins and `g` the wrap-around guard.
+//! bands hold at least [`MIN_BAND_SAMPLES`] of them; the kurtosis is taken over `M + 1 -
+//! 2 g` envelope samples, `M ≈ 1.25` times the bins and `g` the wrap-around guard.
 
 use std::sync::Arc;
 
@@ -229,17 +241,6 @@ fn fast_len(n: usize) -> usize {
     best
 }
 
-/// The squared magnitudes of a complex DFT of length `m`, computed by one real FFT of
-/// length `2 m` (`realfft`, the crate's FFT, has no complex transform of its own).
-///
-/// The band's spectrum `y` (`m` complex values) is written interleaved, `(Re y_0, Im
-/// y_0, Re y_1, ...)`, as a real sequence of length `2 m`, whose real FFT is `H_k = A_k +
-/// e^(-i pi k / m) B_k` (`k = 0 ..= m`) with `A` and `B` the length-`m` DFTs of `Re y` and
-/// `Im y`. Then `Z_k = A_k + i B_k`, the DFT of `y`, follows from `A_k = (H_k +
-/// conj(H_(m-k))) / 2` and `B_k = e^(i pi k / m) (H_k - conj(H_(m-k))) / 2`. Since
-/// `|DFT(y)_k| = |IDFT(y)_(m-k)|`, `|Z_k|` is the band's envelope read backwards in time,
-/// which leaves its moments (and the guard at both ends) unchanged. The forward plan of
-/// length `2 m = n` is the signal's own at level 0.
 /// The floating-point types of the band transforms (see the module documentation):
 /// `f32`, and `f64` where a level reuses the signal's own FFT plan.
 trait Sample: FftNum + Into<f64> {
@@ -394,8 +395,8 @@ impl<T: Sample> EnvelopePower<T> {
 }
 
 /// The spectral kurtosis of each of the `bands` bands of one level, from the one-sided
-/// spectrum of a signal of `n` samples (DC cleared, Nyquist bin halved, scaled to a
-/// largest bin magnitude of 1); bands whose energy is at most `empty` have kurtosis 0.
+/// spectrum of a signal of `n` samples (scaled to a largest magnitude of 1; DC cleared,
+/// Nyquist bin halved); bands whose energy is at most `empty` have kurtosis 0.
 ///
 /// The level's transforms run in single precision, except when their length is the
 /// signal's (`2 m = n`: level 0 when `n / 2` is a product of 2, 3 and 5), where the
@@ -537,8 +538,8 @@ fn smooth_step(t: f64) -> f64 {
 ///
 /// `max_level = 0` gives level 0 alone (the whole band `[0, fs/2]`). Use
 /// [`default_max_level`]`(x.len())` for the deepest level the length supports, capped at
-/// 8. The cost is one real FFT of `x` and, per level, inverse FFTs of `1.25 x.len() / 2`
-/// points in all.
+/// 8. The cost is one real FFT of `x` and, per level, band transforms of about `1.25
+/// x.len() / 2` complex points in all.
 ///
 /// # Errors
 /// An empty or non-finite signal, a bad sample rate, a constant signal, fewer than
@@ -822,6 +823,94 @@ mod tests {
         }
     }
 
+    /// The kurtosis of band `i` of a level of `bands` bands by the definitions alone:
+    /// the weighted bins of the band, a direct (slow) inverse DFT of the level's length,
+    /// the guarded moments.
+    fn direct_band_kurtosis(x: &[f64], bands: usize, i: usize) -> f64 {
+        let n = x.len();
+        let mut input = x.to_vec();
+        let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+        let mut spectrum = r2c.make_output_vec();
+        r2c.process(&mut input, &mut spectrum).unwrap();
+        let half = n as f64 / 2.0;
+        let width = half / bands as f64;
+        let delta = width / 8.0;
+        let (a, b) = (i as f64 * width, (i + 1) as f64 * width);
+        let weight = |k: usize| {
+            let f = k as f64;
+            let rise = if i == 0 {
+                1.0
+            } else {
+                smooth_step((f - a + delta) / (2.0 * delta))
+            };
+            let fall = if i + 1 == bands {
+                1.0
+            } else {
+                1.0 - smooth_step((f - b + delta) / (2.0 * delta))
+            };
+            let nyquist = if n.is_multiple_of(2) && k == n / 2 {
+                0.5
+            } else {
+                1.0
+            };
+            rise * fall * nyquist
+        };
+        let bins: Vec<(usize, Complex<f64>)> = (1..=n / 2)
+            .map(|k| (k, spectrum[k] * weight(k)))
+            .filter(|(_, y)| y.norm() > 0.0)
+            .collect();
+        let m = level_length(n, bands);
+        let lo = bins[0].0;
+        let guard = ((6.0 * m as f64 / width).ceil() as usize).clamp(1, m / 2);
+        let (mut s2, mut s4, mut count) = (0.0, 0.0, 0.0);
+        for t in guard..=m - guard {
+            let z: Complex<f64> = bins
+                .iter()
+                .map(|&(k, y)| y * Complex::from_polar(1.0, TAU * ((k - lo) * t) as f64 / m as f64))
+                .sum();
+            let p = z.norm_sqr();
+            s2 += p;
+            s4 += p * p;
+            count += 1.0;
+        }
+        count * s4 / (s2 * s2) - 2.0
+    }
+
+    #[test]
+    fn bands_match_a_direct_computation() {
+        // Impulses in noise, so that the kurtosis differs from band to band; n = 1200 has
+        // fractional band edges at the 1/3-levels and a level 0 on the signal's own
+        // (double-precision) plan.
+        let n = 1200;
+        let mut x = gaussian(n, 21);
+        for start in [100, 500, 900] {
+            for j in 0..30 {
+                x[start + j] += 4.0 * (-(j as f64) / 6.0).exp() * (2.2 * j as f64).sin();
+            }
+        }
+        let k = fast_kurtogram(&x, 1.0, 2).unwrap();
+        assert_eq!(
+            2 * level_length(n, 1),
+            n,
+            "level 0 reuses the signal's plan"
+        );
+        for level in &k.levels {
+            for (i, &got) in level.kurtosis.iter().enumerate() {
+                let want = direct_band_kurtosis(&x, level.bands, i);
+                assert!(
+                    (got - want).abs() < 1e-5,
+                    "level {} band {i}: {got} vs {want}",
+                    level.level
+                );
+            }
+        }
+        // The comparison is not between near-equal values: the bands differ.
+        let all: Vec<f64> = k.levels.iter().flat_map(|l| l.kurtosis.clone()).collect();
+        let spread = all.iter().fold(f64::MIN, |a, &b| a.max(b))
+            - all.iter().fold(f64::MAX, |a, &b| a.min(b));
+        assert!(spread > 0.1, "{all:?}");
+    }
+
     #[test]
     fn the_taper_splits_unity_between_neighbours() {
         for i in 0..=100 {
@@ -901,7 +990,7 @@ mod tests {
             let k = fast_kurtogram(&y, 1000.0, 3).unwrap();
             for (a, b) in k.levels.iter().zip(&reference.levels) {
                 for (p, q) in a.kurtosis.iter().zip(&b.kurtosis) {
-                    assert!(p.is_finite() && (p - q).abs() < 1e-9, "{scale}: {p} {q}");
+                    assert!(p.is_finite() && (p - q).abs() < 1e-6, "{scale}: {p} {q}");
                 }
             }
         }
@@ -918,7 +1007,7 @@ mod tests {
         let k = fast_kurtogram(&x, fs, 3).unwrap();
         let level3 = k.levels.iter().find(|l| l.level == 3.0).unwrap();
         assert!(
-            (level3.kurtosis[0] + 1.0).abs() < 1e-9,
+            (level3.kurtosis[0] + 1.0).abs() < 1e-6,
             "{:?}",
             level3.kurtosis
         );
@@ -928,99 +1017,5 @@ mod tests {
             level3.kurtosis
         );
         assert!(k.best.kurtosis == 0.0 && k.best.level > 0.0, "{:?}", k.best);
-    }
-}
-
-#[cfg(test)]
-mod tmp_probe {
-    use super::test_noise::gaussian;
-    use super::*;
-    use std::time::{Duration, Instant};
-    #[test]
-    fn tmp_probe() {
-        let n = 3_000_000;
-        let x = gaussian(n, 1);
-        if std::env::var("CMP").is_ok() {
-            let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-            let mut spec = r2c.make_output_vec();
-            let mut inp = x.clone();
-            r2c.process(&mut inp, &mut spec).unwrap();
-            spec[0] = Complex::new(0.0, 0.0);
-            let (mut t32, mut t64) = (Duration::ZERO, Duration::ZERO);
-            for _ in 0..3 {
-                for (_l, bands) in level_plan(8).into_iter().skip(1) {
-                    let m = level_length(n, bands);
-                    let t = Instant::now();
-                    let e =
-                        EnvelopePower::new(RealFftPlanner::<f32>::new().plan_fft_forward(2 * m));
-                    std::hint::black_box(bands_kurtosis(&spec, n, e, bands, 0.0).unwrap());
-                    t32 += t.elapsed();
-                    let t = Instant::now();
-                    let e =
-                        EnvelopePower::new(RealFftPlanner::<f64>::new().plan_fft_forward(2 * m));
-                    std::hint::black_box(bands_kurtosis(&spec, n, e, bands, 0.0).unwrap());
-                    t64 += t.elapsed();
-                }
-            }
-            println!("levels 1..15 x3 (incl planning): f32 {t32:?} f64 {t64:?}");
-            return;
-        }
-        if std::env::var("DEEP").is_ok() {
-            let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-            let mut spec = r2c.make_output_vec();
-            let mut inp = x.clone();
-            r2c.process(&mut inp, &mut spec).unwrap();
-            let t = Instant::now();
-            for _ in 0..40 {
-                std::hint::black_box(level_kurtosis(&spec, &r2c, 256, 0.0).unwrap());
-            }
-            println!("deep x40 {:?}", t.elapsed());
-            let m = 7500;
-            let mut e = EnvelopePower::new(RealFftPlanner::<f32>::new().plan_fft_forward(2 * m));
-            let t = Instant::now();
-            for _ in 0..40 * 256 {
-                e.transform().unwrap();
-            }
-            println!("transform x40x256 {:?}", t.elapsed());
-            let t = Instant::now();
-            let mut acc = 0.0;
-            for _ in 0..40 * 256 {
-                acc += e.moments(8).1;
-            }
-            println!("moments x40x256 {:?} {acc}", t.elapsed());
-            let t = Instant::now();
-            for r in 0..40 * 256 {
-                let lo = 1 + (r % 200) * 5859;
-                for (slot, x) in e.input.chunks_exact_mut(2).zip(&spec[lo..lo + 7300]) {
-                    slot[0] = x.re as f32;
-                    slot[1] = x.im as f32;
-                }
-            }
-            println!("fill x40x256 {:?}", t.elapsed());
-            return;
-        }
-        let mut best = Duration::MAX;
-        let mut all = vec![];
-        for _ in 0..7 {
-            let t = Instant::now();
-            let _k = fast_kurtogram(&x, 51200.0, default_max_level(n)).unwrap();
-            let e = t.elapsed();
-            all.push(e.as_millis());
-            best = best.min(e);
-        }
-        println!("3e6 best of 7: {best:?} all {all:?}");
-        let t = Instant::now();
-        let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-        let tp = t.elapsed();
-        let mut spec = r2c.make_output_vec();
-        let mut inp = x.clone();
-        r2c.process(&mut inp, &mut spec).unwrap();
-        println!("forward plan {tp:?} plan+exec {:?}", t.elapsed());
-        spec[0] = Complex::new(0.0, 0.0);
-        for (level, bands) in level_plan(8) {
-            let t = Instant::now();
-            let _k = level_kurtosis(&spec, &r2c, bands, 0.0).unwrap();
-            println!("level {level:.1}: {:?}", t.elapsed());
-        }
     }
 }
