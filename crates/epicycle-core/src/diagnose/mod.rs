@@ -431,9 +431,11 @@ pub fn diagnose(
         .iter()
         .map(|r| r * kin.carrier_per_sun)
         .collect();
+    // The grid is at least as fine as the time samples where m f_m >= fs; below that
+    // the content above its Nyquist is filtered out first.
     let cut = 0.45 * m as f64 * fm_lo;
     let filtered;
-    let input: &[f64] = if cut < 0.5 * fs {
+    let input: &[f64] = if (m as f64) * fm_lo < fs {
         filtered = low_pass(xs, fs, cut)?;
         &filtered
     } else {

@@ -160,6 +160,39 @@ pub fn pass_phase(carrier: &[f64], layout: &Layout) -> f64 {
     chosen
 }
 
+/// Each planet's pass window at every grid position of one carrier turn: a Hann window of
+/// a full width of `1 / n` turn centred on the planet's pass (`pass - (psi_p - psi_1) /
+/// 2 pi`), zero elsewhere; `[planet][j mod spr]`.
+fn pass_windows(layout: &Layout, spr: usize, pass: f64) -> Vec<Vec<f64>> {
+    let n = layout.planet_angles.len().max(1);
+    let psi1 = layout.planet_angles.first().copied().unwrap_or(0.0);
+    let half = 0.5 / n as f64;
+    layout
+        .planet_angles
+        .iter()
+        .map(|psi| {
+            let centre = pass - (psi - psi1) / TAU;
+            (0..spr)
+                .map(|k| {
+                    let mut u = k as f64 / spr as f64 - centre;
+                    u -= u.round();
+                    if u.abs() >= half {
+                        0.0
+                    } else {
+                        (std::f64::consts::PI * u * n as f64).cos().powi(2)
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The shift (grid points) of planet `psi`'s points in the sun's average:
+/// `Z_s psi / 2 pi` mesh cycles.
+fn sun_shift(layout: &Layout, psi: f64, m: usize) -> i64 {
+    (f64::from(layout.sun) * psi / TAU * m as f64).round() as i64
+}
+
 /// The carrier, sun and planet averages of `grid` (the signal on the carrier's angle at
 /// `Z_r m` samples per turn).
 pub fn averages(grid: &AngleGrid, layout: &Layout, m: usize) -> Averages {
@@ -168,27 +201,22 @@ pub fn averages(grid: &AngleGrid, layout: &Layout, m: usize) -> Averages {
     let n = layout.planet_angles.len();
     let (zs, zp) = (layout.sun as usize * m, layout.planet as usize * m);
     let j0 = (grid.first * grid.spr as f64).round() as i64;
-    let spr = grid.spr as f64;
-    let psi1 = layout.planet_angles.first().copied().unwrap_or(0.0);
+    let spr = grid.spr as i64;
+    let windows = pass_windows(layout, grid.spr, pass);
     let mut sun_sum = vec![0.0; zs];
     let mut sun_w = vec![0.0; zs];
     let mut planets = Vec::with_capacity(n);
     let mut least: f64 = f64::INFINITY;
-    let half = 0.5 / n.max(1) as f64;
-    for psi in &layout.planet_angles {
-        // Planet p passes at pass - (psi_p - psi_1) / 2 pi.
-        let centre = pass - (psi - psi1) / TAU;
-        let shift = (f64::from(layout.sun) * psi / TAU * m as f64).round() as i64;
+    for (psi, window) in layout.planet_angles.iter().zip(&windows) {
+        let shift = sun_shift(layout, *psi, m);
         let mut sum = vec![0.0; zp];
         let mut wsum = vec![0.0; zp];
         for (j, v) in grid.values.iter().enumerate() {
             let jj = j0 + j as i64;
-            let mut u = jj as f64 / spr - centre;
-            u -= u.round();
-            if u.abs() >= half {
+            let w = window[jj.rem_euclid(spr) as usize];
+            if w == 0.0 {
                 continue;
             }
-            let w = (std::f64::consts::PI * u * n as f64).cos().powi(2);
             let b = jj.rem_euclid(zp as i64) as usize;
             sum[b] += w * v;
             wsum[b] += w;
@@ -212,7 +240,7 @@ pub fn averages(grid: &AngleGrid, layout: &Layout, m: usize) -> Averages {
         .collect();
     Averages {
         samples_per_mesh: m,
-        carrier_turns: grid.values.len() as f64 / spr,
+        carrier_turns: grid.values.len() as f64 / grid.spr as f64,
         carrier,
         sun,
         planets,
@@ -273,39 +301,31 @@ pub fn carrier_share(
     avg: &[f64],
     gear: Gear,
 ) -> Vec<f64> {
-    let n = layout.planet_angles.len();
     let (zs, zp) = (layout.sun as usize * m, layout.planet as usize * m);
     let j0 = (grid.first * grid.spr as f64).round() as i64;
-    let spr = grid.spr as f64;
-    let psi1 = layout.planet_angles.first().copied().unwrap_or(0.0);
-    let half = 0.5 / n.max(1) as f64;
+    let spr = grid.spr as i64;
+    let windows = pass_windows(layout, grid.spr, pass);
+    let shifts: Vec<i64> = layout
+        .planet_angles
+        .iter()
+        .map(|psi| sun_shift(layout, *psi, m))
+        .collect();
     let len = layout.ring as usize * m;
     let mut sum = vec![0.0; len];
     let mut count = vec![0.0; len];
     for j in 0..grid.values.len() {
         let jj = j0 + j as i64;
+        let k = jj.rem_euclid(spr) as usize;
         let mut v = 0.0;
-        for (p, psi) in layout.planet_angles.iter().enumerate() {
-            if let Gear::Planet(q) = gear {
-                if q != p {
-                    continue;
-                }
-            }
-            let centre = pass - (psi - psi1) / TAU;
-            let mut u = jj as f64 / spr - centre;
-            u -= u.round();
-            if u.abs() >= half {
+        for (p, window) in windows.iter().enumerate() {
+            if matches!(gear, Gear::Planet(q) if q != p) || window[k] == 0.0 {
                 continue;
             }
-            let w = (std::f64::consts::PI * u * n as f64).cos().powi(2);
             let b = match gear {
-                Gear::Sun => {
-                    let shift = (f64::from(layout.sun) * psi / TAU * m as f64).round() as i64;
-                    (jj - shift).rem_euclid(zs as i64) as usize
-                }
+                Gear::Sun => (jj - shifts[p]).rem_euclid(zs as i64) as usize,
                 Gear::Planet(_) => jj.rem_euclid(zp as i64) as usize,
             };
-            v += w * avg.get(b).copied().unwrap_or(0.0);
+            v += window[k] * avg.get(b).copied().unwrap_or(0.0);
         }
         let b = jj.rem_euclid(len as i64) as usize;
         sum[b] += v;
