@@ -228,3 +228,62 @@ fn bad_diagnose_input_is_refused_and_nothing_is_written() {
     assert!(!out.exists(), "a refused run wrote {}", out.display());
     let _ = std::fs::remove_dir_all(&root);
 }
+
+#[test]
+fn report_signal_adds_a_diagnosis_section_with_its_figures() {
+    let root = temp_dir("diagnose", "report");
+    let sim = root.join("sim");
+    simulate(&sim, Some("sun-tooth:depth=0.3"), "6");
+    let out = root.join("report");
+    let wav = sim.join("signal.wav");
+    ok(&[
+        "report",
+        "-o",
+        out.to_str().unwrap(),
+        "--grid",
+        "8x6",
+        "--duration",
+        "0.1s",
+        "--speed",
+        "1500rpm",
+        "--signal",
+        wav.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("<h2 id=\"diagnosis\">Diagnosis of a recorded signal</h2>"));
+    assert!(html.contains("href=\"#diagnosis\""));
+    // The sun's row of the verdict says alarm.
+    let section = &html[html.find("<h2 id=\"diagnosis\">").unwrap()..];
+    let row = section
+        .split("<tr>")
+        .find(|r| r.starts_with("<td>sun</td>"))
+        .unwrap_or_else(|| panic!("no sun row"));
+    assert!(row.contains("<td>alarm</td>"), "{row}");
+    for f in [
+        "order_spectrum",
+        "envelope_order_spectrum",
+        "averages",
+        "kurtogram",
+    ] {
+        assert!(html.contains(&format!("id=\"fig-diagnosis-{f}\"")), "{f}");
+        assert!(
+            out.join("figures")
+                .join(format!("diagnosis-{f}.png"))
+                .exists(),
+            "{f}"
+        );
+    }
+    // A recording it cannot read is an input error naming the flag.
+    let r = epicycle(&[
+        "report",
+        "-o",
+        root.join("r2").to_str().unwrap(),
+        "--signal",
+        root.join("missing.wav").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("--signal"), "{}", r.stderr);
+    let _ = std::fs::remove_dir_all(&root);
+}

@@ -36,6 +36,22 @@ fn figure(
 /// Every figure, in the order of the page.
 pub fn all(r: &Results, s: &Settings) -> Result<Vec<Figure>, ReportError> {
     let mut out = Vec::new();
+    if let Some((source, d)) = &s.diagnosis {
+        for (name, plot) in crate::diagnosis::figures(d) {
+            let title = match &plot {
+                Plot::Xy(p) => p.title.clone(),
+                Plot::Heat(h) => h.title.clone(),
+                _ => name.clone(),
+            };
+            out.push(figure(
+                &format!("diagnosis-{name}"),
+                &title,
+                format!("The diagnosis of {source}: {title}."),
+                plot,
+                WIDE,
+            )?);
+        }
+    }
     for (name, title, caption, plot) in mode_shapes(r) {
         out.push(figure(&name, &title, caption, Plot::Shape(plot), SQUARE)?);
     }

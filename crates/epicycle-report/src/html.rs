@@ -143,6 +143,9 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
     ] {
         let _ = writeln!(o, "<li><a href=\"#{id}\">{title}</a></li>");
     }
+    if s.diagnosis.is_some() {
+        o.push_str("<li><a href=\"#diagnosis\">Diagnosis of a recorded signal</a></li>\n");
+    }
     o.push_str("</ol></nav>\n");
     let _ = writeln!(
         o,
@@ -332,6 +335,14 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
     }
 
     fe_section(&mut o, s, paper);
+    if let Some((source, d)) = &s.diagnosis {
+        diagnosis_section(&mut o, source, d);
+        for (i, f) in figures.iter().enumerate() {
+            if f.name.starts_with("diagnosis-") {
+                figure_html(&mut o, f, i + 1);
+            }
+        }
+    }
 
     let _ = write!(
         o,
@@ -623,6 +634,69 @@ fn campbell_table(o: &mut String, r: &Results) {
                     Some(false) => "no".into(),
                     None => "(no operating speed)".into(),
                 },
+            ],
+        );
+    }
+    o.push_str("</table>\n");
+}
+
+/// The diagnosis of `epicycle report --signal`: the speed, the verdict and the family
+/// levels (the figures follow it).
+fn diagnosis_section(o: &mut String, source: &str, d: &epicycle_core::diagnose::Diagnosis) {
+    o.push_str("<h2 id=\"diagnosis\">Diagnosis of a recorded signal</h2>\n");
+    let _ = writeln!(
+        o,
+        "<p>{} ({:.3} s at {} Hz). Speed: {}; mesh frequency {:.2} Hz. {:.1} carrier turns \
+         averaged; envelope band {:.0} to {:.0} Hz (fast kurtogram).{} The method and its \
+         limits are in docs/diagnose.md.</p>",
+        esc(source),
+        d.duration_s,
+        d.sample_rate,
+        esc(&d.speed.method),
+        d.speed.mesh_hz,
+        d.carrier_turns,
+        d.envelope_band.low_hz,
+        d.envelope_band.high_hz,
+        if d.baseline {
+            " Compared with a baseline recording."
+        } else {
+            ""
+        }
+    );
+    head(o, &["component", "status", "summary", "strongest evidence"]);
+    for v in &d.verdict {
+        let ev = v
+            .evidence
+            .first()
+            .map(|e| format!("{}: {:.2} (threshold {:.2})", e.what, e.value, e.threshold))
+            .unwrap_or_default();
+        row(
+            o,
+            &[v.component.clone(), v.status.clone(), v.summary.clone(), ev],
+        );
+    }
+    o.push_str("</table>\n");
+    head(
+        o,
+        &[
+            "family",
+            "spectrum",
+            "level above the floor (dB)",
+            "lines",
+            "at least 6 dB",
+        ],
+    );
+    for f in &d.families {
+        row(
+            o,
+            &[
+                f.family.clone(),
+                f.spectrum.clone(),
+                f.level_db
+                    .map(|v| format!("{v:.1}"))
+                    .unwrap_or_else(|| "-".into()),
+                f.lines.len().to_string(),
+                f.lines_above.to_string(),
             ],
         );
     }

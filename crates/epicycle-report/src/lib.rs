@@ -65,6 +65,9 @@ pub struct Settings {
     pub peaks: usize,
     /// FE results (`fe.json` of `epicycle fe -o DIR`), with the path they came from.
     pub fe: Option<(PathBuf, serde_json::Value)>,
+    /// A diagnosis of a recorded signal (`epicycle report --signal FILE`), with the
+    /// recording's description: the report then has a diagnosis section.
+    pub diagnosis: Option<(String, epicycle_core::diagnose::Diagnosis)>,
 }
 
 impl Settings {
@@ -102,6 +105,7 @@ impl Settings {
             faults: Vec::new(),
             peaks: 10,
             fe,
+            diagnosis: None,
         }
     }
 

@@ -311,3 +311,26 @@ pub(crate) fn exec(args: DiagnoseArgs) -> Result<()> {
     ));
     Ok(())
 }
+
+/// The diagnosis `epicycle report --signal FILE` shows: the recording's default channel,
+/// at the sun speed `rpm` taken as exact (`exact`) or estimated within +-20 % of it;
+/// with the recording's description.
+pub(crate) fn for_report(
+    loaded: &Loaded,
+    path: &Path,
+    rpm: f64,
+    exact: bool,
+) -> Result<(String, Diagnosis)> {
+    let c = Checked {
+        speed: if exact {
+            SpeedArg::Exact(rpm)
+        } else {
+            SpeedArg::Search(0.8 * rpm, 1.2 * rpm)
+        },
+        sample_rate: None,
+        harmonics: 3,
+    };
+    let (rec, d) = run(loaded, &c, path, None, None)
+        .map_err(|e| InputError(format!("--signal {}: {e:#}", path.display())))?;
+    Ok((format!("{} ({})", path.display(), rec.detail), d))
+}

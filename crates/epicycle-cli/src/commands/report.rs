@@ -44,6 +44,12 @@ pub(crate) struct ReportArgs {
     /// DIR`).
     #[arg(long, value_name = "DIR")]
     fe: Option<PathBuf>,
+    /// Add a diagnosis of this recording (WAV, or CSV with a time column; its first
+    /// channel, or the acceleration column of a signal.csv `epicycle simulate` wrote):
+    /// at the --speed given taken as exact, or without --speed estimated from the
+    /// recording within +-20 % of the file's speed (as `epicycle diagnose`).
+    #[arg(long, value_name = "FILE")]
+    signal: Option<PathBuf>,
     #[command(flatten)]
     speed: SunSpeed,
     #[command(flatten)]
@@ -224,6 +230,15 @@ pub(crate) fn exec(a: ReportArgs) -> Result<()> {
         bar.set_message(step.to_string());
         bar.set_position((f.clamp(0.0, 1.0) * 1000.0) as u64);
     };
+    let mut s = s;
+    if let Some(path) = &a.signal {
+        s.diagnosis = Some(crate::commands::diagnose::for_report(
+            &loaded,
+            path,
+            s.speed_rpm,
+            a.speed.speed.is_some(),
+        )?);
+    }
     let report = epicycle_report::build(&loaded, &s, &progress).map_err(|e| match e {
         ReportError::Settings(_) | ReportError::Input(_) => {
             anyhow::Error::new(InputError(e.to_string()))
