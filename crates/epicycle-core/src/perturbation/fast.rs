@@ -120,8 +120,7 @@ impl Coupling {
         let n = self.n();
         let nc = self.out.len();
         let ng = self.groups.len();
-        let zeta = self.zeta;
-        if !(zeta > 0.0 && zeta < 1.0) || n == 0 || nc == 0 {
+        if !(self.zeta > 0.0 && self.zeta < 1.0) || n == 0 || nc == 0 {
             return None;
         }
         if mesh_hz.iter().any(|f| !f.is_finite()) {
@@ -135,244 +134,39 @@ impl Coupling {
             .iter()
             .map(|f| sorted.partition_point(|x| x < f))
             .collect();
-        let beta = TAU / f64::from(self.q);
-        let wd: Vec<f64> = self
-            .omega
-            .iter()
-            .map(|w| w * (1.0 - zeta * zeta).sqrt())
-            .collect();
-        // Roots p_j^+ (index 2j) and p_j^- (2j + 1).
-        let roots: Vec<C64> = (0..2 * n)
-            .map(|js| {
-                let j = js / 2;
-                let s = if js % 2 == 0 { 1.0 } else { -1.0 };
-                C64::new(s * wd[j], zeta * self.omega[j])
-            })
-            .collect();
-        // Theta[j'][js], split in real and imaginary parts, and its modulus.
-        let n2 = 2 * n;
-        let mut th_re = vec![0.0; n * n2];
-        let mut th_im = vec![0.0; n * n2];
-        let mut th_abs = vec![0.0; n * n2];
-        for jp in 0..n {
-            let w = self.omega[jp];
-            for (js, &p) in roots.iter().enumerate() {
-                let t = (C64::new(w * w, 0.0) - p * p - C64::new(0.0, 2.0 * zeta * w) * p).inv();
-                th_re[jp * n2 + js] = t.re;
-                th_im[jp * n2 + js] = t.im;
-                th_abs[jp * n2 + js] = t.norm();
-            }
-        }
-        // Modes of equal frequency (the repeated pairs, exactly equal) share their poles:
-        // the residues of a pole position are summed.
-        let mut uniq: Vec<f64> = Vec::new();
-        let class: Vec<usize> = self
-            .omega
-            .iter()
-            .map(|&w| match uniq.iter().position(|&u| u == w) {
-                Some(i) => i,
-                None => {
-                    uniq.push(w);
-                    uniq.len() - 1
-                }
-            })
-            .collect();
-        let nu = uniq.len();
-        let slots = nu * 2 * nu;
-        // The harmonics in chunks of about BATCH poles, each chunk's poles summed at every
-        // target by its own multipole sum, the chunks in parallel (a fixed split: the
-        // results do not depend on the number of threads).
+        let form = PoleForm::new(self);
         // The lines of the harmonics that are whole multiples of the mesh frequency carry
         // the healthy mesh's variation, far stronger than the damage's own lines. In the
         // pole form their large residues can cost the weak damage resonances their digits
         // (the rounding of a Cauchy sum grows with its terms, not with its value), so their
-        // poles are summed in channels of their own (`nc..2 nc`): where the sum of both
-        // sets is not accurate enough, those `harmonics` lines (of `harmonics x q`) are
-        // added by the dense sum instead, at that frequency only.
+        // poles are summed apart: where the sum of both sets is not accurate enough, those
+        // `harmonics` lines (of `harmonics x q`) are added by the dense sum instead, at that
+        // frequency only.
         let q = self.q as usize;
         let direct = |h: usize| q > 1 && h.is_multiple_of(q);
-        let nc2 = 2 * nc;
-        let per_chunk = (BATCH / (2 * slots)).max(1);
-        let chunks: Vec<(usize, usize)> = (0..self.d.len())
-            .step_by(per_chunk)
-            .map(|a| (a, (a + per_chunk).min(self.d.len())))
-            .collect();
-        // The chunks in a fixed number of groups, each group's chunks added in turn to one
-        // set of targets: the targets' sums (each the size of every target times every
-        // channel) are allocated once per group rather than once per chunk, which for a
-        // damaged ring (hundreds of harmonics, tens of thousands of targets) had the
-        // allocator clearing fresh pages for most of the run.
-        // Many targets are summed in parallel inside each batch (`fmm::Targets` splits
-        // them), so then one group holds every batch.
-        let group_count = if sorted.len() >= fmm::PARALLEL_TARGETS {
-            1
-        } else {
-            GROUPS
-        };
-        let groups: Vec<&[(usize, usize)]> = chunks
-            .chunks(chunks.len().div_ceil(group_count).max(1))
-            .collect();
-        let partial: Vec<fmm::Sums> = groups
-            .par_iter()
-            .map(|group| {
-                let mut targets = fmm::Targets::new(sorted.clone(), nc2);
-                // Work space reused by every batch of the group.
-                let cap = 2 * slots * group.iter().map(|&(h0, h1)| h1 - h0).max().unwrap_or(0);
-                let mut z: Vec<C64> = Vec::with_capacity(cap);
-                let mut rho_re: Vec<f64> = Vec::with_capacity(cap * nc2);
-                let mut rho_im: Vec<f64> = Vec::with_capacity(cap * nc2);
-                let mut mass: Vec<f64> = Vec::with_capacity(cap * nc2);
-                let zeros = vec![0.0; nc];
-                // Per harmonic: the summed residues per (class of j, root, class of k).
-                let mut acc_re = vec![0.0; slots * nc];
-                let mut acc_im = vec![0.0; slots * nc];
-                let mut acc_m = vec![0.0; slots * nc];
-                // Per (h, k): g~ = out_cj' conj(f_j') and xt for every root.
-                let mut f = vec![C64::new(0.0, 0.0); n];
-                let mut gt_re = vec![0.0; nc * n];
-                let mut gt_im = vec![0.0; nc * n];
-                let mut gt_abs = vec![0.0; nc * n];
-                let mut xt_re = vec![0.0; nc * n2];
-                let mut xt_im = vec![0.0; nc * n2];
-                let mut xt_abs = vec![0.0; nc * n2];
-                for &(h0, h1) in group.iter() {
-                    z.clear();
-                    rho_re.clear();
-                    rho_im.clear();
-                    mass.clear();
-                    for (hi, dh) in self.d.iter().enumerate().take(h1).skip(h0) {
-                        let own = direct(hi + 1);
-                        let hb = (hi + 1) as f64 * beta;
-                        acc_re.iter_mut().for_each(|v| *v = 0.0);
-                        acc_im.iter_mut().for_each(|v| *v = 0.0);
-                        acc_m.iter_mut().for_each(|v| *v = 0.0);
-                        for k in 0..n {
-                            let mut any = false;
-                            for j in 0..n {
-                                f[j] = dh[j * n + k] * (0.5 * self.c0[k]);
-                                any |= f[j] != C64::new(0.0, 0.0);
-                            }
-                            if !any {
-                                continue;
-                            }
-                            for c in 0..nc {
-                                for jp in 0..n {
-                                    let g = f[jp].conj() * self.out[c][jp];
-                                    gt_re[c * n + jp] = g.re;
-                                    gt_im[c * n + jp] = g.im;
-                                    gt_abs[c * n + jp] = (g.re * g.re + g.im * g.im).sqrt();
-                                }
-                            }
-                            xt_re.iter_mut().for_each(|v| *v = 0.0);
-                            xt_im.iter_mut().for_each(|v| *v = 0.0);
-                            xt_abs.iter_mut().for_each(|v| *v = 0.0);
-                            for c in 0..nc {
-                                let (xr, xi, xa) = (
-                                    &mut xt_re[c * n2..(c + 1) * n2],
-                                    &mut xt_im[c * n2..(c + 1) * n2],
-                                    &mut xt_abs[c * n2..(c + 1) * n2],
-                                );
-                                for jp in 0..n {
-                                    let (gr, gi, ga) =
-                                        (gt_re[c * n + jp], gt_im[c * n + jp], gt_abs[c * n + jp]);
-                                    if ga == 0.0 {
-                                        continue;
-                                    }
-                                    let (tr, ti, ta) = (
-                                        &th_re[jp * n2..(jp + 1) * n2],
-                                        &th_im[jp * n2..(jp + 1) * n2],
-                                        &th_abs[jp * n2..(jp + 1) * n2],
-                                    );
-                                    for js in 0..n2 {
-                                        xr[js] += gr * tr[js] - gi * ti[js];
-                                        xi[js] += gr * ti[js] + gi * tr[js];
-                                        xa[js] += ga * ta[js];
-                                    }
-                                }
-                            }
-                            for j in 0..n {
-                                if f[j] == C64::new(0.0, 0.0) {
-                                    continue;
-                                }
-                                for s in 0..2 {
-                                    let js = 2 * j + s;
-                                    let slot = (class[j] * 2 + s) * nu + class[k];
-                                    let sign = if s == 0 { -1.0 } else { 1.0 };
-                                    let base = f[j] * (sign / (2.0 * wd[j] * hb));
-                                    for c in 0..nc {
-                                        let r = base * self.out[c][j];
-                                        let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
-                                        let v = r * xt;
-                                        acc_re[slot * nc + c] += v.re;
-                                        acc_im[slot * nc + c] += v.im;
-                                        acc_m[slot * nc + c] += (r.re * r.re + r.im * r.im).sqrt()
-                                            * xt_abs[c * n2 + js];
-                                    }
-                                }
-                            }
-                        }
-                        for slot in 0..slots {
-                            let m = &acc_m[slot * nc..(slot + 1) * nc];
-                            if m.iter().all(|x| *x == 0.0) {
-                                continue;
-                            }
-                            let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
-                            let w = uniq[uj];
-                            let root = C64::new(
-                                if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
-                                zeta * w,
-                            );
-                            for sigma in [1.0, -1.0] {
-                                z.push((root - sigma * uniq[uk]) / hb);
-                                // The damage lines' weights in channels 0..nc, the whole
-                                // harmonics' in nc..2 nc.
-                                for (v, a) in [
-                                    (&mut rho_re, &acc_re[slot * nc..(slot + 1) * nc]),
-                                    (&mut rho_im, &acc_im[slot * nc..(slot + 1) * nc]),
-                                    (&mut mass, m),
-                                ] {
-                                    if own {
-                                        v.extend_from_slice(&zeros);
-                                        v.extend_from_slice(a);
-                                    } else {
-                                        v.extend_from_slice(a);
-                                        v.extend_from_slice(&zeros);
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    targets.add(&z, &rho_re, &rho_im, &mass);
-                }
-                targets.finish()
-            })
-            .collect();
-        let mut sums = fmm::Sums {
-            re: vec![0.0; sorted.len() * nc2],
-            trunc: vec![0.0; sorted.len() * nc2],
-            mass: vec![0.0; sorted.len() * nc2],
-        };
-        for p in &partial {
-            for (a, b) in [
-                (&mut sums.re, &p.re),
-                (&mut sums.trunc, &p.trunc),
-                (&mut sums.mass, &p.mass),
-            ] {
-                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-            }
-        }
+        let (whole, damage): (Vec<usize>, Vec<usize>) =
+            (1..=self.d.len()).partition(|&h| direct(h));
+        let (own, own_chunks) = form.sums(self, &sorted, &damage);
+        let (healthy, healthy_chunks) = form.sums(self, &sorted, &whole);
         // The multipole sums' rounding (kernel, expansions and translations), the residues'
-        // and the sum over the chunks.
-        let rounding =
-            (16.0 + chunks.len() as f64 + 2.0 * n as f64 + 4.0 * fmm::P_MAX as f64) * f64::EPSILON;
+        // (sums over the modes and the active meshes) and the sum over the chunks.
+        let rounding = (16.0
+            + own_chunks.max(healthy_chunks) as f64
+            + 2.0 * n as f64
+            + self.meshes.len() as f64
+            + 4.0 * fmm::P_MAX as f64)
+            * f64::EPSILON;
         // Per channel: the value and error bound with both sets in the pole form, or, where
         // that bound is above the tolerance, with the whole harmonics by the dense sum.
         let channel = |u: usize, c: usize, whole: Option<&[f64]>| -> (f64, f64) {
-            let (d, h) = (u * nc2 + c, u * nc2 + nc + c);
-            let bound = |i: usize| sums.trunc[i] + rounding * sums.mass[i];
+            let i = u * nc + c;
+            let bound = |s: &fmm::Sums| s.trunc[i] + rounding * s.mass[i];
             match whole {
-                None => (2.0 * (sums.re[d] + sums.re[h]), 2.0 * (bound(d) + bound(h))),
-                Some(w) => (2.0 * sums.re[d] + w[c], 2.0 * bound(d)),
+                None => (
+                    2.0 * (own.re[i] + healthy.re[i]),
+                    2.0 * (bound(&own) + bound(&healthy)),
+                ),
+                Some(w) => (2.0 * own.re[i] + w[c], 2.0 * bound(&own)),
             }
         };
         let accurate = |u: usize, c: usize, whole: Option<&[f64]>| {
@@ -381,7 +175,7 @@ impl Coupling {
             s.is_finite() && e.is_finite() && e <= AMPLITUDE_TOLERANCE * s
         };
         let need: Vec<usize> = (0..sorted.len())
-            .filter(|&u| q > 1 && (0..nc).any(|c| !accurate(u, c, None)))
+            .filter(|&u| !whole.is_empty() && (0..nc).any(|c| !accurate(u, c, None)))
             .collect();
         let whole_power: Vec<Vec<f64>> = need
             .par_iter()
@@ -411,6 +205,301 @@ impl Coupling {
             errors.push(err);
         }
         Some(Bounded { values, errors })
+    }
+}
+
+/// What the poles of every harmonic share: the roots, the conjugate responses `Theta`
+/// folded with each mesh, and the classes of equal natural frequency.
+///
+/// `xt` of the pole of root `js` for the lines `(h, k)` is
+/// `sum_j' conj(f_j') out_cj' Theta_j'(js)`, `f_j' = D_h[j', k] C_k / 2`. With
+/// `D_h = sum_m gamma_hm b_m b_m^T` it is
+/// `sum_m conj(gamma_hm) b_m[k] C_k / 2 Y_m(c, js)`, `Y_m(c, js) = sum_j' b_m[j'] out_cj'
+/// Theta_j'(js)` tabulated once: a harmonic then costs its active meshes (one to five off
+/// the whole harmonics for a damaged tooth) instead of a sum over every mode.
+struct PoleForm {
+    n: usize,
+    nc: usize,
+    meshes: usize,
+    zeta: f64,
+    /// Damped natural frequencies, rad/s.
+    wd: Vec<f64>,
+    /// Distinct natural frequencies (rad/s) and the class of each mode among them: modes of
+    /// equal frequency (the repeated pairs, exactly equal) share their poles, whose
+    /// residues are summed.
+    uniq: Vec<f64>,
+    class: Vec<usize>,
+    /// `Y_m(c, js)` at `(m * nc + c) * 2n + js` (real and imaginary parts), and the bound
+    /// `sum_j' |b_m[j'] out_cj'| |Theta_j'(js)|` of its terms.
+    y_re: Vec<f64>,
+    y_im: Vec<f64>,
+    y_abs: Vec<f64>,
+}
+
+impl PoleForm {
+    fn new(cp: &Coupling) -> Self {
+        let (n, nc, zeta) = (cp.n(), cp.out.len(), cp.zeta);
+        let meshes = cp.meshes.len();
+        let wd: Vec<f64> = cp
+            .omega
+            .iter()
+            .map(|w| w * (1.0 - zeta * zeta).sqrt())
+            .collect();
+        // Roots p_j^+ (index 2j) and p_j^- (2j + 1), and Theta_j'(js).
+        let n2 = 2 * n;
+        let roots: Vec<C64> = (0..n2)
+            .map(|js| {
+                let j = js / 2;
+                let s = if js % 2 == 0 { 1.0 } else { -1.0 };
+                C64::new(s * wd[j], zeta * cp.omega[j])
+            })
+            .collect();
+        let theta: Vec<C64> = (0..n * n2)
+            .map(|i| {
+                let (jp, p) = (i / n2, roots[i % n2]);
+                let w = cp.omega[jp];
+                (C64::new(w * w, 0.0) - p * p - C64::new(0.0, 2.0 * zeta * w) * p).inv()
+            })
+            .collect();
+        let size = meshes * nc * n2;
+        let (mut y_re, mut y_im, mut y_abs) = (vec![0.0; size], vec![0.0; size], vec![0.0; size]);
+        for (m, (_, b)) in cp.meshes.iter().enumerate() {
+            for c in 0..nc {
+                let at = (m * nc + c) * n2;
+                for jp in 0..n {
+                    let g = b[jp] * cp.out[c][jp];
+                    if g == 0.0 {
+                        continue;
+                    }
+                    for js in 0..n2 {
+                        let t = theta[jp * n2 + js];
+                        y_re[at + js] += g * t.re;
+                        y_im[at + js] += g * t.im;
+                        y_abs[at + js] += g.abs() * t.norm();
+                    }
+                }
+            }
+        }
+        let mut uniq: Vec<f64> = Vec::new();
+        let class: Vec<usize> = cp
+            .omega
+            .iter()
+            .map(|&w| match uniq.iter().position(|&u| u == w) {
+                Some(i) => i,
+                None => {
+                    uniq.push(w);
+                    uniq.len() - 1
+                }
+            })
+            .collect();
+        PoleForm {
+            n,
+            nc,
+            meshes,
+            zeta,
+            wd,
+            uniq,
+            class,
+            y_re,
+            y_im,
+            y_abs,
+        }
+    }
+
+    /// Pole slots per harmonic: (class of j, root, class of k).
+    fn slots(&self) -> usize {
+        let nu = self.uniq.len();
+        nu * 2 * nu
+    }
+
+    /// The Cauchy sums of the poles of `harmonics` (from 1) at the `sorted` targets, `nc`
+    /// channels, and the number of batches they were summed in.
+    fn sums(&self, cp: &Coupling, sorted: &[f64], harmonics: &[usize]) -> (fmm::Sums, usize) {
+        let nc = self.nc;
+        let slots = self.slots();
+        // The harmonics in chunks of about BATCH poles, each chunk's poles summed at every
+        // target by its own multipole sum, the chunks in parallel (a fixed split: the
+        // results do not depend on the number of threads).
+        let per_chunk = (BATCH / (2 * slots)).max(1);
+        let chunks: Vec<&[usize]> = harmonics.chunks(per_chunk).collect();
+        // The chunks in a fixed number of groups, each group's chunks added in turn to one
+        // set of targets: the targets' sums (each the size of every target times every
+        // channel) are allocated once per group rather than once per chunk, which for a
+        // damaged ring (hundreds of harmonics, tens of thousands of targets) had the
+        // allocator clearing fresh pages for most of the run.
+        // (Each batch also sums its targets in parallel, but building a batch's source tree
+        // and moments is sequential: groups keep both cores busy there.)
+        let groups: Vec<&[&[usize]]> = chunks
+            .chunks(chunks.len().div_ceil(GROUPS).max(1))
+            .collect();
+        let partial: Vec<fmm::Sums> = groups
+            .par_iter()
+            .map(|group| {
+                let mut targets = fmm::Targets::new(sorted.to_vec(), nc);
+                let mut batch = Batch::new(self, group.iter().map(|c| c.len()).max());
+                for chunk in group.iter() {
+                    batch.clear();
+                    for &h in chunk.iter() {
+                        batch.push_harmonic(self, cp, h);
+                    }
+                    targets.add(&batch.z, &batch.rho_re, &batch.rho_im, &batch.mass);
+                }
+                targets.finish()
+            })
+            .collect();
+        let mut sums = fmm::Sums {
+            re: vec![0.0; sorted.len() * nc],
+            trunc: vec![0.0; sorted.len() * nc],
+            mass: vec![0.0; sorted.len() * nc],
+        };
+        for p in &partial {
+            for (a, b) in [
+                (&mut sums.re, &p.re),
+                (&mut sums.trunc, &p.trunc),
+                (&mut sums.mass, &p.mass),
+            ] {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+            }
+        }
+        (sums, chunks.len())
+    }
+}
+
+/// The poles of a batch of harmonics with their weights and masses (`nc` per pole), and
+/// the work space that builds them.
+struct Batch {
+    z: Vec<C64>,
+    rho_re: Vec<f64>,
+    rho_im: Vec<f64>,
+    mass: Vec<f64>,
+    /// Per harmonic: the summed residues per (class of j, root, class of k) and channel.
+    acc_re: Vec<f64>,
+    acc_im: Vec<f64>,
+    acc_m: Vec<f64>,
+    /// Per (h, k): `f_j = D_h[j, k] C_k / 2`, and `xt` (with its bound) per channel and
+    /// root.
+    f: Vec<C64>,
+    xt_re: Vec<f64>,
+    xt_im: Vec<f64>,
+    xt_abs: Vec<f64>,
+    /// Per (h, k): the active meshes' `conj(gamma_hm) b_m[k] C_k / 2`.
+    active: Vec<(usize, C64)>,
+}
+
+impl Batch {
+    fn new(form: &PoleForm, harmonics: Option<usize>) -> Self {
+        let (n, nc, slots) = (form.n, form.nc, form.slots());
+        let cap = 2 * slots * harmonics.unwrap_or(0);
+        Batch {
+            z: Vec::with_capacity(cap),
+            rho_re: Vec::with_capacity(cap * nc),
+            rho_im: Vec::with_capacity(cap * nc),
+            mass: Vec::with_capacity(cap * nc),
+            acc_re: vec![0.0; slots * nc],
+            acc_im: vec![0.0; slots * nc],
+            acc_m: vec![0.0; slots * nc],
+            f: vec![C64::new(0.0, 0.0); n],
+            xt_re: vec![0.0; nc * 2 * n],
+            xt_im: vec![0.0; nc * 2 * n],
+            xt_abs: vec![0.0; nc * 2 * n],
+            active: Vec::with_capacity(form.meshes),
+        }
+    }
+
+    fn clear(&mut self) {
+        self.z.clear();
+        self.rho_re.clear();
+        self.rho_im.clear();
+        self.mass.clear();
+    }
+
+    /// Appends the poles of harmonic `h` (from 1): per slot, `sigma = +-1`.
+    fn push_harmonic(&mut self, form: &PoleForm, cp: &Coupling, h: usize) {
+        let (n, nc, nu) = (form.n, form.nc, form.uniq.len());
+        let n2 = 2 * n;
+        let zero = C64::new(0.0, 0.0);
+        let dh = &cp.d[h - 1];
+        let gamma = &cp.weights[h - 1];
+        let hb = h as f64 * TAU / f64::from(cp.q);
+        self.acc_re.iter_mut().for_each(|v| *v = 0.0);
+        self.acc_im.iter_mut().for_each(|v| *v = 0.0);
+        self.acc_m.iter_mut().for_each(|v| *v = 0.0);
+        for k in 0..n {
+            let mut any = false;
+            for j in 0..n {
+                self.f[j] = dh[j * n + k] * (0.5 * cp.c0[k]);
+                any |= self.f[j] != zero;
+            }
+            if !any {
+                continue;
+            }
+            self.active.clear();
+            for (m, (g, (_, b))) in gamma.iter().zip(&cp.meshes).enumerate() {
+                let w = g.conj() * (b[k] * 0.5 * cp.c0[k]);
+                if w != zero {
+                    self.active.push((m, w));
+                }
+            }
+            // xt_c(js) = sum_m w_m Y_m(c, js), with the bound sum_m |w_m| |Y|_m(c, js).
+            self.xt_re.iter_mut().for_each(|v| *v = 0.0);
+            self.xt_im.iter_mut().for_each(|v| *v = 0.0);
+            self.xt_abs.iter_mut().for_each(|v| *v = 0.0);
+            for &(m, w) in &self.active {
+                let wa = w.norm();
+                let at = m * nc * n2;
+                let (yr, yi, ya) = (
+                    &form.y_re[at..at + nc * n2],
+                    &form.y_im[at..at + nc * n2],
+                    &form.y_abs[at..at + nc * n2],
+                );
+                for i in 0..nc * n2 {
+                    self.xt_re[i] += w.re * yr[i] - w.im * yi[i];
+                    self.xt_im[i] += w.re * yi[i] + w.im * yr[i];
+                    self.xt_abs[i] += wa * ya[i];
+                }
+            }
+            for j in 0..n {
+                if self.f[j] == zero {
+                    continue;
+                }
+                for s in 0..2 {
+                    let js = 2 * j + s;
+                    let slot = (form.class[j] * 2 + s) * nu + form.class[k];
+                    let sign = if s == 0 { -1.0 } else { 1.0 };
+                    let base = self.f[j] * (sign / (2.0 * form.wd[j] * hb));
+                    for c in 0..nc {
+                        let r = base * cp.out[c][j];
+                        let xt = C64::new(self.xt_re[c * n2 + js], self.xt_im[c * n2 + js]);
+                        let v = r * xt;
+                        self.acc_re[slot * nc + c] += v.re;
+                        self.acc_im[slot * nc + c] += v.im;
+                        self.acc_m[slot * nc + c] +=
+                            (r.re * r.re + r.im * r.im).sqrt() * self.xt_abs[c * n2 + js];
+                    }
+                }
+            }
+        }
+        let zeta = form.zeta;
+        for slot in 0..form.slots() {
+            let m = &self.acc_m[slot * nc..(slot + 1) * nc];
+            if m.iter().all(|x| *x == 0.0) {
+                continue;
+            }
+            let (uj, s, uk) = (slot / (2 * nu), (slot / nu) % 2, slot % nu);
+            let w = form.uniq[uj];
+            let root = C64::new(
+                if s == 0 { 1.0 } else { -1.0 } * w * (1.0 - zeta * zeta).sqrt(),
+                zeta * w,
+            );
+            for sigma in [1.0, -1.0] {
+                self.z.push((root - sigma * form.uniq[uk]) / hb);
+                self.rho_re
+                    .extend_from_slice(&self.acc_re[slot * nc..(slot + 1) * nc]);
+                self.rho_im
+                    .extend_from_slice(&self.acc_im[slot * nc..(slot + 1) * nc]);
+                self.mass.extend_from_slice(m);
+            }
+        }
     }
 }
 

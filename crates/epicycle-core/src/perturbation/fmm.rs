@@ -28,11 +28,11 @@ use num_complex::Complex64 as C64;
 use rayon::prelude::*;
 
 /// Separation ratio for far interactions.
-const THETA: f64 = 0.4;
+const THETA: f64 = 0.3;
 /// Truncation bound of one far interaction, relative to `sum |rho| / (d (1 - theta'))`.
 const TRUNCATION: f64 = 1e-15;
 /// The largest number of expansion terms: [`order`] at `THETA`.
-pub const P_MAX: usize = 39;
+pub const P_MAX: usize = 29;
 /// Targets per leaf of the target tree.
 const TARGET_LEAF: usize = 16;
 /// Sources per leaf of the source tree.

@@ -232,6 +232,9 @@ pub struct Coupling {
     pub mode_groups: Vec<(Vec<usize>, f64, usize)>,
     /// Per mesh: `(k0, b = Phi_e^T e_m)`.
     pub meshes: Vec<(f64, Vec<f64>)>,
+    /// Per harmonic h (index h - 1), per mesh m: the weight `gamma_hm = 2 k0_m c_m[h]` of
+    /// `D_h = sum_m gamma_hm b_m b_m^T` (`c_m[h]` the mesh's Fourier coefficient).
+    pub weights: Vec<Vec<C64>>,
 }
 
 /// Modes of the mean stiffness and the mesh vectors, shared by the perturbation and the
@@ -319,11 +322,19 @@ impl Coupling {
         let coeffs: Vec<Vec<C64>> = (0..p.schedule.meshes.len())
             .map(|m| p.schedule.coefficients(m))
             .collect();
+        let weights: Vec<Vec<C64>> = (1..=h_max)
+            .map(|h| {
+                meshes
+                    .iter()
+                    .zip(&coeffs)
+                    .map(|((k0, _), c)| 2.0 * c[h] * *k0)
+                    .collect()
+            })
+            .collect();
         let mut d = Vec::with_capacity(h_max);
-        for h in 1..=h_max {
+        for wh in &weights {
             let mut dh = vec![C64::new(0.0, 0.0); n * n];
-            for ((k0, b), c) in meshes.iter().zip(&coeffs) {
-                let g = 2.0 * c[h] * *k0;
+            for ((_, b), &g) in meshes.iter().zip(wh) {
                 for j in 0..n {
                     for k in 0..n {
                         dh[j * n + k] += g * b[j] * b[k];
@@ -378,6 +389,7 @@ impl Coupling {
             q: p.schedule.period,
             mode_groups,
             meshes,
+            weights,
         }
     }
 
