@@ -127,11 +127,12 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
                         c => c,
                     };
                     // The damaged component must be among the alarms. A healthy record
-                    // judged against its baseline must raise none. (Without a baseline,
-                    // and beside the damaged one, other components can be flagged on
-                    // these signals: they are printed above; see docs/diagnose.md.)
+                    // must raise none, with or without a baseline. (Beside the damaged
+                    // one, other components can be flagged on these signals: they are
+                    // printed above; see docs/diagnose.md.)
                     let ok = match expect {
-                        None => !with_base || a.is_empty(),
+                        None if gear.is_none() => a.is_empty(),
+                        None => true,
                         Some(c) => d
                             .verdict
                             .iter()

@@ -21,6 +21,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
+pub mod antialias;
 pub mod housing;
 pub mod newmark;
 mod rng;

@@ -101,6 +101,22 @@ impl<'a> Tracker<'a> {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// The breakpoint of mesh `mi` in `(from, to]` (the last one there), or `to`.
+    fn break_of(&self, mi: usize, from: f64, to: f64) -> f64 {
+        let q = f64::from(self.schedule.period);
+        let mut found = to;
+        let first = (from / q).floor();
+        for base in [first * q, (first + 1.0) * q] {
+            for &b in &self.breakpoints[mi] {
+                let t = base + b;
+                if t > from && t <= to {
+                    found = t;
+                }
+            }
+        }
+        found
+    }
+
     /// The values at `tau`; whether any changed.
     fn update(&mut self, tau: f64) -> bool {
         if tau < self.next_change {
@@ -147,6 +163,9 @@ struct Sensor<'a> {
     ring: Option<super::housing::RingFilter>,
     /// Each planet's dynamic ring-mesh force and angle at the current sample.
     ring_forces: Vec<(f64, f64)>,
+    /// The jumps of the ring-planet mesh forces: planet, instant (in samples from the
+    /// first) and size, N.
+    jumps: Vec<(usize, f64, f64)>,
     /// Every sensor's angle, the main one first.
     angles: Vec<f64>,
 }
@@ -203,6 +222,7 @@ impl<'a> Sensor<'a> {
                 .as_ref()
                 .map(|r| super::housing::RingFilter::new(r, 1.0 / settings.sample_rate)),
             ring_forces: Vec::new(),
+            jumps: Vec::new(),
             angles: std::iter::once(settings.sensor_angle)
                 .chain(settings.extra_sensor_angles.iter().copied())
                 .collect(),
@@ -211,7 +231,8 @@ impl<'a> Sensor<'a> {
 
     /// Records a sample; an error when a mesh deflection is not a number or leaves the
     /// linear model's range (beyond the smallest module: an instability, a resonance
-    /// driven too hard), where the run stops.
+    /// driven too hard), where the run stops. The sensor's signal itself is formed at the
+    /// end ([`Sensor::finish`]), once every jump of the mesh forces is known.
     fn record(
         &mut self,
         t: f64,
@@ -221,10 +242,6 @@ impl<'a> Sensor<'a> {
     ) -> Result<(), AnalysisError> {
         let settings = self.settings;
         let duration = settings.duration;
-        let revs = settings.speed.revolutions(t, duration);
-        let carrier_angle = TAU * revs * self.kin.carrier_per_sun;
-        let mut acc = vec![0.0; self.angles.len()];
-        self.ring_forces.clear();
         let mut worst = (0.0f64, 0usize);
         for (mi, (k0, form)) in self.meshes.terms.iter().enumerate() {
             let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
@@ -232,44 +249,100 @@ impl<'a> Sensor<'a> {
                 worst = (d.abs(), mi);
             }
             if let Some(p) = self.ring_planet[mi] {
-                let fmesh = k0 * s[mi] * d;
-                out.ring_mesh_force[p].push(fmesh);
-                if self.ring.is_some() {
-                    let theta = self.g.planet_angles[p] + carrier_angle;
-                    self.ring_forces
-                        .push((fmesh - self.static_force[mi], theta));
-                    continue;
-                }
-                for (a, angle) in acc.iter_mut().zip(&self.angles) {
-                    let ang = self.g.planet_angles[p] + carrier_angle - angle;
-                    *a += settings.sensor_window.weight(ang, self.width)
-                        * (fmesh - self.static_force[mi]);
-                }
+                out.ring_mesh_force[p].push(k0 * s[mi] * d);
             }
         }
         out.time_s.push(t);
         out.sun_rpm.push(settings.speed.rpm(t, duration));
-        out.sun_revolutions.push(revs);
-        if let Some(ring) = self.ring.as_mut() {
-            ring.push(&self.ring_forces, &self.angles, &mut acc);
-        }
-        for (j, u) in acc.into_iter().enumerate() {
-            let a = match self.housing.get_mut(j) {
-                _ if self.ring.is_some() => u,
-                Some(h) => h.push(u),
-                None => u / self.g.ring.mass,
-            };
-            match j {
-                0 => out.acceleration_clean.push(a),
-                _ => out.extra_sensors[j - 1].push(a),
-            }
-        }
+        out.sun_revolutions.push(settings.speed.revolutions(t, duration));
         if let Some(cs) = out.coordinates.as_mut() {
             for (ci, col) in cs.iter_mut().enumerate() {
                 col.push(x[ci]);
             }
         }
         self.within_range(worst, t)
+    }
+
+    /// Notes the jumps of the ring-planet mesh forces where the stiffness states change
+    /// from `old` to `new` between mesh positions `from` and `to` (the step ending at `t`,
+    /// of `h` s), at the deflections of `x`.
+    #[allow(clippy::too_many_arguments)]
+    fn jumps(
+        &mut self,
+        tracker: &Tracker,
+        old: &[f64],
+        (from, to): (f64, f64),
+        t: f64,
+        h: f64,
+        x: &[f64],
+    ) {
+        let fs = self.settings.sample_rate;
+        for (mi, (k0, form)) in self.meshes.terms.iter().enumerate() {
+            let Some(p) = self.ring_planet[mi] else {
+                continue;
+            };
+            let ds = tracker.values[mi] - old[mi];
+            if ds == 0.0 {
+                continue;
+            }
+            let at = tracker.break_of(mi, from, to);
+            let frac = if to > from { (to - at) / (to - from) } else { 0.0 };
+            let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
+            self.jumps.push((p, (t - frac * h) * fs, k0 * ds * d));
+        }
+    }
+
+    /// The sensors' signals from the recorded mesh forces: each force less its static
+    /// part, its jumps band-limited ([`super::antialias`]), weighted by the planet's
+    /// window and taken through the transfer path.
+    fn finish(&mut self, out: &mut Simulation) {
+        let settings = self.settings;
+        let np = out.ring_mesh_force.len();
+        let mut stat = vec![0.0; np];
+        for (mi, p) in self.ring_planet.iter().enumerate() {
+            if let Some(p) = p {
+                stat[*p] = self.static_force[mi];
+            }
+        }
+        let mut dynamic: Vec<Vec<f64>> = out
+            .ring_mesh_force
+            .iter()
+            .zip(&stat)
+            .map(|(f, s0)| f.iter().map(|v| v - s0).collect())
+            .collect();
+        let step = super::antialias::BandLimitedStep::new();
+        for &(p, t0, df) in &self.jumps {
+            step.add_jump(&mut dynamic[p], t0, df);
+        }
+        for (i, revs) in out.sun_revolutions.iter().enumerate() {
+            let carrier_angle = TAU * revs * self.kin.carrier_per_sun;
+            let mut acc = vec![0.0; self.angles.len()];
+            self.ring_forces.clear();
+            for (p, f) in dynamic.iter().enumerate() {
+                let theta = self.g.planet_angles[p] + carrier_angle;
+                if self.ring.is_some() {
+                    self.ring_forces.push((f[i], theta));
+                    continue;
+                }
+                for (a, angle) in acc.iter_mut().zip(&self.angles) {
+                    *a += settings.sensor_window.weight(theta - angle, self.width) * f[i];
+                }
+            }
+            if let Some(ring) = self.ring.as_mut() {
+                ring.push(&self.ring_forces, &self.angles, &mut acc);
+            }
+            for (j, u) in acc.into_iter().enumerate() {
+                let a = match self.housing.get_mut(j) {
+                    _ if self.ring.is_some() => u,
+                    Some(h) => h.push(u),
+                    None => u / self.g.ring.mass,
+                };
+                match j {
+                    0 => out.acceleration_clean.push(a),
+                    _ => out.extra_sensors[j - 1].push(a),
+                }
+            }
+        }
     }
 
     fn within_range(&self, (d, mi): (f64, usize), t: f64) -> Result<(), AnalysisError> {
@@ -410,12 +483,44 @@ pub(super) fn integrate(
     let mut cache: Vec<(Vec<u64>, newmark::Propagator)> = Vec::new();
     let mut key: Vec<u64> = vec![0; meshes.terms.len()];
     let mut current: Option<usize> = None;
+    // A mesh that switches within a step holds its old state for the part of the step
+    // before the switch: the step takes the time-weighted stiffness (the next one the new
+    // state). Switching at the step instead would move each switch onto the step grid, and
+    // that periodic error of the switching instants excites the gearbox at the aliases of
+    // the mesh harmonics (on the paper's gearbox at 1800 rpm and 25.6 kHz, a line at
+    // 124 Hz beside the 125 Hz mode).
+    let piecewise = schedule.piecewise_constant();
+    let mut old = tracker.values.clone();
+    let mut mix = tracker.values.clone();
+    let mut after_mix = false;
+    let mut tau_prev = mesh_tau(0.0);
     for step in 1..=total {
         let t = step as f64 * h;
-        let changed = tracker.update(mesh_tau(t));
-        if changed {
+        let tau = mesh_tau(t);
+        if piecewise {
+            old.copy_from_slice(&tracker.values);
+        }
+        let switched = tracker.update(tau);
+        let mixed = switched && piecewise;
+        if mixed {
+            sensor.jumps(&tracker, &old, (tau_prev, tau), t, h, &integ.x);
+            for (mi, m) in mix.iter_mut().enumerate() {
+                let new = tracker.values[mi];
+                *m = if new == old[mi] || tau <= tau_prev {
+                    new
+                } else {
+                    let at = tracker.break_of(mi, tau_prev, tau);
+                    let before = (at - tau_prev) / (tau - tau_prev);
+                    old[mi] * before + new * (1.0 - before)
+                };
+            }
+            meshes.build(&mix, &mut k);
+        } else if switched || after_mix {
             meshes.build(&tracker.values, &mut k);
         }
+        let changed = switched || after_mix;
+        after_mix = mixed;
+        tau_prev = tau;
         if !faults.is_empty() {
             let rel_revs =
                 settings.speed.revolutions(t, settings.duration) * kin.planet_relative_per_sun;
@@ -430,6 +535,11 @@ pub(super) fn integrate(
             );
         }
         match current {
+            _ if mixed => {
+                current = None;
+                let f = if faults.is_empty() { load } else { &force };
+                integ.step(&k, true, f).map_err(bad_step)?;
+            }
             Some(i) if reuse && !changed => integ.step_with(&cache[i].1),
             _ if reuse => {
                 for (kb, v) in key.iter_mut().zip(&tracker.values) {
@@ -461,6 +571,7 @@ pub(super) fn integrate(
             progress(step as f64 / total as f64);
         }
     }
+    sensor.finish(&mut out);
     progress(1.0);
     Ok(out)
 }
