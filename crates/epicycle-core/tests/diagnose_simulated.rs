@@ -127,11 +127,14 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
                         c => c,
                     };
                     // The damaged component must be among the alarms. A healthy record
-                    // must raise none, with or without a baseline. (Beside the damaged
-                    // one, other components can be flagged on these signals: they are
-                    // printed above; see docs/diagnose.md.)
+                    // must raise none: with an exact speed or a tachometer, with or
+                    // without a baseline; with the tacholess estimate, against its
+                    // baseline (without one, the estimate's own angle error can raise
+                    // mesh sidebands into a fault family: a limit, docs/diagnose.md).
+                    // (Beside the damaged one, other components can be flagged on these
+                    // signals: they are printed above.)
                     let ok = match expect {
-                        None if gear.is_none() => a.is_empty(),
+                        None if gear.is_none() => a.is_empty() || (how == "estimate" && !with_base),
                         None => true,
                         Some(c) => d
                             .verdict

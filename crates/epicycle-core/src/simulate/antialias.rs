@@ -156,11 +156,20 @@ mod tests {
         let (ap, al) = (amp(&plain, alias), amp(&limited, alias));
         let fundamental = amp(&plain, f0);
         assert!(ap > 1e-3 * fundamental, "plain alias {ap} vs {fundamental}");
-        assert!(al < 1e-5 * fundamental, "band-limited alias {al} vs {fundamental}");
-        // In band (up to 0.4 fs) the harmonics are kept to 0.1 %.
+        assert!(
+            al < 1e-5 * fundamental,
+            "band-limited alias {al} vs {fundamental}"
+        );
+        // In band (up to 0.4 fs) the harmonics keep the square wave's own amplitudes,
+        // 2 |sin(pi k duty)| / (pi k), to 0.1 %.
         for k in [1.0, 3.0, 10.0, 19.0] {
-            let (p, l) = (amp(&plain, k * f0), amp(&limited, k * f0));
-            assert!((p - l).abs() <= 1e-3 * p, "harmonic {k}: {p} vs {l}");
+            let exact =
+                2.0 * (std::f64::consts::PI * k * duty).sin().abs() / (std::f64::consts::PI * k);
+            let l = amp(&limited, k * f0);
+            assert!(
+                (exact - l).abs() <= 1e-3 * exact,
+                "harmonic {k}: {exact} vs {l}"
+            );
         }
     }
 
@@ -169,7 +178,7 @@ mod tests {
         let b = BandLimitedStep::new();
         assert_eq!(b.residual(-40.0), 0.0);
         assert_eq!(b.residual(40.0), 0.0);
-        assert!(b.residual(-HALF_WIDTH as f64 + 1e-9).abs() < 1e-6);
+        assert!(b.residual(1e-9 - HALF_WIDTH as f64).abs() < 1e-6);
         assert!(b.residual(HALF_WIDTH as f64 - 1e-9).abs() < 1e-6);
         // Symmetric: B(u) + B(-u) = 1.
         for u in [0.3, 1.7, 5.2] {

@@ -254,7 +254,8 @@ impl<'a> Sensor<'a> {
         }
         out.time_s.push(t);
         out.sun_rpm.push(settings.speed.rpm(t, duration));
-        out.sun_revolutions.push(settings.speed.revolutions(t, duration));
+        out.sun_revolutions
+            .push(settings.speed.revolutions(t, duration));
         if let Some(cs) = out.coordinates.as_mut() {
             for (ci, col) in cs.iter_mut().enumerate() {
                 col.push(x[ci]);
@@ -286,7 +287,11 @@ impl<'a> Sensor<'a> {
                 continue;
             }
             let at = tracker.break_of(mi, from, to);
-            let frac = if to > from { (to - at) / (to - from) } else { 0.0 };
+            let frac = if to > from {
+                (to - at) / (to - from)
+            } else {
+                0.0
+            };
             let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
             self.jumps.push((p, (t - frac * h) * fs, k0 * ds * d));
         }
