@@ -16,8 +16,9 @@
 //! in [0, 1), the value of every mesh on every segment), the balanced load `F` (torque on
 //! the sun, the carrier's share fixed by the rigid-body mode) and the static start `x0`.
 //! Checked: a replay of those equations with [`simulate::Newmark`] reproduces `simulate`'s
-//! coordinates (`REPLAY_TOLERANCE`), and the exported sensor weights reproduce its clean
-//! acceleration.
+//! coordinates (`REPLAY_TOLERANCE`), and the exported sensor weights reproduce its
+//! recorded ring-planet mesh forces through the planet-pass window (its clean acceleration
+//! also drops their static part and band-limits their jumps).
 //!
 //! **Accuracy.** Two observables, linear in the coordinates at each 51.2 kHz sample of the
 //! first `SPAN_S`:
@@ -277,13 +278,43 @@ impl Equations {
             }
         };
         push(&nm.x, &mut out);
+        // As `simulate`: a mesh that switches within a step holds its old state for the
+        // part of the step before its breakpoint (the step takes the time-weighted
+        // stiffness), the next step the new state.
+        let tau_of = |t: f64| self.sun_rpm / 60.0 * t * self.mesh_per_sun;
+        let q = f64::from(self.schedule.period);
+        let bps: Vec<Vec<f64>> = (0..self.meshes.len())
+            .map(|m| self.schedule.mesh_breakpoints(m))
+            .collect();
+        let mut after_mix = false;
         for step in 1..=(samples - 1) * steps {
+            let (t0, t1) = (tau_of((step - 1) as f64 * h), tau_of(step as f64 * h));
             let v = self.values(step as f64 * h);
-            let changed = v != sv;
-            if changed {
+            let switched = v != sv;
+            let mut changed = switched || after_mix;
+            if switched {
+                let mix: Vec<f64> = (0..v.len())
+                    .map(|m| {
+                        if v[m] == sv[m] {
+                            return v[m];
+                        }
+                        let base = (t0 / q).floor() * q;
+                        let at = [base, base + q]
+                            .iter()
+                            .flat_map(|b| bps[m].iter().map(move |x| b + x))
+                            .filter(|x| *x > t0 && *x <= t1)
+                            .fold(t1, |_, x| x);
+                        let before = (at - t0) / (t1 - t0);
+                        sv[m] * before + v[m] * (1.0 - before)
+                    })
+                    .collect();
+                k = self.stiffness(&mix);
                 sv = v;
+                changed = true;
+            } else if after_mix {
                 k = self.stiffness(&sv);
             }
+            after_mix = switched;
             nm.step(&k, changed, &self.load).expect("step");
             if step % steps == 0 {
                 push(&nm.x, &mut out);
@@ -387,14 +418,6 @@ fn observables(
     s: &SimulationSettings,
     time_s: &[f64],
 ) -> Vec<Observable> {
-    let kin = Kinematics::of(g);
-    let np = g.planet_count();
-    let sigma = if s.sensor_width > 0.0 {
-        s.sensor_width
-    } else {
-        std::f64::consts::TAU / (4.0 * np as f64)
-    };
-    let pi = std::f64::consts::PI;
     let mut acceleration = Observable {
         name: "acceleration",
         terms: Vec::new(),
@@ -407,14 +430,7 @@ fn observables(
         let (k0, form) = &eq.meshes[mi];
         let w: Vec<f64> = time_s
             .iter()
-            .map(|&t| {
-                let revs = s.speed.revolutions(t, s.duration);
-                let ang = g.planet_angles[planet]
-                    + std::f64::consts::TAU * revs * kin.carrier_per_sun
-                    - s.sensor_angle;
-                let wrapped = (ang + pi).rem_euclid(std::f64::consts::TAU) - pi;
-                (-0.5 * (wrapped / sigma).powi(2)).exp() * (k0 * eq.values(t)[mi]) / g.ring.mass
-            })
+            .map(|&t| window(g, s, planet, t) * (k0 * eq.values(t)[mi]) / g.ring.mass)
             .collect();
         acceleration.terms.push((form.clone(), Some(w)));
         planet += 1;
@@ -425,6 +441,23 @@ fn observables(
         terms: vec![(eq.meshes[0].1.clone(), None)],
     };
     vec![acceleration, deflection]
+}
+
+/// The Gaussian planet-pass window of planet `planet` at time `t`, as `simulate` weights
+/// its ring-planet mesh force.
+fn window(g: &Case, s: &SimulationSettings, planet: usize, t: f64) -> f64 {
+    let kin = Kinematics::of(g);
+    let sigma = if s.sensor_width > 0.0 {
+        s.sensor_width
+    } else {
+        std::f64::consts::TAU / (4.0 * g.planet_count() as f64)
+    };
+    let pi = std::f64::consts::PI;
+    let revs = s.speed.revolutions(t, s.duration);
+    let ang = g.planet_angles[planet] + std::f64::consts::TAU * revs * kin.carrier_per_sun
+        - s.sensor_angle;
+    let wrapped = (ang + pi).rem_euclid(std::f64::consts::TAU) - pi;
+    (-0.5 * (wrapped / sigma).powi(2)).exp()
 }
 
 /// Largest deviation from `reference`, relative to the RMS of the reference's fluctuation
@@ -519,12 +552,30 @@ fn main() {
     // 3. Observables and the accuracy of the 1-step run.
     let obs = observables(&g, &eq, &coarse_settings, &coarse.time_s);
     let acc = obs[0].of(&coarse);
-    let sensor_err = error(&acc, &coarse.acceleration_clean);
+    // Against the recorded ring-planet mesh forces through the same window: `simulate`'s
+    // clean acceleration also drops the forces' static part and band-limits their jumps
+    // (its recorder's anti-aliasing), which a linear functional of the sampled
+    // coordinates does not hold.
+    let recorded: Vec<f64> = coarse
+        .time_s
+        .iter()
+        .enumerate()
+        .map(|(k, &t)| {
+            coarse
+                .ring_mesh_force
+                .iter()
+                .enumerate()
+                .map(|(p, f)| window(&g, &coarse_settings, p, t) * f[k])
+                .sum::<f64>()
+                / g.ring.mass
+        })
+        .collect();
+    let sensor_err = error(&acc, &recorded);
     let sensor_ok = sensor_err <= SENSOR_TOLERANCE;
     failed |= !sensor_ok;
     println!(
-        "exported sensor weights on simulate's coordinates vs its clean acceleration: max \
-         difference {sensor_err:.1e} of its RMS ({})",
+        "exported sensor weights on simulate's coordinates vs its recorded ring-planet mesh \
+         forces through the window: max difference {sensor_err:.1e} of its RMS ({})",
         if sensor_ok { "same signal" } else { "MISMATCH" }
     );
     let runs = [(1, &coarse), (FINE_STEPS, &fine), (FINEST_STEPS, &finest)];
