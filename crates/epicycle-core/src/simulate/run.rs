@@ -70,6 +70,8 @@ struct Tracker<'a> {
     breakpoints: Vec<Vec<f64>>,
     next_change: f64,
     values: Vec<f64>,
+    /// The values before the last change.
+    previous: Vec<f64>,
 }
 
 impl<'a> Tracker<'a> {
@@ -80,7 +82,9 @@ impl<'a> Tracker<'a> {
             breakpoints: (0..count).map(|mi| schedule.mesh_breakpoints(mi)).collect(),
             next_change: 0.0,
             values: (0..count).map(|mi| schedule.value(mi, tau0)).collect(),
+            previous: Vec::new(),
         };
+        t.previous = t.values.clone();
         if schedule.piecewise_constant() {
             t.next_change = t.next_break(tau0);
         }
@@ -101,20 +105,21 @@ impl<'a> Tracker<'a> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The breakpoint of mesh `mi` in `(from, to]` (the last one there), or `to`.
-    fn break_of(&self, mi: usize, from: f64, to: f64) -> f64 {
+    /// The part of the step from mesh position `from` to `to` before mesh `mi`'s
+    /// breakpoint in it (the last one there; 0 without one).
+    fn before_break(&self, mi: usize, from: f64, to: f64) -> f64 {
         let q = f64::from(self.schedule.period);
-        let mut found = to;
         let first = (from / q).floor();
+        let mut at = from;
         for base in [first * q, (first + 1.0) * q] {
             for &b in &self.breakpoints[mi] {
                 let t = base + b;
                 if t > from && t <= to {
-                    found = t;
+                    at = t;
                 }
             }
         }
-        found
+        (at - from) / (to - from)
     }
 
     /// The values at `tau`; whether any changed.
@@ -123,6 +128,7 @@ impl<'a> Tracker<'a> {
             return false;
         }
         let mut changed = false;
+        self.previous.copy_from_slice(&self.values);
         for (mi, sv) in self.values.iter_mut().enumerate() {
             let v = self.schedule.value(mi, tau);
             if v != *sv {
@@ -265,35 +271,21 @@ impl<'a> Sensor<'a> {
     }
 
     /// Notes the jumps of the ring-planet mesh forces where the stiffness states change
-    /// from `old` to `new` between mesh positions `from` and `to` (the step ending at `t`,
-    /// of `h` s), at the deflections of `x`.
-    #[allow(clippy::too_many_arguments)]
-    fn jumps(
-        &mut self,
-        tracker: &Tracker,
-        old: &[f64],
-        (from, to): (f64, f64),
-        t: f64,
-        h: f64,
-        x: &[f64],
-    ) {
+    /// from `old` to `new` in the step ending at `t` (of `h` s), each mesh's switch at the
+    /// part `before` of the step, at the deflections of `x`.
+    fn jumps(&mut self, old: &[f64], new: &[f64], before: &[f64], t: f64, h: f64, x: &[f64]) {
         let fs = self.settings.sample_rate;
         for (mi, (k0, form)) in self.meshes.terms.iter().enumerate() {
             let Some(p) = self.ring_planet[mi] else {
                 continue;
             };
-            let ds = tracker.values[mi] - old[mi];
+            let ds = new[mi] - old[mi];
             if ds == 0.0 {
                 continue;
             }
-            let at = tracker.break_of(mi, from, to);
-            let frac = if to > from {
-                (to - at) / (to - from)
-            } else {
-                0.0
-            };
             let d: f64 = form.iter().map(|&(i, a)| a * x[i]).sum();
-            self.jumps.push((p, (t - frac * h) * fs, k0 * ds * d));
+            self.jumps
+                .push((p, (t - (1.0 - before[mi]) * h) * fs, k0 * ds * d));
         }
     }
 
@@ -495,30 +487,27 @@ pub(super) fn integrate(
     // the mesh harmonics (on the paper's gearbox at 1800 rpm and 25.6 kHz, a line at
     // 124 Hz beside the 125 Hz mode).
     let piecewise = schedule.piecewise_constant();
-    let mut old = tracker.values.clone();
+    let mut before = vec![0.0; meshes.terms.len()];
     let mut mix = tracker.values.clone();
     let mut after_mix = false;
     let mut tau_prev = mesh_tau(0.0);
     for step in 1..=total {
         let t = step as f64 * h;
         let tau = mesh_tau(t);
-        if piecewise {
-            old.copy_from_slice(&tracker.values);
-        }
         let switched = tracker.update(tau);
-        let mixed = switched && piecewise;
+        // (A switch means the step crossed a breakpoint: `tau > tau_prev`.)
+        let mixed = switched && piecewise && tau > tau_prev;
         if mixed {
-            sensor.jumps(&tracker, &old, (tau_prev, tau), t, h, &integ.x);
-            for (mi, m) in mix.iter_mut().enumerate() {
-                let new = tracker.values[mi];
-                *m = if new == old[mi] || tau <= tau_prev {
-                    new
+            let (old, new) = (&tracker.previous, &tracker.values);
+            for mi in 0..mix.len() {
+                before[mi] = if new[mi] == old[mi] {
+                    0.0
                 } else {
-                    let at = tracker.break_of(mi, tau_prev, tau);
-                    let before = (at - tau_prev) / (tau - tau_prev);
-                    old[mi] * before + new * (1.0 - before)
+                    tracker.before_break(mi, tau_prev, tau)
                 };
+                mix[mi] = old[mi] * before[mi] + new[mi] * (1.0 - before[mi]);
             }
+            sensor.jumps(old, new, &before, t, h, &integ.x);
             meshes.build(&mix, &mut k);
         } else if switched || after_mix {
             meshes.build(&tracker.values, &mut k);
