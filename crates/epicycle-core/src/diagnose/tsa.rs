@@ -72,15 +72,21 @@ pub struct Layout {
 fn carrier_average(grid: &AngleGrid, layout: &Layout, m: usize) -> Vec<f64> {
     let len = layout.ring as usize * m;
     let j0 = (grid.first * grid.spr as f64).round() as i64;
+    turn_average(grid.values.len(), j0, len, |j| grid.values[j])
+}
+
+/// The average over turns of `value(j)` at the grid points `j < count`: point `j` falls in
+/// bucket `(j0 + j) mod len` (`len` points per turn); an empty bucket is 0.
+fn turn_average(count: usize, j0: i64, len: usize, value: impl Fn(usize) -> f64) -> Vec<f64> {
     let mut sum = vec![0.0; len];
-    let mut count = vec![0.0; len];
-    for (j, v) in grid.values.iter().enumerate() {
+    let mut hits = vec![0.0; len];
+    for j in 0..count {
         let b = (j0 + j as i64).rem_euclid(len as i64) as usize;
-        sum[b] += v;
-        count[b] += 1.0;
+        sum[b] += value(j);
+        hits[b] += 1.0;
     }
     sum.iter()
-        .zip(&count)
+        .zip(&hits)
         .map(|(s, c)| if *c > 0.0 { s / c } else { 0.0 })
         .collect()
 }
@@ -311,9 +317,8 @@ pub fn carrier_share(
         .map(|psi| sun_shift(layout, *psi, m))
         .collect();
     let len = layout.ring as usize * m;
-    let mut sum = vec![0.0; len];
-    let mut count = vec![0.0; len];
-    for j in 0..grid.values.len() {
+    // Played back at every grid point, then averaged over carrier turns like the signal.
+    turn_average(grid.values.len(), j0, len, |j| {
         let jj = j0 + j as i64;
         let k = jj.rem_euclid(spr) as usize;
         let mut v = 0.0;
@@ -327,12 +332,6 @@ pub fn carrier_share(
             };
             v += window[k] * avg.get(b).copied().unwrap_or(0.0);
         }
-        let b = jj.rem_euclid(len as i64) as usize;
-        sum[b] += v;
-        count[b] += 1.0;
-    }
-    sum.iter()
-        .zip(&count)
-        .map(|(s, c)| if *c > 0.0 { s / c } else { 0.0 })
-        .collect()
+        v
+    })
 }
