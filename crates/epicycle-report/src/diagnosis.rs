@@ -1,6 +1,7 @@
 //! The figures of a diagnosis ([`epicycle_core::diagnose`]): the order and envelope-order
 //! spectra with the predicted families marked, the synchronous averages, the kurtogram.
 
+use epicycle_core::diagnose::families::FAMILY_DB;
 use epicycle_core::diagnose::Diagnosis;
 
 use crate::plot::{Heatmap, Label, Mark, Plot, Series, XyPlot};
@@ -58,12 +59,12 @@ pub fn figures(d: &Diagnosis) -> Vec<(String, Plot)> {
             let pts: Vec<(f64, f64)> = f
                 .lines
                 .iter()
-                .filter(|l| l.db >= 6.0 && l.carrier_order <= x1 && l.amplitude > 0.0)
+                .filter(|l| l.db >= FAMILY_DB && l.carrier_order <= x1 && l.amplitude > 0.0)
                 .map(|l| (l.carrier_order, l.amplitude))
                 .collect();
             if !pts.is_empty() {
                 v.push(Series {
-                    name: format!("{} ({} lines >= 6 dB)", f.family, pts.len()),
+                    name: format!("{} ({} lines >= {FAMILY_DB} dB)", f.family, pts.len()),
                     points: pts,
                     colour: 1 + k % 9,
                     mark: if f.family == "mesh" {
@@ -76,26 +77,30 @@ pub fn figures(d: &Diagnosis) -> Vec<(String, Plot)> {
         }
         v
     };
+    // A spectrum over carrier orders up to `x1`, log amplitude, with its families' marks.
+    let spectrum_plot =
+        |spectrum: &str, data: &(Vec<f64>, Vec<f64>), x1: f64, title: String, y: &str| {
+            let mut series = vec![Series {
+                name: format!("{spectrum} spectrum"),
+                points: thinned(&data.0, &data.1, 0.0, x1),
+                colour: 0,
+                mark: Mark::Line,
+            }];
+            series.extend(marks(spectrum, x1));
+            let mut p = XyPlot::linear(title, "carrier order", y, series);
+            p.log_y = true;
+            Plot::Xy(p)
+        };
     if !s.order.0.is_empty() {
-        let x1 = (harmonics + 0.5) * zr;
-        let mut series = vec![Series {
-            name: "order spectrum".into(),
-            points: thinned(&s.order.0, &s.order.1, 0.0, x1),
-            colour: 0,
-            mark: Mark::Line,
-        }];
-        series.extend(marks("order", x1));
-        let mut p = XyPlot::linear(
-            format!(
-                "Order spectrum per carrier turn ({:.1} carrier turns, sun {:.0} rpm mean)",
-                d.carrier_turns, d.speed.sun_rpm_mean
-            ),
-            "carrier order",
-            "amplitude",
-            series,
+        let title = format!(
+            "Order spectrum per carrier turn ({:.1} carrier turns, sun {:.0} rpm mean)",
+            d.carrier_turns, d.speed.sun_rpm_mean
         );
-        p.log_y = true;
-        out.push(("order_spectrum".to_string(), Plot::Xy(p)));
+        let x1 = (harmonics + 0.5) * zr;
+        out.push((
+            "order_spectrum".to_string(),
+            spectrum_plot("order", &s.order, x1, title, "amplitude"),
+        ));
     }
     if !s.envelope_order.0.is_empty() {
         let top = d
@@ -105,25 +110,20 @@ pub fn figures(d: &Diagnosis) -> Vec<(String, Plot)> {
             .flat_map(|f| f.lines.iter().map(|l| l.carrier_order))
             .fold(10.0, f64::max)
             .min(zr);
-        let x1 = 1.05 * top;
-        let mut series = vec![Series {
-            name: "envelope order spectrum".into(),
-            points: thinned(&s.envelope_order.0, &s.envelope_order.1, 0.0, x1),
-            colour: 0,
-            mark: Mark::Line,
-        }];
-        series.extend(marks("envelope order", x1));
-        let mut p = XyPlot::linear(
-            format!(
-                "Envelope order spectrum, band {:.0} to {:.0} Hz (fast kurtogram)",
-                d.envelope_band.low_hz, d.envelope_band.high_hz
-            ),
-            "carrier order",
-            "envelope amplitude",
-            series,
+        let title = format!(
+            "Envelope order spectrum, band {:.0} to {:.0} Hz (fast kurtogram)",
+            d.envelope_band.low_hz, d.envelope_band.high_hz
         );
-        p.log_y = true;
-        out.push(("envelope_order_spectrum".to_string(), Plot::Xy(p)));
+        out.push((
+            "envelope_order_spectrum".to_string(),
+            spectrum_plot(
+                "envelope order",
+                &s.envelope_order,
+                1.05 * top,
+                title,
+                "envelope amplitude",
+            ),
+        ));
     }
     if let Some(av) = &s.averages {
         let m = av.samples_per_mesh as f64;
