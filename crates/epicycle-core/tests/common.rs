@@ -170,3 +170,12 @@ pub fn strongest_principal_tongue(eps: f64, zeta: f64) -> (Case, f64, f64) {
     let lambda = sys.floquet(x.mesh_hz).growth_rate;
     (g, x.mesh_hz, lambda)
 }
+
+/// The components a diagnosis alarms, each with its summary.
+pub fn alarms(d: &epicycle_core::diagnose::Diagnosis) -> Vec<String> {
+    d.verdict
+        .iter()
+        .filter(|v| v.status == "alarm")
+        .map(|v| format!("{}: {}", v.component, v.summary))
+        .collect()
+}

@@ -8,6 +8,9 @@
 
 use std::f64::consts::TAU;
 
+mod common;
+
+use common::alarms;
 use epicycle_core::diagnose::{self, DiagnoseSettings, SpeedInput, TachoShaft};
 use epicycle_core::gearbox::Gearbox;
 
@@ -173,14 +176,6 @@ fn status<'a>(d: &'a diagnose::Diagnosis, component: &str) -> &'a str {
         .find(|v| v.component == component)
         .unwrap()
         .status
-}
-
-fn alarms(d: &diagnose::Diagnosis) -> Vec<String> {
-    d.verdict
-        .iter()
-        .filter(|v| v.status == "alarm")
-        .map(|v| format!("{}: {}", v.component, v.summary))
-        .collect()
 }
 
 #[test]

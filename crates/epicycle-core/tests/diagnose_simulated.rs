@@ -7,6 +7,9 @@
 //! orders, against a healthy baseline), and a healthy record judged against another
 //! healthy record raises no alarm.
 
+mod common;
+
+use common::alarms;
 use epicycle_core::diagnose::{self, DiagnoseSettings, Diagnosis, SpeedInput, TachoShaft};
 use epicycle_core::gearbox::Gearbox;
 use epicycle_core::simulate::{self, Fault, SimulationSettings};
@@ -33,14 +36,6 @@ fn run(g: &Gearbox, rpm: f64, gear: Option<DamagedGear>, seed: u64) -> simulate:
         })
         .collect();
     simulate::simulate(g, &a, &s, &|_| {}).unwrap()
-}
-
-fn alarms(d: &Diagnosis) -> Vec<String> {
-    d.verdict
-        .iter()
-        .filter(|v| v.status == "alarm")
-        .map(|v| format!("{}: {}", v.component, v.summary))
-        .collect()
 }
 
 #[test]
