@@ -47,7 +47,7 @@ pub const AMPLITUDE_TOLERANCE: f64 = 1e-10;
 const BATCH: usize = 1 << 17;
 /// Groups of batches summed in parallel (a fixed number, so that the results do not depend
 /// on the number of threads); each group adds its batches to one set of targets in turn.
-const GROUPS: usize = 4;
+const GROUPS: usize = 2;
 /// Dense work (complex multiply-adds) above which the fast path is used. Below it the
 /// dense sum is fast, and its results stay bit-identical (every healthy gearbox with the
 /// default five harmonics is far below).
@@ -149,11 +149,12 @@ impl Coupling {
         let (own, own_chunks) = form.sums(self, &sorted, &damage);
         let (healthy, healthy_chunks) = form.sums(self, &sorted, &whole);
         // The multipole sums' rounding (kernel, expansions and translations), the residues'
-        // (sums over the modes and the active meshes) and the sum over the chunks.
+        // (sums over the modes, and over the active meshes' real and imaginary parts) and
+        // the sum over the chunks.
         let rounding = (16.0
             + own_chunks.max(healthy_chunks) as f64
             + 2.0 * n as f64
-            + self.meshes.len() as f64
+            + 2.0 * self.meshes.len() as f64
             + 4.0 * fmm::P_MAX as f64)
             * f64::EPSILON;
         // Per channel: the value and error bound with both sets in the pole form, or, where
@@ -320,7 +321,12 @@ impl PoleForm {
         // The harmonics in chunks of about BATCH poles, each chunk's poles summed at every
         // target by its own multipole sum, the chunks in parallel (a fixed split: the
         // results do not depend on the number of threads).
-        let per_chunk = (BATCH / (2 * slots)).max(1);
+        // (A whole number of batches per group, of equal size, balances the groups.)
+        let batches = (harmonics.len() * 2 * slots)
+            .div_ceil(BATCH)
+            .div_ceil(GROUPS)
+            * GROUPS;
+        let per_chunk = harmonics.len().div_ceil(batches.max(1)).max(1);
         let chunks: Vec<&[usize]> = harmonics.chunks(per_chunk).collect();
         // The chunks in a fixed number of groups, each group's chunks added in turn to one
         // set of targets: the targets' sums (each the size of every target times every
@@ -376,14 +382,21 @@ struct Batch {
     acc_re: Vec<f64>,
     acc_im: Vec<f64>,
     acc_m: Vec<f64>,
-    /// Per (h, k): `f_j = D_h[j, k] C_k / 2`, and `xt` (with its bound) per channel and
-    /// root.
+    /// Per (h, k): `f_j = D_h[j, k] C_k / 2`.
     f: Vec<C64>,
+    /// Per harmonic, `xt` (with its bound) per `k`, channel and root (`k`-major).
     xt_re: Vec<f64>,
     xt_im: Vec<f64>,
     xt_abs: Vec<f64>,
-    /// Per (h, k): the active meshes' `conj(gamma_hm) b_m[k] C_k / 2`.
-    active: Vec<(usize, C64)>,
+    /// Per harmonic: the meshes of non-zero weight, the rows of their `Y` tables
+    /// (`[Y_re; Y_im]` and `|Y|`), and the weights `conj(gamma_hm) b_m[k] C_k / 2` per `k`
+    /// (`[re | -im]`, `[im | re]` and `|.|`), the factors of `xt = W Y`.
+    active: Vec<usize>,
+    y: Vec<f64>,
+    y_abs: Vec<f64>,
+    w_re: Vec<f64>,
+    w_im: Vec<f64>,
+    w_abs: Vec<f64>,
 }
 
 impl Batch {
@@ -399,10 +412,15 @@ impl Batch {
             acc_im: vec![0.0; slots * nc],
             acc_m: vec![0.0; slots * nc],
             f: vec![C64::new(0.0, 0.0); n],
-            xt_re: vec![0.0; nc * 2 * n],
-            xt_im: vec![0.0; nc * 2 * n],
-            xt_abs: vec![0.0; nc * 2 * n],
+            xt_re: vec![0.0; n * nc * 2 * n],
+            xt_im: vec![0.0; n * nc * 2 * n],
+            xt_abs: vec![0.0; n * nc * 2 * n],
             active: Vec::with_capacity(form.meshes),
+            y: Vec::new(),
+            y_abs: Vec::new(),
+            w_re: Vec::new(),
+            w_im: Vec::new(),
+            w_abs: Vec::new(),
         }
     }
 
@@ -424,6 +442,45 @@ impl Batch {
         self.acc_re.iter_mut().for_each(|v| *v = 0.0);
         self.acc_im.iter_mut().for_each(|v| *v = 0.0);
         self.acc_m.iter_mut().for_each(|v| *v = 0.0);
+        // xt_k(c, js) = sum_m w_km Y_m(c, js) for every k at once (one matrix product per
+        // part), with the bound sum_m |w_km| |Y|_m(c, js).
+        self.active.clear();
+        self.active
+            .extend((0..form.meshes).filter(|&m| gamma[m] != zero));
+        let (ma, row) = (self.active.len(), nc * n2);
+        self.y.clear();
+        self.y_abs.clear();
+        for part in [&form.y_re, &form.y_im] {
+            for &m in &self.active {
+                self.y.extend_from_slice(&part[m * row..(m + 1) * row]);
+            }
+        }
+        for &m in &self.active {
+            self.y_abs
+                .extend_from_slice(&form.y_abs[m * row..(m + 1) * row]);
+        }
+        for v in [&mut self.w_re, &mut self.w_im] {
+            v.clear();
+            v.resize(n * 2 * ma, 0.0);
+        }
+        self.w_abs.clear();
+        self.w_abs.resize(n * ma, 0.0);
+        for k in 0..n {
+            for (i, &m) in self.active.iter().enumerate() {
+                let w = gamma[m].conj() * (cp.meshes[m].1[k] * 0.5 * cp.c0[k]);
+                self.w_re[k * 2 * ma + i] = w.re;
+                self.w_re[k * 2 * ma + ma + i] = -w.im;
+                self.w_im[k * 2 * ma + i] = w.im;
+                self.w_im[k * 2 * ma + ma + i] = w.re;
+                self.w_abs[k * ma + i] = w.norm();
+            }
+        }
+        for v in [&mut self.xt_re, &mut self.xt_im, &mut self.xt_abs] {
+            v.iter_mut().for_each(|x| *x = 0.0);
+        }
+        fmm::gemm(&mut self.xt_re, n, row, &self.w_re, 2 * ma, &self.y, 1.0);
+        fmm::gemm(&mut self.xt_im, n, row, &self.w_im, 2 * ma, &self.y, 1.0);
+        fmm::gemm(&mut self.xt_abs, n, row, &self.w_abs, ma, &self.y_abs, 1.0);
         for k in 0..n {
             let mut any = false;
             for j in 0..n {
@@ -433,31 +490,11 @@ impl Batch {
             if !any {
                 continue;
             }
-            self.active.clear();
-            for (m, (g, (_, b))) in gamma.iter().zip(&cp.meshes).enumerate() {
-                let w = g.conj() * (b[k] * 0.5 * cp.c0[k]);
-                if w != zero {
-                    self.active.push((m, w));
-                }
-            }
-            // xt_c(js) = sum_m w_m Y_m(c, js), with the bound sum_m |w_m| |Y|_m(c, js).
-            self.xt_re.iter_mut().for_each(|v| *v = 0.0);
-            self.xt_im.iter_mut().for_each(|v| *v = 0.0);
-            self.xt_abs.iter_mut().for_each(|v| *v = 0.0);
-            for &(m, w) in &self.active {
-                let wa = w.norm();
-                let at = m * nc * n2;
-                let (yr, yi, ya) = (
-                    &form.y_re[at..at + nc * n2],
-                    &form.y_im[at..at + nc * n2],
-                    &form.y_abs[at..at + nc * n2],
-                );
-                for i in 0..nc * n2 {
-                    self.xt_re[i] += w.re * yr[i] - w.im * yi[i];
-                    self.xt_im[i] += w.re * yi[i] + w.im * yr[i];
-                    self.xt_abs[i] += wa * ya[i];
-                }
-            }
+            let (xt_re, xt_im, xt_abs) = (
+                &self.xt_re[k * row..(k + 1) * row],
+                &self.xt_im[k * row..(k + 1) * row],
+                &self.xt_abs[k * row..(k + 1) * row],
+            );
             for j in 0..n {
                 if self.f[j] == zero {
                     continue;
@@ -469,12 +506,12 @@ impl Batch {
                     let base = self.f[j] * (sign / (2.0 * form.wd[j] * hb));
                     for c in 0..nc {
                         let r = base * cp.out[c][j];
-                        let xt = C64::new(self.xt_re[c * n2 + js], self.xt_im[c * n2 + js]);
+                        let xt = C64::new(xt_re[c * n2 + js], xt_im[c * n2 + js]);
                         let v = r * xt;
                         self.acc_re[slot * nc + c] += v.re;
                         self.acc_im[slot * nc + c] += v.im;
                         self.acc_m[slot * nc + c] +=
-                            (r.re * r.re + r.im * r.im).sqrt() * self.xt_abs[c * n2 + js];
+                            (r.re * r.re + r.im * r.im).sqrt() * xt_abs[c * n2 + js];
                     }
                 }
             }

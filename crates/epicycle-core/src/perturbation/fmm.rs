@@ -61,7 +61,15 @@ fn abs(z: C64) -> f64 {
 }
 
 /// `dst (m x n) += alpha a (m x k) b (k x n)`, all row-major.
-fn gemm(dst: &mut [f64], m: usize, n: usize, a: &[f64], k: usize, b: &[f64], alpha: f64) {
+pub(super) fn gemm(
+    dst: &mut [f64],
+    m: usize,
+    n: usize,
+    a: &[f64],
+    k: usize,
+    b: &[f64],
+    alpha: f64,
+) {
     if m == 0 || n == 0 || k == 0 {
         return;
     }
@@ -144,6 +152,10 @@ struct Segment {
     re: Vec<f64>,
     trunc: Vec<f64>,
     mass: Vec<f64>,
+    /// The interactions with the current batch of sources, and the work space that sums
+    /// them (both reused from batch to batch).
+    lists: Lists,
+    scratch: Scratch,
 }
 
 /// From this many targets on, [`Targets`] sums them in 8 parts in parallel.
@@ -153,6 +165,11 @@ pub const PARALLEL_TARGETS: usize = 4096;
 pub struct Targets {
     nc: usize,
     segments: Vec<Segment>,
+    /// The last batch of sources in tree order (its buffers reused by the next batch:
+    /// fresh allocations of this size cost page faults and TLB flushes on every batch).
+    sources: Sources,
+    moments: Moments,
+    bin: Binomials,
 }
 
 /// Sums at the sorted targets (`i * nc + c`).
@@ -186,10 +203,18 @@ impl Targets {
                     re: vec![0.0; f.len() * nc],
                     trunc: vec![0.0; f.len() * nc],
                     mass: vec![0.0; f.len() * nc],
+                    lists: Lists::default(),
+                    scratch: Scratch::default(),
                 }
             })
             .collect();
-        Targets { nc, segments }
+        Targets {
+            nc,
+            segments,
+            sources: Sources::empty(nc),
+            moments: Moments::default(),
+            bin: Binomials::new(),
+        }
     }
 
     /// Adds the sources `z` with weights `rho_re + i rho_im` and masses (`nc` per source,
@@ -199,33 +224,31 @@ impl Targets {
         if z.is_empty() || self.segments.is_empty() || nc == 0 {
             return;
         }
-        let sources = Sources::new(z, rho_re, rho_im, mass, nc);
-        let lists: Vec<Lists> = self
-            .segments
-            .par_iter()
-            .map(|seg| traverse(seg, &sources, nc))
-            .collect();
+        self.sources.fill(z, rho_re, rho_im, mass);
+        let sources = &self.sources;
+        self.segments
+            .par_iter_mut()
+            .for_each(|seg| seg.traverse(sources, nc));
         let mut orders = vec![0usize; sources.nodes.len()];
-        for l in &lists {
-            for (o, &p) in orders.iter_mut().zip(&l.orders) {
+        for seg in &self.segments {
+            for (o, &p) in orders.iter_mut().zip(&seg.lists.orders) {
                 *o = (*o).max(p);
             }
         }
-        let bin = Binomials::new();
-        let moments = sources.moments(&orders, &bin);
+        sources.moments(&orders, &self.bin, &mut self.moments);
+        let (moments, bin) = (&self.moments, &self.bin);
         self.segments
             .par_iter_mut()
-            .zip(lists)
-            .for_each(|(seg, l)| seg.apply(&sources, &moments, &l, nc, &bin));
+            .for_each(|seg| seg.apply(sources, moments, nc, bin));
     }
 
     /// Finishes the sums (translates the local expansions down to the targets).
     pub fn finish(mut self) -> Sums {
         let nc = self.nc;
-        let bin = Binomials::new();
+        let bin = &self.bin;
         self.segments
             .par_iter_mut()
-            .for_each(|seg| seg.finish(nc, &bin));
+            .for_each(|seg| seg.finish(nc, bin));
         let mut sums = Sums {
             re: Vec::new(),
             trunc: Vec::new(),
@@ -243,23 +266,33 @@ impl Targets {
 /// Work space of one target box's interactions.
 #[derive(Default)]
 struct Scratch {
+    /// Kernel matrices: `[Re K | -Im K]` and `|K|`.
     ka: Vec<f64>,
-    kb: Vec<f64>,
     kc: Vec<f64>,
+    /// Weights: `[Re rho; Im rho]` (or the moments'), and the masses.
     wa: Vec<f64>,
-    wb: Vec<f64>,
     wc: Vec<f64>,
 }
 
 impl Segment {
-    fn apply(&mut self, s: &Sources, moments: &Moments, lists: &Lists, nc: usize, bin: &Binomials) {
-        let mut scr = Scratch::default();
+    fn apply(&mut self, s: &Sources, moments: &Moments, nc: usize, bin: &Binomials) {
+        let lists = std::mem::take(&mut self.lists);
+        let mut scr = std::mem::take(&mut self.scratch);
         for (t, items) in lists.by_target() {
             self.direct(t, items, s, nc, &mut scr);
             self.m2p(t, items, s, moments, nc, &mut scr);
             self.p2l(t, items, s, nc, &mut scr);
             self.m2l(t, items, s, moments, nc, bin, &mut scr);
         }
+        self.lists = lists;
+        self.scratch = scr;
+    }
+
+    /// The interaction lists of this segment's tree with the sources' tree.
+    fn traverse(&mut self, s: &Sources, nc: usize) {
+        let mut lists = std::mem::take(&mut self.lists);
+        traverse(self, s, nc, &mut lists);
+        self.lists = lists;
     }
 
     /// Direct sums: `Re F += Re(K rho)`, masses `+= |K| m`, `K_ij = 1 / (f_i - z_j)`.
@@ -275,12 +308,12 @@ impl Segment {
         }
         let tn = &self.nodes[t];
         let nt = tn.hi - tn.lo;
-        stack_rows(&ranges, &s.rho_re, nc, &mut scr.wa);
-        stack_rows(&ranges, &s.rho_im, nc, &mut scr.wb);
+        stack_complex_rows(&ranges, &s.rho_re, &s.rho_im, nc, &mut scr.wa);
         stack_rows(&ranges, &s.mass, nc, &mut scr.wc);
-        for v in [&mut scr.ka, &mut scr.kb, &mut scr.kc] {
+        let k2 = 2 * k;
+        for (v, len) in [(&mut scr.ka, nt * k2), (&mut scr.kc, nt * k)] {
             v.clear();
-            v.resize(nt * k, 0.0);
+            v.resize(len, 0.0);
         }
         for (i, &f) in self.f[tn.lo..tn.hi].iter().enumerate() {
             let mut col = 0;
@@ -289,16 +322,15 @@ impl Segment {
                     // 1 / (f - z) = (dx + i dy) / |.|^2, dx = f - Re z, dy = Im z.
                     let (dx, dy) = (f - zj.re, zj.im);
                     let q = 1.0 / (dx * dx + dy * dy);
-                    scr.ka[i * k + col] = dx * q;
-                    scr.kb[i * k + col] = dy * q;
+                    scr.ka[i * k2 + col] = dx * q;
+                    scr.ka[i * k2 + k + col] = -dy * q;
                     scr.kc[i * k + col] = q.sqrt();
                     col += 1;
                 }
             }
         }
         let (lo, hi) = (tn.lo * nc, tn.hi * nc);
-        gemm(&mut self.re[lo..hi], nt, nc, &scr.ka, k, &scr.wa, 1.0);
-        gemm(&mut self.re[lo..hi], nt, nc, &scr.kb, k, &scr.wb, -1.0);
+        gemm(&mut self.re[lo..hi], nt, nc, &scr.ka, k2, &scr.wa, 1.0);
         gemm(&mut self.mass[lo..hi], nt, nc, &scr.kc, k, &scr.wc, 1.0);
     }
 
@@ -319,11 +351,10 @@ impl Segment {
         let tn = &self.nodes[t];
         let nt = tn.hi - tn.lo;
         let k: usize = used.iter().map(|it| it.p).sum();
-        stack_moments(&used, moments, nc, &mut scr.wa, &mut scr.wb);
+        let k2 = 2 * k;
+        stack_moments(&used, moments, nc, &mut scr.wa);
         scr.ka.clear();
-        scr.ka.resize(nt * k, 0.0);
-        scr.kb.clear();
-        scr.kb.resize(nt * k, 0.0);
+        scr.ka.resize(nt * k2, 0.0);
         for (i, &f) in self.f[tn.lo..tn.hi].iter().enumerate() {
             let mut col = 0;
             for it in &used {
@@ -332,23 +363,23 @@ impl Segment {
                 let x = w * scale(sn.r);
                 let mut pw = w;
                 for _ in 0..it.p {
-                    scr.ka[i * k + col] = pw.re;
-                    scr.kb[i * k + col] = pw.im;
+                    scr.ka[i * k2 + col] = pw.re;
+                    scr.ka[i * k2 + k + col] = -pw.im;
                     pw *= x;
                     col += 1;
                 }
             }
         }
         let (lo, hi) = (tn.lo * nc, tn.hi * nc);
-        gemm(&mut self.re[lo..hi], nt, nc, &scr.ka, k, &scr.wa, 1.0);
-        gemm(&mut self.re[lo..hi], nt, nc, &scr.kb, k, &scr.wb, -1.0);
+        gemm(&mut self.re[lo..hi], nt, nc, &scr.ka, k2, &scr.wa, 1.0);
+        // The bounds of a far interaction depend on the boxes only: they go with the
+        // local expansion's, which every target of the box receives.
+        let local = self.locals[t].get_or_insert_with(|| Local::new(nc));
         for it in &used {
             let (tb, mb) = bounds(tn, &s.nodes[it.s], it.p);
-            for i in tn.lo..tn.hi {
-                for c in 0..nc {
-                    self.trunc[i * nc + c] += s.node_mass[it.s * nc + c] * tb;
-                    self.mass[i * nc + c] += s.node_mass[it.s * nc + c] * mb;
-                }
+            for c in 0..nc {
+                local.trunc[c] += s.node_mass[it.s * nc + c] * tb;
+                local.mass[c] += s.node_mass[it.s * nc + c] * mb;
             }
         }
     }
@@ -366,12 +397,10 @@ impl Segment {
             .map(|it| (s.nodes[it.s].lo, s.nodes[it.s].hi))
             .collect();
         let k: usize = ranges.iter().map(|(a, b)| b - a).sum();
-        stack_rows(&ranges, &s.rho_re, nc, &mut scr.wa);
-        stack_rows(&ranges, &s.rho_im, nc, &mut scr.wb);
+        let k2 = 2 * k;
+        stack_complex_rows(&ranges, &s.rho_re, &s.rho_im, nc, &mut scr.wa);
         scr.ka.clear();
-        scr.ka.resize(p * k, 0.0);
-        scr.kb.clear();
-        scr.kb.resize(p * k, 0.0);
+        scr.ka.resize(p * k2, 0.0);
         let mut col = 0;
         for &(a, b) in &ranges {
             for zj in &s.z[a..b] {
@@ -379,8 +408,8 @@ impl Segment {
                 let x = u * sc;
                 let mut pw = -u;
                 for l in 0..p {
-                    scr.ka[l * k + col] = pw.re;
-                    scr.kb[l * k + col] = pw.im;
+                    scr.ka[l * k2 + col] = pw.re;
+                    scr.ka[l * k2 + k + col] = -pw.im;
                     pw *= x;
                 }
                 col += 1;
@@ -388,8 +417,7 @@ impl Segment {
         }
         let local = self.locals[t].get_or_insert_with(|| Local::new(nc));
         local.grow(p, nc);
-        gemm(&mut local.b, p, nc, &scr.ka, k, &scr.wa, 1.0);
-        gemm(&mut local.b, p, nc, &scr.kb, k, &scr.wb, -1.0);
+        gemm(&mut local.b, p, nc, &scr.ka, k2, &scr.wa, 1.0);
         for it in &used {
             let (tb, mb) = bounds(&self.nodes[t], &s.nodes[it.s], it.p);
             for c in 0..nc {
@@ -420,11 +448,10 @@ impl Segment {
         let (tc, st) = (self.nodes[t].c, scale(self.nodes[t].r));
         let p = used.iter().map(|it| it.p).max().unwrap_or(0);
         let k: usize = used.iter().map(|it| it.p).sum();
-        stack_moments(&used, moments, nc, &mut scr.wa, &mut scr.wb);
+        let k2 = 2 * k;
+        stack_moments(&used, moments, nc, &mut scr.wa);
         scr.ka.clear();
-        scr.ka.resize(p * k, 0.0);
-        scr.kb.clear();
-        scr.kb.resize(p * k, 0.0);
+        scr.ka.resize(p * k2, 0.0);
         let mut col = 0;
         let mut xp = [C64::new(0.0, 0.0); P_MAX];
         let mut yp = [C64::new(0.0, 0.0); P_MAX];
@@ -446,16 +473,15 @@ impl Segment {
             for (l, yl) in yp[..p].iter().enumerate() {
                 for (m, xm) in xp[..it.p].iter().enumerate() {
                     let v = xm * yl * bin.get(m + l, l);
-                    scr.ka[l * k + col + m] = v.re;
-                    scr.kb[l * k + col + m] = v.im;
+                    scr.ka[l * k2 + col + m] = v.re;
+                    scr.ka[l * k2 + k + col + m] = -v.im;
                 }
             }
             col += it.p;
         }
         let local = self.locals[t].get_or_insert_with(|| Local::new(nc));
         local.grow(p, nc);
-        gemm(&mut local.b, p, nc, &scr.ka, k, &scr.wa, 1.0);
-        gemm(&mut local.b, p, nc, &scr.kb, k, &scr.wb, -1.0);
+        gemm(&mut local.b, p, nc, &scr.ka, k2, &scr.wa, 1.0);
         for it in &used {
             let (tb, mb) = bounds(&self.nodes[t], &s.nodes[it.s], it.p);
             for c in 0..nc {
@@ -533,20 +559,32 @@ fn stack_rows(ranges: &[(usize, usize)], v: &[f64], nc: usize, out: &mut Vec<f64
     }
 }
 
-/// The first `p` moments of each item's source box, stacked (real and imaginary parts).
-fn stack_moments(
-    items: &[&Item],
-    moments: &Moments,
+/// The rows `ranges` of two row-major `nc`-column matrices (real and imaginary parts),
+/// stacked: every range of `re`, then every range of `im`.
+fn stack_complex_rows(
+    ranges: &[(usize, usize)],
+    re: &[f64],
+    im: &[f64],
     nc: usize,
-    re: &mut Vec<f64>,
-    im: &mut Vec<f64>,
+    out: &mut Vec<f64>,
 ) {
-    re.clear();
-    im.clear();
+    out.clear();
+    for v in [re, im] {
+        for &(a, b) in ranges {
+            out.extend_from_slice(&v[a * nc..b * nc]);
+        }
+    }
+}
+
+/// The first `p` moments of each item's source box, stacked: the real parts of every
+/// item, then the imaginary parts.
+fn stack_moments(items: &[&Item], moments: &Moments, nc: usize, out: &mut Vec<f64>) {
+    out.clear();
     for it in items {
-        let (mr, mi) = moments.get(it.s);
-        re.extend_from_slice(&mr[..it.p * nc]);
-        im.extend_from_slice(&mi[..it.p * nc]);
+        out.extend_from_slice(&moments.get(it.s).0[..it.p * nc]);
+    }
+    for it in items {
+        out.extend_from_slice(&moments.get(it.s).1[..it.p * nc]);
     }
 }
 
@@ -621,6 +659,8 @@ struct SourceNode {
 /// Sources in tree order with their k-d tree.
 struct Sources {
     nc: usize,
+    /// The tree order: `perm[i]` is the caller's index of the `i`-th source.
+    perm: Vec<usize>,
     z: Vec<C64>,
     rho_re: Vec<f64>,
     rho_im: Vec<f64>,
@@ -631,21 +671,43 @@ struct Sources {
 }
 
 impl Sources {
-    fn new(z: &[C64], rho_re: &[f64], rho_im: &[f64], mass: &[f64], nc: usize) -> Self {
-        let n = z.len();
-        let mut perm: Vec<usize> = (0..n).collect();
-        let mut nodes = Vec::new();
-        build_sources(z, &mut perm, 0, n, &mut nodes);
-        let gather = |v: &[f64]| -> Vec<f64> {
-            let mut out = Vec::with_capacity(n * nc);
-            for &i in &perm {
+    fn empty(nc: usize) -> Self {
+        Sources {
+            nc,
+            perm: Vec::new(),
+            z: Vec::new(),
+            rho_re: Vec::new(),
+            rho_im: Vec::new(),
+            mass: Vec::new(),
+            nodes: Vec::new(),
+            node_mass: Vec::new(),
+        }
+    }
+
+    /// These sources in tree order with their tree (replacing the previous ones).
+    fn fill(&mut self, z: &[C64], rho_re: &[f64], rho_im: &[f64], mass: &[f64]) {
+        let (n, nc) = (z.len(), self.nc);
+        let perm = &mut self.perm;
+        perm.clear();
+        perm.extend(0..n);
+        let nodes = &mut self.nodes;
+        nodes.clear();
+        build_sources(z, perm, 0, n, nodes);
+        let gather = |v: &[f64], out: &mut Vec<f64>| {
+            out.clear();
+            for &i in perm.iter() {
                 out.extend_from_slice(&v[i * nc..(i + 1) * nc]);
             }
-            out
         };
-        let (rho_re, rho_im, mass) = (gather(rho_re), gather(rho_im), gather(mass));
-        let z: Vec<C64> = perm.iter().map(|&i| z[i]).collect();
-        let mut node_mass = vec![0.0; nodes.len() * nc];
+        gather(rho_re, &mut self.rho_re);
+        gather(rho_im, &mut self.rho_im);
+        gather(mass, &mut self.mass);
+        let mass = &self.mass;
+        self.z.clear();
+        self.z.extend(perm.iter().map(|&i| z[i]));
+        let node_mass = &mut self.node_mass;
+        node_mass.clear();
+        node_mass.resize(nodes.len() * nc, 0.0);
         for (k, node) in nodes.iter().enumerate().rev() {
             match node.kids {
                 Some([a, b]) => {
@@ -662,21 +724,12 @@ impl Sources {
                 }
             }
         }
-        Sources {
-            nc,
-            z,
-            rho_re,
-            rho_im,
-            mass,
-            nodes,
-            node_mass,
-        }
     }
 
     /// Multipole moments `a_m = sum rho ((z - c) / s)^m` of every node up to the order its
     /// interactions need: from the sources for a node with few of them, else from the
     /// children's moments (which then need as many).
-    fn moments(&self, orders: &[usize], bin: &Binomials) -> Moments {
+    fn moments(&self, orders: &[usize], bin: &Binomials, out: &mut Moments) {
         let nc = self.nc;
         let mut order = orders.to_vec();
         let from_sources = |k: usize, p: usize| {
@@ -692,18 +745,28 @@ impl Sources {
                 }
             }
         }
-        let mut re: Vec<Vec<f64>> = vec![Vec::new(); self.nodes.len()];
-        let mut im: Vec<Vec<f64>> = vec![Vec::new(); self.nodes.len()];
-        let mut ka = Vec::new();
-        let mut kb = Vec::new();
+        out.recycle(self.nodes.len());
+        let Moments {
+            re,
+            im,
+            pool,
+            ka,
+            kb,
+        } = out;
+        let take = |pool: &mut Vec<Vec<f64>>, len: usize| {
+            let mut v = pool.pop().unwrap_or_default();
+            v.clear();
+            v.resize(len, 0.0);
+            v
+        };
         for k in (0..self.nodes.len()).rev() {
             let p = order[k];
             if p == 0 {
                 continue;
             }
             let node = &self.nodes[k];
-            let mut mr = vec![0.0; p * nc];
-            let mut mi = vec![0.0; p * nc];
+            let mut mr = take(pool, p * nc);
+            let mut mi = take(pool, p * nc);
             let s = scale(node.r);
             if from_sources(k, p) {
                 // A = P rho with P_mj = ((z_j - c) / s)^m.
@@ -725,10 +788,10 @@ impl Sources {
                     &self.rho_re[node.lo * nc..node.hi * nc],
                     &self.rho_im[node.lo * nc..node.hi * nc],
                 );
-                gemm(&mut mr, p, nc, &ka, ns, rr, 1.0);
-                gemm(&mut mr, p, nc, &kb, ns, ri, -1.0);
-                gemm(&mut mi, p, nc, &ka, ns, ri, 1.0);
-                gemm(&mut mi, p, nc, &kb, ns, rr, 1.0);
+                gemm(&mut mr, p, nc, ka, ns, rr, 1.0);
+                gemm(&mut mr, p, nc, kb, ns, ri, -1.0);
+                gemm(&mut mi, p, nc, ka, ns, ri, 1.0);
+                gemm(&mut mi, p, nc, kb, ns, rr, 1.0);
             } else if let Some(kids) = node.kids {
                 for ch in kids {
                     // a_m += sum_k C(m, k) a1_k alpha^k t^(m - k).
@@ -754,32 +817,48 @@ impl Sources {
                         ap *= alpha;
                     }
                     let (cr, ci) = (&re[ch][..p * nc], &im[ch][..p * nc]);
-                    gemm(&mut mr, p, nc, &ka, p, cr, 1.0);
-                    gemm(&mut mr, p, nc, &kb, p, ci, -1.0);
-                    gemm(&mut mi, p, nc, &ka, p, ci, 1.0);
-                    gemm(&mut mi, p, nc, &kb, p, cr, 1.0);
+                    gemm(&mut mr, p, nc, ka, p, cr, 1.0);
+                    gemm(&mut mr, p, nc, kb, p, ci, -1.0);
+                    gemm(&mut mi, p, nc, ka, p, ci, 1.0);
+                    gemm(&mut mi, p, nc, kb, p, cr, 1.0);
                 }
                 // Children's moments not used by an interaction of their own are done with.
                 for ch in kids {
                     if orders[ch] == 0 {
-                        re[ch] = Vec::new();
-                        im[ch] = Vec::new();
+                        pool.push(std::mem::take(&mut re[ch]));
+                        pool.push(std::mem::take(&mut im[ch]));
                     }
                 }
             }
             re[k] = mr;
             im[k] = mi;
         }
-        Moments { re, im }
     }
 }
 
+/// The multipole moments of the source nodes (empty for a node no interaction uses), with
+/// the buffers of a previous batch kept for reuse.
+#[derive(Default)]
 struct Moments {
     re: Vec<Vec<f64>>,
     im: Vec<Vec<f64>>,
+    pool: Vec<Vec<f64>>,
+    ka: Vec<f64>,
+    kb: Vec<f64>,
 }
 
 impl Moments {
+    /// Returns every node's buffers to the pool and makes room for `nodes` nodes.
+    fn recycle(&mut self, nodes: usize) {
+        for v in self.re.drain(..).chain(self.im.drain(..)) {
+            if v.capacity() > 0 {
+                self.pool.push(v);
+            }
+        }
+        self.re.resize_with(nodes, Vec::new);
+        self.im.resize_with(nodes, Vec::new);
+    }
+
     fn get(&self, k: usize) -> (&[f64], &[f64]) {
         (&self.re[k], &self.im[k])
     }
@@ -850,6 +929,7 @@ struct Item {
     kind: Kind,
 }
 
+#[derive(Default)]
 struct Lists {
     /// Sorted by target box.
     items: Vec<Item>,
@@ -864,12 +944,15 @@ impl Lists {
     }
 }
 
-fn traverse(seg: &Segment, s: &Sources, nc: usize) -> Lists {
+/// Fills `lists` with the interactions of the segment's tree with the sources' tree.
+fn traverse(seg: &Segment, s: &Sources, nc: usize, lists: &mut Lists) {
     let ncf = nc as f64;
-    let mut items = Vec::new();
-    let mut orders = vec![0; s.nodes.len()];
+    let Lists { items, orders } = lists;
+    items.clear();
+    orders.clear();
+    orders.resize(s.nodes.len(), 0);
     if seg.nodes.is_empty() || s.nodes.is_empty() {
-        return Lists { items, orders };
+        return;
     }
     let mut stack = vec![(0usize, 0usize)];
     while let Some((ti, si)) = stack.pop() {
@@ -942,7 +1025,6 @@ fn traverse(seg: &Segment, s: &Sources, nc: usize) -> Lists {
         }
     }
     items.sort_by_key(|it| it.t);
-    Lists { items, orders }
 }
 
 #[cfg(test)]
