@@ -199,14 +199,18 @@ impl ResonanceAnalysis {
     /// The default top of a response grid ([`response::grid`]): 10 % above the highest
     /// realisable resonance's excitation frequency, and at least 1.1 Hz.
     pub fn response_max_hz(&self) -> f64 {
-        let top = self
-            .resonances
-            .iter()
-            .filter(|x| x.realisable)
-            .map(|x| x.excitation_hz)
-            .fold(0.0, f64::max);
-        1.1 * top.max(1.0)
+        response_top(&self.resonances)
     }
+}
+
+/// [`ResonanceAnalysis::response_max_hz`] of these candidates (their realisable flags set).
+fn response_top(res: &[Resonance]) -> f64 {
+    let top = res
+        .iter()
+        .filter(|x| x.realisable)
+        .map(|x| x.excitation_hz)
+        .fold(0.0, f64::max);
+    1.1 * top.max(1.0)
 }
 
 /// Everything the first-order response needs, in elastic modal coordinates.
@@ -505,9 +509,36 @@ pub fn analyse_prepared(
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
-    analyse_with(g, s, model, prepared, coupling, |f| {
+    analyse_with(g, s, model, prepared, coupling, |f, _| {
         coupling.bounded_group_amplitudes(f)
     })
+}
+
+/// [`analyse_prepared`] and the amplitudes at more mesh frequencies in the same
+/// evaluation (one multipole sum of the poles serves both sets of frequencies): `more`
+/// receives the top of the default response grid ([`ResonanceAnalysis::response_max_hz`],
+/// known before the amplitudes) and returns the frequencies, Hz; their group amplitudes
+/// (m) come back in its order, to the same accuracy as the candidates'.
+pub fn analyse_prepared_with_more(
+    g: &Gearbox,
+    s: &AnalysisSettings,
+    model: &Model,
+    prepared: &Prepared,
+    coupling: &Coupling,
+    more: impl FnOnce(f64) -> Vec<f64>,
+) -> (ResonanceAnalysis, Vec<f64>, Vec<Vec<f64>>) {
+    let mut extra = (Vec::new(), Vec::new());
+    let r = analyse_with(g, s, model, prepared, coupling, |f, top| {
+        let grid = more(top);
+        let mut all = f.to_vec();
+        all.extend_from_slice(&grid);
+        let mut b = coupling.bounded_group_amplitudes(&all);
+        let values = b.values.split_off(f.len());
+        b.errors.truncate(f.len());
+        extra = (grid, values);
+        b
+    });
+    (r, extra.0, extra.1)
 }
 
 /// [`analyse_prepared`] with every amplitude from the dense sum
@@ -520,7 +551,7 @@ pub fn analyse_prepared_dense(
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
-    analyse_with(g, s, model, prepared, coupling, |f| {
+    analyse_with(g, s, model, prepared, coupling, |f, _| {
         Bounded::dense(coupling, f)
     })
 }
@@ -535,7 +566,7 @@ pub fn analyse_prepared_fast(
     prepared: &Prepared,
     coupling: &Coupling,
 ) -> ResonanceAnalysis {
-    analyse_with(g, s, model, prepared, coupling, |f| {
+    analyse_with(g, s, model, prepared, coupling, |f, _| {
         coupling.bounded_group_amplitudes_fast(f)
     })
 }
@@ -546,7 +577,7 @@ fn analyse_with(
     model: &Model,
     prepared: &Prepared,
     coupling: &Coupling,
-    amplitudes: impl Fn(&[f64]) -> Bounded,
+    amplitudes: impl FnOnce(&[f64], f64) -> Bounded,
 ) -> ResonanceAnalysis {
     let kin = Kinematics::of(g);
     let q = coupling.q;
@@ -599,17 +630,18 @@ fn analyse_with(
             }
         }
     }
-    let frequencies: Vec<f64> = res.iter().map(|r| r.mesh_hz).collect();
-    let Bounded { values, mut errors } = amplitudes(&frequencies);
-    for (r, v) in res.iter_mut().zip(values) {
-        r.amplitudes = v;
-    }
     let tol = 1e-9 * max_coupling;
     for r in &mut res {
         r.realisable = r.coupling > tol && max_coupling > 0.0;
         if !r.realisable {
             r.unstable_at_eps = false;
         }
+    }
+    let frequencies: Vec<f64> = res.iter().map(|r| r.mesh_hz).collect();
+    let top = response_top(&res);
+    let Bounded { values, mut errors } = amplitudes(&frequencies, top);
+    for (r, v) in res.iter_mut().zip(values) {
+        r.amplitudes = v;
     }
     let mut order: Vec<usize> = (0..res.len()).collect();
     order.sort_by(|&i, &j| {

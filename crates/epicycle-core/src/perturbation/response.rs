@@ -26,10 +26,25 @@ pub fn grid(
     max_hz: f64,
     points: usize,
 ) -> FrequencyResponse {
-    let mesh_hz: Vec<f64> = (1..=points)
-        .map(|i| max_hz * i as f64 / points as f64)
-        .collect();
+    let mesh_hz = grid_hz(max_hz, points);
     let amplitudes = coupling.group_amplitudes_many(&mesh_hz);
+    from_amplitudes(coupling, kin, mesh_hz, amplitudes)
+}
+
+/// The mesh frequencies of [`grid`], Hz.
+pub fn grid_hz(max_hz: f64, points: usize) -> Vec<f64> {
+    (1..=points)
+        .map(|i| max_hz * i as f64 / points as f64)
+        .collect()
+}
+
+/// The response at `mesh_hz` from its group amplitudes (m), evaluated elsewhere.
+pub fn from_amplitudes(
+    coupling: &Coupling,
+    kin: &Kinematics,
+    mesh_hz: Vec<f64>,
+    amplitudes: Vec<Vec<f64>>,
+) -> FrequencyResponse {
     FrequencyResponse {
         groups: coupling.groups.clone(),
         sun_rpm: mesh_hz.iter().map(|&f| kin.sun_rpm(f)).collect(),

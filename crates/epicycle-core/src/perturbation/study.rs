@@ -3,7 +3,7 @@
 //! frequency response on a grid, and every number of both checked finite before it leaves.
 
 use super::response::{self, FrequencyResponse};
-use super::{analyse_prepared, prepare, Coupling, ResonanceAnalysis};
+use super::{analyse_prepared, analyse_prepared_with_more, prepare, Coupling, ResonanceAnalysis};
 use crate::error::{AnalysisError, FieldError, InvalidGearbox};
 use crate::gearbox::Gearbox;
 use crate::geometry::Kinematics;
@@ -123,17 +123,25 @@ pub fn resonances(
         g.damping_ratio,
         s.perturbation.zeroth_order,
     );
-    let r = analyse_prepared(g, s, &model, &prepared, &coupling);
-    crate::finite::check("the resonance analysis", &r)?;
-    let response = match grid {
-        None => None,
+    let (r, response) = match grid {
+        None => (analyse_prepared(g, s, &model, &prepared, &coupling), None),
         Some(grid) => {
-            let max_hz = grid.max_hz.unwrap_or(r.response_max_hz());
+            // The grid's amplitudes in the same evaluation as the candidates' (with a
+            // damaged tooth, the poles' multipole sum is most of the work, and the grid
+            // adds a few targets to it).
             let points = grid.points.unwrap_or(s.perturbation.grid_points);
-            let resp = response::grid(&coupling, &Kinematics::of(g), max_hz, points);
-            crate::finite::check("the frequency response", &resp)?;
-            Some(resp)
+            let (r, mesh_hz, amplitudes) =
+                analyse_prepared_with_more(g, s, &model, &prepared, &coupling, |top| {
+                    response::grid_hz(grid.max_hz.unwrap_or(top), points)
+                });
+            let resp =
+                response::from_amplitudes(&coupling, &Kinematics::of(g), mesh_hz, amplitudes);
+            (r, Some(resp))
         }
     };
+    crate::finite::check("the resonance analysis", &r)?;
+    if let Some(resp) = &response {
+        crate::finite::check("the frequency response", resp)?;
+    }
     Ok((r, response))
 }

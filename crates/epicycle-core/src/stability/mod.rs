@@ -982,15 +982,20 @@ fn apply_segment(sweep: &SegmentSweep, i: usize, mesh_hz: f64, x: &mut Vec<f64>,
             Block::Cluster(ref cluster) => {
                 let size = cluster.size();
                 let mut e = [0.0; expm::SMALL * expm::SMALL];
-                let mut old = [0.0; expm::SMALL];
                 cluster.exp_into(h, &mut e[..size * size]);
-                // Column by column of the block's rows: x[rows, j] <- E x[rows, j].
-                for j in 0..n2 {
-                    for (l, o) in old[..size].iter_mut().enumerate() {
-                        *o = x[(r0 + l) * n2 + j];
-                    }
-                    for r in 0..size {
-                        x[(r0 + r) * n2 + j] = (0..size).map(|l| e[r * size + l] * old[l]).sum();
+                // x[rows, :] <- E x[rows, :], row by row on contiguous rows (the old rows
+                // kept in `y`, which the product below overwrites anyway).
+                let rows = r0 * n2..(r0 + size) * n2;
+                y.clear();
+                y.extend_from_slice(&x[rows]);
+                for r in 0..size {
+                    let row = &mut x[(r0 + r) * n2..(r0 + r + 1) * n2];
+                    row.iter_mut().for_each(|v| *v = 0.0);
+                    for l in 0..size {
+                        let el = e[r * size + l];
+                        for (v, o) in row.iter_mut().zip(&y[l * n2..(l + 1) * n2]) {
+                            *v += el * o;
+                        }
                     }
                 }
             }
