@@ -449,7 +449,6 @@ pub fn diagnose(
         ring: zr,
         planet_angles: g.planet_angles.clone(),
     };
-    let av = tsa::averages(&grid, &layout, m);
     // 4. Envelope in the kurtogram's band. Bands narrower than twice the highest mesh
     // frequency are not searched: one that narrow holds at most one mesh harmonic, and
     // under a varying speed that harmonic's passage through it reads as a transient.
@@ -459,21 +458,46 @@ pub fn diagnose(
     while level > 1 && 0.5 * fs / 2f64.powi(level as i32) < 2.0 * fm_hi {
         level -= 1;
     }
-    let kg = kurtogram::fast_kurtogram(rest, fs, level)?;
-    let df = fs / rest.len() as f64;
-    let band = kg.best;
-    let (b_lo, b_hi) = (
-        band.low_hz.max(2.0 * df),
-        band.high_hz.min(0.5 * fs - 2.0 * df),
-    );
-    let env = signal::envelope(rest, fs, Some((b_lo, b_hi)))?;
-    let env_mean = env.iter().sum::<f64>() / env.len() as f64;
-    let env: Vec<f64> = env.iter().map(|e| e - env_mean).collect();
-    let env_grid = resample::to_angle(&env, &carrier_revs, spr);
-    // Spectra.
-    let spectrum = signal::amplitude_spectrum(xs, fs, Window::Hann)?;
-    let order = signal::amplitude_spectrum(&grid.values, spr as f64, Window::Hann)?;
-    let env_order = signal::amplitude_spectrum(&env_grid.values, spr as f64, Window::Hann)?;
+    // The envelope's chain (kurtogram, envelope, its order spectrum) and the averages'
+    // and spectra's run side by side: each is a few transforms of millions of points,
+    // sequential inside. Each chain plans its own transforms (a planner is not shared
+    // between threads), reusing them within the chain.
+    let envelope_chain = || -> Result<_, DiagnoseError> {
+        let kg = kurtogram::fast_kurtogram(rest, fs, level)?;
+        let df = fs / rest.len() as f64;
+        let band = kg.best;
+        let (b_lo, b_hi) = (
+            band.low_hz.max(2.0 * df),
+            band.high_hz.min(0.5 * fs - 2.0 * df),
+        );
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let env = signal::envelope_planned(rest, fs, Some((b_lo, b_hi)), &mut planner)?;
+        let env_mean = env.iter().sum::<f64>() / env.len() as f64;
+        let env: Vec<f64> = env.iter().map(|e| e - env_mean).collect();
+        let env_grid = resample::to_angle(&env, &carrier_revs, spr);
+        let env_order = signal::amplitude_spectrum_planned(
+            &env_grid.values,
+            spr as f64,
+            Window::Hann,
+            &mut planner,
+        )?;
+        Ok((kg, band, env_order))
+    };
+    let spectra_chain = || -> Result<_, DiagnoseError> {
+        let av = tsa::averages(&grid, &layout, m);
+        let mut planner = realfft::RealFftPlanner::<f64>::new();
+        let spectrum = signal::amplitude_spectrum_planned(xs, fs, Window::Hann, &mut planner)?;
+        let order = signal::amplitude_spectrum_planned(
+            &grid.values,
+            spr as f64,
+            Window::Hann,
+            &mut planner,
+        )?;
+        Ok((av, spectrum, order))
+    };
+    let (envelope_part, spectra_part) = rayon::join(envelope_chain, spectra_chain);
+    let (kg, band, env_order) = envelope_part?;
+    let (av, spectrum, order) = spectra_part?;
     let order_axis = OrderAxis {
         resolution: order.freq_hz.get(1).copied().unwrap_or(1.0),
         amplitude: &order.amplitude,

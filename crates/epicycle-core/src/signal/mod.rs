@@ -281,11 +281,23 @@ pub fn rms(x: &[f64]) -> f64 {
 /// # Errors
 /// An empty or non-finite signal, or a sample rate that is not positive and finite.
 pub fn amplitude_spectrum(x: &[f64], fs: f64, window: Window) -> Result<Spectrum, SignalError> {
+    amplitude_spectrum_planned(x, fs, window, &mut RealFftPlanner::new())
+}
+
+/// [`amplitude_spectrum`] with the plans of `planner` (a caller that transforms the same
+/// length several times plans it once: for millions of points the plan's twiddle factors
+/// cost as much as the transform).
+pub(crate) fn amplitude_spectrum_planned(
+    x: &[f64],
+    fs: f64,
+    window: Window,
+    planner: &mut RealFftPlanner<f64>,
+) -> Result<Spectrum, SignalError> {
     check_signal(x)?;
     check_fs(fs)?;
     let n = x.len();
     let w = window_weights(window, n);
-    let r2c = RealFftPlanner::<f64>::new().plan_fft_forward(n);
+    let r2c = planner.plan_fft_forward(n);
     Ok(Spectrum {
         freq_hz: bin_frequencies(n, fs),
         amplitude: windowed_amplitudes(x, &w, &r2c)?,
@@ -349,13 +361,22 @@ pub fn welch(x: &[f64], fs: f64, segment: usize, overlap: f64) -> Result<Psd, Si
 /// An empty or non-finite signal, a bad sample rate, a band outside `0 < low < high <
 /// fs/2`, or a band that contains no bin.
 pub fn envelope(x: &[f64], fs: f64, band: Option<(f64, f64)>) -> Result<Vec<f64>, SignalError> {
+    envelope_planned(x, fs, band, &mut RealFftPlanner::new())
+}
+
+/// [`envelope`] with the plans of `planner` (see [`amplitude_spectrum_planned`]).
+pub(crate) fn envelope_planned(
+    x: &[f64],
+    fs: f64,
+    band: Option<(f64, f64)>,
+    planner: &mut RealFftPlanner<f64>,
+) -> Result<Vec<f64>, SignalError> {
     check_signal(x)?;
     check_fs(fs)?;
     let n = x.len();
     if let Some((low, high)) = band {
         check_band(low, high, fs)?;
     }
-    let mut planner = RealFftPlanner::<f64>::new();
     let r2c = planner.plan_fft_forward(n);
     let c2r = planner.plan_fft_inverse(n);
     let mut input = x.to_vec();
@@ -410,7 +431,7 @@ pub fn envelope(x: &[f64], fs: f64, band: Option<(f64, f64)>) -> Result<Vec<f64>
     Ok(filtered
         .iter()
         .zip(&hilbert)
-        .map(|(re, im)| re.hypot(im * scale))
+        .map(|(re, im)| magnitude(*re, im * scale))
         .collect())
 }
 
@@ -688,9 +709,36 @@ fn window_weights(window: Window, n: usize) -> Vec<f64> {
         Window::Rectangular => vec![1.0; n],
         // A one-sample periodic Hann window would be all zero: use the identity instead.
         Window::Hann if n == 1 => vec![1.0],
-        Window::Hann => (0..n)
-            .map(|i| 0.5 * (1.0 - (2.0 * std::f64::consts::PI * i as f64 / n as f64).cos()))
-            .collect(),
+        Window::Hann => {
+            // cos(2 pi i / n) by rotation from an exact value every ANCHOR samples (a
+            // cosine per sample costs as much as the transform for millions of points);
+            // the rotation's rounding stays below 2 ANCHOR eps, about 3e-14.
+            const ANCHOR: usize = 64;
+            let step = 2.0 * std::f64::consts::PI / n as f64;
+            let (s1, c1) = step.sin_cos();
+            let mut w = Vec::with_capacity(n);
+            let (mut c, mut s) = (1.0, 0.0);
+            for i in 0..n {
+                if i % ANCHOR == 0 {
+                    (s, c) = (step * i as f64).sin_cos();
+                }
+                w.push(0.5 * (1.0 - c));
+                (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
+            }
+            w
+        }
+    }
+}
+
+/// `|re + i im|`: the square root of the sum of squares, or `hypot` where that would
+/// overflow or underflow (libm's `hypot` is several times slower, which shows over
+/// millions of bins).
+fn magnitude(re: f64, im: f64) -> f64 {
+    let m = (re * re + im * im).sqrt();
+    if m.is_finite() && m > 1e-150 {
+        m
+    } else {
+        re.hypot(im)
     }
 }
 
@@ -728,7 +776,7 @@ fn windowed_amplitudes(
     Ok(output
         .iter()
         .enumerate()
-        .map(|(k, c)| single_sided_factor(k, n) * c.norm() / gain)
+        .map(|(k, c)| single_sided_factor(k, n) * magnitude(c.re, c.im) / gain)
         .collect())
 }
 
