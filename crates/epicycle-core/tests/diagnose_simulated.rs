@@ -4,8 +4,8 @@
 //! speeds with measurement noise at 20 dB SNR, and with the exact speed, a tachometer and
 //! the tacholess estimate. Each damaged tooth is found on its component (the sun and
 //! planet teeth by their families; the ring tooth, whose lines lie on whole carrier
-//! orders, against a healthy baseline), and a healthy record judged against another
-//! healthy record raises no alarm.
+//! orders, against a healthy baseline), and a healthy record raises no alarm, judged
+//! alone or against another healthy record, whatever the speed source.
 
 mod common;
 
@@ -122,14 +122,11 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
                         c => c,
                     };
                     // The damaged component must be among the alarms. A healthy record
-                    // must raise none: with an exact speed or a tachometer, with or
-                    // without a baseline; with the tacholess estimate, against its
-                    // baseline (without one, the estimate's own angle error can raise
-                    // mesh sidebands into a fault family: a limit, docs/diagnose.md).
-                    // (Beside the damaged one, other components can be flagged on these
-                    // signals: they are printed above.)
+                    // must raise none, whatever the speed source, with or without a
+                    // baseline. (Beside the damaged one, other components can be flagged
+                    // on these signals: they are printed above.)
                     let ok = match expect {
-                        None if gear.is_none() => a.is_empty() || (how == "estimate" && !with_base),
+                        None if gear.is_none() => a.is_empty(),
                         None => true,
                         Some(c) => d
                             .verdict
@@ -147,4 +144,11 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
     }
     eprintln!("tacholess estimates refused on damaged records: {refused} of 12");
     assert!(failures.is_empty(), "{failures:#?}");
+    // Since the estimate filters what its coarse angle grid would alias, the damaged sun
+    // at 1800 rpm is estimated (and found); the other damaged records still refuse
+    // (docs/diagnose.md). Fewer refusals are welcome, more are a regression.
+    assert!(
+        refused <= 10,
+        "{refused} of 12 damaged records refused the estimate"
+    );
 }

@@ -436,7 +436,7 @@ pub fn diagnose(
     let cut = 0.45 * m as f64 * fm_lo;
     let filtered;
     let input: &[f64] = if (m as f64) * fm_lo < fs {
-        filtered = low_pass(xs, fs, cut)?;
+        filtered = signal::low_pass(xs, fs, cut);
         &filtered
     } else {
         xs
@@ -664,23 +664,6 @@ pub fn diagnose(
         kurtogram: Some(kg),
     };
     Ok(d)
-}
-
-/// `x` low-passed at `cut` Hz (the DFT bins above it set to zero).
-fn low_pass(x: &[f64], fs: f64, cut: f64) -> Result<Vec<f64>, DiagnoseError> {
-    use rustfft::num_complex::Complex64 as C64;
-    let n = x.len();
-    let mut planner = rustfft::FftPlanner::<f64>::new();
-    let mut s: Vec<C64> = x.iter().map(|v| C64::new(*v, 0.0)).collect();
-    planner.plan_fft_forward(n).process(&mut s);
-    for (k, v) in s.iter_mut().enumerate() {
-        let f = k.min(n - k) as f64 * fs / n as f64;
-        if f > cut {
-            *v = C64::new(0.0, 0.0);
-        }
-    }
-    planner.plan_fft_inverse(n).process(&mut s);
-    Ok(s.iter().map(|z| z.re / n as f64).collect())
 }
 
 /// The mesh harmonics below the Nyquist order of an average of `len` samples: every one

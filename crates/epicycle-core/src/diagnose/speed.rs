@@ -313,6 +313,20 @@ pub fn estimate_angle(
         });
     }
     let coarse = ridge(x, fs, setup, low_hz, high_hz)?;
+    // Stages 2 and 3 resample the signal on a grid of `estimate_spr` points per carrier
+    // turn, coarser than the time samples: what lies above the grid's Nyquist order at the
+    // lowest speed searched is filtered out first. Unfiltered, the mesh harmonics above it
+    // folded into the first harmonic's band as a phase modulation that stage 3 took for
+    // angle error and wrote into every line: a healthy record then read a sun fault
+    // family of 15 dB (the paper's gearbox at 1800 rpm, 25.6 kHz).
+    let grid_hz = estimate_spr(setup) as f64 * low_hz * setup.carrier_per_sun;
+    let filtered;
+    let x = if grid_hz < fs {
+        filtered = crate::signal::low_pass(x, fs, 0.45 * grid_hz);
+        &filtered[..]
+    } else {
+        x
+    };
     let scaled = rescale(x, setup, coarse)?;
     let mut track = scaled;
     for _ in 0..2 {
