@@ -12,7 +12,7 @@ mod common;
 use common::alarms;
 use epicycle_core::diagnose::{self, DiagnoseSettings, Diagnosis, SpeedInput, TachoShaft};
 use epicycle_core::gearbox::Gearbox;
-use epicycle_core::simulate::{self, Fault, SimulationSettings};
+use epicycle_core::simulate::{self, Fault, SimulationSettings, SpeedProfile};
 use epicycle_core::stiffness::{Damage, DamagedGear};
 use epicycle_core::AnalysisSettings;
 
@@ -151,4 +151,138 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
         refused <= 10,
         "{refused} of 12 damaged records refused the estimate"
     );
+}
+
+/// The same gearbox at 0 dB SNR (noise as strong as the signal), at a constant 1500 rpm
+/// and in a run-up from 1200 to 1800 rpm over the record.
+fn noisy(
+    g: &Gearbox,
+    speed: SpeedProfile,
+    gear: Option<DamagedGear>,
+    seed: u64,
+) -> simulate::Simulation {
+    let mut s = SimulationSettings::new(1500.0);
+    s.speed = speed;
+    s.duration = 8.0;
+    s.sample_rate = 25_600.0;
+    s.snr_db = Some(0.0);
+    s.seed = seed;
+    s.faults = gear
+        .into_iter()
+        .map(|gear| {
+            Fault::Tooth(Damage {
+                gear,
+                depth: 0.3,
+                extent: 1.0,
+                ring_mesh: None,
+                steps: None,
+            })
+        })
+        .collect();
+    simulate::simulate(g, &AnalysisSettings::default(), &s, &|_| {}).unwrap()
+}
+
+#[test]
+fn faults_are_found_at_0_db_snr_and_in_a_run_up() {
+    let g = Gearbox::paper_table1();
+    let settings = DiagnoseSettings::default();
+    let tacho_of = |sim: &simulate::Simulation| -> Vec<f64> {
+        sim.sun_revolutions
+            .iter()
+            .map(|r| if r.rem_euclid(1.0) < 0.1 { 1.0 } else { 0.0 })
+            .collect()
+    };
+    fn speeds(tacho: &[f64], constant: bool) -> Vec<(&'static str, SpeedInput<'_>)> {
+        let mut v = vec![
+            (
+                "tacho",
+                SpeedInput::Tacho {
+                    signal: tacho,
+                    pulses_per_rev: 1.0,
+                    shaft: TachoShaft::Sun,
+                },
+            ),
+            (
+                "estimate",
+                SpeedInput::Estimate {
+                    low_hz: 18.0,
+                    high_hz: 32.0,
+                },
+            ),
+        ];
+        if constant {
+            v.insert(0, ("exact", SpeedInput::Exact { sun_hz: 25.0 }));
+        }
+        v
+    }
+    let mut failures = Vec::new();
+    for (profile, speed) in [
+        ("1500 rpm", SpeedProfile::Constant { sun_rpm: 1500.0 }),
+        (
+            "run-up",
+            SpeedProfile::RunUp {
+                from_rpm: 1200.0,
+                to_rpm: 1800.0,
+            },
+        ),
+    ] {
+        let constant = matches!(speed, SpeedProfile::Constant { .. });
+        let healthy = noisy(&g, speed, None, 5);
+        let fs = healthy.sample_rate;
+        let healthy_tacho = tacho_of(&healthy);
+        let bases: Vec<Diagnosis> = speeds(&healthy_tacho, constant)
+            .into_iter()
+            .map(|(_, sp)| {
+                diagnose::diagnose(&g, &healthy.acceleration, fs, sp, &settings, None).unwrap()
+            })
+            .collect();
+        for (gear, component) in [
+            (None, None),
+            (Some(DamagedGear::Sun), Some("sun")),
+            (Some(DamagedGear::Planet(1)), Some("planets")),
+            (Some(DamagedGear::Ring), Some("ring")),
+        ] {
+            let sim = noisy(&g, speed, gear, 9);
+            let tacho = tacho_of(&sim);
+            for (k, (how, sp)) in speeds(&tacho, constant).into_iter().enumerate() {
+                for with_base in [false, true] {
+                    let d = match diagnose::diagnose(
+                        &g,
+                        &sim.acceleration,
+                        fs,
+                        sp,
+                        &settings,
+                        with_base.then_some(&bases[k]),
+                    ) {
+                        Ok(d) => d,
+                        // The estimate refuses damaged records (as at 20 dB).
+                        Err(diagnose::DiagnoseError::Speed(_))
+                            if how == "estimate" && gear.is_some() =>
+                        {
+                            continue
+                        }
+                        Err(e) => panic!("{profile} {gear:?} {how}: {e}"),
+                    };
+                    let a = alarms(&d);
+                    eprintln!("0 dB {profile} {gear:?} {how} baseline {with_base}: {a:?}");
+                    let ok = match component {
+                        // Health: quiet, whatever the speed source.
+                        None => a.is_empty(),
+                        // The ring tooth is found against the baseline only.
+                        Some("ring") if !with_base => true,
+                        Some(c) => d
+                            .verdict
+                            .iter()
+                            .any(|v| v.component == c && v.status == "alarm"),
+                    };
+                    if !ok {
+                        failures.push(format!(
+                            "{profile} {gear:?} {how} baseline {with_base}: {a:?}"
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
 }
