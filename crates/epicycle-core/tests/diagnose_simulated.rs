@@ -16,6 +16,39 @@ use epicycle_core::simulate::{self, Fault, SimulationSettings, SpeedProfile};
 use epicycle_core::stiffness::{Damage, DamagedGear};
 use epicycle_core::AnalysisSettings;
 
+/// The planet whose average stands out most (the first planet average in the planets'
+/// evidence, strongest first), 1-based as the diagnosis names them.
+fn named_planet(d: &Diagnosis) -> Option<usize> {
+    d.verdict
+        .iter()
+        .find(|v| v.component == "planets")?
+        .evidence
+        .iter()
+        .filter(|e| e.stands_out)
+        .find_map(|e| {
+            e.what
+                .strip_prefix("planet ")?
+                .split_once(" average NA4")?
+                .0
+                .parse()
+                .ok()
+        })
+}
+
+/// With the exact speed the record's zero angle is the simulation's, so the diagnosis's
+/// numbering (planet 1 passes the sensor nearest the zero angle) is the simulation's: a
+/// damaged planet `i` (from 0) must be named planet `i + 1` against a baseline. (A sun
+/// tachometer's zero is its first pulse, which it cannot relate to the carrier: there the
+/// numbering is only relative.)
+fn named_right(d: &Diagnosis, how: &str, with_base: bool, gear: Option<DamagedGear>) -> bool {
+    match gear {
+        Some(DamagedGear::Planet(i)) if how == "exact" && with_base => {
+            named_planet(d) == Some(i + 1)
+        }
+        _ => true,
+    }
+}
+
 fn run(g: &Gearbox, rpm: f64, gear: Option<DamagedGear>, seed: u64) -> simulate::Simulation {
     let a = AnalysisSettings::default();
     let mut s = SimulationSettings::new(rpm);
@@ -133,7 +166,7 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
                             .iter()
                             .any(|v| v.component == c && v.status == "alarm"),
                     };
-                    if !ok {
+                    if !ok || !named_right(&d, how, with_base, gear) {
                         failures.push(format!(
                             "{rpm} rpm {gear:?} {how} baseline {with_base}: {a:?}"
                         ));
@@ -275,7 +308,7 @@ fn faults_are_found_at_0_db_snr_and_in_a_run_up() {
                             .iter()
                             .any(|v| v.component == c && v.status == "alarm"),
                     };
-                    if !ok {
+                    if !ok || !named_right(&d, how, with_base, gear) {
                         failures.push(format!(
                             "{profile} {gear:?} {how} baseline {with_base}: {a:?}"
                         ));
