@@ -705,11 +705,16 @@ fn assemble_block_basis(
 enum Step {
     /// Segment `i`.
     Single(usize),
-    /// Segments `start..start + len`, `count` times over.
+    /// Segments `start..start + len`, `count` times over. `block`: the `start` of the
+    /// first run of the program with the same segments (the same states and durations
+    /// within the same tolerance as the repetitions of a run), whose block product and
+    /// powers serve this run too (a damaged ring's tooth meets each planet in turn, and
+    /// the healthy stretches between are the same block).
     Repeat {
         start: usize,
         len: usize,
         count: usize,
+        block: usize,
     },
 }
 
@@ -749,10 +754,22 @@ fn program(states: &[usize], durations: &[f64], len: usize) -> Vec<Step> {
                 count += 1;
             }
             if count >= 2 {
+                let block = out
+                    .iter()
+                    .find_map(|step| match *step {
+                        Step::Repeat { start, len: l, .. }
+                            if l == len && (0..len).all(|j| same(start + j, i + j)) =>
+                        {
+                            Some(start)
+                        }
+                        _ => None,
+                    })
+                    .unwrap_or(i);
                 out.push(Step::Repeat {
                     start: i,
                     len,
                     count,
+                    block,
                 });
                 i += count * len;
                 continue;
@@ -891,6 +908,8 @@ impl ParametricSystem {
     ) -> (f64, f64) {
         let n2 = sweep.n2;
         let SweepScratch { x, y, block, power } = scratch;
+        // Powers of equal blocks at this speed: (block, exponent, matrix).
+        let mut powers: Vec<(usize, usize, Vec<f64>)> = Vec::new();
         x.clear();
         x.resize(n2 * n2, 0.0);
         y.clear();
@@ -901,20 +920,36 @@ impl ParametricSystem {
         for step in &sweep.program {
             match *step {
                 Step::Single(i) => apply_segment(sweep, i, mesh_hz, x, y),
-                Step::Repeat { start, len, count } => {
+                Step::Repeat {
+                    start,
+                    len,
+                    count,
+                    block: id,
+                } => {
                     // The block's product from the identity, raised to `count - 1`, applied;
                     // then the last repetition segment by segment, whose last link leads
-                    // to the basis of the segment after the run (a different state).
-                    block.clear();
-                    block.resize(n2 * n2, 0.0);
-                    for i in 0..n2 {
-                        block[i * n2 + i] = 1.0;
-                    }
-                    for i in start..start + len {
-                        apply_segment(sweep, i, mesh_hz, block, y);
-                    }
-                    matrix_power(block, count - 1, n2, power, y);
-                    multiply(power, x, n2, y);
+                    // to the basis of the segment after the run (a different state). A
+                    // power already formed for an equal block is reused.
+                    let cached = powers
+                        .iter()
+                        .position(|(b, e, _)| *b == id && *e == count - 1);
+                    let at = match cached {
+                        Some(at) => at,
+                        None => {
+                            block.clear();
+                            block.resize(n2 * n2, 0.0);
+                            for i in 0..n2 {
+                                block[i * n2 + i] = 1.0;
+                            }
+                            for i in id..id + len {
+                                apply_segment(sweep, i, mesh_hz, block, y);
+                            }
+                            matrix_power(block, count - 1, n2, power, y);
+                            powers.push((id, count - 1, power.clone()));
+                            powers.len() - 1
+                        }
+                    };
+                    multiply(&powers[at].2, x, n2, y);
                     std::mem::swap(x, y);
                     for i in start + (count - 1) * len..start + count * len {
                         apply_segment(sweep, i, mesh_hz, x, y);
