@@ -192,21 +192,31 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     };
     let stiffness = damaged.revolution(g, a.speed, 20);
 
-    progress("resonances", 0.04);
-    let (resonances, response) =
-        perturbation::study::resonances(g, a, Some(perturbation::study::ResponseGrid::default()))
-            .map_err(analysis("resonance analysis"))?;
-    let response = response.expect("a response grid was asked for");
-
-    progress("stability map", 0.08);
+    // The resonance analysis and the stability map side by side: each has stretches that
+    // keep one core busy (with a damaged tooth, the resonances' source trees and the
+    // map's rows), so together they fill both.
+    progress("resonances and stability map", 0.04);
     let (ns, ne) = s.grid;
     let speeds = linspace(s.stability_rpm.0, s.stability_rpm.1, ns);
     let epss = linspace(s.eps.0, s.eps.1, ne);
     let total = (ns * ne) as f64;
-    let stability = stability::stability_map(g, a, &speeds, &epss, &|done| {
-        progress("stability map", 0.08 + 0.5 * done as f64 / total)
-    })
-    .map_err(analysis("stability analysis"))?;
+    let (resonance_part, stability) = rayon::join(
+        || {
+            perturbation::study::resonances(
+                g,
+                a,
+                Some(perturbation::study::ResponseGrid::default()),
+            )
+        },
+        || {
+            stability::stability_map(g, a, &speeds, &epss, &|done| {
+                progress("stability map", 0.08 + 0.5 * done as f64 / total)
+            })
+        },
+    );
+    let (resonances, response) = resonance_part.map_err(analysis("resonance analysis"))?;
+    let response = response.expect("a response grid was asked for");
+    let stability = stability.map_err(analysis("stability analysis"))?;
 
     progress("Campbell diagram", 0.58);
     let targets = campbell::targets_from_resonances(&resonances);
