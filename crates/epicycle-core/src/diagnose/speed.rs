@@ -629,6 +629,21 @@ fn rescale(x: &[f64], setup: &EstimateSetup, coarse: AngleTrack) -> Result<Angle
             ),
         });
     }
+    // The ridge's bias is at most about half the lines' spacing over the mesh order, so
+    // an alignment further from its speed than that (and half a per cent for the ridge's
+    // own scatter) is another comb's, not the mesh family's: on damaged records whose
+    // sidebands pass the test above, such locks were 3.6 to 3.8 % off and named the wrong
+    // components, where the right ones lie within 0.3 %.
+    let bias = setup.line_spacing / (2.0 * f64::from(setup.ring_teeth));
+    if (best.0 - 1.0).abs() > bias + 0.005 {
+        return Err(SpeedError::FamilyNotFound {
+            what: format!(
+                "the predicted lines align best {:.2} % from the ridge's speed, more than the ridge's bias can be ({:.2} %)",
+                100.0 * (best.0 - 1.0),
+                100.0 * (bias + 0.005)
+            ),
+        });
+    }
     // The lines sit at o / (1 + e) on the coarse angle, so the true angle is s times it.
     let s = best.0;
     Ok(AngleTrack {
@@ -751,4 +766,72 @@ fn refine_phase(
         sun_revs,
         method: String::new(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paper gearbox's estimate set-up by hand: Z_s = 23, Z_r = 73, three equally
+    /// spaced planets, the ring-sensor lines the sequential phasing lets through.
+    fn setup() -> EstimateSetup {
+        let carrier_per_sun = 23.0 / 96.0;
+        EstimateSetup {
+            mesh_per_sun: 73.0 * carrier_per_sun,
+            carrier_per_sun,
+            ring_teeth: 73,
+            present_orders: [69, 72, 75, 78, 141, 144, 147, 150]
+                .iter()
+                .map(|&o| (o, 1.0))
+                .collect(),
+            line_spacing: 3.0,
+        }
+    }
+
+    /// The present lines at 25 Hz of the sun over 20 carrier turns, and a coarse angle of
+    /// a sun speed `1 + e` times the truth.
+    fn record(e: f64) -> (Vec<f64>, AngleTrack) {
+        let s = setup();
+        let (fs, sun_hz) = (25_600.0, 25.0);
+        let len = (20.0 / (sun_hz * s.carrier_per_sun) * fs) as usize;
+        let x = (0..len)
+            .map(|i| {
+                let carrier = sun_hz * s.carrier_per_sun * i as f64 / fs;
+                s.present_orders
+                    .iter()
+                    .map(|(o, _)| (std::f64::consts::TAU * *o as f64 * carrier).cos())
+                    .sum()
+            })
+            .collect();
+        let coarse = AngleTrack {
+            start: 0,
+            sun_revs: (0..len)
+                .map(|i| (1.0 + e) * sun_hz * i as f64 / fs)
+                .collect(),
+            method: String::new(),
+        };
+        (x, coarse)
+    }
+
+    #[test]
+    fn the_scale_corrects_a_coarse_speed_within_the_ridges_bias() {
+        let (x, coarse) = record(0.01);
+        let scaled = rescale(&x, &setup(), coarse).expect("a 1 % error is within the bias");
+        let r = &scaled.sun_revs;
+        let speed = (r[r.len() - 1] - r[0]) / ((r.len() - 1) as f64 / 25_600.0);
+        assert!((speed / 25.0 - 1.0).abs() < 2e-4, "{speed} Hz");
+    }
+
+    #[test]
+    fn an_alignment_further_than_the_ridges_bias_is_refused() {
+        // The lines align cleanly (the comb's ratio is large), but 3.8 % from the coarse
+        // speed: more than the ridge can be off (3 / 146 + 0.5 % = 2.55 %).
+        let (x, coarse) = record(0.04);
+        match rescale(&x, &setup(), coarse) {
+            Err(SpeedError::FamilyNotFound { what }) => {
+                assert!(what.contains("more than the ridge's bias"), "{what}")
+            }
+            other => panic!("not refused: {other:?}"),
+        }
+    }
 }
