@@ -49,12 +49,20 @@ fn named_right(d: &Diagnosis, how: &str, with_base: bool, gear: Option<DamagedGe
     }
 }
 
-fn run(g: &Gearbox, rpm: f64, gear: Option<DamagedGear>, seed: u64) -> simulate::Simulation {
-    let a = AnalysisSettings::default();
-    let mut s = SimulationSettings::new(rpm);
+/// 8 s of the gearbox at 25.6 kHz under `speed`, measurement noise at `snr_db`, with a
+/// damaged tooth on `gear` (30 % of the mesh stiffness lost) or healthy.
+fn simulated(
+    g: &Gearbox,
+    speed: SpeedProfile,
+    snr_db: f64,
+    gear: Option<DamagedGear>,
+    seed: u64,
+) -> simulate::Simulation {
+    let mut s = SimulationSettings::new(1500.0);
+    s.speed = speed;
     s.duration = 8.0;
     s.sample_rate = 25_600.0;
-    s.snr_db = Some(20.0);
+    s.snr_db = Some(snr_db);
     s.seed = seed;
     s.faults = gear
         .into_iter()
@@ -68,7 +76,20 @@ fn run(g: &Gearbox, rpm: f64, gear: Option<DamagedGear>, seed: u64) -> simulate:
             })
         })
         .collect();
-    simulate::simulate(g, &a, &s, &|_| {}).unwrap()
+    simulate::simulate(g, &AnalysisSettings::default(), &s, &|_| {}).unwrap()
+}
+
+/// At a constant `rpm`, 20 dB SNR.
+fn run(g: &Gearbox, rpm: f64, gear: Option<DamagedGear>, seed: u64) -> simulate::Simulation {
+    simulated(g, SpeedProfile::Constant { sun_rpm: rpm }, 20.0, gear, seed)
+}
+
+/// A once-per-sun-turn tachometer channel of a simulation.
+fn tacho_of(sim: &simulate::Simulation) -> Vec<f64> {
+    sim.sun_revolutions
+        .iter()
+        .map(|r| if r.rem_euclid(1.0) < 0.1 { 1.0 } else { 0.0 })
+        .collect()
 }
 
 #[test]
@@ -80,12 +101,6 @@ fn simulated_tooth_damage_is_found_and_health_is_quiet() {
     for rpm in [1200.0, 1800.0] {
         let healthy = run(&g, rpm, None, 5);
         let fs = healthy.sample_rate;
-        let tacho_of = |sim: &simulate::Simulation| -> Vec<f64> {
-            sim.sun_revolutions
-                .iter()
-                .map(|r| if r.rem_euclid(1.0) < 0.1 { 1.0 } else { 0.0 })
-                .collect()
-        };
         let healthy_tacho = tacho_of(&healthy);
         // The baseline of each speed source, diagnosed with that same source.
         fn speeds(tacho: &[f64], rpm: f64) -> Vec<(&'static str, SpeedInput<'_>)> {
@@ -194,37 +209,13 @@ fn noisy(
     gear: Option<DamagedGear>,
     seed: u64,
 ) -> simulate::Simulation {
-    let mut s = SimulationSettings::new(1500.0);
-    s.speed = speed;
-    s.duration = 8.0;
-    s.sample_rate = 25_600.0;
-    s.snr_db = Some(0.0);
-    s.seed = seed;
-    s.faults = gear
-        .into_iter()
-        .map(|gear| {
-            Fault::Tooth(Damage {
-                gear,
-                depth: 0.3,
-                extent: 1.0,
-                ring_mesh: None,
-                steps: None,
-            })
-        })
-        .collect();
-    simulate::simulate(g, &AnalysisSettings::default(), &s, &|_| {}).unwrap()
+    simulated(g, speed, 0.0, gear, seed)
 }
 
 #[test]
 fn faults_are_found_at_0_db_snr_and_in_a_run_up() {
     let g = Gearbox::paper_table1();
     let settings = DiagnoseSettings::default();
-    let tacho_of = |sim: &simulate::Simulation| -> Vec<f64> {
-        sim.sun_revolutions
-            .iter()
-            .map(|r| if r.rem_euclid(1.0) < 0.1 { 1.0 } else { 0.0 })
-            .collect()
-    };
     fn speeds(tacho: &[f64], constant: bool) -> Vec<(&'static str, SpeedInput<'_>)> {
         let mut v = vec![
             (
