@@ -787,7 +787,10 @@ pub struct SweepScratch {
     x: Vec<f64>,
     y: Vec<f64>,
     block: Vec<f64>,
-    power: Vec<f64>,
+    /// The powers of the blocks formed at the current point: `(block, exponent, matrix)`,
+    /// the first `powers_used` of them valid (the others' buffers kept for the next).
+    powers: Vec<(usize, usize, Vec<f64>)>,
+    powers_used: usize,
 }
 
 /// Relative margin of [`ParametricSystem::combinations_near`]: a combination is left out
@@ -907,9 +910,15 @@ impl ParametricSystem {
         scratch: &mut SweepScratch,
     ) -> (f64, f64) {
         let n2 = sweep.n2;
-        let SweepScratch { x, y, block, power } = scratch;
-        // Powers of equal blocks at this speed: (block, exponent, matrix).
-        let mut powers: Vec<(usize, usize, Vec<f64>)> = Vec::new();
+        let SweepScratch {
+            x,
+            y,
+            block,
+            powers,
+            powers_used,
+        } = scratch;
+        // Powers of equal blocks are formed once at this speed.
+        *powers_used = 0;
         x.clear();
         x.resize(n2 * n2, 0.0);
         y.clear();
@@ -930,7 +939,7 @@ impl ParametricSystem {
                     // then the last repetition segment by segment, whose last link leads
                     // to the basis of the segment after the run (a different state). A
                     // power already formed for an equal block is reused.
-                    let cached = powers
+                    let cached = powers[..*powers_used]
                         .iter()
                         .position(|(b, e, _)| *b == id && *e == count - 1);
                     let at = match cached {
@@ -944,9 +953,14 @@ impl ParametricSystem {
                             for i in id..id + len {
                                 apply_segment(sweep, i, mesh_hz, block, y);
                             }
-                            matrix_power(block, count - 1, n2, power, y);
-                            powers.push((id, count - 1, power.clone()));
-                            powers.len() - 1
+                            if *powers_used == powers.len() {
+                                powers.push((0, 0, Vec::new()));
+                            }
+                            let slot = &mut powers[*powers_used];
+                            (slot.0, slot.1) = (id, count - 1);
+                            matrix_power(block, count - 1, n2, &mut slot.2, y);
+                            *powers_used += 1;
+                            *powers_used - 1
                         }
                     };
                     multiply(&powers[at].2, x, n2, y);
