@@ -308,8 +308,8 @@ impl Segment {
         }
         let tn = &self.nodes[t];
         let nt = tn.hi - tn.lo;
-        stack_complex_rows(&ranges, &s.rho_re, &s.rho_im, nc, &mut scr.wa);
-        stack_rows(&ranges, &s.mass, nc, &mut scr.wc);
+        stack_rows(&ranges, &[&s.rho_re, &s.rho_im], nc, &mut scr.wa);
+        stack_rows(&ranges, &[&s.mass], nc, &mut scr.wc);
         let k2 = 2 * k;
         for (v, len) in [(&mut scr.ka, nt * k2), (&mut scr.kc, nt * k)] {
             v.clear();
@@ -398,7 +398,7 @@ impl Segment {
             .collect();
         let k: usize = ranges.iter().map(|(a, b)| b - a).sum();
         let k2 = 2 * k;
-        stack_complex_rows(&ranges, &s.rho_re, &s.rho_im, nc, &mut scr.wa);
+        stack_rows(&ranges, &[&s.rho_re, &s.rho_im], nc, &mut scr.wa);
         scr.ka.clear();
         scr.ka.resize(p * k2, 0.0);
         let mut col = 0;
@@ -551,25 +551,11 @@ fn bounds(t: &TargetNode, s: &SourceNode, p: usize) -> (f64, f64) {
     (m * theta.powi(p as i32), m)
 }
 
-/// The rows `ranges` of a row-major `nc`-column matrix, stacked.
-fn stack_rows(ranges: &[(usize, usize)], v: &[f64], nc: usize, out: &mut Vec<f64>) {
+/// The rows `ranges` of row-major `nc`-column matrices, stacked: every range of the first
+/// matrix, then every range of the next (the real parts, then the imaginary parts).
+fn stack_rows(ranges: &[(usize, usize)], parts: &[&[f64]], nc: usize, out: &mut Vec<f64>) {
     out.clear();
-    for &(a, b) in ranges {
-        out.extend_from_slice(&v[a * nc..b * nc]);
-    }
-}
-
-/// The rows `ranges` of two row-major `nc`-column matrices (real and imaginary parts),
-/// stacked: every range of `re`, then every range of `im`.
-fn stack_complex_rows(
-    ranges: &[(usize, usize)],
-    re: &[f64],
-    im: &[f64],
-    nc: usize,
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    for v in [re, im] {
+    for v in parts {
         for &(a, b) in ranges {
             out.extend_from_slice(&v[a * nc..b * nc]);
         }
