@@ -436,7 +436,7 @@ pub fn diagnose(
     let cut = 0.45 * m as f64 * fm_lo;
     let filtered;
     let input: &[f64] = if (m as f64) * fm_lo < fs {
-        filtered = signal::low_pass(xs, fs, cut);
+        filtered = signal::low_pass(xs, fs, cut)?;
         &filtered
     } else {
         xs

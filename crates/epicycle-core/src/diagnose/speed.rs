@@ -322,7 +322,11 @@ pub fn estimate_angle(
     let grid_hz = estimate_spr(setup) as f64 * low_hz * setup.carrier_per_sun;
     let filtered;
     let x = if grid_hz < fs {
-        filtered = crate::signal::low_pass(x, fs, 0.45 * grid_hz);
+        filtered = crate::signal::low_pass(x, fs, 0.45 * grid_hz).map_err(|e| {
+            SpeedError::FamilyNotFound {
+                what: e.to_string(),
+            }
+        })?;
         &filtered[..]
     } else {
         x

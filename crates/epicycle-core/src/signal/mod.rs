@@ -307,16 +307,14 @@ pub(crate) fn amplitude_spectrum_planned(
 /// `x` low-passed at `cut` Hz by an FFT brick wall (the bins above `cut` set to zero; the
 /// record taken as periodic), the anti-alias filter before a resampling on a grid
 /// coarser than the time samples. `x` is non-empty and finite (the callers check).
-pub(crate) fn low_pass(x: &[f64], fs: f64, cut: f64) -> Vec<f64> {
+pub(crate) fn low_pass(x: &[f64], fs: f64, cut: f64) -> Result<Vec<f64>, SignalError> {
     let n = x.len();
     let mut planner = RealFftPlanner::<f64>::new();
     let r2c = planner.plan_fft_forward(n);
     let c2r = planner.plan_fft_inverse(n);
     let mut input = x.to_vec();
     let mut spectrum = r2c.make_output_vec();
-    if r2c.process(&mut input, &mut spectrum).is_err() {
-        return x.to_vec();
-    }
+    fft_forward(&r2c, &mut input, &mut spectrum)?;
     for (k, c) in spectrum.iter_mut().enumerate() {
         if k as f64 * fs / n as f64 > cut {
             *c = Complex::new(0.0, 0.0);
@@ -326,10 +324,8 @@ pub(crate) fn low_pass(x: &[f64], fs: f64, cut: f64) -> Vec<f64> {
     // input is consistent.
     spectrum[0].im = 0.0;
     let mut out = c2r.make_output_vec();
-    if c2r.process(&mut spectrum, &mut out).is_err() {
-        return x.to_vec();
-    }
-    out.iter().map(|v| v / n as f64).collect()
+    fft_inverse(&c2r, &mut spectrum, &mut out)?;
+    Ok(out.iter().map(|v| v / n as f64).collect())
 }
 
 /// Welch's averaged-periodogram estimate of the one-sided power spectral density.
