@@ -85,21 +85,34 @@ impl Classifier {
         }
     }
 
-    /// Kinetic-energy-like fraction `a_S^T M_SS a_S / a^T M a` of a coordinate set S.
-    fn fraction(&self, a: &[f64], set: &[usize]) -> f64 {
-        let n = a.len();
-        let mut total = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                total += a[i] * self.mass[(i, j)] * a[j];
+    /// `a^T M_SS a` over a coordinate set S (all coordinates when `set` is `None`).
+    fn kinetic(&self, a: &[f64], set: Option<&[usize]>) -> f64 {
+        let all: Vec<usize>;
+        let set = match set {
+            Some(s) => s,
+            None => {
+                all = (0..a.len()).collect();
+                &all
             }
-        }
+        };
         let mut part = 0.0;
         for &i in set {
             for &j in set {
                 part += a[i] * self.mass[(i, j)] * a[j];
             }
         }
+        part
+    }
+
+    /// Kinetic-energy-like fraction of a coordinate set S over a group of shapes, pooled:
+    /// `sum_a a_S^T M_SS a_S / sum_a a^T M a` (for M-normalised shapes, the mean of their
+    /// fractions; for the real and imaginary parts of a complex shape, its Hermitian one).
+    fn fraction(&self, shapes: &[Vec<f64>], group: &[usize], set: &[usize]) -> f64 {
+        let total: f64 = group.iter().map(|&a| self.kinetic(&shapes[a], None)).sum();
+        let part: f64 = group
+            .iter()
+            .map(|&a| self.kinetic(&shapes[a], Some(set)))
+            .sum();
         if total > 0.0 {
             (part / total).abs()
         } else {
@@ -123,16 +136,8 @@ impl Classifier {
                 ),
             );
         }
-        let trans: f64 = group
-            .iter()
-            .map(|&a| self.fraction(&shapes[a], &self.central_translation))
-            .sum::<f64>()
-            / mult as f64;
-        let rot: f64 = group
-            .iter()
-            .map(|&a| self.fraction(&shapes[a], &self.central_rotation))
-            .sum::<f64>()
-            / mult as f64;
+        let trans = self.fraction(shapes, group, &self.central_translation);
+        let rot = self.fraction(shapes, group, &self.central_rotation);
         let central_at_rest = trans < AT_REST && rot < AT_REST;
         match model.kind {
             ModelKind::Planar => {
@@ -172,11 +177,7 @@ impl Classifier {
                 }
             }
             ModelKind::Paper | ModelKind::PaperConsistent => {
-                let bearing: f64 = group
-                    .iter()
-                    .map(|&a| bearing_strain_fraction(model, &shapes[a]))
-                    .sum::<f64>()
-                    / mult as f64;
+                let bearing = bearing_strain_fraction(model, shapes, group);
                 let rest = if central_at_rest {
                     "; sun and carrier at rest"
                 } else {
@@ -201,20 +202,20 @@ impl Classifier {
     }
 }
 
-/// Fraction of a mode's strain energy stored in the planet bearings.
-fn bearing_strain_fraction(model: &Model, shape: &[f64]) -> f64 {
+/// Fraction of the strain energy stored in the planet bearings, pooled over a group of
+/// shapes as [`Classifier::fraction`] pools the kinetic one.
+fn bearing_strain_fraction(model: &Model, shapes: &[Vec<f64>], group: &[usize]) -> f64 {
     let mut bearing = 0.0;
     let mut total = 0.0;
     for t in model.terms.iter().filter(|t| t.kind == EnergyKind::Strain) {
         let c = t.coefficient.eval(&model.symbols);
-        let v: f64 = model
-            .numeric_form(t)
-            .iter()
-            .map(|&(j, x)| x * shape[j])
-            .sum();
-        total += c * v * v;
-        if matches!(t.component, Component::PlanetBearing(_)) {
-            bearing += c * v * v;
+        let form = model.numeric_form(t);
+        for &a in group {
+            let v: f64 = form.iter().map(|&(j, x)| x * shapes[a][j]).sum();
+            total += c * v * v;
+            if matches!(t.component, Component::PlanetBearing(_)) {
+                bearing += c * v * v;
+            }
         }
     }
     if total > 0.0 {

@@ -9,6 +9,7 @@
 pub mod classify;
 pub mod eigen;
 pub mod energy;
+pub mod rotating;
 pub(crate) mod small;
 pub mod symmetric;
 

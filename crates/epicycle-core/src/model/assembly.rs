@@ -49,3 +49,40 @@ pub fn assemble(model: &Model) -> Matrices {
         mesh_stiffness,
     }
 }
+
+/// The matrices a turning carrier adds, per unit carrier speed `Omega` (rad/s): in the
+/// carrier's frame `M q'' + Omega G q' + (K0 - Omega^2 K_Omega) q = 0`.
+#[derive(Debug, Clone)]
+pub struct RotatingMatrices {
+    /// Gyroscopic (Coriolis) matrix `G`, skew-symmetric, kg:
+    /// `sum 2 m (a_t a_r^T - a_r a_t^T)` over the translating bodies.
+    pub gyroscopic: Mat<f64>,
+    /// Centripetal softening `K_Omega`, symmetric positive semi-definite, kg:
+    /// `sum m (c_r c_r^T + c_t c_t^T)` over the bodies' centripetal forms.
+    pub centripetal: Mat<f64>,
+}
+
+/// Assembles `G` and `K_Omega` from the model's translations ([`super::Translation`]).
+pub fn assemble_rotating(model: &Model) -> RotatingMatrices {
+    let n = model.dof();
+    let mut gyroscopic = Mat::zeros(n, n);
+    let mut centripetal = Mat::zeros(n, n);
+    for t in &model.translations {
+        let m = t.mass.eval(&model.symbols);
+        let radial = model.numeric(&t.radial);
+        let tangential = model.numeric(&t.tangential);
+        for &(i, ti) in &tangential {
+            for &(j, rj) in &radial {
+                gyroscopic[(i, j)] += 2.0 * m * ti * rj;
+                gyroscopic[(j, i)] -= 2.0 * m * ti * rj;
+            }
+        }
+        for form in &t.centripetal {
+            add_outer(&mut centripetal, m, &model.numeric(form));
+        }
+    }
+    RotatingMatrices {
+        gyroscopic,
+        centripetal,
+    }
+}

@@ -18,7 +18,7 @@ use serde::Serialize;
 use crate::gearbox::Gearbox;
 use crate::symbolic::{Monomial, Symbols};
 
-pub use assembly::Matrices;
+pub use assembly::{Matrices, RotatingMatrices};
 
 /// The lumped models epicycle offers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
@@ -215,6 +215,51 @@ pub struct Model {
     pub axis_rotation: Vec<f64>,
     /// Number of planets.
     pub planets: usize,
+    /// The bodies that translate in the plane, in the carrier's frame: what a turning
+    /// carrier acts on ([`crate::modal::rotating`]). Empty for the torsional model.
+    pub translations: Vec<Translation>,
+}
+
+/// A body's in-plane translation, as the rotating carrier frame sees it.
+///
+/// `radial` and `tangential` are the linear forms of the body centre's displacement in that
+/// frame, absolute (not relative to the carrier), along two axes that are right-handed about
+/// the shaft (the tangential axis is the radial one turned by +90 deg, the sense in which
+/// the carrier angle grows); for a central body they are its `x` and `y`. Carrier rotation
+/// `Omega` adds the Coriolis force `2 m Omega (a_t a_r^T - a_r a_t^T) q'` from them.
+///
+/// `centripetal` are the forms the centripetal softening `-m Omega^2` acts on: the same as
+/// the absolute ones for a central body; for a planet, its displacement relative to its
+/// pin on the carrier (its bearing's deflection). The planet's centrifugal load is carried
+/// by its bearing, and a rigid turn of the whole gearbox deflects no bearing, so it stays a
+/// zero-frequency motion at every speed (on absolute planet coordinates it would not).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Translation {
+    /// The body.
+    pub body: Component,
+    /// Its mass.
+    pub mass: Monomial,
+    /// Radial (central body: `x`) displacement, absolute.
+    pub radial: Vec<(usize, Monomial)>,
+    /// Tangential (central body: `y`) displacement, absolute.
+    pub tangential: Vec<(usize, Monomial)>,
+    /// Radial and tangential forms of the centripetal term.
+    pub centripetal: [Vec<(usize, Monomial)>; 2],
+}
+
+impl Translation {
+    /// A central body's translation `(x, y)` at coordinates `(x, x + 1)`.
+    pub(crate) fn central(body: Component, mass: Monomial, x: usize) -> Self {
+        let one = || vec![(x, Monomial::number(1.0))];
+        let other = || vec![(x + 1, Monomial::number(1.0))];
+        Translation {
+            body,
+            mass,
+            radial: one(),
+            tangential: other(),
+            centripetal: [one(), other()],
+        }
+    }
 }
 
 impl Model {
@@ -241,6 +286,11 @@ impl Model {
     /// M, K0 and the mesh part Kv of K0.
     pub fn matrices(&self) -> Matrices {
         assembly::assemble(self)
+    }
+
+    /// The gyroscopic and centripetal matrices of a turning carrier, per unit speed.
+    pub fn rotating_matrices(&self) -> RotatingMatrices {
+        assembly::assemble_rotating(self)
     }
 
     /// [`Model::matrices`], refused as [`crate::error::AnalysisError::IllConditioned`] when
@@ -315,8 +365,12 @@ impl Model {
 
     /// The numerical linear form of a term.
     pub fn numeric_form(&self, term: &EnergyTerm) -> Vec<(usize, f64)> {
-        term.form
-            .iter()
+        self.numeric(&term.form)
+    }
+
+    /// A linear form's numbers.
+    pub fn numeric(&self, form: &[(usize, Monomial)]) -> Vec<(usize, f64)> {
+        form.iter()
             .map(|(j, c)| (*j, c.eval(&self.symbols)))
             .collect()
     }

@@ -265,6 +265,19 @@ pub fn build(g: &Gearbox, consistent: bool) -> Model {
     for _ in 0..n {
         axis_rotation.extend([1.0, 0.0, 0.0]);
     }
+    // The planet centre's absolute displacement in the carrier frame is `y_i` radially and
+    // `r_c psi + x_i` tangentially; its bearing deflection (the centripetal term's) is
+    // `(y_i, x_i)`.
+    let unit = |j: usize| vec![(j, Monomial::number(1.0))];
+    let translations = (0..n)
+        .map(|i| super::Translation {
+            body: Component::Planet(i),
+            mass: p.m_p.clone(),
+            radial: unit(y(i)),
+            tangential: vec![(psi, p.r_c.clone()), (x(i), Monomial::number(1.0))],
+            centripetal: [unit(y(i)), unit(x(i))],
+        })
+        .collect();
     Model {
         kind: if consistent {
             ModelKind::PaperConsistent
@@ -276,5 +289,6 @@ pub fn build(g: &Gearbox, consistent: bool) -> Model {
         terms,
         axis_rotation,
         planets: n,
+        translations,
     }
 }

@@ -22,7 +22,9 @@
 //! gyroscopic and centripetal terms of a rotating carrier are not included (Lin & Parker's
 //! free-vibration analysis at zero carrier speed).
 
-use super::{coord, Component, CoordinateKind, EnergyKind, Model, ModelKind, TermBuilder};
+use super::{
+    coord, Component, CoordinateKind, EnergyKind, Model, ModelKind, TermBuilder, Translation,
+};
 use crate::gearbox::Gearbox;
 use crate::symbolic::{Monomial, Symbols};
 
@@ -350,6 +352,32 @@ pub fn build(g: &Gearbox) -> Model {
         axis_rotation[eta(i)] = g.carrier.radius;
         axis_rotation[u(i)] = g.planet.base_radius(alpha);
     }
+    // Central bodies: `(x, y)`. Planets: `(zeta, eta)` absolute; the centripetal term on
+    // the planet's displacement relative to its pin, the negated forms of its bearing
+    // deflections above.
+    let mut translations: Vec<Translation> = central
+        .iter()
+        .zip(bodies.iter())
+        .enumerate()
+        .map(|(j, (c, body))| Translation::central(body.1, c.m.clone(), 3 * j))
+        .collect();
+    for (i, (p, _, _)) in planet_trig.iter().enumerate() {
+        translations.push(Translation {
+            body: Component::Planet(i),
+            mass: m_p.clone(),
+            radial: vec![(zeta(i), one.clone())],
+            tangential: vec![(eta(i), one.clone())],
+            centripetal: [
+                vec![(zeta(i), one.clone()), (xc, neg(&p.cos)), (yc, neg(&p.sin))],
+                vec![
+                    (eta(i), one.clone()),
+                    (xc, p.sin.clone()),
+                    (yc, neg(&p.cos)),
+                    (uc, neg(&one)),
+                ],
+            ],
+        });
+    }
     Model {
         kind: ModelKind::Planar,
         coordinates,
@@ -357,5 +385,6 @@ pub fn build(g: &Gearbox) -> Model {
         terms,
         axis_rotation,
         planets: n,
+        translations,
     }
 }

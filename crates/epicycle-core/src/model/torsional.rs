@@ -74,5 +74,6 @@ pub fn build(g: &Gearbox) -> Model {
         terms,
         axis_rotation: vec![1.0; 2 + n],
         planets: n,
+        translations: Vec::new(),
     }
 }

@@ -13,7 +13,7 @@
 use epicycle_core::modal::{self, ModeClass};
 use epicycle_core::Model;
 
-fn gearbox(n: usize) -> epicycle_core::Gearbox {
+pub fn gearbox(n: usize) -> epicycle_core::Gearbox {
     let toml = format!(
         r#"
 schema_version = 1
