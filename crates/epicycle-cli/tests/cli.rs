@@ -124,6 +124,83 @@ fn modes_csv_has_a_header_with_units_and_one_row_per_mode() {
 }
 
 #[test]
+fn modes_at_a_carrier_speed_with_the_critical_speeds() {
+    let out = ok(&[
+        "modes",
+        "--example",
+        "lin-parker-3",
+        "--carrier-speed",
+        "3000rpm",
+    ]);
+    assert!(
+        out.contains("modes at carrier speed 3000 rpm (carrier frame"),
+        "{out}"
+    );
+    assert!(out.contains("stable at this speed"), "{out}");
+    assert!(out.contains("unstable: flutter from"), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&ok(&[
+        "modes",
+        "--example",
+        "lin-parker-5",
+        "--carrier-speed",
+        "100000rpm",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    assert_eq!(v["frame"].as_str(), Some("carrier"));
+    assert_eq!(v["modes"].as_array().unwrap().len(), 24);
+    // 100,000 rpm lies in the flutter range that the search finds.
+    assert_eq!(v["stable"].as_bool(), Some(false), "{v}");
+    let ranges = v["critical_speeds"]["unstable_ranges"].as_array().unwrap();
+    let first = &ranges[0];
+    assert_eq!(first["kind"].as_str(), Some("flutter"));
+    let (from, to) = (
+        first["from_rpm"].as_f64().unwrap(),
+        first["to_rpm"].as_f64().unwrap(),
+    );
+    assert!(from < 1e5 && to > 1e5, "{first}");
+    assert!(v["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|m| m["motion"] == "flutter" && m["growth_rate_per_s"].as_f64().unwrap() > 0.0));
+    // The torsional model has nothing for a carrier speed to act on.
+    let out = ok(&[
+        "modes",
+        "--model",
+        "torsional",
+        "--carrier-speed",
+        "3000rpm",
+    ]);
+    assert!(out.contains("this model has no translations"), "{out}");
+    assert!(out.contains("unstable ranges: none"), "{out}");
+}
+
+#[test]
+fn bad_carrier_speeds_are_refused_together() {
+    let err = fails(&[
+        "modes",
+        "--carrier-speed",
+        "-5rpm",
+        "--critical-up-to",
+        "0rpm",
+    ]);
+    assert!(
+        err.contains("--carrier-speed -5rpm: the carrier speed must be zero or positive"),
+        "{err}"
+    );
+    assert!(
+        err.contains("--critical-up-to 0rpm: the carrier speed must be positive"),
+        "{err}"
+    );
+    let err = fails(&["modes", "--carrier-speed", "1e9rpm"]);
+    assert!(err.contains("carrier speeds must be at most"), "{err}");
+    let err = fails(&["modes", "--carrier-speed", "3 m"]);
+    assert!(err.contains("--carrier-speed 3 m"), "{err}");
+}
+
+#[test]
 fn modes_of_an_unknown_format_is_a_clap_error() {
     let err = fails(&["modes", "--format", "xml"]);
     assert!(err.contains("xml"), "{err}");

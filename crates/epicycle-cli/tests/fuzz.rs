@@ -641,7 +641,11 @@ const FLAG_VALUES: &[&str] = &[
 /// Every command with its flags that take a value, and the arguments that keep a run short.
 fn commands() -> Vec<(&'static str, Vec<&'static str>, Vec<&'static str>)> {
     vec![
-        ("modes", vec!["--format", "--model", "--example"], vec![]),
+        (
+            "modes",
+            vec!["--format", "--model", "--example", "--carrier-speed"],
+            vec![],
+        ),
         ("check", vec!["--model", "--example"], vec![]),
         ("equations", vec!["--format", "--model"], vec![]),
         ("stiffness", vec!["--samples", "--format"], vec![]),

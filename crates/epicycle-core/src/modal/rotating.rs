@@ -581,6 +581,63 @@ impl RotatingSystem {
     pub fn model_kind(&self) -> ModelKind {
         self.kind
     }
+
+    /// The modes at each of `speeds` (rad/s), in parallel: the data of a frequency-versus-
+    /// speed (Campbell) plot.
+    pub fn sweep(&self, speeds: &[f64]) -> Result<Vec<RotatingModes>, AnalysisError> {
+        use rayon::prelude::*;
+        speeds.par_iter().map(|&w| self.at(w)).collect()
+    }
+
+    /// The default highest speed of a critical-speed search: 1.25 times the highest
+    /// divergence boundary (or 2 times the scale when there is none), rad/s.
+    pub fn default_search_limit(&self) -> Result<f64, AnalysisError> {
+        let b = self.divergence_boundaries()?;
+        Ok(b.last()
+            .map_or(2.0 * self.scale, |x| 1.25 * x.max(1e-3 * self.scale)))
+    }
+}
+
+/// Sweep points of a critical-speed search by default.
+pub const SEARCH_POINTS: usize = 400;
+
+/// The analysis `epicycle modes --carrier-speed` runs: the modes at one carrier speed and
+/// the critical speeds up to `search_to`.
+#[derive(Debug, Clone, Serialize)]
+pub struct CarrierSpeedStudy {
+    /// The model.
+    pub model: ModelKind,
+    /// The modes at the requested speed.
+    pub at: RotatingModes,
+    /// The critical speeds.
+    pub critical: CriticalSpeeds,
+    /// [`GROWTH_TOLERANCE`] times the scale: growth rates below it are zero, 1/s.
+    pub growth_tolerance: f64,
+    /// The number of bodies that translate in the model (none in the torsional model, on
+    /// which a carrier speed has no effect).
+    pub translating_bodies: usize,
+}
+
+/// Runs [`CarrierSpeedStudy`] on `model` at `carrier_speed` rad/s, the critical speeds up to
+/// `search_to` rad/s (default [`RotatingSystem::default_search_limit`]) at `points` speeds.
+pub fn carrier_speed_study(
+    model: &Model,
+    carrier_speed: f64,
+    search_to: Option<f64>,
+    points: usize,
+) -> Result<CarrierSpeedStudy, AnalysisError> {
+    let sys = RotatingSystem::new(model)?;
+    let to = match search_to {
+        Some(t) => t,
+        None => sys.default_search_limit()?,
+    };
+    Ok(CarrierSpeedStudy {
+        model: model.kind,
+        at: sys.at(carrier_speed)?,
+        critical: sys.critical_speeds(to, points)?,
+        growth_tolerance: GROWTH_TOLERANCE * sys.scale(),
+        translating_bodies: model.translations.len(),
+    })
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ pub mod signals;
 
 use epicycle_core::model::Model;
 
-pub use modes::{modes_csv, modes_json, modes_table};
+pub use modes::{modes_csv, modes_json, modes_table, rotating_csv, rotating_json, rotating_table};
 
 /// Output formats of the commands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

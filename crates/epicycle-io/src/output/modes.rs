@@ -3,6 +3,7 @@
 use super::{csv_field, Provenance};
 
 use epicycle_core::gearbox::Warning;
+use epicycle_core::modal::rotating::{CarrierSpeedStudy, CriticalSpeeds, Motion, RAD_S_PER_RPM};
 use epicycle_core::modal::Modes;
 use serde_json::{json, Map, Value};
 
@@ -285,6 +286,189 @@ pub fn modes_table(p: &Provenance, modes: &Modes, warnings: &[Warning]) -> Strin
             o.push_str(&format!("  {:>11}", cell));
         }
         o.push('\n');
+    }
+    o
+}
+
+/// One speed in rpm for outputs.
+fn rpm(v: f64) -> String {
+    format!("{v:.0}")
+}
+
+/// The critical speeds in words, one line each.
+fn critical_lines(c: &CriticalSpeeds) -> Vec<String> {
+    let mut lines = Vec::new();
+    let b: Vec<String> = c
+        .divergence_boundaries_rpm
+        .iter()
+        .map(|v| rpm(*v))
+        .collect();
+    lines.push(format!(
+        "divergence boundaries (a frequency passes through zero), rpm: {}",
+        if b.is_empty() {
+            "none".into()
+        } else {
+            b.join(", ")
+        }
+    ));
+    if c.instabilities.is_empty() {
+        lines.push(format!(
+            "unstable ranges: none up to {} rpm",
+            rpm(c.swept_to / RAD_S_PER_RPM)
+        ));
+    }
+    for u in &c.instabilities {
+        let end = match u.to_rpm {
+            Some(t) => format!("to {} rpm", rpm(t)),
+            None => format!(
+                "to beyond {} rpm (the end of the search)",
+                rpm(c.swept_to / RAD_S_PER_RPM)
+            ),
+        };
+        let at = if u.kind == Motion::Flutter {
+            format!(", at {:.1} Hz", u.frequency_hz)
+        } else {
+            String::new()
+        };
+        lines.push(format!(
+            "unstable: {} from {} rpm {end}{at}",
+            u.kind.name(),
+            rpm(u.from_rpm)
+        ));
+    }
+    lines
+}
+
+/// The modes at a carrier speed and the critical speeds, as a table.
+pub fn rotating_table(p: &Provenance, s: &CarrierSpeedStudy, warnings: &[Warning]) -> String {
+    let mut o = String::new();
+    o.push_str(&format!(
+        "epicycle {} - modes at carrier speed {} rpm (carrier frame, gyroscopic and centripetal terms)\n",
+        env!("CARGO_PKG_VERSION"),
+        rpm(s.at.carrier_speed_rpm)
+    ));
+    o.push_str(&format!("gearbox: {} ({})\n", p.gearbox, p.source));
+    o.push_str(&format!("model:   {} - {}\n", p.model, p.model_description));
+    o.push_str(&format!(
+        "carrier speed {:.4} rad/s; frequencies as seen from the carrier; undamped; growth rates below {:.1e} 1/s count as zero\n",
+        s.at.carrier_speed, s.growth_tolerance
+    ));
+    o.push_str(&format!(
+        "{} at this speed; negative eigenvalues of K0 - Omega^2 K_Omega: {}\n",
+        if s.at.stable { "stable" } else { "UNSTABLE" },
+        s.at.stiffness_index
+    ));
+    if s.translating_bodies == 0 {
+        o.push_str("this model has no translations: the carrier speed changes none of its modes (use --model planar or paper for the gyroscopic effects)\n");
+    }
+    if !warnings.is_empty() {
+        o.push_str(&format!(
+            "consistency warnings: {} (run `epicycle check` for the list)\n",
+            warnings.len()
+        ));
+    }
+    o.push_str(&format!(
+        "\n{:>4}  {:>12}  {:>13}  {:<11}  {:<13}\n",
+        "mode", "freq (Hz)", "growth (1/s)", "motion", "class"
+    ));
+    for m in &s.at.modes {
+        o.push_str(&format!(
+            "{:>4}  {:>12.3}  {:>13}  {:<11}  {:<13}\n",
+            m.number,
+            m.frequency_hz,
+            if m.motion.is_unstable() {
+                format!("{:.4e}", m.growth_rate)
+            } else {
+                "0".into()
+            },
+            m.motion.name(),
+            m.class.name()
+        ));
+    }
+    o.push_str(&format!(
+        "\ncritical speeds, carrier, searched from 0 to {} rpm at {} speeds, each change bisected to 1e-9:\n",
+        rpm(s.critical.swept_to / RAD_S_PER_RPM),
+        s.critical.sweep_points
+    ));
+    for l in critical_lines(&s.critical) {
+        o.push_str(&format!("  {l}\n"));
+    }
+    o
+}
+
+/// The modes at a carrier speed and the critical speeds, as JSON.
+pub fn rotating_json(p: &Provenance, s: &CarrierSpeedStudy, warnings: &[Warning]) -> Value {
+    let modes: Vec<Value> =
+        s.at.modes
+            .iter()
+            .map(|m| {
+                json!({
+                    "number": m.number,
+                    "frequency_hz": m.frequency_hz,
+                    "growth_rate_per_s": m.growth_rate,
+                    "motion": m.motion.name(),
+                    "class": m.class.name(),
+                })
+            })
+            .collect();
+    let unstable: Vec<Value> = s
+        .critical
+        .instabilities
+        .iter()
+        .map(|u| {
+            json!({
+                "kind": u.kind.name(),
+                "from_rpm": u.from_rpm,
+                "to_rpm": u.to_rpm,
+                "frequency_hz": u.frequency_hz,
+            })
+        })
+        .collect();
+    json!({
+        "epicycle_version": env!("CARGO_PKG_VERSION"),
+        "gearbox": p.gearbox,
+        "source": p.source,
+        "model": p.model,
+        "model_description": p.model_description,
+        "frame": "carrier",
+        "equations": "M q'' + Omega G q' + (K0 - Omega^2 K_Omega) q = 0, undamped",
+        "carrier_speed_rpm": s.at.carrier_speed_rpm,
+        "carrier_speed_rad_per_s": s.at.carrier_speed,
+        "stable": s.at.stable,
+        "stiffness_index": s.at.stiffness_index,
+        "growth_tolerance_per_s": s.growth_tolerance,
+        "translating_bodies": s.translating_bodies,
+        "modes": modes,
+        "critical_speeds": {
+            "searched_to_rpm": s.critical.swept_to / RAD_S_PER_RPM,
+            "search_points": s.critical.sweep_points,
+            "divergence_boundaries_rpm": s.critical.divergence_boundaries_rpm,
+            "unstable_ranges": unstable,
+        },
+        "warnings": warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
+    })
+}
+
+/// The modes at a carrier speed as CSV (the critical speeds in the header comments).
+pub fn rotating_csv(p: &Provenance, s: &CarrierSpeedStudy) -> String {
+    let mut o = p.csv_header("modes at carrier speed");
+    o.push_str(&format!(
+        "# carrier speed {:.6} rpm, carrier frame, undamped\n",
+        s.at.carrier_speed_rpm
+    ));
+    for l in critical_lines(&s.critical) {
+        o.push_str(&format!("# {l}\n"));
+    }
+    o.push_str("mode,frequency_hz,growth_rate_per_s,motion,class\n");
+    for m in &s.at.modes {
+        o.push_str(&format!(
+            "{},{:.6},{:e},{},{}\n",
+            m.number,
+            m.frequency_hz,
+            m.growth_rate,
+            m.motion.name(),
+            m.class.name()
+        ));
     }
     o
 }
