@@ -1,6 +1,9 @@
 //! Runs the analyses, with the same library calls as the command-line tool's commands.
 
 use epicycle_core::frequencies::{self, campbell, Characteristic};
+use epicycle_core::modal::rotating::{
+    CriticalSpeeds, RotatingModes, RotatingSystem, RAD_S_PER_RPM, SEARCH_POINTS,
+};
 use epicycle_core::modal::{self, Modes};
 use epicycle_core::model::equations::{self, Equations};
 use epicycle_core::perturbation::{self, response::FrequencyResponse, ResonanceAnalysis};
@@ -74,10 +77,27 @@ pub struct Results {
     pub spectrum: Spectrum,
     /// Its strongest peaks, labelled.
     pub peaks: Vec<Peak>,
+    /// The modes against carrier speed and the critical speeds (none for the torsional
+    /// model, which has no translation for a turning carrier to act on).
+    pub carrier_sweep: Option<CarrierSweep>,
     /// The fault families in the simulated signal ([`frequencies::fault_family`]): the
     /// simulated faults', and the file's damaged tooth's unless a simulated tooth fault
     /// replaces it.
     pub signal_families: Vec<&'static str>,
+}
+
+/// The modes against carrier speed (`epicycle modes --carrier-speed`), for models that
+/// translate.
+#[derive(Debug, Clone)]
+pub struct CarrierSweep {
+    /// Carrier speeds of the sweep, rpm, from 0.
+    pub speeds_rpm: Vec<f64>,
+    /// The modes at each.
+    pub modes: Vec<RotatingModes>,
+    /// The critical speeds, searched to 1.25 times the highest divergence boundary.
+    pub critical: CriticalSpeeds,
+    /// The report's sun-speed range as carrier speeds (ring fixed), rpm.
+    pub operating_rpm: (f64, f64),
 }
 
 /// What the report says about the simulation run.
@@ -296,7 +316,11 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
         highest_natural_hz: sim.highest_natural_hz,
     };
 
+    progress("modes against carrier speed", 0.9);
+    let carrier_sweep = carrier_sweep(&model, g, s).map_err(analysis("carrier-speed sweep"))?;
+
     Ok(Results {
+        carrier_sweep,
         gearbox: g.clone(),
         settings: a.clone(),
         warnings: loaded.warnings.iter().map(|w| w.to_string()).collect(),
@@ -326,4 +350,47 @@ fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| lo + (hi - lo) * i as f64 / (n - 1).max(1) as f64)
         .collect()
+}
+
+/// Carrier speeds of the sweep's figure.
+const SWEEP_POINTS: usize = 161;
+
+/// The modes from rest to past the first critical speed (1.15 times the first instability's
+/// onset, or the first divergence boundary, and at least 1.1 times the top of the operating
+/// range).
+fn carrier_sweep(
+    model: &Model,
+    g: &Gearbox,
+    s: &Settings,
+) -> Result<Option<CarrierSweep>, AnalysisError> {
+    if model.translations.is_empty() {
+        return Ok(None);
+    }
+    let sys = RotatingSystem::new(model)?;
+    let critical = sys.critical_speeds(sys.default_search_limit()?, SEARCH_POINTS)?;
+    let ratio = g.carrier_to_sun_ratio();
+    let operating_rpm = (s.range_rpm.0 * ratio, s.range_rpm.1 * ratio);
+    // Past the first instability (or, when the search finds none, the first divergence
+    // boundary), and past the operating range.
+    let first = critical.instabilities.first().map(|u| u.from).or_else(|| {
+        critical
+            .divergence_boundaries
+            .iter()
+            .copied()
+            .find(|w| *w > 0.0)
+    });
+    let top = first
+        .filter(|w| *w > 0.0)
+        .map_or(critical.swept_to, |w| 1.15 * w)
+        .max(1.1 * operating_rpm.1 * RAD_S_PER_RPM);
+    let speeds: Vec<f64> = (0..SWEEP_POINTS)
+        .map(|i| top * i as f64 / (SWEEP_POINTS - 1) as f64)
+        .collect();
+    let modes = sys.sweep(&speeds)?;
+    Ok(Some(CarrierSweep {
+        speeds_rpm: speeds.iter().map(|w| w / RAD_S_PER_RPM).collect(),
+        modes,
+        critical,
+        operating_rpm,
+    }))
 }

@@ -113,6 +113,15 @@ pub fn all(r: &Results, s: &Settings) -> Result<Vec<Figure>, ReportError> {
         Plot::Xy(plot),
         (920, 520),
     )?);
+    if let Some((title, caption, plot)) = carrier_speed(r) {
+        out.push(figure(
+            "carrier-speed",
+            &title,
+            caption,
+            Plot::Xy(plot),
+            (920, 520),
+        )?);
+    }
     let (title, caption, plot) = spectrum(r, s);
     out.push(figure(
         "spectrum",
@@ -804,6 +813,122 @@ fn stability(r: &Results, s: &Settings) -> (String, String, Heatmap) {
             value_label: "growth rate (1/s)".into(),
         },
     )
+}
+
+/// The natural frequencies in the carrier frame against carrier speed, with the unstable
+/// speeds and the divergence boundaries.
+fn carrier_speed(r: &Results) -> Option<(String, String, XyPlot)> {
+    use epicycle_core::modal::rotating::Motion;
+    let c = r.carrier_sweep.as_ref()?;
+    let n = c.modes.first()?.modes.len();
+    let top_hz = c
+        .modes
+        .iter()
+        .flat_map(|m| m.modes.iter().map(|x| x.frequency_hz))
+        .fold(0.0, f64::max)
+        .max(1.0);
+    let x_max = *c.speeds_rpm.last()?;
+    let mut series = Vec::new();
+    for k in 0..n {
+        let points: Vec<(f64, f64)> = c
+            .speeds_rpm
+            .iter()
+            .zip(&c.modes)
+            .filter(|(_, m)| m.modes[k].motion == Motion::Stable)
+            .map(|(w, m)| (*w, m.modes[k].frequency_hz))
+            .collect();
+        series.push(Series {
+            name: if k == 0 {
+                "natural frequencies (carrier frame)".into()
+            } else {
+                String::new()
+            },
+            points,
+            colour: 0,
+            mark: Mark::Dot,
+        });
+    }
+    let unstable: Vec<(f64, f64)> = c
+        .speeds_rpm
+        .iter()
+        .zip(&c.modes)
+        .flat_map(|(w, m)| {
+            m.modes
+                .iter()
+                .filter(|x| x.motion.is_unstable() && x.growth_rate > 0.0)
+                .map(move |x| (*w, x.frequency_hz))
+        })
+        .collect();
+    series.push(Series {
+        name: "unstable (flutter; divergence at 0 Hz)".into(),
+        points: unstable,
+        colour: 3,
+        mark: Mark::Cross,
+    });
+    let (lo, hi) = c.operating_rpm;
+    for (k, x) in [lo, hi].into_iter().enumerate() {
+        series.push(Series {
+            name: if k == 0 {
+                "operating range (carrier)".into()
+            } else {
+                String::new()
+            },
+            points: vec![(x, 0.0), (x, 1.05 * top_hz)],
+            colour: 2,
+            mark: Mark::Dashed,
+        });
+    }
+    let mut drawn = Vec::new();
+    for b in &c.critical.divergence_boundaries_rpm {
+        if *b > x_max || drawn.iter().any(|d: &f64| (d - b).abs() < 1e-6 * b) {
+            continue;
+        }
+        series.push(Series {
+            name: if drawn.is_empty() {
+                "divergence boundary".into()
+            } else {
+                String::new()
+            },
+            points: vec![(*b, 0.0), (*b, 1.05 * top_hz)],
+            colour: 9,
+            mark: Mark::Dashed,
+        });
+        drawn.push(*b);
+    }
+    let mut ranges: Vec<String> = c
+        .critical
+        .instabilities
+        .iter()
+        .map(|u| match u.to_rpm {
+            Some(t) => format!("{} from {:.0} to {:.0} rpm", u.kind.name(), u.from_rpm, t),
+            None => format!("{} from {:.0} rpm on", u.kind.name(), u.from_rpm),
+        })
+        .collect();
+    if ranges.is_empty() {
+        ranges.push(format!(
+            "none up to {:.0} rpm",
+            c.critical.swept_to / epicycle_core::modal::rotating::RAD_S_PER_RPM
+        ));
+    }
+    let caption = format!(
+        "The {} model's natural frequencies as seen from the carrier, against carrier speed          (ring fixed), with the Coriolis and centripetal terms of the turning carrier          (`epicycle modes --carrier-speed`; undamped). Translational pairs split into forward          and backward whirl; the centripetal softening lowers frequencies until one reaches          zero at a divergence boundary. Unstable carrier speeds: {}. The operating range is          the report's sun-speed range turned into carrier speed.",
+        r.model.kind.name(),
+        ranges.join("; ")
+    );
+    Some((
+        "Natural frequencies against carrier speed".into(),
+        caption,
+        XyPlot {
+            title: "Natural frequencies against carrier speed (carrier frame)".into(),
+            x_label: "carrier speed (rpm)".into(),
+            y_label: "frequency (Hz)".into(),
+            log_y: false,
+            series,
+            labels: Vec::new(),
+            x_range: Some((0.0, x_max)),
+            y_range: Some((0.0, 1.05 * top_hz)),
+        },
+    ))
 }
 
 fn campbell(r: &Results, s: &Settings) -> (String, String, XyPlot) {

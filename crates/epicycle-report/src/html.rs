@@ -138,6 +138,7 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
         ("responses", "Component responses"),
         ("stability", "Stability map"),
         ("campbell", "Campbell diagram"),
+        ("carrier-speed", "Modes against carrier speed"),
         ("spectrum", "Simulated spectrum"),
         ("fe", "FE comparison"),
     ] {
@@ -298,6 +299,12 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
         figure_html(&mut o, &figures[i], i + 1);
     }
     campbell_table(&mut o, r);
+
+    o.push_str("<h2 id=\"carrier-speed\">Modes against carrier speed</h2>\n");
+    carrier_speed_section(&mut o, r);
+    if let Some(i) = fig("carrier-speed") {
+        figure_html(&mut o, &figures[i], i + 1);
+    }
 
     o.push_str("<h2 id=\"spectrum\">Simulated spectrum</h2>\n");
     if let Some(i) = fig("spectrum") {
@@ -591,6 +598,81 @@ fn resonances_section(o: &mut String, r: &Results, paper: bool) {
              waveform.</p>\n",
         );
     }
+}
+
+fn carrier_speed_section(o: &mut String, r: &Results) {
+    let Some(c) = &r.carrier_sweep else {
+        o.push_str(
+            "<p>The torsional model has no translations: a turning carrier changes none of \
+             its modes. Run the planar or the paper model for the gyroscopic and centripetal \
+             effects.</p>\n",
+        );
+        return;
+    };
+    let boundaries: Vec<String> = {
+        let mut b: Vec<f64> = c.critical.divergence_boundaries_rpm.clone();
+        b.dedup_by(|a, x| (*a - *x).abs() <= 1e-6 * *x);
+        b.iter().map(|v| format!("{v:.0}")).collect()
+    };
+    let _ = writeln!(
+        o,
+        "<p>In the frame that turns with the carrier, the equations gain a Coriolis and a \
+         centripetal term (Cooley &amp; Parker 2012). Divergence boundaries (a frequency \
+         passes through zero), carrier rpm: {}. Searched from 0 to {:.0} rpm at {} speeds, \
+         each change of stability bisected:</p>",
+        if boundaries.is_empty() {
+            "none".to_string()
+        } else {
+            boundaries.join(", ")
+        },
+        c.critical.swept_to / epicycle_core::modal::rotating::RAD_S_PER_RPM,
+        c.critical.sweep_points
+    );
+    head(
+        o,
+        &[
+            "instability",
+            "from (carrier rpm)",
+            "to (carrier rpm)",
+            "frequency (Hz)",
+        ],
+    );
+    if c.critical.instabilities.is_empty() {
+        o.push_str("<tr><td colspan=\"4\">none</td></tr>\n");
+    }
+    for u in &c.critical.instabilities {
+        let _ = writeln!(
+            o,
+            "<tr><td>{}</td><td>{:.0}</td><td>{}</td><td>{:.1}</td></tr>",
+            u.kind.name(),
+            u.from_rpm,
+            u.to_rpm
+                .map_or("beyond the search".to_string(), |t| format!("{t:.0}")),
+            u.frequency_hz
+        );
+    }
+    o.push_str("</table>\n");
+    let (lo, hi) = c.operating_rpm;
+    let first = c
+        .critical
+        .instabilities
+        .first()
+        .map(|u| u.from_rpm)
+        .unwrap_or(f64::INFINITY);
+    let _ = writeln!(
+        o,
+        "<p>The report's operating range is {lo:.0} to {hi:.0} carrier rpm; {}.</p>",
+        if first.is_infinite() {
+            "no carrier speed the search reached is unstable".to_string()
+        } else if hi < first {
+            format!(
+                "the first instability lies {:.1} times above its top",
+                first / hi.max(1e-9)
+            )
+        } else {
+            "<strong>it reaches an unstable carrier speed</strong>".to_string()
+        }
+    );
 }
 
 fn campbell_table(o: &mut String, r: &Results) {
