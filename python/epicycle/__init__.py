@@ -50,6 +50,7 @@ __version__: str = _epicycle.__version__
 __all__ = [
     "AnalysisError",
     "Campbell",
+    "CarrierSpeedModes",
     "Diagnosis",
     "Frequencies",
     "FrequencyResponse",
@@ -382,6 +383,68 @@ class Modes(_Result):
             "participation_factor_sqrt_kg_m": self.participation_factors,
             "effective_mass_ratio": self.effective_mass_ratios,
             "description": self.descriptions,
+        }
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class CarrierSpeedModes(_Result):
+    """Modes at a carrier speed, in the frame that turns with the carrier (Coriolis and
+    centripetal terms, undamped), with the gearbox's critical speeds
+    (``epicycle modes --carrier-speed``).
+
+    ``n`` modes in ascending frequency; a divergent mode is at 0 Hz with a positive growth
+    rate, a flutter pair shares its frequency with growth rates of both signs.
+    """
+
+    carrier_speed_rpm: float
+    """The carrier speed, rpm."""
+    frequencies_hz: FloatArray
+    """Frequencies as seen from the carrier, Hz, shape ``(n,)``."""
+    growth_rates: FloatArray
+    """Real parts of the eigenvalues, 1/s (0 within ``growth_tolerance_per_s``), shape ``(n,)``."""
+    motions: List[str]
+    """``rigid-body``, ``stable``, ``divergence`` or ``flutter``, per mode."""
+    classes: List[str]
+    """Mode class of each mode's (complex) shape."""
+    stable: bool
+    """True when no mode grows at this speed."""
+    stiffness_index: int
+    """Negative eigenvalues of ``K0 - Omega^2 K_Omega``."""
+    growth_tolerance_per_s: float
+    """Growth rates below this count as zero, 1/s."""
+    divergence_boundaries_rpm: FloatArray
+    """Carrier speeds where a frequency passes through zero, rpm."""
+    unstable_ranges: List[Dict[str, Any]]
+    """Unstable carrier-speed ranges: ``kind``, ``from_rpm``, ``to_rpm`` (None: beyond the
+    search), ``frequency_hz``."""
+    searched_to_rpm: float
+    """The critical-speed search's highest carrier speed, rpm."""
+    model: str
+    """Model name."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _summary(self) -> str:
+        state = "stable" if self.stable else "UNSTABLE"
+        return (
+            f"{len(self.frequencies_hz)} modes at {self.carrier_speed_rpm:.0f} rpm "
+            f"carrier, {state}, {len(self.unstable_ranges)} unstable ranges"
+        )
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per mode (``epicycle modes --carrier-speed --format csv``)."""
+        return {
+            "number": np.arange(1, len(self.frequencies_hz) + 1),
+            "frequency_hz": self.frequencies_hz,
+            "growth_rate_per_s": self.growth_rates,
+            "motion": self.motions,
+            "class": self.classes,
         }
 
 
@@ -1246,6 +1309,34 @@ class Gearbox:
         """The model's ``mass``, mean ``stiffness`` and ``mesh_stiffness`` matrices (SI,
         DOF order), each of shape ``(dof, dof)``."""
         return self._core.matrices()
+
+    def carrier_speed_modes(
+        self, carrier_speed: Quantity, critical_up_to: Optional[Quantity] = None
+    ) -> CarrierSpeedModes:
+        """Modes at ``carrier_speed`` in the carrier frame, with the Coriolis and
+        centripetal terms of the turning carrier, and the critical speeds (divergence and
+        flutter) searched up to ``critical_up_to`` (default 1.25 times the highest
+        divergence boundary) (``epicycle modes --carrier-speed``). Bare speeds are in rpm.
+        Either sense of rotation gives the same modes: give the speed's size."""
+        d = self._core.carrier_speed_modes(carrier_speed, critical_up_to)
+        doc = json.loads(d["document"])
+        crit = doc["critical_speeds"]
+        return CarrierSpeedModes(
+            carrier_speed_rpm=doc["carrier_speed_rpm"],
+            frequencies_hz=d["frequencies_hz"],
+            growth_rates=d["growth_rates"],
+            motions=d["motions"],
+            classes=d["classes"],
+            stable=doc["stable"],
+            stiffness_index=doc["stiffness_index"],
+            growth_tolerance_per_s=doc["growth_tolerance_per_s"],
+            divergence_boundaries_rpm=d["divergence_boundaries_rpm"],
+            unstable_ranges=crit["unstable_ranges"],
+            searched_to_rpm=crit["searched_to_rpm"],
+            model=doc["model"],
+            _document=d["document"],
+            **_provenance(doc),
+        )
 
     def modes(self) -> Modes:
         """Natural frequencies and M-orthonormal modes (``epicycle modes``)."""

@@ -221,6 +221,25 @@ def test_modes_equal_the_cli_json(cli: str, name: str, model: str) -> None:
     assert m.coordinates == [c["name"] for c in ref["coordinates"]]
 
 
+@pytest.mark.parametrize("name", ["paper", "lin-parker-3", "lin-parker-5"])
+def test_carrier_speed_modes_equal_the_cli_json(cli: str, name: str) -> None:
+    args = [cli, "modes", "--example", name, "--carrier-speed", "20000rpm", "--format", "json"]
+    proc = subprocess.run(args, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    ref = json.loads(proc.stdout)
+    m = epicycle.example(name).carrier_speed_modes("20000 rpm")
+    assert m.to_dict() == json.loads(json.dumps(ref))
+    assert len(m.frequencies_hz) == len(ref["modes"])
+    for k, r in enumerate(ref["modes"]):
+        assert close(m.frequencies_hz[k], r["frequency_hz"]), (k, r)
+        assert m.motions[k] == r["motion"] and m.classes[k] == r["class"]
+    assert m.stable == ref["stable"]
+    # At rest the carrier-frame modes are the modal analysis; either sense gives the same.
+    rest = epicycle.example(name).carrier_speed_modes(0)
+    assert np.allclose(rest.frequencies_hz, epicycle.example(name).modes().frequencies_hz, rtol=1e-9, atol=1e-9)
+    assert m.to_dataframe is not None and len(m.unstable_ranges) == len(ref["critical_speeds"]["unstable_ranges"])
+
+
 def test_paper_modes_match_the_pinned_values() -> None:
     # crates/epicycle-io/tests/validation/paper_table2.rs, same tolerance.
     pinned = [

@@ -498,6 +498,7 @@ def analyses(g: Gearbox, fields: Dict[str, Any], heavy: bool) -> List[Record]:
             attempt("resonances", lambda: g.resonances(response_points=8)),
             attempt("stability", lambda: g.stability([1500.0], [0.05])),
             attempt("frequencies", lambda: g.frequencies(speed=speed, harmonics=2, sidebands=1)),
+            attempt("carrier_speed_modes", lambda: g.carrier_speed_modes("3000 rpm")),
         ]
     sim = fields.get("simulation")
     if isinstance(sim, dict) and sim:
@@ -662,6 +663,10 @@ def option_cases() -> Iterator[Case]:
     speeds = numbers(157.0) + NOT_NUMBERS + ["1500 rpm", "1500", "1500 kg", "fast", "-1500 rpm", "nan rpm", "1e308 rpm"]
     for v in speeds:
         yield case(f"frequencies(speed={v!r:.50})", lambda v=v: paper.frequencies(speed=v), ["speed"])
+    for v in speeds:
+        yield case(f"carrier_speed_modes(carrier_speed={v!r:.50})", lambda v=v: planar.carrier_speed_modes(v), ["carrier_speed"])
+        if v is not None:
+            yield case(f"carrier_speed_modes(critical_up_to={v!r:.50})", lambda v=v: paper.carrier_speed_modes("3000 rpm", v), ["critical_up_to"])
     pairs: List[Any] = [(0, 100), (-1, 100), (100, 100), (200, 100), (100, 1e308), (0, 1e-300),
                         (NAN, 100), (0, INF), ("500 rpm", "3000 rpm"), ("500 rpm", "3000 kg"),
                         "ab", (1,), (1, 2, 3), [], None, np.array([0.0, 100.0]), {1: 2},

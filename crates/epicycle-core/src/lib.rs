@@ -27,6 +27,10 @@
 //! - **Participation** about the shaft axis: `Gamma = a^T M r` with `r` the unit rigid
 //!   rotation of the whole gearbox (every body 1 rad); effective-mass ratio
 //!   `Gamma^2 / r^T M r` (they add up to 1 over all modes).
+//! - **Frame.** Every model's coordinates are those of the frame that turns with the
+//!   carrier. With the carrier at rest that frame is inertial; a turning carrier adds the
+//!   Coriolis and centripetal terms of [`modal::rotating`] (frequencies then as seen from
+//!   the carrier; carrier speeds in rad/s inside, either sense of rotation alike).
 //!
 //! ## Layers
 //!

@@ -1407,6 +1407,93 @@ impl GearboxCore {
         Ok(d)
     }
 
+    /// Modes at a carrier speed in the carrier frame, with the critical speeds (as
+    /// `epicycle modes --carrier-speed`).
+    #[pyo3(signature = (carrier_speed, critical_up_to=None))]
+    fn carrier_speed_modes<'py>(
+        &self,
+        py: Python<'py>,
+        carrier_speed: &Bound<'py, PyAny>,
+        critical_up_to: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use epicycle_core::modal::rotating::{self, RAD_S_PER_RPM};
+        let mut errors = Vec::new();
+        let limit = 1e7 * RAD_S_PER_RPM;
+        let speed = |v: Option<&Bound<'py, PyAny>>,
+                     name: &str,
+                     positive: bool,
+                     errors: &mut Vec<FieldError>| {
+            let w = match opt_quantity(v, name, units::Kind::Speed, errors)? {
+                Some(w) => w,
+                None => {
+                    errors.push(FieldError::new(
+                        name,
+                        "None",
+                        "a carrier speed is required (e.g. \"3000 rpm\")",
+                    ));
+                    return None;
+                }
+            };
+            if !(w.is_finite() && w <= limit && (w > 0.0 || (!positive && w == 0.0))) {
+                errors.push(FieldError::new(
+                    name,
+                    format!("{} rpm", show_f64(w / RAD_S_PER_RPM)),
+                    format!(
+                        "a carrier speed must be {} and at most 1e7 rpm (either sense of rotation gives the same modes: give its size)",
+                        if positive { "positive" } else { "zero or positive" }
+                    ),
+                ));
+                return None;
+            }
+            Some(w)
+        };
+        let w = speed(Some(carrier_speed), "carrier_speed", false, &mut errors);
+        let up_to = match given(critical_up_to) {
+            None => Some(None),
+            Some(v) => speed(Some(v), "critical_up_to", true, &mut errors).map(Some),
+        };
+        check(py, "the carrier-speed options", errors)?;
+        let (w, up_to) = (w.expect("checked"), up_to.expect("checked"));
+        let g = self.g().clone();
+        let kind = self.a().model;
+        let study = py
+            .detach(move || {
+                rotating::carrier_speed_study(
+                    &Model::new(&g, kind),
+                    w,
+                    up_to,
+                    rotating::SEARCH_POINTS,
+                )
+            })
+            .map_err(|e| analysis_error(py, e))?;
+        let document =
+            output::rotating_json(&self.provenance(), &study, &self.loaded.warnings).to_string();
+        let m = &study.at.modes;
+        let d = PyDict::new(py);
+        d.set_item(
+            "frequencies_hz",
+            arr1(py, m.iter().map(|x| x.frequency_hz).collect()),
+        )?;
+        d.set_item(
+            "growth_rates",
+            arr1(py, m.iter().map(|x| x.growth_rate).collect()),
+        )?;
+        d.set_item(
+            "motions",
+            m.iter().map(|x| x.motion.name()).collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "classes",
+            m.iter().map(|x| x.class.name()).collect::<Vec<_>>(),
+        )?;
+        d.set_item(
+            "divergence_boundaries_rpm",
+            arr1(py, study.critical.divergence_boundaries_rpm.clone()),
+        )?;
+        d.set_item("document", document)?;
+        Ok(d)
+    }
+
     /// Resonance analysis (as `epicycle resonances`), with the response on a grid of
     /// `response_points` mesh frequencies up to `response_max_hz` (default: the file's
     /// grid points, up to 1.1 times the highest realisable resonance).
