@@ -49,6 +49,9 @@ enum Command {
     /// bearing-defect frequencies, sidebands) at a sun speed, and the vulnerability table:
     /// where the excitations meet natural and realised resonance frequencies (Campbell data).
     Frequencies(commands::frequencies::FrequenciesArgs),
+    /// Quasi-static load sharing among the planets with pin position errors: each planet's
+    /// mesh loads, the mesh load factor K_gamma, and its distribution over a tolerance.
+    LoadSharing(commands::load_sharing::LoadSharingArgs),
     /// Simulates the accelerometer signal on the ring housing, healthy or faulty; writes
     /// the time series (CSV, WAV), spectra, envelope and order spectra and a spectrogram
     /// into a folder, and lists the strongest peaks with the frequency each matches.
@@ -81,6 +84,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Resonances(args) => commands::resonances::exec(args),
         Command::Stability(args) => commands::stability::exec(args),
         Command::Frequencies(args) => commands::frequencies::exec(args),
+        Command::LoadSharing(args) => commands::load_sharing::exec(args),
         Command::Simulate(args) => commands::simulate::exec(args),
         Command::Diagnose(args) => commands::diagnose::exec(args),
         Command::Fe(args) => commands::fe::exec(args),

@@ -178,6 +178,67 @@ fn modes_at_a_carrier_speed_with_the_critical_speeds() {
 }
 
 #[test]
+fn load_sharing_with_a_pin_error_and_a_tolerance() {
+    let v: serde_json::Value = serde_json::from_str(&ok(&[
+        "load-sharing",
+        "--example",
+        "lin-parker-4",
+        "--torque",
+        "500Nm",
+        "--pin-error",
+        "1:tangential=30um",
+        "--tolerance",
+        "20um",
+        "--samples",
+        "500",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let loads: Vec<f64> = v["sun_planet_load_n"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(loads.len(), 4);
+    let k = v["k_gamma"].as_f64().unwrap();
+    let mean = loads.iter().sum::<f64>() / 4.0;
+    assert!((k - loads.iter().cloned().fold(0.0, f64::max) / mean).abs() < 1e-12);
+    assert!(k > 1.0);
+    let mc = &v["monte_carlo"];
+    assert_eq!(mc["samples"].as_u64(), Some(500));
+    assert!(mc["p95"].as_f64().unwrap() >= mc["p50"].as_f64().unwrap());
+    // No errors: equal shares; the table says the model and the torque.
+    let out = ok(&["load-sharing", "--torque", "100Nm"]);
+    assert!(
+        out.contains("K_gamma (max / mean): sun-planet 1.0000"),
+        "{out}"
+    );
+    assert!(out.contains("torque 100 N m on the sun"), "{out}");
+    // Bad flags together; a model without planet translations refused.
+    let err = fails(&[
+        "load-sharing",
+        "--torque",
+        "-5Nm",
+        "--tolerance",
+        "1m",
+        "--samples",
+        "0",
+    ]);
+    assert!(
+        err.contains("--torque -5Nm")
+            && err.contains("--tolerance 1m")
+            && err.contains("--samples 0"),
+        "{err}"
+    );
+    let err = fails(&["load-sharing", "--pin-error", "9:tangential=3um"]);
+    assert!(err.contains("the planet must be 1 to 3"), "{err}");
+    let err = fails(&["load-sharing", "--model", "torsional"]);
+    assert!(err.contains("no planet translations"), "{err}");
+}
+
+#[test]
 fn bad_carrier_speeds_are_refused_together() {
     let err = fails(&[
         "modes",

@@ -685,6 +685,17 @@ fn commands() -> Vec<(&'static str, Vec<&'static str>, Vec<&'static str>)> {
                 "--quiet",
             ],
         ),
+        (
+            "load-sharing",
+            vec![
+                "--torque",
+                "--pin-error",
+                "--tolerance",
+                "--samples",
+                "--seed",
+            ],
+            vec!["--samples", "50"],
+        ),
         ("example", vec![], vec![]),
     ]
 }

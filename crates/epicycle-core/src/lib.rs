@@ -65,6 +65,7 @@ pub mod finite;
 pub mod frequencies;
 pub mod gearbox;
 pub mod geometry;
+pub mod loadsharing;
 pub mod modal;
 pub mod model;
 pub mod operating;

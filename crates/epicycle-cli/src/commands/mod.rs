@@ -6,6 +6,7 @@ pub(crate) mod equations;
 pub(crate) mod example;
 pub(crate) mod fe;
 pub(crate) mod frequencies;
+pub(crate) mod load_sharing;
 pub(crate) mod modes;
 pub(crate) mod report;
 pub(crate) mod resonances;

@@ -24,7 +24,7 @@ pub mod analysis;
 pub mod antialias;
 pub mod housing;
 pub mod newmark;
-mod rng;
+pub(crate) mod rng;
 mod run;
 
 use serde::Serialize;
@@ -961,7 +961,7 @@ fn dense(a: &faer::Mat<f64>) -> Vec<f64> {
 }
 
 /// Generalized force of a torque `t` on the rotation coordinate of `body`.
-fn torque_force(model: &Model, body: Component, t: f64, f: &mut [f64]) {
+pub(crate) fn torque_force(model: &Model, body: Component, t: f64, f: &mut [f64]) {
     for (i, c) in model.coordinates.iter().enumerate() {
         if c.body == body && c.rotation {
             // q = (dq/dtheta) theta: virtual work t d theta = F dq.
