@@ -56,6 +56,9 @@ pub struct LoadSharing {
     pub contact_loss: Vec<String>,
 }
 
+/// A linear form: `(coordinate, coefficient)`.
+type Form = Vec<(usize, f64)>;
+
 /// The static system of a model: its elastic modes, the torque's load and the meshes.
 pub struct StaticSystem {
     kind: ModelKind,
@@ -66,7 +69,7 @@ pub struct StaticSystem {
     /// presses the teeth together.
     unit_load: Vec<f64>,
     /// Per planet: `(k_r, c_r, k_t, c_t)`.
-    pins: Vec<(f64, Vec<(usize, f64)>, f64, Vec<(usize, f64)>)>,
+    pins: Vec<(f64, Form, f64, Form)>,
     /// Per planet: sun-planet and ring-planet `(k, form)`.
     sun_meshes: Vec<(f64, Vec<(usize, f64)>)>,
     ring_meshes: Vec<(f64, Vec<(usize, f64)>)>,
