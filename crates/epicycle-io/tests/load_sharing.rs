@@ -175,11 +175,11 @@ fn monte_carlo_is_reproducible_and_bounded_by_its_worst_case() {
     };
     let base = sys.solve_with(TORQUE, &[]).sun_planet;
     let mut bound: f64 = 0.0;
-    for j in 0..4 {
+    for (j, b) in base.iter().enumerate() {
         let mut sum = 0.0;
         for i in 0..4 {
-            let dr = (single(i, unit, 0.0)[j] - base[j]) / unit;
-            let dt = (single(i, 0.0, unit)[j] - base[j]) / unit;
+            let dr = (single(i, unit, 0.0)[j] - b) / unit;
+            let dt = (single(i, 0.0, unit)[j] - b) / unit;
             sum += 10e-6 * dr.hypot(dt);
         }
         bound = bound.max(sum / w0);
