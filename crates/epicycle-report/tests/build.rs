@@ -16,8 +16,10 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
     assert!(is_paper_case(&loaded.gearbox));
     let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
     // 8 mode groups, 2 energy charts, stiffness and its detail, resonances, 5 responses, stability,
-    // Campbell, spectrum, the sensor path.
-    assert_eq!(r.figures.len(), 8 + 2 + 2 + 1 + 5 + 4);
+    // Campbell, the modes against carrier speed, spectrum, the sensor path.
+    assert_eq!(r.figures.len(), 8 + 2 + 2 + 1 + 5 + 5);
+    assert!(r.figures.iter().any(|f| f.name == "carrier-speed"));
+    assert!(r.html.contains("Divergence boundaries (a frequency passes through zero), carrier rpm: 224085, 243069"));
     assert_eq!(
         r.html.matches("<figure class=\"plot\"").count(),
         r.figures.len()
@@ -248,4 +250,13 @@ fn the_geometry_figure_draws_a_crack_and_a_spall() {
     ] {
         assert!(f.svg.contains(name), "{name} not in the legend");
     }
+}
+
+#[test]
+fn the_torsional_model_has_no_carrier_speed_figure_and_says_why() {
+    let mut loaded = epicycle_io::examples::default_gearbox();
+    loaded.settings.model = epicycle_core::ModelKind::Torsional;
+    let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
+    assert!(!r.figures.iter().any(|f| f.name == "carrier-speed"));
+    assert!(r.html.contains("The torsional model has no translations"));
 }
