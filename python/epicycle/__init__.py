@@ -56,6 +56,7 @@ __all__ = [
     "FrequencyResponse",
     "Gearbox",
     "InputError",
+    "LoadSharing",
     "MeshStiffness",
     "Modes",
     "Peaks",
@@ -383,6 +384,51 @@ class Modes(_Result):
             "participation_factor_sqrt_kg_m": self.participation_factors,
             "effective_mass_ratio": self.effective_mass_ratios,
             "description": self.descriptions,
+        }
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class LoadSharing(_Result):
+    """The planets' quasi-static loads with pin position errors, and the mesh load factor
+    (``epicycle load-sharing``)."""
+
+    torque_n_m: float
+    """Input torque on the sun, N m."""
+    sun_planet_load_n: FloatArray
+    """Sun-planet mesh load per planet, N, shape ``(N,)``."""
+    ring_planet_load_n: FloatArray
+    """Ring-planet mesh load per planet, N, shape ``(N,)``."""
+    k_gamma: float
+    """Sun-planet mesh load factor, max over mean."""
+    k_gamma_ring: float
+    """Ring-planet mesh load factor, max over mean."""
+    contact_loss: List[str]
+    """Meshes pulled into tension (the linear result does not hold when not empty)."""
+    monte_carlo: Optional[Dict[str, Any]]
+    """With ``tolerance``: ``tolerance_m``, ``samples``, ``seed``, ``mean``, ``p50``,
+    ``p95``, ``p99``, ``max``, ``contact_loss_samples``; else None."""
+    k_gamma_samples: Optional[FloatArray]
+    """With ``tolerance``: every sample's K_gamma, ascending; else None."""
+    model: str
+    """Model name."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _summary(self) -> str:
+        return f"{len(self.sun_planet_load_n)} planets, K_gamma {self.k_gamma:.4f}"
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per planet (``epicycle load-sharing --format csv``)."""
+        return {
+            "planet": np.arange(1, len(self.sun_planet_load_n) + 1),
+            "sun_planet_load_n": self.sun_planet_load_n,
+            "ring_planet_load_n": self.ring_planet_load_n,
         }
 
 
@@ -1309,6 +1355,36 @@ class Gearbox:
         """The model's ``mass``, mean ``stiffness`` and ``mesh_stiffness`` matrices (SI,
         DOF order), each of shape ``(dof, dof)``."""
         return self._core.matrices()
+
+    def load_sharing(
+        self,
+        torque: Optional[Quantity] = None,
+        pin_errors: Optional[Union[str, Sequence[str]]] = None,
+        tolerance: Optional[Quantity] = None,
+        samples: Integer = 2000,
+        seed: Integer = 1,
+    ) -> LoadSharing:
+        """The planets' quasi-static loads under ``torque`` (on the sun, default 100 N m)
+        with pin position errors ``pin_errors`` in the ``--pin-error`` syntax
+        (``"1:tangential=20um,radial=-5um"``), the mesh load factor, and with
+        ``tolerance`` (a true-position diameter, e.g. ``"20 um"``) the distribution of
+        K_gamma over ``samples`` random pin sets from ``seed`` (``epicycle
+        load-sharing``). Bare torques are in N m, bare lengths in m."""
+        d = self._core.load_sharing(torque, pin_errors, tolerance, samples, seed)
+        doc = json.loads(d["document"])
+        return LoadSharing(
+            torque_n_m=doc["torque_n_m"],
+            sun_planet_load_n=d["sun_planet_load_n"],
+            ring_planet_load_n=d["ring_planet_load_n"],
+            k_gamma=doc["k_gamma"],
+            k_gamma_ring=doc["k_gamma_ring"],
+            contact_loss=doc["contact_loss"],
+            monte_carlo=doc["monte_carlo"],
+            k_gamma_samples=d["k_gamma_samples"],
+            model=doc["model"],
+            _document=d["document"],
+            **_provenance(doc),
+        )
 
     def carrier_speed_modes(
         self, carrier_speed: Quantity, critical_up_to: Optional[Quantity] = None

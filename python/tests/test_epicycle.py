@@ -240,6 +240,30 @@ def test_carrier_speed_modes_equal_the_cli_json(cli: str, name: str) -> None:
     assert m.to_dataframe is not None and len(m.unstable_ranges) == len(ref["critical_speeds"]["unstable_ranges"])
 
 
+def test_load_sharing_equals_the_cli_json(cli: str) -> None:
+    args = [cli, "load-sharing", "--example", "lin-parker-4", "--torque", "500Nm",
+            "--pin-error", "1:tangential=30um", "--pin-error", "3:radial=-10um",
+            "--tolerance", "20um", "--samples", "300", "--seed", "5", "--format", "json"]
+    proc = subprocess.run(args, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    ref = json.loads(proc.stdout)
+    r = epicycle.example("lin-parker-4").load_sharing(
+        "500 N m", ["1:tangential=30um", "3:radial=-10um"], "20 um", 300, 5
+    )
+    assert r.to_dict() == json.loads(json.dumps(ref))
+    assert r.k_gamma == ref["k_gamma"] > 1.0
+    assert r.k_gamma_samples is not None and len(r.k_gamma_samples) == 300
+    assert abs(float(np.mean(r.k_gamma_samples)) - ref["monte_carlo"]["mean"]) < 1e-12
+    assert np.allclose(r.sun_planet_load_n, ref["sun_planet_load_n"], rtol=0, atol=0)
+    # Without errors: equal shares; one string is one pin error.
+    assert abs(epicycle.example("paper").load_sharing().k_gamma - 1.0) < 1e-10
+    one = epicycle.example("paper").load_sharing(100, "2:tangential=5um")
+    assert one.k_gamma > 1.0 and one.monte_carlo is None
+    with pytest.raises(InputError) as info:
+        epicycle.example("paper").load_sharing(-1, ["7:tangential=1um"], "1 m", 0)
+    assert {p for p, _, _ in info.value.errors} >= {"torque", "pin_errors[0]", "tolerance", "samples"}
+
+
 def test_paper_modes_match_the_pinned_values() -> None:
     # crates/epicycle-io/tests/validation/paper_table2.rs, same tolerance.
     pinned = [

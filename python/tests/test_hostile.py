@@ -499,6 +499,7 @@ def analyses(g: Gearbox, fields: Dict[str, Any], heavy: bool) -> List[Record]:
             attempt("stability", lambda: g.stability([1500.0], [0.05])),
             attempt("frequencies", lambda: g.frequencies(speed=speed, harmonics=2, sidebands=1)),
             attempt("carrier_speed_modes", lambda: g.carrier_speed_modes("3000 rpm")),
+            attempt("load_sharing", lambda: g.load_sharing(100, None, "20 um", 20)),
         ]
     sim = fields.get("simulation")
     if isinstance(sim, dict) and sim:
@@ -663,6 +664,16 @@ def option_cases() -> Iterator[Case]:
     speeds = numbers(157.0) + NOT_NUMBERS + ["1500 rpm", "1500", "1500 kg", "fast", "-1500 rpm", "nan rpm", "1e308 rpm"]
     for v in speeds:
         yield case(f"frequencies(speed={v!r:.50})", lambda v=v: paper.frequencies(speed=v), ["speed"])
+    lengths = numbers(2e-5) + NOT_NUMBERS + ["20 um", "1 kg", "-5 um", "nan m", "1e308 m"]
+    for v in lengths:
+        yield case(f"load_sharing(tolerance={v!r:.50})", lambda v=v: paper.load_sharing(100, None, v, 20), ["tolerance"])
+    for v in numbers(100.0) + NOT_NUMBERS + ["100 N m", "100 kg", "-5 N m", "1e308 N m"]:
+        yield case(f"load_sharing(torque={v!r:.50})", lambda v=v: planar.load_sharing(v), ["torque"])
+    for v in ints + NOT_NUMBERS:
+        yield case(f"load_sharing(samples={v!r})", lambda v=v: paper.load_sharing(100, None, "20 um", v), ["samples"])
+    for v in ["", "1", "1:", "0:tangential=1um", "4:tangential=1um", "1:tangential=1 kg", "1:axial=1um",
+              "1:tangential=1e308m", "1:tangential=nan m", ["1:tangential=1um", 3], 5, b"1:radial=1um"]:
+        yield case(f"load_sharing(pin_errors={v!r:.50})", lambda v=v: paper.load_sharing(100, v), ["pin_errors", "pin_errors[0]", "pin_errors[1]"])
     for v in speeds:
         yield case(f"carrier_speed_modes(carrier_speed={v!r:.50})", lambda v=v: planar.carrier_speed_modes(v), ["carrier_speed"])
         if v is not None:

@@ -167,7 +167,14 @@ impl StaticSystem {
         // sign of the ring-planet deflection that it makes.
         let x = sys.solve(&unit_load);
         let (s, r) = sys.loads(&x);
-        if s.iter().sum::<f64>() < 0.0 {
+        let total: f64 = s.iter().sum();
+        if !(total.is_finite() && total != 0.0 && r.iter().all(|v| v.is_finite())) {
+            return Err(AnalysisError::IllConditioned(format!(
+                "the static mesh loads of a unit torque are not finite or sum to zero (sun-planet {s:?}). {}",
+                model.scale_spread()
+            )));
+        }
+        if total < 0.0 {
             unit_load.iter_mut().for_each(|f| *f = -*f);
             sys.unit_load = unit_load;
         }

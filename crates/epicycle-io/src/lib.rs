@@ -11,6 +11,7 @@
 pub mod examples;
 pub mod faults;
 pub mod output;
+pub mod pin_errors;
 pub mod recording;
 pub mod ring_modes;
 pub mod schema;

@@ -1407,6 +1407,109 @@ impl GearboxCore {
         Ok(d)
     }
 
+    /// Quasi-static load sharing with planet pin position errors (as `epicycle
+    /// load-sharing`): `torque` on the sun (default 100 N m), `pin_errors` in the
+    /// `--pin-error` syntax, and with `tolerance` the Monte Carlo distribution.
+    #[pyo3(signature = (torque=None, pin_errors=None, tolerance=None, samples=None, seed=None))]
+    fn load_sharing<'py>(
+        &self,
+        py: Python<'py>,
+        torque: Option<&Bound<'py, PyAny>>,
+        pin_errors: Option<&Bound<'py, PyAny>>,
+        tolerance: Option<&Bound<'py, PyAny>>,
+        samples: Option<&Bound<'py, PyAny>>,
+        seed: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use epicycle_core::loadsharing::{monte_carlo, StaticSystem};
+        use epicycle_io::output::load_sharing::{load_sharing_json, LoadSharingRun};
+        let mut errors = Vec::new();
+        let model = Model::new(self.g(), self.a().model);
+        if model.translations.is_empty() {
+            errors.push(FieldError::new(
+                "model",
+                model.kind.name(),
+                "the model has no planet translations, so a pin error has nothing to act on: use the planar or a paper model",
+            ));
+        }
+        let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
+            Some(Some(t)) if t > 0.0 && t <= 1e9 => Some(t),
+            Some(Some(t)) => {
+                errors.push(FieldError::new(
+                    "torque",
+                    format!("{} N m", show_f64(t)),
+                    "the torque must be positive and at most 1e9 N m",
+                ));
+                None
+            }
+            Some(None) => Some(100.0),
+            None => None,
+        };
+        let specs = strings(
+            pin_errors,
+            "pin_errors",
+            "in the --pin-error syntax, e.g. \"1:tangential=20um\"",
+            &mut errors,
+        );
+        let mut pins = Vec::new();
+        for (i, spec) in specs.iter().enumerate() {
+            match epicycle_io::pin_errors::parse(spec, model.planets) {
+                Ok(e) => pins.push(e),
+                Err(e) => errors.push(FieldError::new(
+                    format!("pin_errors[{i}]"),
+                    format!("\"{spec}\""),
+                    e,
+                )),
+            }
+        }
+        let tolerance = match opt_quantity(tolerance, "tolerance", units::Kind::Length, &mut errors)
+        {
+            Some(Some(t)) if (0.0..=2e-2).contains(&t) => Some(Some(t)),
+            Some(Some(t)) => {
+                errors.push(FieldError::new(
+                    "tolerance",
+                    format!("{} m", show_f64(t)),
+                    "the tolerance must be between 0 and 20 mm",
+                ));
+                None
+            }
+            other => other,
+        };
+        let samples = integer(samples, "samples", (1, 1_000_000), &mut errors);
+        let seed = integer(seed, "seed", (0, u64::MAX.into()), &mut errors);
+        check(py, "the load-sharing options", errors)?;
+        let torque = torque.expect("checked");
+        let tolerance = tolerance.expect("checked");
+        let samples = samples.expect("checked").map_or(2000, |s| s as usize);
+        let seed = seed.expect("checked").map_or(1, |s| s as u64);
+        let g = self.g().clone();
+        let (result, dist) = py
+            .detach(move || -> Result<_, epicycle_core::AnalysisError> {
+                let sys = StaticSystem::new(&g, &model)?;
+                let s = sys.solve_with(torque, &pins);
+                let d = tolerance.map(|t| monte_carlo(&sys, torque, t, samples, seed));
+                Ok((s, d, pins))
+            })
+            .map(|(s, d, p)| ((s, p), d))
+            .map_err(|e| analysis_error(py, e))?;
+        let (s, pins) = result;
+        let run = LoadSharingRun {
+            torque,
+            errors: &pins,
+            result: &s,
+            distribution: dist.as_ref(),
+        };
+        let document = load_sharing_json(&self.provenance(), &run).to_string();
+        let d = PyDict::new(py);
+        d.set_item("sun_planet_load_n", arr1(py, s.sun_planet.clone()))?;
+        d.set_item("ring_planet_load_n", arr1(py, s.ring_planet.clone()))?;
+        d.set_item(
+            "k_gamma_samples",
+            dist.as_ref().map(|x| arr1(py, x.k_gamma.clone())),
+        )?;
+        d.set_item("document", document)?;
+        Ok(d)
+    }
+
     /// Modes at a carrier speed in the carrier frame, with the critical speeds (as
     /// `epicycle modes --carrier-speed`).
     #[pyo3(signature = (carrier_speed, critical_up_to=None))]

@@ -19,7 +19,9 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
     // Campbell, the modes against carrier speed, spectrum, the sensor path.
     assert_eq!(r.figures.len(), 8 + 2 + 2 + 1 + 5 + 5);
     assert!(r.figures.iter().any(|f| f.name == "carrier-speed"));
-    assert!(r.html.contains("Divergence boundaries (a frequency passes through zero), carrier rpm: 224085, 243069"));
+    assert!(r.html.contains(
+        "Divergence boundaries (a frequency passes through zero), carrier rpm: 224085, 243069"
+    ));
     assert_eq!(
         r.html.matches("<figure class=\"plot\"").count(),
         r.figures.len()

@@ -5,9 +5,11 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use epicycle_core::loadsharing::{monte_carlo, PinError, StaticSystem};
 use epicycle_core::Model;
+use epicycle_io::output::load_sharing::{
+    load_sharing_csv, load_sharing_json, load_sharing_table, LoadSharingRun,
+};
 use epicycle_io::output::Provenance;
 use epicycle_io::units;
-use serde_json::json;
 
 use crate::error::{InputError, Problems};
 use crate::options::{Input, TableFormat};
@@ -41,44 +43,6 @@ pub(crate) struct LoadSharingArgs {
     /// Seed of the Monte Carlo samples (default 1).
     #[arg(long, allow_hyphen_values = true)]
     seed: Option<String>,
-}
-
-/// Parses `PLANET:tangential=..,radial=..` (planets from 1).
-fn pin_error(text: &str, planets: usize) -> Result<PinError> {
-    let rule = "the form is PLANET:tangential=20um,radial=-5um (planets from 1)";
-    let Some((p, rest)) = text.split_once(':') else {
-        bail!(InputError(format!("--pin-error {text}: {rule}")));
-    };
-    let planet = match p.trim().parse::<usize>() {
-        Ok(k) if k >= 1 && k <= planets => k - 1,
-        _ => bail!(InputError(format!(
-            "--pin-error {text}: the planet must be 1 to {planets}"
-        ))),
-    };
-    let mut e = PinError {
-        planet,
-        radial: 0.0,
-        tangential: 0.0,
-    };
-    for part in rest.split(',') {
-        let Some((k, v)) = part.split_once('=') else {
-            bail!(InputError(format!("--pin-error {text}: {rule}")));
-        };
-        let value = parse_value("pin-error", v.trim(), units::Kind::Length)?;
-        if value.abs() > 1e-2 {
-            bail!(InputError(format!(
-                "--pin-error {text}: a pin error must be at most 10 mm"
-            )));
-        }
-        match k.trim() {
-            "tangential" => e.tangential = value,
-            "radial" => e.radial = value,
-            other => bail!(InputError(format!(
-                "--pin-error {text}: unknown direction '{other}' ({rule})"
-            ))),
-        }
-    }
-    Ok(e)
 }
 
 /// Runs `epicycle load-sharing`.
@@ -132,7 +96,12 @@ pub(crate) fn exec(args: LoadSharingArgs) -> Result<()> {
     let errors: Vec<PinError> = args
         .pin_errors
         .iter()
-        .filter_map(|t| pr.take(pin_error(t, model.planets)))
+        .filter_map(|t| {
+            pr.take(
+                epicycle_io::pin_errors::parse(t, model.planets)
+                    .map_err(|e| InputError(format!("--pin-error {e}")).into()),
+            )
+        })
         .collect();
     pr.finish("pin errors", false)?;
     let torque = torque.expect("checked");
@@ -140,95 +109,16 @@ pub(crate) fn exec(args: LoadSharingArgs) -> Result<()> {
     let s = sys.solve_with(torque, &errors);
     let dist = tolerance.map(|t| monte_carlo(&sys, torque, t, samples, seed));
     let p = Provenance::new(&loaded.gearbox.name, &loaded.source, &model);
+    let run = LoadSharingRun {
+        torque,
+        errors: &errors,
+        result: &s,
+        distribution: dist.as_ref(),
+    };
     let text = args.format.render(
-        || {
-            let mut o = format!(
-                "epicycle {} - quasi-static load sharing with pin position errors\ngearbox: {} ({})\nmodel:   {} - {}\n",
-                env!("CARGO_PKG_VERSION"),
-                p.gearbox,
-                p.source,
-                p.model,
-                p.model_description
-            );
-            o.push_str(&format!(
-                "torque {torque} N m on the sun, balanced by the carrier; linear meshes (no contact loss), mean stiffness\n"
-            ));
-            let list: Vec<String> = errors
-                .iter()
-                .map(|e| {
-                    format!(
-                        "planet {}: tangential {:.1} um, radial {:.1} um",
-                        e.planet + 1,
-                        e.tangential * 1e6,
-                        e.radial * 1e6
-                    )
-                })
-                .collect();
-            o.push_str(&format!(
-                "pin errors: {}\n\n",
-                if list.is_empty() { "none".into() } else { list.join("; ") }
-            ));
-            o.push_str(&format!(
-                "{:>6}  {:>16}  {:>17}\n",
-                "planet", "sun-planet (N)", "ring-planet (N)"
-            ));
-            for (i, (a, b)) in s.sun_planet.iter().zip(&s.ring_planet).enumerate() {
-                o.push_str(&format!("{:>6}  {a:>16.2}  {b:>17.2}\n", i + 1));
-            }
-            o.push_str(&format!(
-                "\nmesh load factor K_gamma (max / mean): sun-planet {:.4}, ring-planet {:.4}\n",
-                s.k_gamma, s.k_gamma_ring
-            ));
-            if !s.contact_loss.is_empty() {
-                o.push_str(&format!(
-                    "CONTACT LOSS: {} pulled into tension; real teeth separate there and this linear result does not hold\n",
-                    s.contact_loss.join(", ")
-                ));
-            }
-            if let Some(d) = &dist {
-                o.push_str(&format!(
-                    "\nMonte Carlo: {} samples (seed {}), each pin's centre uniformly in a circle of diameter {:.1} um:\n  K_gamma mean {:.4}, median {:.4}, 95 % {:.4}, 99 % {:.4}, max {:.4}; samples with contact loss: {}\n",
-                    d.samples, d.seed, d.tolerance * 1e6, d.mean, d.p50, d.p95, d.p99, d.max, d.contact_loss_samples
-                ));
-            }
-            o
-        },
-        || {
-            json!({
-                "epicycle_version": env!("CARGO_PKG_VERSION"),
-                "gearbox": p.gearbox,
-                "source": p.source,
-                "model": p.model,
-                "model_description": p.model_description,
-                "torque_n_m": torque,
-                "pin_errors_m": errors,
-                "sun_planet_load_n": s.sun_planet,
-                "ring_planet_load_n": s.ring_planet,
-                "k_gamma": s.k_gamma,
-                "k_gamma_ring": s.k_gamma_ring,
-                "contact_loss": s.contact_loss,
-                "monte_carlo": dist.as_ref().map(|d| json!({
-                    "tolerance_m": d.tolerance,
-                    "samples": d.samples,
-                    "seed": d.seed,
-                    "mean": d.mean,
-                    "p50": d.p50,
-                    "p95": d.p95,
-                    "p99": d.p99,
-                    "max": d.max,
-                    "contact_loss_samples": d.contact_loss_samples,
-                })),
-            })
-        },
-        || {
-            let mut o = p.csv_header("load sharing");
-            o.push_str(&format!("# torque {torque} N m; K_gamma {} (sun-planet), {} (ring-planet)\n", s.k_gamma, s.k_gamma_ring));
-            o.push_str("planet,sun_planet_load_n,ring_planet_load_n\n");
-            for (i, (a, b)) in s.sun_planet.iter().zip(&s.ring_planet).enumerate() {
-                o.push_str(&format!("{},{a},{b}\n", i + 1));
-            }
-            o
-        },
+        || load_sharing_table(&p, &run),
+        || load_sharing_json(&p, &run),
+        || load_sharing_csv(&p, &run),
     )?;
     out!("{text}");
     Ok(())

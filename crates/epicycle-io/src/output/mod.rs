@@ -4,6 +4,7 @@
 pub mod diagnosis;
 pub mod dynamics;
 pub mod frequencies;
+pub mod load_sharing;
 pub mod modes;
 pub mod pairs;
 pub mod signals;
@@ -46,6 +47,24 @@ impl Provenance {
             self.source,
             self.model
         )
+    }
+
+    /// A JSON document: the provenance keys (`epicycle_version`, `gearbox`, `source`,
+    /// `model`, `model_description`) and then the object `fields`.
+    pub fn document(&self, fields: serde_json::Value) -> serde_json::Value {
+        let mut m = serde_json::Map::new();
+        m.insert("epicycle_version".into(), env!("CARGO_PKG_VERSION").into());
+        m.insert("gearbox".into(), self.gearbox.clone().into());
+        m.insert("source".into(), self.source.clone().into());
+        m.insert("model".into(), self.model.clone().into());
+        m.insert(
+            "model_description".into(),
+            self.model_description.clone().into(),
+        );
+        if let serde_json::Value::Object(f) = fields {
+            m.extend(f);
+        }
+        serde_json::Value::Object(m)
     }
 
     /// Provenance of a model built from a loaded gearbox.

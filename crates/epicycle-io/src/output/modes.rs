@@ -424,12 +424,7 @@ pub fn rotating_json(p: &Provenance, s: &CarrierSpeedStudy, warnings: &[Warning]
             })
         })
         .collect();
-    json!({
-        "epicycle_version": env!("CARGO_PKG_VERSION"),
-        "gearbox": p.gearbox,
-        "source": p.source,
-        "model": p.model,
-        "model_description": p.model_description,
+    p.document(json!({
         "frame": "carrier",
         "equations": "M q'' + Omega G q' + (K0 - Omega^2 K_Omega) q = 0, undamped",
         "carrier_speed_rpm": s.at.carrier_speed_rpm,
@@ -446,7 +441,7 @@ pub fn rotating_json(p: &Provenance, s: &CarrierSpeedStudy, warnings: &[Warning]
             "unstable_ranges": unstable,
         },
         "warnings": warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-    })
+    }))
 }
 
 /// The modes at a carrier speed as CSV (the critical speeds in the header comments).
