@@ -21,9 +21,16 @@ use serde::Serialize;
 
 use crate::error::AnalysisError;
 use crate::gearbox::Gearbox;
-use crate::modal::{self, ModeClass};
+use crate::modal;
 use crate::model::{Component, Model, ModelKind};
-use crate::simulate::torque_force;
+use crate::simulate::{balanced_torque_load, elastic_deflection};
+
+/// The largest input torque the load-sharing inputs take, N m.
+pub const MAX_TORQUE: f64 = 1e9;
+/// The largest true-position tolerance the Monte Carlo takes, m.
+pub const MAX_TOLERANCE: f64 = 2e-2;
+/// The most Monte Carlo samples the inputs take.
+pub const MAX_SAMPLES: usize = 1_000_000;
 
 /// One planet's pin position error, m.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -59,12 +66,11 @@ pub struct LoadSharing {
 /// A linear form: `(coordinate, coefficient)`.
 type Form = Vec<(usize, f64)>;
 
-/// The static system of a model: its elastic modes, the torque's load and the meshes.
+/// The static system of a model: its modes, the torque's load and the meshes.
 pub struct StaticSystem {
     kind: ModelKind,
-    n: usize,
-    /// Elastic modes `(omega^2, shape)`.
-    elastic: Vec<(f64, Vec<f64>)>,
+    /// The modes (the static deflection is solved on the elastic ones).
+    modes: modal::Modes,
     /// Load of a unit sun torque with the balancing carrier torque, sign chosen so that it
     /// presses the teeth together.
     unit_load: Vec<f64>,
@@ -82,7 +88,6 @@ impl StaticSystem {
     /// The static system of `model` (built from `g`): needs planet translations (the
     /// planar or a paper model).
     pub fn new(g: &Gearbox, model: &Model) -> Result<Self, AnalysisError> {
-        let n = model.dof();
         let planets = model.planets;
         if model
             .translations
@@ -97,30 +102,7 @@ impl StaticSystem {
             )));
         }
         let modes = modal::analyse(model)?;
-        let elastic: Vec<(f64, Vec<f64>)> = modes
-            .modes
-            .iter()
-            .filter(|m| m.class != ModeClass::RigidBody)
-            .map(|m| (m.omega().powi(2), m.shape.clone()))
-            .collect();
-        let rigid: Vec<&modal::Mode> = modes
-            .modes
-            .iter()
-            .filter(|m| m.class == ModeClass::RigidBody)
-            .collect();
-        let mut f_sun = vec![0.0; n];
-        torque_force(model, Component::Sun, 1.0, &mut f_sun);
-        let mut f_car = vec![0.0; n];
-        torque_force(model, Component::Carrier, 1.0, &mut f_car);
-        let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-        // The carrier's torque balances the sun's on the rigid-body motion.
-        let ratio = match rigid.first() {
-            Some(r) if dot(&r.shape, &f_car).abs() > 0.0 => {
-                -dot(&r.shape, &f_sun) / dot(&r.shape, &f_car)
-            }
-            _ => 0.0,
-        };
-        let mut unit_load: Vec<f64> = (0..n).map(|i| f_sun[i] + ratio * f_car[i]).collect();
+        let mut unit_load = balanced_torque_load(model, &modes);
         let form_of = |c: Component| -> Option<(f64, Vec<(usize, f64)>)> {
             model
                 .terms
@@ -155,8 +137,7 @@ impl StaticSystem {
             .collect();
         let mut sys = StaticSystem {
             kind: model.kind,
-            n,
-            elastic,
+            modes,
             unit_load: unit_load.clone(),
             pins,
             sun_meshes,
@@ -185,14 +166,7 @@ impl StaticSystem {
 
     /// The static deflection under `load`, in the elastic subspace.
     fn solve(&self, load: &[f64]) -> Vec<f64> {
-        let mut x = vec![0.0; self.n];
-        for (w2, shape) in &self.elastic {
-            let p: f64 = shape.iter().zip(load).map(|(a, b)| a * b).sum::<f64>() / w2;
-            for (xi, s) in x.iter_mut().zip(shape) {
-                *xi += p * s;
-            }
-        }
-        x
+        elastic_deflection(&self.modes, load)
     }
 
     /// Sun-planet and ring-planet mesh loads of a deflection, N.

@@ -1420,7 +1420,9 @@ impl GearboxCore {
         samples: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use epicycle_core::loadsharing::{monte_carlo, StaticSystem};
+        use epicycle_core::loadsharing::{
+            monte_carlo, StaticSystem, MAX_SAMPLES, MAX_TOLERANCE, MAX_TORQUE,
+        };
         use epicycle_io::output::load_sharing::{load_sharing_json, LoadSharingRun};
         let mut errors = Vec::new();
         let model = Model::new(self.g(), self.a().model);
@@ -1432,12 +1434,12 @@ impl GearboxCore {
             ));
         }
         let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
-            Some(Some(t)) if t > 0.0 && t <= 1e9 => Some(t),
+            Some(Some(t)) if t > 0.0 && t <= MAX_TORQUE => Some(t),
             Some(Some(t)) => {
                 errors.push(FieldError::new(
                     "torque",
                     format!("{} N m", show_f64(t)),
-                    "the torque must be positive and at most 1e9 N m",
+                    format!("the torque must be positive and at most {MAX_TORQUE:e} N m"),
                 ));
                 None
             }
@@ -1463,18 +1465,21 @@ impl GearboxCore {
         }
         let tolerance = match opt_quantity(tolerance, "tolerance", units::Kind::Length, &mut errors)
         {
-            Some(Some(t)) if (0.0..=2e-2).contains(&t) => Some(Some(t)),
+            Some(Some(t)) if (0.0..=MAX_TOLERANCE).contains(&t) => Some(Some(t)),
             Some(Some(t)) => {
                 errors.push(FieldError::new(
                     "tolerance",
                     format!("{} m", show_f64(t)),
-                    "the tolerance must be between 0 and 20 mm",
+                    format!(
+                        "the tolerance must be between 0 and {} mm",
+                        MAX_TOLERANCE * 1e3
+                    ),
                 ));
                 None
             }
             other => other,
         };
-        let samples = integer(samples, "samples", (1, 1_000_000), &mut errors);
+        let samples = integer(samples, "samples", (1, MAX_SAMPLES as i128), &mut errors);
         let seed = integer(seed, "seed", (0, u64::MAX.into()), &mut errors);
         check(py, "the load-sharing options", errors)?;
         let torque = torque.expect("checked");
@@ -1482,16 +1487,14 @@ impl GearboxCore {
         let samples = samples.expect("checked").map_or(2000, |s| s as usize);
         let seed = seed.expect("checked").map_or(1, |s| s as u64);
         let g = self.g().clone();
-        let (result, dist) = py
+        let (s, dist, pins) = py
             .detach(move || -> Result<_, epicycle_core::AnalysisError> {
                 let sys = StaticSystem::new(&g, &model)?;
                 let s = sys.solve_with(torque, &pins);
                 let d = tolerance.map(|t| monte_carlo(&sys, torque, t, samples, seed));
                 Ok((s, d, pins))
             })
-            .map(|(s, d, p)| ((s, p), d))
             .map_err(|e| analysis_error(py, e))?;
-        let (s, pins) = result;
         let run = LoadSharingRun {
             torque,
             errors: &pins,
@@ -1519,9 +1522,9 @@ impl GearboxCore {
         carrier_speed: &Bound<'py, PyAny>,
         critical_up_to: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use epicycle_core::modal::rotating::{self, RAD_S_PER_RPM};
+        use epicycle_core::modal::rotating::{self, MAX_CARRIER_RPM, RAD_S_PER_RPM};
         let mut errors = Vec::new();
-        let limit = 1e7 * RAD_S_PER_RPM;
+        let limit = MAX_CARRIER_RPM * RAD_S_PER_RPM;
         let speed = |v: Option<&Bound<'py, PyAny>>,
                      name: &str,
                      positive: bool,
@@ -1542,7 +1545,7 @@ impl GearboxCore {
                     name,
                     format!("{} rpm", show_f64(w / RAD_S_PER_RPM)),
                     format!(
-                        "a carrier speed must be {} and at most 1e7 rpm (either sense of rotation gives the same modes: give its size)",
+                        "a carrier speed must be {} and at most {MAX_CARRIER_RPM:e} rpm (either sense of rotation gives the same modes: give its size)",
                         if positive { "positive" } else { "zero or positive" }
                     ),
                 ));

@@ -367,7 +367,7 @@ fn carrier_sweep(
         return Ok(None);
     }
     let sys = RotatingSystem::new(model)?;
-    let critical = sys.critical_speeds(sys.default_search_limit()?, SEARCH_POINTS)?;
+    let critical = sys.critical_speeds(None, SEARCH_POINTS)?;
     let ratio = g.carrier_to_sun_ratio();
     let operating_rpm = (s.range_rpm.0 * ratio, s.range_rpm.1 * ratio);
     // Past the first instability (or, when the search finds none, the first divergence

@@ -3,7 +3,9 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use epicycle_core::loadsharing::{monte_carlo, PinError, StaticSystem};
+use epicycle_core::loadsharing::{
+    monte_carlo, PinError, StaticSystem, MAX_SAMPLES, MAX_TOLERANCE, MAX_TORQUE,
+};
 use epicycle_core::Model;
 use epicycle_io::output::load_sharing::{
     load_sharing_csv, load_sharing_json, load_sharing_table, LoadSharingRun,
@@ -14,9 +16,6 @@ use epicycle_io::units;
 use crate::error::{InputError, Problems};
 use crate::options::{Input, TableFormat};
 use crate::parse::{parse_count, parse_usize, parse_value};
-
-/// Most Monte Carlo samples the flag takes.
-const MAX_SAMPLES: usize = 1_000_000;
 
 /// The options of `epicycle load-sharing`.
 #[derive(Args)]
@@ -52,11 +51,11 @@ pub(crate) fn exec(args: LoadSharingArgs) -> Result<()> {
         Some(t) => pr
             .take(parse_value("torque", t, units::Kind::Torque))
             .and_then(|v| {
-                if v > 0.0 && v <= 1e9 {
+                if v > 0.0 && v <= MAX_TORQUE {
                     Some(v)
                 } else {
                     pr.push(format!(
-                        "--torque {t}: the torque must be positive and at most 1e9 N m"
+                        "--torque {t}: the torque must be positive and at most {MAX_TORQUE:e} N m"
                     ));
                     None
                 }
@@ -65,11 +64,12 @@ pub(crate) fn exec(args: LoadSharingArgs) -> Result<()> {
     };
     let tolerance = args.tolerance.as_deref().and_then(|t| {
         let v = pr.take(parse_value("tolerance", t, units::Kind::Length))?;
-        if (0.0..=2e-2).contains(&v) {
+        if (0.0..=MAX_TOLERANCE).contains(&v) {
             Some(v)
         } else {
             pr.push(format!(
-                "--tolerance {t}: the tolerance must be between 0 and 20 mm"
+                "--tolerance {t}: the tolerance must be between 0 and {} mm",
+                MAX_TOLERANCE * 1e3
             ));
             None
         }

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use epicycle_core::modal::rotating::{self, RAD_S_PER_RPM};
+use epicycle_core::modal::rotating::{self, MAX_CARRIER_RPM, RAD_S_PER_RPM};
 use epicycle_core::{modal, Model};
 use epicycle_io::output::{self, Provenance};
 use epicycle_io::units;
@@ -10,9 +10,6 @@ use epicycle_io::units;
 use crate::error::{InputError, Problems};
 use crate::options::{Input, TableFormat};
 use crate::parse::parse_value;
-
-/// The highest carrier speed the flags take, rpm.
-const MAX_CARRIER_RPM: f64 = 1e7;
 
 /// The options of `epicycle modes`.
 #[derive(Args)]

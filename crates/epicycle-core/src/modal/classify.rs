@@ -60,6 +60,8 @@ pub(crate) struct Classifier {
     central_translation: Vec<usize>,
     /// Coordinates of central members that rotate.
     central_rotation: Vec<usize>,
+    /// Every coordinate.
+    all: Vec<usize>,
     mass: Mat<f64>,
 }
 
@@ -81,20 +83,13 @@ impl Classifier {
         Classifier {
             central_translation,
             central_rotation,
+            all: (0..model.dof()).collect(),
             mass: mass.clone(),
         }
     }
 
-    /// `a^T M_SS a` over a coordinate set S (all coordinates when `set` is `None`).
-    fn kinetic(&self, a: &[f64], set: Option<&[usize]>) -> f64 {
-        let all: Vec<usize>;
-        let set = match set {
-            Some(s) => s,
-            None => {
-                all = (0..a.len()).collect();
-                &all
-            }
-        };
+    /// `a_S^T M_SS a_S` over a coordinate set S.
+    fn kinetic(&self, a: &[f64], set: &[usize]) -> f64 {
         let mut part = 0.0;
         for &i in set {
             for &j in set {
@@ -108,11 +103,11 @@ impl Classifier {
     /// `sum_a a_S^T M_SS a_S / sum_a a^T M a` (for M-normalised shapes, the mean of their
     /// fractions; for the real and imaginary parts of a complex shape, its Hermitian one).
     fn fraction(&self, shapes: &[Vec<f64>], group: &[usize], set: &[usize]) -> f64 {
-        let total: f64 = group.iter().map(|&a| self.kinetic(&shapes[a], None)).sum();
-        let part: f64 = group
+        let total: f64 = group
             .iter()
-            .map(|&a| self.kinetic(&shapes[a], Some(set)))
+            .map(|&a| self.kinetic(&shapes[a], &self.all))
             .sum();
+        let part: f64 = group.iter().map(|&a| self.kinetic(&shapes[a], set)).sum();
         if total > 0.0 {
             (part / total).abs()
         } else {

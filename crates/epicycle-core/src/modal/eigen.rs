@@ -5,6 +5,7 @@
 //! the same eigenvalues, and `a = L^-T v` for its eigenvectors `v`. The vectors that come
 //! out satisfy `A^T M A = I` up to rounding.
 
+use faer::linalg::solvers::Llt;
 use faer::{Mat, MatRef, Side};
 
 use crate::error::AnalysisError;
@@ -33,6 +34,31 @@ fn check_finite(a: MatRef<'_, f64>, matrix: &'static str) -> Result<(), Analysis
     Ok(())
 }
 
+/// The Cholesky factor `M = L L^T` of a mass matrix, refused with the first non-positive
+/// pivot when M is not positive definite.
+pub(crate) fn mass_factor(mass: MatRef<'_, f64>) -> Result<Llt<f64>, AnalysisError> {
+    mass.llt(Side::Lower).map_err(|_| {
+        // Find the first non-positive pivot for the message.
+        let pivot = (0..mass.nrows())
+            .find(|&k| {
+                let sub = mass.submatrix(0, 0, k + 1, k + 1);
+                sub.llt(Side::Lower).is_err()
+            })
+            .unwrap_or(0);
+        AnalysisError::MassNotPositiveDefinite { pivot }
+    })
+}
+
+/// `L^-1 A L^-T` for a lower-triangular `L` and any square `A`: `X = L^-1 A`, then
+/// `Y = L^-1 X^T = L^-1 A^T L^-T`, whose transpose it is.
+pub(crate) fn congruence(l: MatRef<'_, f64>, a: MatRef<'_, f64>) -> Mat<f64> {
+    let mut x = a.to_owned();
+    l.solve_lower_triangular_in_place(x.as_mut());
+    let mut y = x.transpose().to_owned();
+    l.solve_lower_triangular_in_place(y.as_mut());
+    y.transpose().to_owned()
+}
+
 /// Solves `K a = lambda M a` for symmetric K and symmetric positive definite M.
 pub fn generalized_eigh(
     stiffness: MatRef<'_, f64>,
@@ -41,22 +67,9 @@ pub fn generalized_eigh(
     let n = mass.nrows();
     check_finite(mass, "mass")?;
     check_finite(stiffness, "stiffness")?;
-    let llt = mass.llt(Side::Lower).map_err(|_| {
-        // Find the first non-positive pivot for the message.
-        let pivot = (0..n)
-            .find(|&k| {
-                let sub = mass.submatrix(0, 0, k + 1, k + 1);
-                sub.llt(Side::Lower).is_err()
-            })
-            .unwrap_or(0);
-        AnalysisError::MassNotPositiveDefinite { pivot }
-    })?;
+    let llt = mass_factor(mass)?;
     let l = llt.L();
-    // X = L^-1 K, then C = L^-1 X^T = L^-1 K L^-T.
-    let mut x = stiffness.to_owned();
-    l.solve_lower_triangular_in_place(x.as_mut());
-    let mut c = x.transpose().to_owned();
-    l.solve_lower_triangular_in_place(c.as_mut());
+    let mut c = congruence(l, stiffness);
     // Symmetrize against rounding.
     for i in 0..n {
         for j in 0..i {

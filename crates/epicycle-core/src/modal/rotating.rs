@@ -34,10 +34,11 @@
 //! may be stabilised), so the instabilities themselves come from the eigenvalues along a
 //! speed sweep, their onsets refined by bisection.
 
-use faer::{c64, Mat, MatRef, Side};
+use faer::{c64, Mat, Side};
 use serde::Serialize;
 
 use super::classify::Classifier;
+use super::eigen::{congruence, mass_factor};
 use super::ModeClass;
 use crate::error::AnalysisError;
 use crate::model::{Model, ModelKind};
@@ -46,6 +47,9 @@ use crate::model::{Model, ModelKind};
 /// frequency at rest, rad/s) count as zero: the rounding of the eigen solver is about
 /// `1e-14 s` on the built-in gearboxes.
 pub const GROWTH_TOLERANCE: f64 = 1e-8;
+
+/// The highest carrier speed the inputs take, rpm.
+pub const MAX_CARRIER_RPM: f64 = 1e7;
 
 /// rad/s per rpm.
 pub const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
@@ -159,7 +163,6 @@ pub struct CriticalSpeeds {
 
 /// The carrier-frame system of a model, ready to be solved at any speed.
 pub struct RotatingSystem {
-    kind: ModelKind,
     n: usize,
     /// `L^-T` (to map `y` back to `q`).
     l_inv_t: Mat<f64>,
@@ -170,15 +173,6 @@ pub struct RotatingSystem {
     scale: f64,
     classifier: Classifier,
     model: Model,
-}
-
-fn congruence(l: MatRef<'_, f64>, a: MatRef<'_, f64>) -> Mat<f64> {
-    // L^-1 A L^-T, through two triangular solves.
-    let mut x = a.to_owned();
-    l.solve_lower_triangular_in_place(x.as_mut());
-    let mut c = x.transpose().to_owned();
-    l.solve_lower_triangular_in_place(c.as_mut());
-    c
 }
 
 fn symmetric_part(a: &Mat<f64>) -> Mat<f64> {
@@ -199,10 +193,7 @@ impl RotatingSystem {
         let m = model.checked_matrices()?;
         let r = model.rotating_matrices();
         let n = model.dof();
-        let llt = m
-            .mass
-            .llt(Side::Lower)
-            .map_err(|_| AnalysisError::MassNotPositiveDefinite { pivot: 0 })?;
+        let llt = mass_factor(m.mass.as_ref())?;
         let l = llt.L();
         let k = symmetric_part(&congruence(l, m.stiffness.as_ref()));
         let g = congruence(l, r.gyroscopic.as_ref());
@@ -219,7 +210,6 @@ impl RotatingSystem {
             ));
         }
         Ok(RotatingSystem {
-            kind: model.kind,
             n,
             l_inv_t,
             k,
@@ -490,25 +480,38 @@ impl RotatingSystem {
         Ok(out)
     }
 
-    /// Critical speeds up to `up_to` rad/s: the divergence boundaries and the unstable
-    /// ranges, from `points` equally spaced speeds (at least 2) with each change of
-    /// stability bisected.
+    /// Critical speeds up to `up_to` rad/s (default: 1.25 times the highest divergence
+    /// boundary, or 2 times the scale when there is none): the divergence boundaries and
+    /// the unstable ranges, from `points` equally spaced speeds (at least 2) with each
+    /// change of stability bisected.
     pub fn critical_speeds(
         &self,
-        up_to: f64,
+        up_to: Option<f64>,
         points: usize,
     ) -> Result<CriticalSpeeds, AnalysisError> {
         let points = points.max(2);
         let boundaries = self.divergence_boundaries()?;
+        let up_to = up_to.unwrap_or_else(|| {
+            boundaries
+                .last()
+                .map_or(2.0 * self.scale, |x| 1.25 * x.max(1e-3 * self.scale))
+        });
         let speeds: Vec<f64> = (0..points)
             .map(|i| up_to * i as f64 / (points - 1) as f64)
             .collect();
-        let mut state: Vec<bool> = Vec::with_capacity(points);
-        for &w in &speeds {
-            state.push(self.at(w)?.stable);
-        }
+        let state: Vec<bool> = self.sweep(&speeds)?.iter().map(|m| m.stable).collect();
+        let divergence_from = |from: f64| Instability {
+            kind: Motion::Divergence,
+            from,
+            from_rpm: from / RAD_S_PER_RPM,
+            to: None,
+            to_rpm: None,
+            frequency_hz: 0.0,
+        };
         let mut instabilities = Vec::new();
-        let mut open: Option<Instability> = None;
+        // The range being swept through; unstable from the start of the sweep when the
+        // first speed is.
+        let mut open: Option<Instability> = (!state[0]).then(|| divergence_from(0.0));
         for i in 1..points {
             if state[i] == state[i - 1] {
                 continue;
@@ -533,41 +536,16 @@ impl RotatingSystem {
                     .max_by(|a, b| a.growth_rate.total_cmp(&b.growth_rate));
                 open = Some(Instability {
                     kind: worst.map_or(Motion::Divergence, |m| m.motion),
-                    from: hi,
-                    from_rpm: hi / RAD_S_PER_RPM,
-                    to: None,
-                    to_rpm: None,
                     frequency_hz: worst.map_or(0.0, |m| m.frequency_hz),
+                    ..divergence_from(hi)
                 });
             } else if let Some(mut o) = open.take() {
                 o.to = Some(lo);
                 o.to_rpm = Some(lo / RAD_S_PER_RPM);
                 instabilities.push(o);
-            } else {
-                // Unstable from the start of the sweep.
-                instabilities.push(Instability {
-                    kind: Motion::Divergence,
-                    from: 0.0,
-                    from_rpm: 0.0,
-                    to: Some(lo),
-                    to_rpm: Some(lo / RAD_S_PER_RPM),
-                    frequency_hz: 0.0,
-                });
             }
         }
-        if let Some(o) = open {
-            instabilities.push(o);
-        }
-        if !state[0] && instabilities.is_empty() {
-            instabilities.push(Instability {
-                kind: Motion::Divergence,
-                from: 0.0,
-                from_rpm: 0.0,
-                to: None,
-                to_rpm: None,
-                frequency_hz: 0.0,
-            });
-        }
+        instabilities.extend(open);
         Ok(CriticalSpeeds {
             divergence_boundaries_rpm: boundaries.iter().map(|w| w / RAD_S_PER_RPM).collect(),
             divergence_boundaries: boundaries,
@@ -579,7 +557,7 @@ impl RotatingSystem {
 
     /// The model kind.
     pub fn model_kind(&self) -> ModelKind {
-        self.kind
+        self.model.kind
     }
 
     /// The modes at each of `speeds` (rad/s), in parallel: the data of a frequency-versus-
@@ -587,14 +565,6 @@ impl RotatingSystem {
     pub fn sweep(&self, speeds: &[f64]) -> Result<Vec<RotatingModes>, AnalysisError> {
         use rayon::prelude::*;
         speeds.par_iter().map(|&w| self.at(w)).collect()
-    }
-
-    /// The default highest speed of a critical-speed search: 1.25 times the highest
-    /// divergence boundary (or 2 times the scale when there is none), rad/s.
-    pub fn default_search_limit(&self) -> Result<f64, AnalysisError> {
-        let b = self.divergence_boundaries()?;
-        Ok(b.last()
-            .map_or(2.0 * self.scale, |x| 1.25 * x.max(1e-3 * self.scale)))
     }
 }
 
@@ -619,7 +589,7 @@ pub struct CarrierSpeedStudy {
 }
 
 /// Runs [`CarrierSpeedStudy`] on `model` at `carrier_speed` rad/s, the critical speeds up to
-/// `search_to` rad/s (default [`RotatingSystem::default_search_limit`]) at `points` speeds.
+/// `search_to` rad/s (default: [`RotatingSystem::critical_speeds`]'s) at `points` speeds.
 pub fn carrier_speed_study(
     model: &Model,
     carrier_speed: f64,
@@ -627,14 +597,10 @@ pub fn carrier_speed_study(
     points: usize,
 ) -> Result<CarrierSpeedStudy, AnalysisError> {
     let sys = RotatingSystem::new(model)?;
-    let to = match search_to {
-        Some(t) => t,
-        None => sys.default_search_limit()?,
-    };
     Ok(CarrierSpeedStudy {
         model: model.kind,
         at: sys.at(carrier_speed)?,
-        critical: sys.critical_speeds(to, points)?,
+        critical: sys.critical_speeds(search_to, points)?,
         growth_tolerance: GROWTH_TOLERANCE * sys.scale(),
         translating_bodies: model.translations.len(),
     })
@@ -729,7 +695,7 @@ mod tests {
             assert_eq!(at.stiffness_index, if f > 1.0 { 2 } else { 0 });
             assert!(at.modes.iter().all(|m| m.class == ModeClass::Translational));
         }
-        let c = sys.critical_speeds(3.0 * w0, 31).unwrap();
+        let c = sys.critical_speeds(Some(3.0 * w0), 31).unwrap();
         assert!(c.instabilities.is_empty(), "{:?}", c.instabilities);
     }
 
@@ -766,7 +732,7 @@ mod tests {
                 }
             }
         }
-        let c = sys.critical_speeds(3.0 * wy, 40).unwrap();
+        let c = sys.critical_speeds(Some(3.0 * wy), 40).unwrap();
         assert_eq!(c.instabilities.len(), 1, "{:?}", c.instabilities);
         let u = &c.instabilities[0];
         assert_eq!(u.kind, Motion::Divergence);

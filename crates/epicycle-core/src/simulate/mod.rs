@@ -961,13 +961,48 @@ fn dense(a: &faer::Mat<f64>) -> Vec<f64> {
 }
 
 /// Generalized force of a torque `t` on the rotation coordinate of `body`.
-pub(crate) fn torque_force(model: &Model, body: Component, t: f64, f: &mut [f64]) {
+fn torque_force(model: &Model, body: Component, t: f64, f: &mut [f64]) {
     for (i, c) in model.coordinates.iter().enumerate() {
         if c.body == body && c.rotation {
             // q = (dq/dtheta) theta: virtual work t d theta = F dq.
             f[i] += t / model.axis_rotation[i];
         }
     }
+}
+
+/// The generalized load of a unit torque on the sun with the carrier torque that balances
+/// it on the rigid-body motion (no carrier torque without one).
+pub(crate) fn balanced_torque_load(model: &Model, modes: &modal::Modes) -> Vec<f64> {
+    let n = model.dof();
+    let mut f_sun = vec![0.0; n];
+    torque_force(model, Component::Sun, 1.0, &mut f_sun);
+    let mut f_car = vec![0.0; n];
+    torque_force(model, Component::Carrier, 1.0, &mut f_car);
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let ratio = match modes.modes.iter().find(|x| x.class == ModeClass::RigidBody) {
+        Some(r) if dot(&r.shape, &f_car).abs() > 0.0 => {
+            -dot(&r.shape, &f_sun) / dot(&r.shape, &f_car)
+        }
+        _ => 0.0,
+    };
+    (0..n).map(|i| f_sun[i] + ratio * f_car[i]).collect()
+}
+
+/// The static deflection under `load` in the elastic subspace:
+/// `x = sum phi phi^T F / omega^2` over the elastic modes.
+pub(crate) fn elastic_deflection(modes: &modal::Modes, load: &[f64]) -> Vec<f64> {
+    let mut x = vec![0.0; load.len()];
+    for md in modes
+        .modes
+        .iter()
+        .filter(|x| x.class != ModeClass::RigidBody)
+    {
+        let p = md.shape.iter().zip(load).map(|(a, b)| a * b).sum::<f64>() / md.omega().powi(2);
+        for (xi, s) in x.iter_mut().zip(&md.shape) {
+            *xi += p * s;
+        }
+    }
+    x
 }
 
 /// The model, its modes and the static solution of a run whose settings passed every
@@ -992,39 +1027,11 @@ struct Setup {
 /// deflection in the elastic subspace, and the first sun-planet mesh's static deflection
 /// (the signs turned so that it presses the teeth together).
 fn static_solution(model: &Model, modes: &modal::Modes, torque: f64) -> (Vec<f64>, Vec<f64>, f64) {
-    let n = model.dof();
-    let elastic: Vec<&modal::Mode> = modes
-        .modes
+    let mut load: Vec<f64> = balanced_torque_load(model, modes)
         .iter()
-        .filter(|x| x.class != ModeClass::RigidBody)
+        .map(|f| torque * f)
         .collect();
-    let mut f_sun = vec![0.0; n];
-    torque_force(model, Component::Sun, 1.0, &mut f_sun);
-    let mut f_car = vec![0.0; n];
-    torque_force(model, Component::Carrier, 1.0, &mut f_car);
-    let rigid: Vec<&modal::Mode> = modes
-        .modes
-        .iter()
-        .filter(|x| x.class == ModeClass::RigidBody)
-        .collect();
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let load_ratio = match rigid.first() {
-        Some(r) if dot(&r.shape, &f_car).abs() > 0.0 => {
-            -dot(&r.shape, &f_sun) / dot(&r.shape, &f_car)
-        }
-        _ => 0.0,
-    };
-    let mut load: Vec<f64> = (0..n)
-        .map(|i| torque * (f_sun[i] + load_ratio * f_car[i]))
-        .collect();
-    // Static deflection in the elastic subspace: x = sum phi phi^T F / w^2.
-    let mut x0 = vec![0.0; n];
-    for md in &elastic {
-        let p = dot(&md.shape, &load) / md.omega().powi(2);
-        for i in 0..n {
-            x0[i] += p * md.shape[i];
-        }
-    }
+    let mut x0 = elastic_deflection(modes, &load);
     let first_mesh = model
         .terms
         .iter()

@@ -128,15 +128,8 @@ pub fn resonances_table(
     r: &ResonanceAnalysis,
     all: bool,
 ) -> String {
-    let mut o = String::new();
-    o.push_str(&format!(
-        "epicycle {} - resonances of the time-varying mesh stiffness (perturbation, first order)\n",
-        env!("CARGO_PKG_VERSION")
-    ));
-    o.push_str(&format!(
-        "gearbox: {} ({})\nmodel:   {} - {}\n",
-        p.gearbox, p.source, p.model, p.model_description
-    ));
+    let mut o =
+        p.table_title("resonances of the time-varying mesh stiffness (perturbation, first order)");
     o.push_str(&format!("mesh stiffness: {}\n", variation_summary(g, v)));
     o.push_str(&format!(
         "modal damping ratio {}; zeroth-order amplitudes {}; realised when amplitude >= {} x the component's largest\n",

@@ -13,14 +13,7 @@ fn header(kind: &str, p: &Provenance) -> String {
 }
 
 fn title(kind: &str, p: &Provenance) -> String {
-    format!(
-        "epicycle {} - {kind}\ngearbox: {} ({})\nmodel:   {} - {}\n",
-        env!("CARGO_PKG_VERSION"),
-        p.gearbox,
-        p.source,
-        p.model,
-        p.model_description
-    )
+    p.table_title(kind)
 }
 
 const NO_BEARING: &str =

@@ -20,14 +20,7 @@ pub struct LoadSharingRun<'a> {
 /// The table of `epicycle load-sharing`.
 pub fn load_sharing_table(p: &Provenance, r: &LoadSharingRun) -> String {
     let s = r.result;
-    let mut o = format!(
-        "epicycle {} - quasi-static load sharing with pin position errors\ngearbox: {} ({})\nmodel:   {} - {}\n",
-        env!("CARGO_PKG_VERSION"),
-        p.gearbox,
-        p.source,
-        p.model,
-        p.model_description
-    );
+    let mut o = p.table_title("quasi-static load sharing with pin position errors");
     o.push_str(&format!(
         "torque {} N m on the sun, balanced by the carrier; linear meshes (no contact loss), mean stiffness\n",
         r.torque

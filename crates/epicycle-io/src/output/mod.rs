@@ -49,6 +49,19 @@ impl Provenance {
         )
     }
 
+    /// The lines every table starts with: version and what it is, gearbox and source, model
+    /// and its description.
+    pub fn table_title(&self, kind: &str) -> String {
+        format!(
+            "epicycle {} - {kind}\ngearbox: {} ({})\nmodel:   {} - {}\n",
+            env!("CARGO_PKG_VERSION"),
+            self.gearbox,
+            self.source,
+            self.model,
+            self.model_description
+        )
+    }
+
     /// A JSON document: the provenance keys (`epicycle_version`, `gearbox`, `source`,
     /// `model`, `model_description`) and then the object `fields`.
     pub fn document(&self, fields: serde_json::Value) -> serde_json::Value {

@@ -179,13 +179,7 @@ fn small_as_zero(x: f64) -> String {
 
 /// The modes as a readable table.
 pub fn modes_table(p: &Provenance, modes: &Modes, warnings: &[Warning]) -> String {
-    let mut o = String::new();
-    o.push_str(&format!(
-        "epicycle {} - modal analysis\n",
-        env!("CARGO_PKG_VERSION")
-    ));
-    o.push_str(&format!("gearbox: {} ({})\n", p.gearbox, p.source));
-    o.push_str(&format!("model:   {} - {}\n", p.model, p.model_description));
+    let mut o = p.table_title("modal analysis");
     o.push_str(&format!(
         "DOF: {}   rigid-body modes: {}   distinct frequencies: {}\n",
         modes.coordinates.len(),
@@ -341,14 +335,10 @@ fn critical_lines(c: &CriticalSpeeds) -> Vec<String> {
 
 /// The modes at a carrier speed and the critical speeds, as a table.
 pub fn rotating_table(p: &Provenance, s: &CarrierSpeedStudy, warnings: &[Warning]) -> String {
-    let mut o = String::new();
-    o.push_str(&format!(
-        "epicycle {} - modes at carrier speed {} rpm (carrier frame, gyroscopic and centripetal terms)\n",
-        env!("CARGO_PKG_VERSION"),
+    let mut o = p.table_title(&format!(
+        "modes at carrier speed {} rpm (carrier frame, gyroscopic and centripetal terms)",
         rpm(s.at.carrier_speed_rpm)
     ));
-    o.push_str(&format!("gearbox: {} ({})\n", p.gearbox, p.source));
-    o.push_str(&format!("model:   {} - {}\n", p.model, p.model_description));
     o.push_str(&format!(
         "carrier speed {:.4} rad/s; frequencies as seen from the carrier; undamped; growth rates below {:.1e} 1/s count as zero\n",
         s.at.carrier_speed, s.growth_tolerance

@@ -288,7 +288,7 @@ fn the_inertial_frame_floquet_multipliers_are_the_carrier_frame_eigenvalues() {
         let sys = RotatingSystem::new(&model).unwrap();
         let inertial = Inertial::new(&model);
         let first = sys.divergence_boundaries().unwrap()[0];
-        let critical = sys.critical_speeds(1.3 * first, 60).unwrap();
+        let critical = sys.critical_speeds(Some(1.3 * first), 60).unwrap();
         // Two speeds of the stable range, and the middle of the first unstable range.
         let mut speeds = vec![0.6 * first, 0.9 * first];
         if let Some(u) = critical.instabilities.first() {
