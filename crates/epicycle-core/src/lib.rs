@@ -39,7 +39,7 @@
 //! [`AnalysisSettings`]; the analyses take both. Modules import downward only: `error`,
 //! `finite`, `gearbox` and `operating` at the bottom; `geometry`; `model` and
 //! `stiffness`; `settings`; then the analyses (`modal`, `perturbation`, `stability`,
-//! `simulate`, `frequencies`, `signal`, `symbolic`).
+//! `simulate`, `response`, `frequencies`, `signal`, `symbolic`).
 //!
 //! ## Example
 //!
@@ -70,6 +70,7 @@ pub mod modal;
 pub mod model;
 pub mod operating;
 pub mod perturbation;
+pub mod response;
 pub mod settings;
 pub mod signal;
 pub mod simulate;

@@ -1,0 +1,350 @@
+//! The harmonic balance of the linear time-periodic gearbox: the steady periodic response
+//! to a static load through the time-varying mesh stiffness.
+//!
+//! In elastic modal coordinates `y` (the rigid-body motion carries no mesh deflection and
+//! no load once the torques balance) the equations are
+//! `y'' + 2 zeta W y' + W^2 y + sum_m k0_m (s_m(t) - s̄_m) b_m (b_m^T y) = f`,
+//! with `W` the natural frequencies of the mean stiffness, `b_m = Phi^T e_m` the mesh
+//! forms and `f = Phi^T F` the static load. The response is periodic with the base period
+//! `T = q / f_mesh`: `y = sum_{k=-H..H} Y_k e^{i k Omega t}`, `Omega = 2 pi / T`.
+//!
+//! Balancing each harmonic gives `D_k Y_k + sum_m k0_m b_m sum_j c_{m,k-j} d_{m,j} = f
+//! delta_k0`, with `D_k = diag(w_i^2 - (k Omega)^2 + 2 i zeta w_i k Omega)`, `c_{m,h}` the
+//! Fourier coefficients of `s_m - s̄_m` and `d_{m,j} = b_m^T Y_j` the harmonics of the mesh
+//! deflections. `D_k` is diagonal, so `Y_k` follows from the deflections, and the
+//! unknowns shrink to the `M (2H + 1)` deflection harmonics (M meshes):
+//! `d_{n,k} + sum_m k0_m G_{nm}(k) sum_j c_{m,k-j} d_{m,j} = b_n^T D_k^-1 f delta_k0`,
+//! `G_{nm}(k) = b_n^T D_k^-1 b_m`. The response is real, `d_{-k} = conj(d_k)`, so the
+//! system is solved in the real and imaginary parts of `d_0..d_H`: a real dense system of
+//! the same size, solved by LU with partial pivoting (faer).
+//!
+//! A stiffness that jumps (the rectangular waveform, a damage window) makes the
+//! acceleration jump, so the deflection's harmonics fall only as `1/k^3` until they pass
+//! the highest natural frequency: the truncation error then falls about fourfold per
+//! doubling of `H`. [`HarmonicBalance::halved`] gives the system with half the harmonics,
+//! whose difference from this one estimates the error (from above).
+
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+use num_complex::Complex64 as C64;
+
+const TAU: f64 = std::f64::consts::TAU;
+
+/// The harmonic-balance system of a gearbox at one load, for any speed.
+#[derive(Debug, Clone)]
+pub struct HarmonicBalance {
+    /// Elastic natural frequencies of the mean stiffness, rad/s.
+    pub omega: Vec<f64>,
+    /// Modal damping ratio.
+    pub zeta: f64,
+    /// Per mesh: `(k0, b = Phi^T e_m)`.
+    pub meshes: Vec<(f64, Vec<f64>)>,
+    /// Per mesh: the Fourier coefficients of `s_m - s̄_m` over the base period, harmonics
+    /// `0..=2H` (`[0]` is 0).
+    pub variation: Vec<Vec<C64>>,
+    /// Modal static load `f = Phi^T F`, per elastic mode.
+    pub load: Vec<f64>,
+    /// Harmonics of the base frequency kept, `H`.
+    pub harmonics: usize,
+    /// Base period, mesh periods.
+    pub period: u32,
+}
+
+/// The steady periodic response at one speed.
+#[derive(Debug, Clone)]
+pub struct Periodic {
+    /// Base frequency `f_mesh / q`, Hz.
+    pub base_hz: f64,
+    /// `modal[k][i]`: harmonic `k = 0..=H` of elastic modal coordinate `i` (the harmonic
+    /// `-k` is its conjugate).
+    pub modal: Vec<Vec<C64>>,
+    /// `deflection[m][k]`: harmonic `k = 0..=H` of mesh `m`'s deflection, m.
+    pub deflection: Vec<Vec<C64>>,
+    /// The largest residual of the balanced equations relative to the load's scale
+    /// (rounding and conditioning only; it is not the truncation).
+    pub residual: f64,
+}
+
+impl HarmonicBalance {
+    /// Number of unknowns of the real system, `M (2H + 1)`.
+    pub fn unknowns(&self) -> usize {
+        self.meshes.len() * (2 * self.harmonics + 1)
+    }
+
+    /// The same system with half the harmonics (at least one): the difference of the two
+    /// solutions is about three times the truncation error of this one when the error
+    /// falls fourfold per doubling, and more when it falls faster.
+    pub fn halved(&self) -> HarmonicBalance {
+        HarmonicBalance {
+            harmonics: (self.harmonics / 2).max(1),
+            ..self.clone()
+        }
+    }
+
+    /// `c_{m,h}` for any integer `h` (conjugate symmetric, zero beyond `2H`).
+    fn c(&self, m: usize, h: i64) -> C64 {
+        let a = h.unsigned_abs() as usize;
+        match self.variation[m].get(a) {
+            Some(&v) if h >= 0 => v,
+            Some(&v) => v.conj(),
+            None => C64::new(0.0, 0.0),
+        }
+    }
+
+    /// `1 / D_k` per mode at base angular frequency `w_base`.
+    fn inverse_dynamic(&self, k: i64, w_base: f64) -> Vec<C64> {
+        let kw = k as f64 * w_base;
+        self.omega
+            .iter()
+            .map(|&w| 1.0 / C64::new(w * w - kw * kw, 2.0 * self.zeta * w * kw))
+            .collect()
+    }
+
+    /// The stiffness-variation force on the modes at harmonic `k` from the deflection
+    /// harmonics `d` (`d[m][j]`, j = 0..=H): `sum_m k0_m b_m sum_j c_{m,k-j} d_{m,j}`.
+    fn variation_force(&self, k: i64, d: &[Vec<C64>]) -> Vec<C64> {
+        let n = self.omega.len();
+        let h = self.harmonics as i64;
+        let mut f = vec![C64::new(0.0, 0.0); n];
+        for (m, (k0, b)) in self.meshes.iter().enumerate() {
+            let mut s = C64::new(0.0, 0.0);
+            for j in -h..=h {
+                let dj = if j >= 0 {
+                    d[m][j as usize]
+                } else {
+                    d[m][(-j) as usize].conj()
+                };
+                s += self.c(m, k - j) * dj;
+            }
+            let s = s * *k0;
+            for (fi, bi) in f.iter_mut().zip(b) {
+                *fi += s * *bi;
+            }
+        }
+        f
+    }
+
+    /// The steady periodic response at mesh frequency `mesh_hz` (0: the quasi-static
+    /// response, the static deflection at each instant of the mesh cycle). `None` when
+    /// the balanced system is singular or its solution is not finite (on a parametric
+    /// resonance of an undamped system).
+    pub fn solve(&self, mesh_hz: f64) -> Option<Periodic> {
+        let n = self.omega.len();
+        let nm = self.meshes.len();
+        let h = self.harmonics;
+        let hi = h as i64;
+        let w_base = TAU * mesh_hz / f64::from(self.period);
+        let stride = 2 * h + 1;
+        let size = nm * stride;
+        // Real unknowns per mesh: Re d_0, then (Re d_k, Im d_k) for k = 1..=H.
+        let col_re = |m: usize, k: usize| m * stride + if k == 0 { 0 } else { 2 * k - 1 };
+        let col_im = |m: usize, k: usize| m * stride + 2 * k;
+        let inv: Vec<Vec<C64>> = (0..=hi).map(|k| self.inverse_dynamic(k, w_base)).collect();
+        let mut a = Mat::<f64>::zeros(size, size);
+        let mut rhs = Mat::<f64>::zeros(size, 1);
+        for k in 0..=h {
+            // G_{nm}(k) = sum_i b_n,i b_m,i / D_k,i.
+            let g: Vec<Vec<C64>> = self
+                .meshes
+                .iter()
+                .map(|(_, bn)| {
+                    self.meshes
+                        .iter()
+                        .map(|(_, bm)| {
+                            (0..n).map(|i| inv[k][i] * (bn[i] * bm[i])).sum::<C64>()
+                        })
+                        .collect()
+                })
+                .collect();
+            for nr in 0..nm {
+                let (row_re, row_im) = (col_re(nr, k), col_im(nr, k));
+                a[(row_re, col_re(nr, k))] += 1.0;
+                if k > 0 {
+                    a[(row_im, col_im(nr, k))] += 1.0;
+                }
+                if k == 0 {
+                    let lin: C64 = (0..n)
+                        .map(|i| inv[0][i] * (self.meshes[nr].1[i] * self.load[i]))
+                        .sum();
+                    rhs[(row_re, 0)] = lin.re;
+                }
+                for (m, (k0, _)) in self.meshes.iter().enumerate() {
+                    let gk = g[nr][m] * *k0;
+                    let ki = k as i64;
+                    // d_{m,0} is real.
+                    let a0 = gk * self.c(m, ki);
+                    a[(row_re, col_re(m, 0))] += a0.re;
+                    if k > 0 {
+                        a[(row_im, col_re(m, 0))] += a0.im;
+                    }
+                    for j in 1..=h {
+                        let ji = j as i64;
+                        // d_j = u + i v, d_-j = u - i v.
+                        let plus = gk * self.c(m, ki - ji);
+                        let minus = gk * self.c(m, ki + ji);
+                        let cu = plus + minus;
+                        let cv = (plus - minus) * C64::new(0.0, 1.0);
+                        a[(row_re, col_re(m, j))] += cu.re;
+                        a[(row_re, col_im(m, j))] += cv.re;
+                        if k > 0 {
+                            a[(row_im, col_re(m, j))] += cu.im;
+                            a[(row_im, col_im(m, j))] += cv.im;
+                        }
+                    }
+                }
+            }
+        }
+        let x = a.partial_piv_lu().solve(&rhs);
+        if (0..size).any(|i| !x[(i, 0)].is_finite()) {
+            return None;
+        }
+        let deflection: Vec<Vec<C64>> = (0..nm)
+            .map(|m| {
+                (0..=h)
+                    .map(|k| {
+                        let im = if k == 0 { 0.0 } else { x[(col_im(m, k), 0)] };
+                        C64::new(x[(col_re(m, k), 0)], im)
+                    })
+                    .collect()
+            })
+            .collect();
+        // The modal response from the deflections: Y_k = D_k^-1 (f delta_k0 - P_k).
+        let modal: Vec<Vec<C64>> = (0..=hi)
+            .map(|k| {
+                let p = self.variation_force(k, &deflection);
+                (0..n)
+                    .map(|i| {
+                        let f = if k == 0 { self.load[i] } else { 0.0 };
+                        inv[k as usize][i] * (f - p[i])
+                    })
+                    .collect()
+            })
+            .collect();
+        // Residual: the deflections the modal response gives against those solved for.
+        let scale = deflection
+            .iter()
+            .flatten()
+            .map(|d| d.norm())
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        let mut residual = 0.0f64;
+        for (m, (_, b)) in self.meshes.iter().enumerate() {
+            for k in 0..=h {
+                let d: C64 = (0..n).map(|i| modal[k][i] * b[i]).sum();
+                residual = residual.max((d - deflection[m][k]).norm() / scale);
+            }
+        }
+        Some(Periodic {
+            base_hz: mesh_hz / f64::from(self.period),
+            modal,
+            deflection,
+            residual,
+        })
+    }
+}
+
+impl Periodic {
+    /// A real periodic signal from its harmonics `c[k]`, k = 0..=H, at base-period phase
+    /// `x` in [0, 1): `c_0 + 2 sum Re{c_k e^{i 2 pi k x}}`.
+    pub fn evaluate(c: &[C64], x: f64) -> f64 {
+        let z = C64::from_polar(1.0, TAU * x);
+        let mut p = C64::new(1.0, 0.0);
+        let mut v = c[0].re;
+        for ck in &c[1..] {
+            p *= z;
+            v += 2.0 * (ck * p).re;
+        }
+        v
+    }
+
+    /// Harmonics `0..=H` of a linear output `sum_i row_i y_i` of the modal coordinates.
+    pub fn output(&self, row: &[f64]) -> Vec<C64> {
+        self.modal
+            .iter()
+            .map(|y| y.iter().zip(row).map(|(a, b)| a * *b).sum())
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// One mode, one mesh: `y'' + 2 zeta w y' + (w^2 + k0 eps cos(Omega t)) y = f`. With
+    /// eps = 0 the static deflection `f / w^2`; with eps small, the first harmonic
+    /// `-k0 eps/2 * y0 / D_1` to first order.
+    fn oscillator(eps: f64, h: usize) -> HarmonicBalance {
+        let mut c = vec![C64::new(0.0, 0.0); 2 * h + 1];
+        c[1] = C64::new(0.5 * eps, 0.0);
+        HarmonicBalance {
+            omega: vec![100.0],
+            zeta: 0.05,
+            meshes: vec![(1000.0, vec![1.0])],
+            variation: vec![c],
+            load: vec![20.0],
+            harmonics: h,
+            period: 1,
+        }
+    }
+
+    #[test]
+    fn without_variation_the_static_deflection() {
+        let p = oscillator(0.0, 4).solve(7.0).unwrap();
+        assert!((p.deflection[0][0].re - 20.0 / 1e4).abs() < 1e-15);
+        assert!(p.deflection[0][1..].iter().all(|d| d.norm() == 0.0));
+    }
+
+    #[test]
+    fn small_variation_matches_first_order() {
+        let eps = 1e-4;
+        let f = 9.0;
+        let p = oscillator(eps, 6).solve(f).unwrap();
+        let y0 = 20.0 / 1e4;
+        let w = TAU * f;
+        let d1 = C64::new(1e4 - w * w, 2.0 * 0.05 * 100.0 * w);
+        let first = -1000.0 * 0.5 * eps * y0 / d1;
+        assert!((p.deflection[0][1] - first).norm() < 1e-6 * first.norm());
+        assert!(p.residual < 1e-12);
+        // The second harmonic is second order in eps.
+        assert!(p.deflection[0][2].norm() < 1e-3 * first.norm());
+    }
+
+    /// The balanced solution satisfies the ODE at points of the period: the time-domain
+    /// residual of the truncated series falls as harmonics are added.
+    #[test]
+    fn the_series_satisfies_the_equation_as_harmonics_grow() {
+        let eps = 0.4;
+        let f = 11.0;
+        let residual = |h: usize| {
+            let sys = oscillator(eps, h);
+            let p = sys.solve(f).unwrap();
+            let w = TAU * f;
+            let mut worst = 0.0f64;
+            for s in 0..64 {
+                let x = s as f64 / 64.0;
+                let y = Periodic::evaluate(&p.modal.iter().map(|v| v[0]).collect::<Vec<_>>(), x);
+                let series = |order: i32| {
+                    let z = C64::from_polar(1.0, TAU * x);
+                    let mut v = if order == 0 { p.modal[0][0].re } else { 0.0 };
+                    let mut zk = C64::new(1.0, 0.0);
+                    for (k, m) in p.modal.iter().enumerate().skip(1) {
+                        zk *= z;
+                        let ik = C64::new(0.0, k as f64 * w);
+                        v += 2.0 * (m[0] * zk * ik.powi(order)).re;
+                    }
+                    v
+                };
+                let (v, a) = (series(1), series(2));
+                let r = a + 2.0 * 0.05 * 100.0 * v
+                    + (1e4 + 1000.0 * eps * (TAU * x).cos()) * y
+                    - 20.0;
+                worst = worst.max(r.abs() / 20.0);
+            }
+            worst
+        };
+        let (r2, r4, r8) = (residual(2), residual(4), residual(8));
+        assert!(r4 < 0.1 * r2, "{r2} {r4}");
+        assert!(r8 < 1e-3 * r4, "{r4} {r8}");
+        assert!(r8 < 1e-9, "{r8}");
+    }
+}

@@ -1,0 +1,781 @@
+//! Forced response across the speed range under load: the steady periodic response of the
+//! time-periodic gearbox to its input torque, by harmonic balance ([`hb`]).
+//!
+//! The excitation is the static load acting through the time-varying mesh stiffness: at
+//! each instant of the mesh cycle the stiffness, and so the static deflection, differs,
+//! which is the loaded static transmission error of every mesh (`W / k(t)` for a mesh
+//! alone). At a speed the response is periodic with the base period (one mesh period, or
+//! the damaged gear's revolution); from it come, per mesh, the dynamic mesh force
+//! `W_m(t) = k0_m s_m(t) d_m(t)` (the exact stiffness signal times the balanced
+//! deflection), its dynamic factor `K_v = max W_m / W_m,static` against the mean
+//! quasi-static force, the dynamic transmission error (the mesh deflection's
+//! peak-to-peak, against the quasi-static one), and per bearing the resultant force of
+//! its translational springs. Each peak of the dynamic factor over speed is labelled with
+//! the mode group and the excitation order (harmonic of the mesh frequency) that carry the
+//! most of the peak mesh's dynamic deflection there.
+//!
+//! Within a parametric instability the periodic solution exists but is unstable: the
+//! gearbox does not settle on it. [`ResponseOptions::stability`] adds the Floquet growth
+//! rate at every speed ([`crate::stability`]) so that those speeds are marked.
+//!
+//! Conventions: sun speeds in rpm, forces in N, deflections in m; mesh deflections
+//! positive in compression (the torque presses every mesh's teeth together); the damping
+//! is the gearbox's modal damping ratio on the modes of the mean stiffness (the same
+//! damping as [`crate::simulate::Damping::Modal`] without damage).
+
+pub mod hb;
+
+use num_complex::Complex64 as C64;
+use rayon::prelude::*;
+use serde::Serialize;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use crate::error::{AnalysisError, FieldError, InvalidGearbox};
+use crate::gearbox::{short_number, Gearbox};
+use crate::geometry::Kinematics;
+use crate::modal::ModeClass;
+use crate::model::{Component, EnergyKind, Model};
+use crate::perturbation::{self, Coupling};
+use crate::settings::AnalysisSettings;
+pub use hb::{HarmonicBalance, Periodic};
+
+/// Mesh-frequency harmonics kept by default.
+pub const DEFAULT_HARMONICS: usize = 12;
+/// The most mesh-frequency harmonics an analysis keeps.
+pub const MAX_HARMONICS: usize = 100;
+/// The largest harmonic-balance system solved at each speed (real unknowns): a dense LU of
+/// this size takes about a second.
+pub const MAX_UNKNOWNS: usize = 2400;
+/// The most speeds of one sweep.
+pub const MAX_POINTS: usize = 100_000;
+/// A peak must stand this far (relative) above the higher of the minima on its two sides.
+const PEAK_PROMINENCE: f64 = 0.02;
+/// The most peaks listed.
+const MAX_PEAKS: usize = 24;
+
+/// What to compute.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResponseOptions {
+    /// Sun speeds, rpm.
+    pub sun_rpm: Vec<f64>,
+    /// Input torque on the sun, N m (positive; the carrier carries the balancing load).
+    pub torque: f64,
+    /// Mesh-frequency harmonics kept (a damaged gear's base period of `q` mesh periods
+    /// keeps `q` times as many base harmonics).
+    pub harmonics: usize,
+    /// Also the Floquet growth rate at each speed.
+    pub stability: bool,
+}
+
+impl ResponseOptions {
+    /// Default harmonics, stability on, 100 N m.
+    pub fn new(sun_rpm: Vec<f64>) -> Self {
+        ResponseOptions {
+            sun_rpm,
+            torque: 100.0,
+            harmonics: DEFAULT_HARMONICS,
+            stability: true,
+        }
+    }
+}
+
+/// One mesh's response over the speeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct MeshResponse {
+    /// The mesh (`sun-planet mesh 1`).
+    pub name: String,
+    /// Key without spaces (`sun_planet_mesh_1`).
+    pub key: String,
+    /// Mean quasi-static mesh force under the torque, N: the static load the dynamic
+    /// factor is taken against.
+    pub static_force_n: f64,
+    /// Largest quasi-static mesh force over the period, N.
+    pub quasi_static_max_n: f64,
+    /// Peak-to-peak quasi-static mesh deflection (the loaded static transmission error),
+    /// m.
+    pub static_te_pp_m: f64,
+    /// Largest dynamic mesh force over the period at each speed, N.
+    pub max_force_n: Vec<f64>,
+    /// Smallest, N (negative: the teeth would have to pull, so they separate).
+    pub min_force_n: Vec<f64>,
+    /// `max_force_n / static_force_n`.
+    pub dynamic_factor: Vec<f64>,
+    /// Peak-to-peak dynamic mesh deflection (dynamic transmission error), m.
+    pub dte_pp_m: Vec<f64>,
+}
+
+/// One bearing's (or support's) response over the speeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct BearingResponse {
+    /// The bearing (`planet bearing 1`, `sun support`).
+    pub name: String,
+    /// Key without spaces.
+    pub key: String,
+    /// Resultant of the mean quasi-static force, N.
+    pub static_force_n: f64,
+    /// Largest resultant force over the period at each speed, N.
+    pub max_force_n: Vec<f64>,
+    /// Largest resultant of the force less its mean at each speed, N.
+    pub dynamic_amplitude_n: Vec<f64>,
+}
+
+/// A peak of the largest dynamic factor over speed, with what drives it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Peak {
+    /// Sun speed, rpm.
+    pub sun_rpm: f64,
+    /// Mesh frequency, Hz.
+    pub mesh_hz: f64,
+    /// The dynamic factor there.
+    pub dynamic_factor: f64,
+    /// The mesh with that factor.
+    pub mesh: String,
+    /// Mode group that carries the most of its dynamic deflection (from 1, as in the modal
+    /// analysis).
+    pub mode_group: usize,
+    /// That group's natural frequency, Hz.
+    pub mode_hz: f64,
+    /// Its excitation order: the harmonic of the mesh frequency (a fraction `k / q` with a
+    /// damaged gear's base period).
+    pub order: f64,
+    /// The excitation frequency `order * mesh_hz`, Hz.
+    pub excitation_hz: f64,
+    /// Share of the mesh's dynamic deflection (root-sum-square) from that mode group and
+    /// order.
+    pub share: f64,
+}
+
+/// The forced response over the speeds.
+#[derive(Debug, Clone, Serialize)]
+pub struct ForcedResponse {
+    /// Model that ran.
+    pub model: String,
+    /// Waveform of the mesh stiffness variation.
+    pub waveform: String,
+    /// Its amplitude `eps`.
+    pub eps: f64,
+    /// Modal damping ratio.
+    pub damping_ratio: f64,
+    /// Input torque on the sun, N m.
+    pub torque_nm: f64,
+    /// Mesh-frequency harmonics kept.
+    pub harmonics: usize,
+    /// Base period, mesh periods.
+    pub period: u32,
+    /// Real unknowns of the balance at each speed.
+    pub unknowns: usize,
+    /// Sun speeds, rpm.
+    pub sun_rpm: Vec<f64>,
+    /// Mesh frequencies, Hz.
+    pub mesh_hz: Vec<f64>,
+    /// Per mesh.
+    pub meshes: Vec<MeshResponse>,
+    /// Per bearing and support with translational stiffness.
+    pub bearings: Vec<BearingResponse>,
+    /// The truncation estimate at each speed: the largest difference of the mesh
+    /// deflections from the balance with half the harmonics, relative to the largest
+    /// dynamic deflection ([`HarmonicBalance::halved`]; an estimate from above while the
+    /// error falls at least fourfold per doubling).
+    pub truncation: Vec<f64>,
+    /// True where the highest kept excitation, `H f_mesh / q`, reaches the highest
+    /// natural frequency: only there does [`ForcedResponse::truncation`] bound the error
+    /// (below it, a stiffness that jumps excites modes the balance leaves out; raise the
+    /// harmonics or use a smooth waveform).
+    pub resolved: Vec<bool>,
+    /// Highest natural frequency, Hz.
+    pub highest_natural_hz: f64,
+    /// True where some mesh force falls below zero: the teeth separate, and the linear
+    /// model no longer holds there.
+    pub contact_loss: Vec<bool>,
+    /// Floquet growth rate at each speed, 1/s (with [`ResponseOptions::stability`]).
+    pub growth_rate: Option<Vec<f64>>,
+    /// Floquet unstable at each speed: the periodic response is not reached there.
+    pub unstable: Option<Vec<bool>>,
+    /// Natural frequencies of the elastic mode groups, Hz (the Campbell diagram's lines).
+    pub mode_hz: Vec<f64>,
+    /// The labelled peaks, in order of speed.
+    pub peaks: Vec<Peak>,
+}
+
+impl ForcedResponse {
+    /// The largest dynamic factor over the meshes at each speed, with its mesh index.
+    pub fn worst_factor(&self) -> Vec<(f64, usize)> {
+        (0..self.sun_rpm.len())
+            .map(|j| {
+                self.meshes
+                    .iter()
+                    .enumerate()
+                    .map(|(m, r)| (r.dynamic_factor[j], m))
+                    .fold((f64::NEG_INFINITY, 0), |a, b| if b.0 > a.0 { b } else { a })
+            })
+            .collect()
+    }
+}
+
+/// The errors of the options, all at once (paths `speed`, `torque`, `harmonics`).
+pub fn option_errors(g: &Gearbox, s: &AnalysisSettings, o: &ResponseOptions) -> Vec<FieldError> {
+    let mut e = Vec::new();
+    if o.sun_rpm.is_empty() || o.sun_rpm.len() > MAX_POINTS {
+        e.push(FieldError::new(
+            "speed",
+            format!("{} speeds", o.sun_rpm.len()),
+            format!("a sweep takes 1 to {MAX_POINTS} speeds"),
+        ));
+    }
+    if let Some(bad) = o
+        .sun_rpm
+        .iter()
+        .find_map(|&r| crate::operating::speed_error("speed", r))
+    {
+        e.push(bad);
+    }
+    if !(o.torque > 0.0 && o.torque <= crate::loadsharing::MAX_TORQUE) {
+        e.push(FieldError::new(
+            "torque",
+            format!("{} N m", short_number(o.torque)),
+            format!(
+                "the input torque must be positive and at most {:e} N m",
+                crate::loadsharing::MAX_TORQUE
+            ),
+        ));
+    }
+    let q = s.mesh_variation.damage_period(g) as usize;
+    if !(1..=MAX_HARMONICS).contains(&o.harmonics) {
+        e.push(FieldError::new(
+            "harmonics",
+            o.harmonics.to_string(),
+            format!("from 1 to {MAX_HARMONICS} mesh-frequency harmonics"),
+        ));
+    } else {
+        let meshes = 2 * g.planet_count();
+        let unknowns = meshes * (2 * o.harmonics * q + 1);
+        if unknowns > MAX_UNKNOWNS {
+            let most = (MAX_UNKNOWNS / meshes).saturating_sub(1) / (2 * q);
+            e.push(FieldError::new(
+                "harmonics",
+                o.harmonics.to_string(),
+                format!(
+                    "{meshes} meshes over a base period of {q} mesh periods with {} mesh harmonics make {unknowns} unknowns at each speed, above the {MAX_UNKNOWNS} a dense solve takes in about a second: keep at most {most} harmonics{}",
+                    o.harmonics,
+                    if q > 1 { " (the damaged tooth makes the period long)" } else { "" }
+                ),
+            ));
+        }
+    }
+    e
+}
+
+/// The harmonic-balance system of gearbox `g` under `s` at input torque `torque`, with the
+/// bearing outputs and mesh names.
+pub struct Prepared {
+    /// The system.
+    pub system: HarmonicBalance,
+    /// The mesh schedule (the harmonics of the balance's coefficients).
+    pub schedule: crate::stiffness::MeshSchedule,
+    /// Per mesh: its component.
+    pub mesh_components: Vec<Component>,
+    /// Per bearing: its component and its springs as `(stiffness, modal row)`.
+    pub bearings: Vec<(Component, Vec<(f64, Vec<f64>)>)>,
+    /// Mode group of each elastic mode (index into the modal analysis's groups, from 1),
+    /// with its frequency, Hz.
+    pub mode_group: Vec<(usize, f64)>,
+}
+
+/// Builds the system of `g` under `s` at `torque` with `mesh_harmonics` mesh harmonics.
+///
+/// # Errors
+/// Those of the modal analysis of the mean stiffness.
+pub fn prepare(
+    g: &Gearbox,
+    s: &AnalysisSettings,
+    torque: f64,
+    mesh_harmonics: usize,
+) -> Result<Prepared, AnalysisError> {
+    let model = Model::new(g, s.model);
+    let p = perturbation::prepare(g, &s.mesh_variation, &model)?;
+    let coupling = Coupling::new(&p, &model, g.damping_ratio, s.perturbation.zeroth_order);
+    let q = p.schedule.period as usize;
+    let h = mesh_harmonics * q;
+    let mut schedule = p.schedule.clone();
+    schedule.harmonics = 2 * h;
+    let variation = (0..schedule.meshes.len())
+        .map(|m| {
+            let mut c = schedule.coefficients(m);
+            c[0] = C64::new(0.0, 0.0);
+            c
+        })
+        .collect();
+    let elastic: Vec<&crate::modal::Mode> = p
+        .modes
+        .modes
+        .iter()
+        .filter(|m| m.class != ModeClass::RigidBody)
+        .collect();
+    let (load, _, _) = crate::simulate::static_solution(&model, &p.modes, torque);
+    let modal_row = |form: &[(usize, f64)]| -> Vec<f64> {
+        elastic
+            .iter()
+            .map(|md| form.iter().map(|&(i, a)| a * md.shape[i]).sum())
+            .collect()
+    };
+    let modal_load = modal_row(&load.iter().copied().enumerate().collect::<Vec<_>>());
+    let mut bearings: Vec<(Component, Vec<(f64, Vec<f64>)>)> = Vec::new();
+    for t in &model.terms {
+        if t.kind != EnergyKind::Strain || t.component.is_mesh() {
+            continue;
+        }
+        let form = model.numeric_form(t);
+        // Torsional springs (forms on rotations only) carry a torque, not a bearing force.
+        if form.iter().all(|&(i, _)| model.coordinates[i].rotation) {
+            continue;
+        }
+        let k = t.coefficient.eval(&model.symbols);
+        let row = modal_row(&form);
+        match bearings.iter_mut().find(|(c, _)| *c == t.component) {
+            Some((_, springs)) => springs.push((k, row)),
+            None => bearings.push((t.component, vec![(k, row)])),
+        }
+    }
+    let mode_group = elastic
+        .iter()
+        .map(|md| (md.group, md.frequency_hz))
+        .collect();
+    Ok(Prepared {
+        system: HarmonicBalance {
+            omega: coupling.omega.clone(),
+            zeta: coupling.zeta,
+            meshes: coupling.meshes.clone(),
+            variation,
+            load: modal_load,
+            harmonics: h,
+            period: p.schedule.period,
+        },
+        mesh_components: schedule.meshes.iter().map(|m| m.component).collect(),
+        schedule,
+        bearings,
+        mode_group,
+    })
+}
+
+/// Sample phases over the base period (in base periods, [0, 1)): an even grid with both
+/// sides of every stiffness breakpoint, where a piecewise-constant force jumps.
+fn sample_phases(p: &Prepared) -> (Vec<f64>, usize) {
+    let h = p.system.harmonics;
+    let count = (16 * h).max(256);
+    let q = f64::from(p.system.period);
+    let mut x: Vec<f64> = (0..count).map(|i| i as f64 / count as f64).collect();
+    for b in p.schedule.breakpoints() {
+        let b = b / q;
+        x.push((b + 1e-9).rem_euclid(1.0));
+        x.push((b - 1e-9).rem_euclid(1.0));
+    }
+    (x, count)
+}
+
+/// What one speed gives.
+struct AtSpeed {
+    max_force: Vec<f64>,
+    min_force: Vec<f64>,
+    dte_pp: Vec<f64>,
+    bearing_max: Vec<f64>,
+    bearing_dynamic: Vec<f64>,
+    truncation: f64,
+}
+
+/// Evaluates a solution over the samples: per mesh its force range and deflection range,
+/// per bearing its largest resultant and largest dynamic resultant, and the means.
+struct Evaluator<'a> {
+    p: &'a Prepared,
+    phases: Vec<f64>,
+    /// `stiffness[m][s]`: `k0_m s_m` at each sample, N/m.
+    stiffness: Vec<Vec<f64>>,
+    /// `z[s][k] = e^{i 2 pi k x_s}`, k = 0..=H.
+    z: Vec<Vec<C64>>,
+    /// The samples of the even grid come first: this many.
+    even: usize,
+}
+
+struct Evaluated {
+    force: Vec<(f64, f64, f64)>,
+    deflection_pp: Vec<f64>,
+    bearing: Vec<(f64, f64, f64)>,
+}
+
+impl<'a> Evaluator<'a> {
+    fn new(p: &'a Prepared) -> Self {
+        let (phases, even) = sample_phases(p);
+        let q = f64::from(p.system.period);
+        let stiffness = p
+            .system
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(m, (k0, _))| {
+                phases
+                    .iter()
+                    .map(|&x| k0 * p.schedule.value(m, x * q))
+                    .collect()
+            })
+            .collect();
+        let z = phases
+            .iter()
+            .map(|&x| {
+                (0..=p.system.harmonics)
+                    .map(|k| C64::from_polar(1.0, std::f64::consts::TAU * k as f64 * x))
+                    .collect()
+            })
+            .collect();
+        Evaluator {
+            p,
+            phases,
+            stiffness,
+            z,
+            even,
+        }
+    }
+
+    fn series(&self, c: &[C64], s: usize) -> f64 {
+        let z = &self.z[s];
+        c[0].re + 2.0 * c[1..].iter().zip(&z[1..]).map(|(a, b)| (a * b).re).sum::<f64>()
+    }
+
+    /// The largest difference of the mesh deflections of `b` from `a`'s, relative to the
+    /// largest dynamic deflection of `a` (0 when `a` has none).
+    fn difference(&self, a: &Periodic, b: &Periodic) -> f64 {
+        let (mut worst, mut scale) = (0.0f64, 0.0f64);
+        for (da, db) in a.deflection.iter().zip(&b.deflection) {
+            for s in 0..self.phases.len() {
+                let va = self.series(da, s);
+                worst = worst.max((va - self.series(db, s)).abs());
+                scale = scale.max((va - da[0].re).abs());
+            }
+        }
+        if scale > 0.0 {
+            worst / scale
+        } else {
+            0.0
+        }
+    }
+
+    /// Per mesh `(max force, min force, mean force)`, its deflection's peak-to-peak, and
+    /// per bearing `(max resultant, max dynamic resultant, mean resultant)`.
+    fn evaluate(&self, sol: &Periodic) -> Evaluated {
+        let samples = self.phases.len();
+        let mut force = Vec::new();
+        let mut deflection_pp = Vec::new();
+        for (m, d) in sol.deflection.iter().enumerate() {
+            let (mut hi, mut lo, mut dhi, mut dlo, mut mean) = (
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                0.0,
+            );
+            let even = self.even;
+            for s in 0..samples {
+                let v = self.series(d, s);
+                let w = self.stiffness[m][s] * v;
+                hi = hi.max(w);
+                lo = lo.min(w);
+                dhi = dhi.max(v);
+                dlo = dlo.min(v);
+                if s < even {
+                    mean += w / even as f64;
+                }
+            }
+            force.push((hi, lo, mean));
+            deflection_pp.push(dhi - dlo);
+        }
+        let bearing = self
+            .p
+            .bearings
+            .iter()
+            .map(|(_, springs)| {
+                let series: Vec<Vec<C64>> = springs
+                    .iter()
+                    .map(|(k, row)| sol.output(row).iter().map(|c| c * *k).collect())
+                    .collect();
+                let mean: f64 = series.iter().map(|c| c[0].re.powi(2)).sum::<f64>().sqrt();
+                let (mut hi, mut dyn_hi) = (0.0f64, 0.0f64);
+                for s in 0..samples {
+                    let (mut r, mut d) = (0.0, 0.0);
+                    for c in &series {
+                        let v = self.series(c, s);
+                        r += v * v;
+                        d += (v - c[0].re).powi(2);
+                    }
+                    hi = hi.max(r.sqrt());
+                    dyn_hi = dyn_hi.max(d.sqrt());
+                }
+                (hi, dyn_hi, mean)
+            })
+            .collect();
+        Evaluated {
+            force,
+            deflection_pp,
+            bearing,
+        }
+    }
+}
+
+/// Computes the forced response of gearbox `g` under `s` (its model, mesh variation and
+/// damage) for `o`; `progress` receives the number of speeds done.
+///
+/// # Errors
+/// [`AnalysisError::Invalid`] for options that break a rule ([`option_errors`], and a
+/// torque whose static mesh deflection is beyond the linear model's range), with the
+/// gearbox's own errors; those of the modal analysis; [`AnalysisError::SimulationFailed`]
+/// when the balance is singular at a speed (an undamped gearbox on a resonance).
+pub fn forced_response(
+    g: &Gearbox,
+    s: &AnalysisSettings,
+    o: &ResponseOptions,
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<ForcedResponse, AnalysisError> {
+    let mut errors = s.validate(g).err().map(|e| e.errors).unwrap_or_default();
+    errors.extend(option_errors(g, s, o));
+    if !errors.is_empty() {
+        return Err(InvalidGearbox { errors }.into());
+    }
+    let p = prepare(g, s, o.torque, o.harmonics)?;
+    let ev = Evaluator::new(&p);
+    let quasi = p.system.solve(0.0).ok_or_else(|| {
+        AnalysisError::SimulationFailed {
+            cause: "the quasi-static balance is singular".into(),
+        }
+    })?;
+    let qs = ev.evaluate(&quasi);
+    let limit = crate::simulate::deflection_limit(g);
+    let largest = quasi
+        .deflection
+        .iter()
+        .map(|d| d[0].re.abs())
+        .fold(0.0, f64::max);
+    if !(largest <= limit) {
+        return Err(InvalidGearbox {
+            errors: vec![FieldError::new(
+                "torque",
+                format!("{} N m", short_number(o.torque)),
+                format!(
+                    "the static mesh deflection under it ({} mm) must be at most the smallest module ({} mm): the linear mesh model needs deflections well below a tooth's size",
+                    crate::simulate::sig(largest * 1e3),
+                    crate::simulate::sig(limit * 1e3)
+                ),
+            )],
+        }
+        .into());
+    }
+    let kin = Kinematics::of(g);
+    let mesh_hz: Vec<f64> = o.sun_rpm.iter().map(|&r| kin.mesh_hz(r)).collect();
+    let halved = p.system.halved();
+    let done = AtomicUsize::new(0);
+    let results: Vec<Option<AtSpeed>> = mesh_hz
+        .par_iter()
+        .map(|&f| {
+            let sol = p.system.solve(f)?;
+            let half = halved.solve(f)?;
+            let e = ev.evaluate(&sol);
+            let truncation = ev.difference(&sol, &half);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+            Some(AtSpeed {
+                max_force: e.force.iter().map(|x| x.0).collect(),
+                min_force: e.force.iter().map(|x| x.1).collect(),
+                dte_pp: e.deflection_pp,
+                bearing_max: e.bearing.iter().map(|x| x.0).collect(),
+                bearing_dynamic: e.bearing.iter().map(|x| x.1).collect(),
+                truncation,
+            })
+        })
+        .collect();
+    let mut at = Vec::with_capacity(results.len());
+    for (r, rpm) in results.into_iter().zip(&o.sun_rpm) {
+        match r {
+            Some(x) => at.push(x),
+            None => {
+                return Err(AnalysisError::SimulationFailed {
+                    cause: format!(
+                        "the harmonic balance is singular at {} rpm (an undamped resonance): give the gearbox a damping ratio",
+                        short_number(*rpm)
+                    ),
+                })
+            }
+        }
+    }
+    let meshes: Vec<MeshResponse> = p
+        .mesh_components
+        .iter()
+        .enumerate()
+        .map(|(m, c)| {
+            let w0 = qs.force[m].2;
+            MeshResponse {
+                name: c.label(),
+                key: c.key(),
+                static_force_n: w0,
+                quasi_static_max_n: qs.force[m].0,
+                static_te_pp_m: qs.deflection_pp[m],
+                max_force_n: at.iter().map(|a| a.max_force[m]).collect(),
+                min_force_n: at.iter().map(|a| a.min_force[m]).collect(),
+                dynamic_factor: at.iter().map(|a| a.max_force[m] / w0).collect(),
+                dte_pp_m: at.iter().map(|a| a.dte_pp[m]).collect(),
+            }
+        })
+        .collect();
+    let bearings = p
+        .bearings
+        .iter()
+        .enumerate()
+        .map(|(b, (c, _))| BearingResponse {
+            name: c.label(),
+            key: c.key(),
+            static_force_n: qs.bearing[b].2,
+            max_force_n: at.iter().map(|a| a.bearing_max[b]).collect(),
+            dynamic_amplitude_n: at.iter().map(|a| a.bearing_dynamic[b]).collect(),
+        })
+        .collect();
+    let (growth_rate, unstable) = if o.stability {
+        let map = crate::stability::stability_map(
+            g,
+            s,
+            &o.sun_rpm,
+            &[s.mesh_variation.amplitude],
+            &|_| {},
+        )?;
+        (
+            Some(map.growth_rate[0].clone()),
+            Some(map.floquet_unstable[0].clone()),
+        )
+    } else {
+        (None, None)
+    };
+    let highest = p.mode_group.iter().map(|x| x.1).fold(0.0, f64::max);
+    let reach = p.system.harmonics as f64 / f64::from(p.system.period);
+    let out_mesh_hz = mesh_hz.clone();
+    let mut mode_hz: Vec<(usize, f64)> = p.mode_group.clone();
+    mode_hz.dedup_by_key(|x| x.0);
+    let mut out = ForcedResponse {
+        model: s.model.name().into(),
+        waveform: s.mesh_variation.waveform.name().into(),
+        eps: s.mesh_variation.amplitude,
+        damping_ratio: g.damping_ratio,
+        torque_nm: o.torque,
+        harmonics: o.harmonics,
+        period: p.system.period,
+        unknowns: p.system.unknowns(),
+        sun_rpm: o.sun_rpm.clone(),
+        mesh_hz,
+        meshes,
+        bearings,
+        truncation: at.iter().map(|a| a.truncation).collect(),
+        resolved: out_mesh_hz
+            .iter()
+            .map(|f| reach * f >= highest)
+            .collect(),
+        highest_natural_hz: highest,
+        contact_loss: at
+            .iter()
+            .map(|a| a.min_force.iter().any(|&w| w < 0.0))
+            .collect(),
+        growth_rate,
+        unstable,
+        mode_hz: mode_hz.iter().map(|x| x.1).collect(),
+        peaks: Vec::new(),
+    };
+    out.peaks = peaks(&p, &out);
+    Ok(out)
+}
+
+/// Indices of the local maxima of `v` that stand [`PEAK_PROMINENCE`] above the higher of
+/// the lowest values between them and the nearest higher point on either side.
+pub fn prominent_maxima(v: &[f64]) -> Vec<usize> {
+    let n = v.len();
+    let mut out = Vec::new();
+    for i in 0..n {
+        let left_ok = i == 0 || v[i] > v[i - 1];
+        let right_ok = i + 1 == n || v[i] >= v[i + 1];
+        if !(left_ok && right_ok) || i == 0 || i + 1 == n {
+            continue;
+        }
+        let base = |range: &mut dyn Iterator<Item = usize>| {
+            let mut low = v[i];
+            for j in range {
+                if v[j] > v[i] {
+                    break;
+                }
+                low = low.min(v[j]);
+            }
+            low
+        };
+        let left = base(&mut (0..i).rev());
+        let right = base(&mut (i + 1..n));
+        let floor = left.max(right);
+        if v[i] - floor >= PEAK_PROMINENCE * v[i].abs() {
+            out.push(i);
+        }
+    }
+    out
+}
+
+/// The peaks of the largest dynamic factor, each labelled from its speed's solution.
+fn peaks(p: &Prepared, r: &ForcedResponse) -> Vec<Peak> {
+    let worst = r.worst_factor();
+    let values: Vec<f64> = worst.iter().map(|w| w.0).collect();
+    let mut idx = prominent_maxima(&values);
+    idx.sort_by(|&a, &b| values[b].total_cmp(&values[a]));
+    idx.truncate(MAX_PEAKS);
+    idx.sort_unstable();
+    let q = f64::from(p.system.period);
+    idx.into_iter()
+        .filter_map(|j| {
+            let (factor, m) = worst[j];
+            let sol = p.system.solve(r.mesh_hz[j])?;
+            let b = &p.system.meshes[m].1;
+            // The dynamic deflection of mesh m split by mode group and harmonic.
+            let mut parts: Vec<(usize, usize, f64)> = Vec::new();
+            let mut total = 0.0;
+            for (k, y) in sol.modal.iter().enumerate().skip(1) {
+                for (i, &(group, _)) in p.mode_group.iter().enumerate() {
+                    let v = (y[i] * b[i]).norm_sqr();
+                    total += v;
+                    match parts.iter_mut().find(|x| x.0 == group && x.1 == k) {
+                        Some(x) => x.2 += v,
+                        None => parts.push((group, k, v)),
+                    }
+                }
+            }
+            let best = parts.iter().max_by(|a, b| a.2.total_cmp(&b.2))?;
+            let mode_hz = p
+                .mode_group
+                .iter()
+                .find(|x| x.0 == best.0)
+                .map(|x| x.1)
+                .unwrap_or(0.0);
+            let order = best.1 as f64 / q;
+            Some(Peak {
+                sun_rpm: r.sun_rpm[j],
+                mesh_hz: r.mesh_hz[j],
+                dynamic_factor: factor,
+                mesh: r.meshes[m].name.clone(),
+                mode_group: best.0,
+                mode_hz,
+                order,
+                excitation_hz: order * r.mesh_hz[j],
+                share: if total > 0.0 {
+                    (best.2 / total).sqrt()
+                } else {
+                    0.0
+                },
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prominent_maxima_skip_ripples() {
+        let v = [1.0, 1.2, 1.0, 1.001, 1.0005, 1.5, 1.4, 1.41, 1.0];
+        assert_eq!(prominent_maxima(&v), vec![1, 5]);
+    }
+}

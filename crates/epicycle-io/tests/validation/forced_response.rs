@@ -1,0 +1,304 @@
+//! The harmonic-balance forced response ([`epicycle_core::response`]) against the time
+//! integration of [`epicycle_core::simulate`], an independent method (Newmark steps of
+//! the physical equations with the exact stiffness switches, started from the static
+//! deflection and run until the start-up transient has decayed): on several gear sets,
+//! both models with planet bearings, both waveforms and several speeds, the settled mesh
+//! deflections must be the balance's periodic solution.
+//!
+//! The time integration's own error is measured, not assumed: each comparison runs at two
+//! step sizes, and the difference from the balance must shrink as the step does (the
+//! average-acceleration scheme is second order), so what is left is the integrator's error
+//! and not a disagreement of the two methods.
+
+use epicycle_core::response::{self, Periodic};
+use epicycle_core::settings::AnalysisSettings;
+use epicycle_core::simulate::{self, SimulationSettings};
+use epicycle_core::stiffness::Waveform;
+use epicycle_core::{Gearbox, Model, ModelKind};
+
+fn example(name: &str) -> Gearbox {
+    let text = match name {
+        "paper" => include_str!("../../../../examples/paper.toml"),
+        "lin_parker_1999_n3" => include_str!("../../../../examples/lin_parker_1999_n3.toml"),
+        "lin_parker_1999_n5" => include_str!("../../../../examples/lin_parker_1999_n5.toml"),
+        _ => unreachable!(),
+    };
+    epicycle_io::load_str(text, name).unwrap().gearbox
+}
+
+/// A comparison case: gearbox, model, waveform, eps, damping ratio and sun speeds.
+struct Case {
+    label: &'static str,
+    gearbox: Gearbox,
+    model: ModelKind,
+    waveform: Waveform,
+    eps: f64,
+    zeta: f64,
+    speeds: Vec<f64>,
+}
+
+fn settings(c: &Case) -> AnalysisSettings {
+    let mut a = AnalysisSettings::with_model(c.model);
+    a.mesh_variation.waveform = c.waveform.clone();
+    a.mesh_variation.amplitude = c.eps;
+    a
+}
+
+/// The largest difference between the integrated and the balanced mesh deflections over
+/// the last `periods` mesh periods, relative to the largest dynamic deflection (the
+/// deflection less its mean) of the balance; and that dynamic deflection, m.
+fn compare(c: &Case, rpm: f64, steps_per_sample: usize, harmonics: usize) -> (f64, f64) {
+    let mut g = c.gearbox.clone();
+    g.damping_ratio = c.zeta;
+    let a = settings(c);
+    let torque = 100.0;
+    let p = response::prepare(&g, &a, torque, harmonics).unwrap();
+    let kin = epicycle_core::geometry::Kinematics::of(&g);
+    let mesh_hz = kin.mesh_hz(rpm);
+    let sol = p.system.solve(mesh_hz).unwrap();
+    // The slowest elastic mode sets how long the start-up transient lasts.
+    let slowest = p.system.omega.iter().copied().fold(f64::INFINITY, f64::min);
+    let settle = 28.0 / (c.zeta * slowest);
+    let periods = 3.0;
+    let mut s = SimulationSettings::new(rpm);
+    s.sample_rate = 100_000.0;
+    s.steps_per_sample = steps_per_sample;
+    s.duration = settle + periods / mesh_hz;
+    s.input_torque = torque;
+    s.keep_coordinates = true;
+    let sim = simulate::simulate(&g, &a, &s, &|_| {}).unwrap();
+    let coords = sim.coordinates.as_ref().unwrap();
+    let model = Model::new(&g, c.model);
+    let q = f64::from(p.system.period);
+    let first = (settle * s.sample_rate) as usize;
+    let (mut worst, mut scale) = (0.0f64, 0.0f64);
+    for (m, comp) in p.mesh_components.iter().enumerate() {
+        let term = model.terms.iter().find(|t| t.component == *comp).unwrap();
+        let form = model.numeric_form(term);
+        let d = &sol.deflection[m];
+        for (i, &t) in sim.time_s.iter().enumerate().skip(first) {
+            let x = (mesh_hz * t / q).rem_euclid(1.0);
+            let hb = Periodic::evaluate(d, x);
+            let integrated: f64 = form.iter().map(|&(j, f)| f * coords[j][i]).sum();
+            worst = worst.max((integrated - hb).abs());
+            scale = scale.max((hb - d[0].re).abs());
+        }
+    }
+    (worst / scale, scale)
+}
+
+fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            label: "Lin & Parker N=3, planar, rectangular",
+            gearbox: example("lin_parker_1999_n3"),
+            model: ModelKind::Planar,
+            waveform: Waveform::Rectangular,
+            eps: 0.2,
+            zeta: 0.05,
+            speeds: vec![700.0, 2300.0],
+        },
+        Case {
+            label: "Lin & Parker N=5, planar, cosine",
+            gearbox: example("lin_parker_1999_n5"),
+            model: ModelKind::Planar,
+            waveform: Waveform::Cosine,
+            eps: 0.3,
+            zeta: 0.05,
+            speeds: vec![1100.0, 3100.0],
+        },
+        Case {
+            label: "paper, paper model, rectangular",
+            gearbox: example("paper"),
+            model: ModelKind::Paper,
+            waveform: Waveform::Rectangular,
+            eps: 0.2,
+            zeta: 0.05,
+            speeds: vec![900.0, 4000.0],
+        },
+        Case {
+            label: "Cooley & Parker N=4, planar, rectangular",
+            gearbox: super::cooley_parker_2012::gearbox(4),
+            model: ModelKind::Planar,
+            waveform: Waveform::Rectangular,
+            eps: 0.15,
+            zeta: 0.05,
+            speeds: vec![1500.0],
+        },
+    ]
+}
+
+/// The exact periodic response of a piecewise-constant (rectangular) stiffness, by
+/// shooting: over each constant segment the state `z = [W y, y']` of the balanced modal
+/// equations moves by the exponential of the augmented matrix `[[A, e], [0, 0]]` (`e` the
+/// static load on `y''`), so one base period is `z -> Phi z + c` exactly and the periodic
+/// state is `(I - Phi)^-1 c`. Returns the mesh deflections at `phases` (base periods).
+fn shooting(g: &Gearbox, a: &AnalysisSettings, torque: f64, mesh_hz: f64, phases: &[f64]) -> Vec<Vec<f64>> {
+    use epicycle_core::perturbation::{self, Coupling};
+    use epicycle_core::stability::{expm::expm, ParametricSystem};
+    use faer::linalg::solvers::Solve;
+    use faer::Mat;
+    let model = Model::new(g, a.model);
+    let p = perturbation::prepare(g, &a.mesh_variation, &model).unwrap();
+    let coupling = Coupling::new(&p, &model, g.damping_ratio, a.perturbation.zeroth_order);
+    let sys = ParametricSystem::new(&coupling, p.schedule.clone());
+    let hb = response::prepare(g, a, torque, 1).unwrap();
+    let n = sys.n();
+    let n2 = 2 * n;
+    let q = f64::from(p.schedule.period);
+    let aug = |tau: f64, dt: f64| {
+        let mut m = Mat::<f64>::zeros(n2, n2);
+        sys.state_matrix(tau, &mut m);
+        let full = Mat::<f64>::from_fn(n2 + 1, n2 + 1, |r, c| {
+            if r < n2 && c < n2 {
+                m[(r, c)] * dt
+            } else if r >= n && r < n2 && c == n2 {
+                hb.system.load[r - n] * dt
+            } else {
+                0.0
+            }
+        });
+        expm(&full)
+    };
+    let bp = p.schedule.breakpoints();
+    let segments: Vec<(f64, f64)> = bp
+        .iter()
+        .enumerate()
+        .map(|(i, &t0)| (t0, if i + 1 < bp.len() { bp[i + 1] } else { q }))
+        .filter(|(t0, t1)| t1 > t0)
+        .collect();
+    let mut period = Mat::<f64>::identity(n2 + 1, n2 + 1);
+    for &(t0, t1) in &segments {
+        period = &aug(0.5 * (t0 + t1), (t1 - t0) / mesh_hz) * &period;
+    }
+    let lhs = Mat::<f64>::from_fn(n2, n2, |r, c| f64::from(r == c) - period[(r, c)]);
+    let rhs = Mat::<f64>::from_fn(n2, 1, |r, _| period[(r, n2)]);
+    let z0 = lhs.partial_piv_lu().solve(&rhs);
+    // The state at each phase: from the start of its segment.
+    let mut starts = Vec::new();
+    let mut z = Mat::<f64>::from_fn(n2 + 1, 1, |r, _| if r < n2 { z0[(r, 0)] } else { 1.0 });
+    for &(t0, t1) in &segments {
+        starts.push((t0, t1, z.clone()));
+        z = &aug(0.5 * (t0 + t1), (t1 - t0) / mesh_hz) * &z;
+    }
+    phases
+        .iter()
+        .map(|&x| {
+            let tau = x * q;
+            let (t0, t1, z) = starts
+                .iter()
+                .find(|(t0, t1, _)| tau >= *t0 && tau < *t1)
+                .unwrap();
+            let zt = &aug(0.5 * (t0 + t1), (tau - t0) / mesh_hz) * z;
+            sys.meshes
+                .iter()
+                .map(|(_, b)| (0..n).map(|i| b[i] * zt[(i, 0)] / sys.omega[i]).sum())
+                .collect()
+        })
+        .collect()
+}
+
+/// The balance's largest deflection error against the exact shooting solution, relative
+/// to the largest dynamic deflection, and its truncation estimate.
+fn against_shooting(g: &Gearbox, a: &AnalysisSettings, rpm: f64, harmonics: usize) -> (f64, f64) {
+    let torque = 100.0;
+    let p = response::prepare(g, a, torque, harmonics).unwrap();
+    let mesh_hz = epicycle_core::geometry::Kinematics::of(g).mesh_hz(rpm);
+    let sol = p.system.solve(mesh_hz).unwrap();
+    let half = p.system.halved().solve(mesh_hz).unwrap();
+    // Phases off the breakpoints (the deflection is continuous there anyway).
+    let phases: Vec<f64> = (0..97).map(|i| (i as f64 + 0.37) / 97.0).collect();
+    let exact = shooting(g, a, torque, mesh_hz, &phases);
+    let (mut worst, mut scale, mut halving) = (0.0f64, 0.0f64, 0.0f64);
+    for (x, e) in phases.iter().zip(&exact) {
+        for (m, d) in sol.deflection.iter().enumerate() {
+            let hb = Periodic::evaluate(d, *x);
+            worst = worst.max((hb - e[m]).abs());
+            halving = halving.max((hb - Periodic::evaluate(&half.deflection[m], *x)).abs());
+            scale = scale.max((e[m] - d[0].re).abs());
+        }
+    }
+    (worst / scale, halving / scale)
+}
+
+/// On every rectangular case the balance converges to the exact periodic solution as the
+/// harmonics grow (the acceleration jumps with the stiffness, so the error falls about
+/// fourfold per doubling once the harmonics pass the highest natural frequency), and the
+/// halving estimate the analysis reports bounds the true error from above.
+#[test]
+fn rectangular_balance_converges_to_the_exact_periodic_solution() {
+    for c in cases().into_iter().filter(|c| c.waveform == Waveform::Rectangular) {
+        let mut g = c.gearbox.clone();
+        g.damping_ratio = c.zeta;
+        let a = settings(&c);
+        let top = response::prepare(&g, &a, 100.0, 1)
+            .unwrap()
+            .system
+            .omega
+            .iter()
+            .copied()
+            .fold(0.0, f64::max)
+            / std::f64::consts::TAU;
+        for &rpm in &c.speeds {
+            let mesh_hz = epicycle_core::geometry::Kinematics::of(&g).mesh_hz(rpm);
+            let runs: Vec<(usize, f64, f64, f64)> = [16, 32, 64]
+                .iter()
+                .map(|&h| {
+                    let (err, est) = against_shooting(&g, &a, rpm, h);
+                    let reach = h as f64 * mesh_hz / top;
+                    println!(
+                        "{} at {rpm} rpm, H = {h}: error {err:.2e}, estimate {est:.2e}, H f_mesh / f_top = {reach:.2}",
+                        c.label
+                    );
+                    (h, err, est, reach)
+                })
+                .collect();
+            for w in runs.windows(2) {
+                assert!(w[1].1 < 0.5 * w[0].1, "{} at {rpm} rpm: {runs:?}", c.label);
+            }
+            // Where the kept harmonics reach the highest natural frequency (the analysis's
+            // `resolved`), the halving estimate bounds the error.
+            for &(h, err, est, reach) in &runs {
+                if reach >= 1.0 {
+                    assert!(
+                        err <= est,
+                        "{} at {rpm} rpm, H = {h}: error {err} above its estimate {est}",
+                        c.label
+                    );
+                }
+            }
+            assert!(runs[2].1 < 2.5e-2, "{} at {rpm} rpm: {runs:?}", c.label);
+        }
+    }
+}
+
+/// Smooth stiffness (cosine): the settled time integration is the balance to the
+/// integrator's second order (the difference falls about sixteenfold when the step is
+/// quartered) and within 1e-3 of the dynamic deflection at the finer step.
+#[test]
+fn smooth_balance_is_the_settled_time_integration() {
+    for c in cases().into_iter().filter(|c| c.waveform == Waveform::Cosine) {
+        for &rpm in &c.speeds {
+            let (coarse, scale) = compare(&c, rpm, 2, 16);
+            let (fine, _) = compare(&c, rpm, 8, 16);
+            println!("{} at {rpm} rpm: dynamic deflection {scale:.3e} m, difference {coarse:.2e} (h), {fine:.2e} (h/4)", c.label);
+            assert!(fine < coarse / 12.0, "{} at {rpm} rpm: {coarse} then {fine}", c.label);
+            assert!(fine < 1e-3, "{} at {rpm} rpm: {fine}", c.label);
+        }
+    }
+}
+
+/// Rectangular stiffness: the time integration takes a switch inside a step as the
+/// time-weighted stiffness, which is first order, so its difference from the (converged)
+/// balance falls about fourfold when the step is quartered: it is the integrator's error.
+#[test]
+fn rectangular_time_integration_converges_to_the_balance() {
+    for c in cases().into_iter().filter(|c| c.waveform == Waveform::Rectangular) {
+        for &rpm in &c.speeds {
+            let (coarse, scale) = compare(&c, rpm, 2, 64);
+            let (fine, _) = compare(&c, rpm, 8, 64);
+            println!("{} at {rpm} rpm: dynamic deflection {scale:.3e} m, difference {coarse:.2e} (h), {fine:.2e} (h/4)", c.label);
+            assert!(fine < coarse / 3.0, "{} at {rpm} rpm: {coarse} then {fine}", c.label);
+        }
+    }
+}
