@@ -57,6 +57,7 @@ __all__ = [
     "Gearbox",
     "InputError",
     "LoadSharing",
+    "ForcedResponse",
     "MeshStiffness",
     "Modes",
     "Peaks",
@@ -430,6 +431,96 @@ class LoadSharing(_Result):
             "sun_planet_load_n": self.sun_planet_load_n,
             "ring_planet_load_n": self.ring_planet_load_n,
         }
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class ForcedResponse(_Result):
+    """The steady response under load over sun speeds by harmonic balance (``epicycle
+    response``): ``m`` meshes, ``b`` bearings, ``s`` speeds."""
+
+    sun_rpm: FloatArray
+    """Sun speeds, rpm, shape ``(s,)``."""
+    mesh_hz: FloatArray
+    """Mesh frequency at each speed, Hz, shape ``(s,)``."""
+    mesh_names: List[str]
+    """The meshes, sun-planet 1..N then ring-planet 1..N."""
+    static_force_n: FloatArray
+    """Mean quasi-static force per mesh, N, shape ``(m,)``."""
+    static_te_pp_m: FloatArray
+    """Peak-to-peak quasi-static mesh deflection (loaded static transmission error), m,
+    shape ``(m,)``."""
+    dynamic_factor: FloatArray
+    """Largest dynamic mesh force over the static force, shape ``(m, s)``."""
+    max_force_n: FloatArray
+    """Largest dynamic mesh force, N, shape ``(m, s)``."""
+    min_force_n: FloatArray
+    """Smallest dynamic mesh force, N, shape ``(m, s)`` (below 0: contact loss)."""
+    dte_pp_m: FloatArray
+    """Peak-to-peak dynamic mesh deflection (dynamic transmission error), m, shape
+    ``(m, s)``."""
+    bearing_names: List[str]
+    """The bearings and supports with translational springs."""
+    bearing_max_force_n: FloatArray
+    """Largest resultant bearing force, N, shape ``(b, s)``."""
+    bearing_dynamic_force_n: FloatArray
+    """Largest resultant of the bearing force less its mean, N, shape ``(b, s)``."""
+    truncation: FloatArray
+    """Truncation estimate per speed (difference from half the harmonics, relative to
+    the dynamic deflection), shape ``(s,)``."""
+    resolved: BoolArray
+    """Where the estimate bounds the error: the stiffness is smooth or the kept harmonics
+    reach the highest natural frequency, shape ``(s,)``."""
+    contact_loss: BoolArray
+    """Where a mesh force falls below zero (the linear result does not hold), ``(s,)``."""
+    growth_rate: Optional[FloatArray]
+    """Floquet growth rate per speed, 1/s, or None with ``stability=False``."""
+    unstable: Optional[BoolArray]
+    """Floquet unstable per speed, or None with ``stability=False``."""
+    peaks: List[Dict[str, Any]]
+    """The labelled peaks of the largest dynamic factor: ``sun_rpm``, ``mesh_hz``,
+    ``dynamic_factor``, ``mesh``, ``mode_group``, ``mode_hz``, ``order``,
+    ``excitation_hz``, ``share``."""
+    harmonics: int
+    """Mesh-frequency harmonics kept."""
+    torque_n_m: float
+    """Input torque on the sun, N m."""
+    model: str
+    """Model name."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _summary(self) -> str:
+        return (
+            f"{len(self.sun_rpm)} speeds, largest K_v {float(self.dynamic_factor.max()):.4f}, "
+            f"{len(self.peaks)} peaks, model {self.model}"
+        )
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per speed (``epicycle response --format csv``)."""
+        cols: Dict[str, Any] = {
+            "sun_rpm": self.sun_rpm,
+            "mesh_hz": self.mesh_hz,
+            "truncation": self.truncation,
+            "resolved": self.resolved,
+            "contact_loss": self.contact_loss,
+        }
+        for i, name in enumerate(self.mesh_names):
+            key = name.replace(" ", "_").replace("-", "_")
+            cols[f"{key}_max_force_n"] = self.max_force_n[i]
+            cols[f"{key}_min_force_n"] = self.min_force_n[i]
+            cols[f"{key}_dynamic_factor"] = self.dynamic_factor[i]
+            cols[f"{key}_dte_pp_m"] = self.dte_pp_m[i]
+        for i, name in enumerate(self.bearing_names):
+            key = name.replace(" ", "_").replace("-", "_")
+            cols[f"{key}_max_force_n"] = self.bearing_max_force_n[i]
+            cols[f"{key}_dynamic_force_n"] = self.bearing_dynamic_force_n[i]
+        return cols
 
 
 @_with_help
@@ -1381,6 +1472,49 @@ class Gearbox:
             contact_loss=doc["contact_loss"],
             monte_carlo=doc["monte_carlo"],
             k_gamma_samples=d["k_gamma_samples"],
+            model=doc["model"],
+            _document=d["document"],
+            **_provenance(doc),
+        )
+
+    def response(
+        self,
+        speeds_rpm: ArrayLike,
+        torque: Optional[Quantity] = None,
+        harmonics: Optional[Integer] = None,
+        stability: bool = True,
+        progress: Optional[Progress] = None,
+    ) -> ForcedResponse:
+        """The steady periodic response under ``torque`` (on the sun, default 100 N m) at
+        each sun speed of ``speeds_rpm`` (numbers in rpm) by harmonic balance with
+        ``harmonics`` mesh harmonics (default 12): dynamic mesh forces and factors,
+        transmission errors, bearing forces, labelled peaks, and with ``stability`` the
+        Floquet growth rate per speed (``epicycle response``; docs/forced-response.md).
+        Runs without the GIL, in parallel; ``progress`` gets the fraction done."""
+        d = self._core.response(speeds_rpm, torque, harmonics, bool(stability), progress)
+        doc = json.loads(d["document"])
+        r = doc["response"]
+        return ForcedResponse(
+            sun_rpm=d["sun_rpm"],
+            mesh_hz=d["mesh_hz"],
+            mesh_names=[m["name"] for m in r["meshes"]],
+            static_force_n=np.array([m["static_force_n"] for m in r["meshes"]]),
+            static_te_pp_m=np.array([m["static_te_pp_m"] for m in r["meshes"]]),
+            dynamic_factor=d["dynamic_factor"],
+            max_force_n=d["max_force_n"],
+            min_force_n=d["min_force_n"],
+            dte_pp_m=d["dte_pp_m"],
+            bearing_names=[b["name"] for b in r["bearings"]],
+            bearing_max_force_n=d["bearing_max_force_n"],
+            bearing_dynamic_force_n=d["bearing_dynamic_force_n"],
+            truncation=d["truncation"],
+            resolved=np.array(r["resolved"], dtype=bool),
+            contact_loss=np.array(r["contact_loss"], dtype=bool),
+            growth_rate=None if r["growth_rate"] is None else np.array(r["growth_rate"]),
+            unstable=None if r["unstable"] is None else np.array(r["unstable"], dtype=bool),
+            peaks=r["peaks"],
+            harmonics=r["harmonics"],
+            torque_n_m=r["torque_nm"],
             model=doc["model"],
             _document=d["document"],
             **_provenance(doc),

@@ -264,6 +264,27 @@ def test_load_sharing_equals_the_cli_json(cli: str) -> None:
     assert {p for p, _, _ in info.value.errors} >= {"torque", "pin_errors[0]", "tolerance", "samples"}
 
 
+def test_response_equals_the_cli_json(cli: str) -> None:
+    args = [cli, "response", "--example", "lin-parker-3", "--speed", "1000rpm..4000rpm",
+            "--points", "30", "--torque", "200Nm", "--harmonics", "16", "--format", "json"]
+    proc = subprocess.run(args, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    ref = json.loads(proc.stdout)
+    speeds = ref["response"]["sun_rpm"]
+    r = epicycle.example("lin-parker-3").response(speeds, "200 N m", 16)
+    assert r.to_dict() == json.loads(json.dumps(ref))
+    assert r.dynamic_factor.shape == (6, 30) and r.bearing_max_force_n.shape[1] == 30
+    assert np.array_equal(r.dynamic_factor[0], ref["response"]["meshes"][0]["dynamic_factor"])
+    assert r.unstable is not None and r.growth_rate is not None
+    assert (r.dynamic_factor >= 1.0).all() and r.to_dataframe is not None
+    # Without the stability: no growth rates; bad options are reported together.
+    q = epicycle.example("paper").response([1500.0, 3000.0], stability=False)
+    assert q.unstable is None and q.growth_rate is None and len(q.sun_rpm) == 2
+    with pytest.raises(InputError) as info:
+        epicycle.example("paper").response([-1.0], -5, 0)
+    assert {p for p, _, _ in info.value.errors} >= {"speeds_rpm", "torque", "harmonics"}
+
+
 def test_paper_modes_match_the_pinned_values() -> None:
     # crates/epicycle-io/tests/validation/paper_table2.rs, same tolerance.
     pinned = [

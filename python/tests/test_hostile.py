@@ -500,6 +500,7 @@ def analyses(g: Gearbox, fields: Dict[str, Any], heavy: bool) -> List[Record]:
             attempt("frequencies", lambda: g.frequencies(speed=speed, harmonics=2, sidebands=1)),
             attempt("carrier_speed_modes", lambda: g.carrier_speed_modes("3000 rpm")),
             attempt("load_sharing", lambda: g.load_sharing(100, None, "20 um", 20)),
+            attempt("response", lambda: g.response([1500.0, 3000.0], 100, 4)),
         ]
     sim = fields.get("simulation")
     if isinstance(sim, dict) and sim:
@@ -674,6 +675,12 @@ def option_cases() -> Iterator[Case]:
     for v in ["", "1", "1:", "0:tangential=1um", "4:tangential=1um", "1:tangential=1 kg", "1:axial=1um",
               "1:tangential=1e308m", "1:tangential=nan m", ["1:tangential=1um", 3], 5, b"1:radial=1um"]:
         yield case(f"load_sharing(pin_errors={v!r:.50})", lambda v=v: paper.load_sharing(100, v), ["pin_errors", "pin_errors[0]", "pin_errors[1]"])
+    for v in numbers(100.0) + NOT_NUMBERS + ["100 N m", "100 kg", "-5 N m", "1e308 N m"]:
+        yield case(f"response(torque={v!r:.50})", lambda v=v: paper.response([1500.0], v, 2, False), ["torque"])
+    for v in ints + NOT_NUMBERS:
+        yield case(f"response(harmonics={v!r})", lambda v=v: paper.response([1500.0], 100, v, False), ["harmonics"])
+    for v in arrays + [[0.0], [-5.0], [1e300]]:
+        yield case(f"response(speeds_rpm={v!r:.50})", lambda v=v: paper.response(v, 100, 2, False), ["speeds_rpm"])
     for v in speeds:
         yield case(f"carrier_speed_modes(carrier_speed={v!r:.50})", lambda v=v: planar.carrier_speed_modes(v), ["carrier_speed"])
         if v is not None:

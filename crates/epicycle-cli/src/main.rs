@@ -52,6 +52,10 @@ enum Command {
     /// Quasi-static load sharing among the planets with pin position errors: each planet's
     /// mesh loads, the mesh load factor K_gamma, and its distribution over a tolerance.
     LoadSharing(commands::load_sharing::LoadSharingArgs),
+    /// Forced response under load across a speed range, by harmonic balance: dynamic mesh
+    /// forces and factors, transmission errors and bearing forces per speed, with the
+    /// peaks labelled by mode and excitation order and the Floquet-unstable speeds marked.
+    Response(commands::response::ResponseArgs),
     /// Simulates the accelerometer signal on the ring housing, healthy or faulty; writes
     /// the time series (CSV, WAV), spectra, envelope and order spectra and a spectrogram
     /// into a folder, and lists the strongest peaks with the frequency each matches.
@@ -85,6 +89,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Stability(args) => commands::stability::exec(args),
         Command::Frequencies(args) => commands::frequencies::exec(args),
         Command::LoadSharing(args) => commands::load_sharing::exec(args),
+        Command::Response(args) => commands::response::exec(args),
         Command::Simulate(args) => commands::simulate::exec(args),
         Command::Diagnose(args) => commands::diagnose::exec(args),
         Command::Fe(args) => commands::fe::exec(args),

@@ -239,6 +239,99 @@ fn load_sharing_with_a_pin_error_and_a_tolerance() {
 }
 
 #[test]
+fn forced_response_over_a_speed_range() {
+    let v: serde_json::Value = serde_json::from_str(&ok(&[
+        "response",
+        "--example",
+        "lin-parker-3",
+        "--speed",
+        "1000rpm..4000rpm",
+        "--points",
+        "40",
+        "--torque",
+        "200Nm",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let r = &v["response"];
+    let meshes = r["meshes"].as_array().unwrap();
+    assert_eq!(meshes.len(), 6);
+    assert_eq!(r["sun_rpm"].as_array().unwrap().len(), 40);
+    assert_eq!(r["unstable"].as_array().unwrap().len(), 40);
+    // The mean quasi-static mesh forces are the quasi-static load sharing's (another
+    // module: the static solution at the mean stiffness), equal on equally spaced planets.
+    let shares: serde_json::Value = serde_json::from_str(&ok(&[
+        "load-sharing",
+        "--example",
+        "lin-parker-3",
+        "--torque",
+        "200Nm",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let sun = shares["sun_planet_load_n"][0].as_f64().unwrap();
+    for m in &meshes[..3] {
+        let w = m["static_force_n"].as_f64().unwrap();
+        assert!((w - sun).abs() < 1e-6 * sun, "{w} {sun}");
+        for k in m["dynamic_factor"].as_array().unwrap() {
+            assert!(k.as_f64().unwrap() >= 1.0);
+        }
+    }
+    // CSV: a row per speed; the table names the settings.
+    let csv = ok(&[
+        "response",
+        "--points",
+        "25",
+        "--format",
+        "csv",
+        "--no-stability",
+    ]);
+    let rows: Vec<&str> = csv.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(rows.len(), 26, "{csv}");
+    assert!(rows[0].starts_with(
+        "sun_rpm,mesh_hz,truncation,resolved,contact_loss,sun_planet_mesh_1_max_force_n"
+    ));
+    let table = ok(&["response", "--points", "50"]);
+    assert!(
+        table.contains("torque 100 N m on the sun; rectangular waveform"),
+        "{table}"
+    );
+    assert!(
+        table.contains("peaks of the largest dynamic factor"),
+        "{table}"
+    );
+    // Bad flags together.
+    let err = fails(&[
+        "response",
+        "--speed",
+        "0rpm..100rpm",
+        "--points",
+        "1",
+        "--harmonics",
+        "0",
+        "--torque",
+        "-5Nm",
+    ]);
+    for flag in ["--speed", "--points 1", "--harmonics 0", "--torque -5Nm"] {
+        assert!(err.contains(flag), "{flag}: {err}");
+    }
+    // A damaged tooth makes the base period long: too many harmonics for it are refused
+    // with the rule and the most it takes.
+    let text =
+        ok(&["example", "paper"]) + "\n[mesh_variation.damage]\ngear = \"ring\"\ndepth = 0.3\n";
+    let path = std::env::temp_dir().join(format!("epicycle-response-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let err = fails(&["response", path.to_str().unwrap(), "--points", "2"]);
+    std::fs::remove_file(&path).ok();
+    assert!(
+        err.contains("unknowns at each speed") && err.contains("keep at most 2 harmonics"),
+        "{err}"
+    );
+}
+
+#[test]
 fn bad_carrier_speeds_are_refused_together() {
     let err = fails(&[
         "modes",

@@ -696,6 +696,11 @@ fn commands() -> Vec<(&'static str, Vec<&'static str>, Vec<&'static str>)> {
             ],
             vec!["--samples", "50"],
         ),
+        (
+            "response",
+            vec!["--speed", "--points", "--torque", "--harmonics"],
+            vec!["--points", "20", "--no-stability"],
+        ),
         ("example", vec![], vec![]),
     ]
 }

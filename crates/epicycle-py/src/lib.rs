@@ -1513,6 +1513,100 @@ impl GearboxCore {
         Ok(d)
     }
 
+    /// The forced response under load over sun speeds `speeds_rpm` by harmonic balance
+    /// (as `epicycle response`): `torque` on the sun (default 100 N m), `harmonics` mesh
+    /// harmonics (default 12), the Floquet stability of each speed unless `stability` is
+    /// false.
+    #[pyo3(signature = (speeds_rpm, torque=None, harmonics=None, stability=true, progress=None))]
+    fn response<'py>(
+        &self,
+        py: Python<'py>,
+        speeds_rpm: &Bound<'py, PyAny>,
+        torque: Option<&Bound<'py, PyAny>>,
+        harmonics: Option<&Bound<'py, PyAny>>,
+        stability: bool,
+        progress: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use epicycle_core::response::{self, ResponseOptions, DEFAULT_HARMONICS};
+        use epicycle_io::output::response::response_json;
+        let mut errors = Vec::new();
+        let speeds = array1(speeds_rpm, "speeds_rpm", &mut errors);
+        if let Some(v) = &speeds {
+            grid_axis(
+                ("speeds_rpm", " rpm"),
+                v,
+                |s| epicycle_core::operating::speed_error("speeds_rpm", s).is_none(),
+                (
+                    "give at least one sun speed",
+                    epicycle_core::operating::SPEED_RULE,
+                ),
+                &mut errors,
+            );
+        }
+        let torque = opt_quantity(torque, "torque", units::Kind::Torque, &mut errors)
+            .map(|t| t.unwrap_or(100.0));
+        let harmonics = integer(
+            harmonics,
+            "harmonics",
+            (1, response::MAX_HARMONICS as i128),
+            &mut errors,
+        );
+        if let (Some(s), Some(t), Some(h)) = (&speeds, torque, harmonics) {
+            let o = ResponseOptions {
+                sun_rpm: s.clone(),
+                torque: t,
+                harmonics: h.map_or(DEFAULT_HARMONICS, |h| h as usize),
+                stability,
+            };
+            errors.extend(
+                response::option_errors(self.g(), self.a(), &o)
+                    .into_iter()
+                    .filter(|e| e.path != "speed"),
+            );
+        }
+        check(py, "the response options", errors)?;
+        let o = ResponseOptions {
+            sun_rpm: speeds.expect("checked"),
+            torque: torque.expect("checked"),
+            harmonics: harmonics
+                .expect("checked")
+                .map_or(DEFAULT_HARMONICS, |h| h as usize),
+            stability,
+        };
+        let g = self.g().clone();
+        let a = self.a().clone();
+        let total = o.sun_rpm.len().max(1) as f64;
+        let r = run::run(py, progress, move |t| {
+            response::forced_response(&g, &a, &o, &|done| t.tick(done as f64 / total))
+        })?
+        .map_err(|e| analysis_error(py, e))?;
+        let document = response_json(&self.provenance(), &r).to_string();
+        let ns = r.sun_rpm.len();
+        let per_mesh = |f: &dyn Fn(&response::MeshResponse) -> &Vec<f64>| {
+            let rows: Vec<Vec<f64>> = r.meshes.iter().map(|m| f(m).clone()).collect();
+            rows2(py, &rows, ns)
+        };
+        let d = PyDict::new(py);
+        d.set_item("sun_rpm", arr1(py, r.sun_rpm.clone()))?;
+        d.set_item("mesh_hz", arr1(py, r.mesh_hz.clone()))?;
+        d.set_item("dynamic_factor", per_mesh(&|m| &m.dynamic_factor))?;
+        d.set_item("max_force_n", per_mesh(&|m| &m.max_force_n))?;
+        d.set_item("min_force_n", per_mesh(&|m| &m.min_force_n))?;
+        d.set_item("dte_pp_m", per_mesh(&|m| &m.dte_pp_m))?;
+        let per_bearing = |f: &dyn Fn(&response::BearingResponse) -> &Vec<f64>| {
+            let rows: Vec<Vec<f64>> = r.bearings.iter().map(|b| f(b).clone()).collect();
+            rows2(py, &rows, ns)
+        };
+        d.set_item("bearing_max_force_n", per_bearing(&|b| &b.max_force_n))?;
+        d.set_item(
+            "bearing_dynamic_force_n",
+            per_bearing(&|b| &b.dynamic_amplitude_n),
+        )?;
+        d.set_item("truncation", arr1(py, r.truncation.clone()))?;
+        d.set_item("document", document)?;
+        Ok(d)
+    }
+
     /// Modes at a carrier speed in the carrier frame, with the critical speeds (as
     /// `epicycle modes --carrier-speed`).
     #[pyo3(signature = (carrier_speed, critical_up_to=None))]

@@ -10,6 +10,7 @@ pub(crate) mod load_sharing;
 pub(crate) mod modes;
 pub(crate) mod report;
 pub(crate) mod resonances;
+pub(crate) mod response;
 pub(crate) mod simulate;
 pub(crate) mod stability;
 pub(crate) mod stiffness;

@@ -150,9 +150,7 @@ impl HarmonicBalance {
                 .map(|(_, bn)| {
                     self.meshes
                         .iter()
-                        .map(|(_, bm)| {
-                            (0..n).map(|i| inv[k][i] * (bn[i] * bm[i])).sum::<C64>()
-                        })
+                        .map(|(_, bm)| (0..n).map(|i| inv[k][i] * (bn[i] * bm[i])).sum::<C64>())
                         .collect()
                 })
                 .collect();
@@ -335,9 +333,8 @@ mod tests {
                     v
                 };
                 let (v, a) = (series(1), series(2));
-                let r = a + 2.0 * 0.05 * 100.0 * v
-                    + (1e4 + 1000.0 * eps * (TAU * x).cos()) * y
-                    - 20.0;
+                let r =
+                    a + 2.0 * 0.05 * 100.0 * v + (1e4 + 1000.0 * eps * (TAU * x).cos()) * y - 20.0;
                 worst = worst.max(r.abs() / 20.0);
             }
             worst

@@ -18,8 +18,10 @@
 //! gearbox does not settle on it. [`ResponseOptions::stability`] adds the Floquet growth
 //! rate at every speed ([`crate::stability`]) so that those speeds are marked.
 //!
-//! Conventions: sun speeds in rpm, forces in N, deflections in m; mesh deflections
-//! positive in compression (the torque presses every mesh's teeth together); the damping
+//! Conventions: sun speeds in rpm, forces in N, deflections in m; mesh forces positive
+//! in compression, which is the sense of each mesh's static force (the torque presses
+//! every mesh's teeth together; a mesh whose model deflection is negative under it, as the
+//! paper model's ring-planet meshes, is turned); the damping
 //! is the gearbox's modal damping ratio on the modes of the mean stiffness (the same
 //! damping as [`crate::simulate::Damping::Modal`] without damage).
 
@@ -48,8 +50,9 @@ pub const MAX_HARMONICS: usize = 100;
 pub const MAX_UNKNOWNS: usize = 2400;
 /// The most speeds of one sweep.
 pub const MAX_POINTS: usize = 100_000;
-/// A peak must stand this far (relative) above the higher of the minima on its two sides.
-const PEAK_PROMINENCE: f64 = 0.02;
+/// A peak of the dynamic increment `K_v - 1` must stand this far (relative to its own
+/// increment) above the higher of the minima on its two sides.
+const PEAK_PROMINENCE: f64 = 0.1;
 /// The most peaks listed.
 const MAX_PEAKS: usize = 24;
 
@@ -177,10 +180,11 @@ pub struct ForcedResponse {
     /// dynamic deflection ([`HarmonicBalance::halved`]; an estimate from above while the
     /// error falls at least fourfold per doubling).
     pub truncation: Vec<f64>,
-    /// True where the highest kept excitation, `H f_mesh / q`, reaches the highest
-    /// natural frequency: only there does [`ForcedResponse::truncation`] bound the error
-    /// (below it, a stiffness that jumps excites modes the balance leaves out; raise the
-    /// harmonics or use a smooth waveform).
+    /// False where the stiffness jumps (rectangular waveform, damage window) and the
+    /// highest kept excitation, `H f_mesh / q` with `H` the base harmonics, falls short
+    /// of the highest natural frequency: the jumps then excite modes the balance leaves
+    /// out, and [`ForcedResponse::truncation`] is no bound (raise the harmonics or use a
+    /// smooth waveform). A smooth waveform's harmonics end, and it is always true.
     pub resolved: Vec<bool>,
     /// Highest natural frequency, Hz.
     pub highest_natural_hz: f64,
@@ -265,6 +269,9 @@ pub fn option_errors(g: &Gearbox, s: &AnalysisSettings, o: &ResponseOptions) -> 
     e
 }
 
+/// A bearing's springs: `(stiffness, deflection form in modal coordinates)` each.
+pub type Springs = Vec<(f64, Vec<f64>)>;
+
 /// The harmonic-balance system of gearbox `g` under `s` at input torque `torque`, with the
 /// bearing outputs and mesh names.
 pub struct Prepared {
@@ -275,7 +282,7 @@ pub struct Prepared {
     /// Per mesh: its component.
     pub mesh_components: Vec<Component>,
     /// Per bearing: its component and its springs as `(stiffness, modal row)`.
-    pub bearings: Vec<(Component, Vec<(f64, Vec<f64>)>)>,
+    pub bearings: Vec<(Component, Springs)>,
     /// Mode group of each elastic mode (index into the modal analysis's groups, from 1),
     /// with its frequency, Hz.
     pub mode_group: Vec<(usize, f64)>,
@@ -319,7 +326,7 @@ pub fn prepare(
             .collect()
     };
     let modal_load = modal_row(&load.iter().copied().enumerate().collect::<Vec<_>>());
-    let mut bearings: Vec<(Component, Vec<(f64, Vec<f64>)>)> = Vec::new();
+    let mut bearings: Vec<(Component, Springs)> = Vec::new();
     for t in &model.terms {
         if t.kind != EnergyKind::Strain || t.component.is_mesh() {
             continue;
@@ -359,7 +366,7 @@ pub fn prepare(
 
 /// Sample phases over the base period (in base periods, [0, 1)): an even grid with both
 /// sides of every stiffness breakpoint, where a piecewise-constant force jumps.
-fn sample_phases(p: &Prepared) -> (Vec<f64>, usize) {
+fn sample_phases(p: &Prepared) -> Vec<f64> {
     let h = p.system.harmonics;
     let count = (16 * h).max(256);
     let q = f64::from(p.system.period);
@@ -369,7 +376,7 @@ fn sample_phases(p: &Prepared) -> (Vec<f64>, usize) {
         x.push((b + 1e-9).rem_euclid(1.0));
         x.push((b - 1e-9).rem_euclid(1.0));
     }
-    (x, count)
+    x
 }
 
 /// What one speed gives.
@@ -391,8 +398,8 @@ struct Evaluator<'a> {
     stiffness: Vec<Vec<f64>>,
     /// `z[s][k] = e^{i 2 pi k x_s}`, k = 0..=H.
     z: Vec<Vec<C64>>,
-    /// The samples of the even grid come first: this many.
-    even: usize,
+    /// Mean relative stiffness `s̄_m` per mesh.
+    mean_stiffness: Vec<f64>,
 }
 
 struct Evaluated {
@@ -403,7 +410,10 @@ struct Evaluated {
 
 impl<'a> Evaluator<'a> {
     fn new(p: &'a Prepared) -> Self {
-        let (phases, even) = sample_phases(p);
+        let phases = sample_phases(p);
+        let mean_stiffness = (0..p.system.meshes.len())
+            .map(|m| p.schedule.mean(m))
+            .collect();
         let q = f64::from(p.system.period);
         let stiffness = p
             .system
@@ -430,13 +440,19 @@ impl<'a> Evaluator<'a> {
             phases,
             stiffness,
             z,
-            even,
+            mean_stiffness,
         }
     }
 
     fn series(&self, c: &[C64], s: usize) -> f64 {
         let z = &self.z[s];
-        c[0].re + 2.0 * c[1..].iter().zip(&z[1..]).map(|(a, b)| (a * b).re).sum::<f64>()
+        c[0].re
+            + 2.0
+                * c[1..]
+                    .iter()
+                    .zip(&z[1..])
+                    .map(|(a, b)| (a * b).re)
+                    .sum::<f64>()
     }
 
     /// The largest difference of the mesh deflections of `b` from `a`'s, relative to the
@@ -464,14 +480,12 @@ impl<'a> Evaluator<'a> {
         let mut force = Vec::new();
         let mut deflection_pp = Vec::new();
         for (m, d) in sol.deflection.iter().enumerate() {
-            let (mut hi, mut lo, mut dhi, mut dlo, mut mean) = (
+            let (mut hi, mut lo, mut dhi, mut dlo) = (
                 f64::NEG_INFINITY,
                 f64::INFINITY,
                 f64::NEG_INFINITY,
                 f64::INFINITY,
-                0.0,
             );
-            let even = self.even;
             for s in 0..samples {
                 let v = self.series(d, s);
                 let w = self.stiffness[m][s] * v;
@@ -479,10 +493,20 @@ impl<'a> Evaluator<'a> {
                 lo = lo.min(w);
                 dhi = dhi.max(v);
                 dlo = dlo.min(v);
-                if s < even {
-                    mean += w / even as f64;
-                }
             }
+            // The mean force from the harmonics, `k0 (s̄ d_0 + sum_{j != 0} c_-j d_j)`: the
+            // term that the balance at harmonic 0 sets against the load, so the means
+            // carry the torque exactly, whatever the truncation.
+            let (k0, _) = &self.p.system.meshes[m];
+            let c = &self.p.system.variation[m];
+            let mean = k0
+                * (self.mean_stiffness[m] * d[0].re
+                    + 2.0
+                        * d[1..]
+                            .iter()
+                            .zip(&c[1..])
+                            .map(|(dj, cj)| (cj.conj() * dj).re)
+                            .sum::<f64>());
             force.push((hi, lo, mean));
             deflection_pp.push(dhi - dlo);
         }
@@ -539,11 +563,12 @@ pub fn forced_response(
     }
     let p = prepare(g, s, o.torque, o.harmonics)?;
     let ev = Evaluator::new(&p);
-    let quasi = p.system.solve(0.0).ok_or_else(|| {
-        AnalysisError::SimulationFailed {
+    let quasi = p
+        .system
+        .solve(0.0)
+        .ok_or_else(|| AnalysisError::SimulationFailed {
             cause: "the quasi-static balance is singular".into(),
-        }
-    })?;
+        })?;
     let qs = ev.evaluate(&quasi);
     let limit = crate::simulate::deflection_limit(g);
     let largest = quasi
@@ -551,7 +576,7 @@ pub fn forced_response(
         .iter()
         .map(|d| d[0].re.abs())
         .fold(0.0, f64::max);
-    if !(largest <= limit) {
+    if largest.is_nan() || largest > limit {
         return Err(InvalidGearbox {
             errors: vec![FieldError::new(
                 "torque",
@@ -565,6 +590,19 @@ pub fn forced_response(
         }
         .into());
     }
+    // The sense of compression of each mesh is that of its static force: the torque
+    // presses every mesh's teeth together, whatever the sign of the model's deflection
+    // (the paper model's ring-planet deflections are negative under it).
+    let sense: Vec<f64> = qs.force.iter().map(|f| f.2.signum()).collect();
+    let turn = |e: &mut Evaluated| {
+        for (f, s) in e.force.iter_mut().zip(&sense) {
+            if *s < 0.0 {
+                *f = (-f.1, -f.0, -f.2);
+            }
+        }
+    };
+    let mut qs = qs;
+    turn(&mut qs);
     let kin = Kinematics::of(g);
     let mesh_hz: Vec<f64> = o.sun_rpm.iter().map(|&r| kin.mesh_hz(r)).collect();
     let halved = p.system.halved();
@@ -574,7 +612,8 @@ pub fn forced_response(
         .map(|&f| {
             let sol = p.system.solve(f)?;
             let half = halved.solve(f)?;
-            let e = ev.evaluate(&sol);
+            let mut e = ev.evaluate(&sol);
+            turn(&mut e);
             let truncation = ev.difference(&sol, &half);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             Some(AtSpeed {
@@ -650,6 +689,10 @@ pub fn forced_response(
     let highest = p.mode_group.iter().map(|x| x.1).fold(0.0, f64::max);
     let reach = p.system.harmonics as f64 / f64::from(p.system.period);
     let out_mesh_hz = mesh_hz.clone();
+    // Only a stiffness that jumps has harmonics without end.
+    let jumps = p.schedule.meshes.iter().any(|m| m.window.is_some())
+        || (p.schedule.waveform == crate::stiffness::Waveform::Rectangular
+            && p.schedule.amplitude > 0.0);
     let mut mode_hz: Vec<(usize, f64)> = p.mode_group.clone();
     mode_hz.dedup_by_key(|x| x.0);
     let mut out = ForcedResponse {
@@ -668,7 +711,7 @@ pub fn forced_response(
         truncation: at.iter().map(|a| a.truncation).collect(),
         resolved: out_mesh_hz
             .iter()
-            .map(|f| reach * f >= highest)
+            .map(|f| !jumps || reach * f >= highest)
             .collect(),
         highest_natural_hz: highest,
         contact_loss: at
@@ -718,7 +761,7 @@ pub fn prominent_maxima(v: &[f64]) -> Vec<usize> {
 /// The peaks of the largest dynamic factor, each labelled from its speed's solution.
 fn peaks(p: &Prepared, r: &ForcedResponse) -> Vec<Peak> {
     let worst = r.worst_factor();
-    let values: Vec<f64> = worst.iter().map(|w| w.0).collect();
+    let values: Vec<f64> = worst.iter().map(|w| w.0 - 1.0).collect();
     let mut idx = prominent_maxima(&values);
     idx.sort_by(|&a, &b| values[b].total_cmp(&values[a]));
     idx.truncate(MAX_PEAKS);
@@ -727,6 +770,9 @@ fn peaks(p: &Prepared, r: &ForcedResponse) -> Vec<Peak> {
     idx.into_iter()
         .filter_map(|j| {
             let (factor, m) = worst[j];
+            if values[j] <= 0.0 {
+                return None;
+            }
             let sol = p.system.solve(r.mesh_hz[j])?;
             let b = &p.system.meshes[m].1;
             // The dynamic deflection of mesh m split by mode group and harmonic.
@@ -775,7 +821,7 @@ mod tests {
 
     #[test]
     fn prominent_maxima_skip_ripples() {
-        let v = [1.0, 1.2, 1.0, 1.001, 1.0005, 1.5, 1.4, 1.41, 1.0];
+        let v = [1.0, 1.2, 1.0, 1.001, 1.0005, 1.5, 1.4, 1.43, 1.0];
         assert_eq!(prominent_maxima(&v), vec![1, 5]);
     }
 }

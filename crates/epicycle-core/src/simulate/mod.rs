@@ -1026,7 +1026,11 @@ struct Setup {
 /// The load of `torque` on the sun with the balancing carrier load, its static
 /// deflection in the elastic subspace, and the first sun-planet mesh's static deflection
 /// (the signs turned so that it presses the teeth together).
-pub(crate) fn static_solution(model: &Model, modes: &modal::Modes, torque: f64) -> (Vec<f64>, Vec<f64>, f64) {
+pub(crate) fn static_solution(
+    model: &Model,
+    modes: &modal::Modes,
+    torque: f64,
+) -> (Vec<f64>, Vec<f64>, f64) {
     let mut load: Vec<f64> = balanced_torque_load(model, modes)
         .iter()
         .map(|f| torque * f)

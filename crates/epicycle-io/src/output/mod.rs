@@ -7,6 +7,7 @@ pub mod frequencies;
 pub mod load_sharing;
 pub mod modes;
 pub mod pairs;
+pub mod response;
 pub mod signals;
 
 use epicycle_core::model::Model;

@@ -133,7 +133,13 @@ fn cases() -> Vec<Case> {
 /// equations moves by the exponential of the augmented matrix `[[A, e], [0, 0]]` (`e` the
 /// static load on `y''`), so one base period is `z -> Phi z + c` exactly and the periodic
 /// state is `(I - Phi)^-1 c`. Returns the mesh deflections at `phases` (base periods).
-fn shooting(g: &Gearbox, a: &AnalysisSettings, torque: f64, mesh_hz: f64, phases: &[f64]) -> Vec<Vec<f64>> {
+fn shooting(
+    g: &Gearbox,
+    a: &AnalysisSettings,
+    torque: f64,
+    mesh_hz: f64,
+    phases: &[f64],
+) -> Vec<Vec<f64>> {
     use epicycle_core::perturbation::{self, Coupling};
     use epicycle_core::stability::{expm::expm, ParametricSystem};
     use faer::linalg::solvers::Solve;
@@ -227,7 +233,10 @@ fn against_shooting(g: &Gearbox, a: &AnalysisSettings, rpm: f64, harmonics: usiz
 /// halving estimate the analysis reports bounds the true error from above.
 #[test]
 fn rectangular_balance_converges_to_the_exact_periodic_solution() {
-    for c in cases().into_iter().filter(|c| c.waveform == Waveform::Rectangular) {
+    for c in cases()
+        .into_iter()
+        .filter(|c| c.waveform == Waveform::Rectangular)
+    {
         let mut g = c.gearbox.clone();
         g.damping_ratio = c.zeta;
         let a = settings(&c);
@@ -277,12 +286,19 @@ fn rectangular_balance_converges_to_the_exact_periodic_solution() {
 /// quartered) and within 1e-3 of the dynamic deflection at the finer step.
 #[test]
 fn smooth_balance_is_the_settled_time_integration() {
-    for c in cases().into_iter().filter(|c| c.waveform == Waveform::Cosine) {
+    for c in cases()
+        .into_iter()
+        .filter(|c| c.waveform == Waveform::Cosine)
+    {
         for &rpm in &c.speeds {
             let (coarse, scale) = compare(&c, rpm, 2, 16);
             let (fine, _) = compare(&c, rpm, 8, 16);
             println!("{} at {rpm} rpm: dynamic deflection {scale:.3e} m, difference {coarse:.2e} (h), {fine:.2e} (h/4)", c.label);
-            assert!(fine < coarse / 12.0, "{} at {rpm} rpm: {coarse} then {fine}", c.label);
+            assert!(
+                fine < coarse / 12.0,
+                "{} at {rpm} rpm: {coarse} then {fine}",
+                c.label
+            );
             assert!(fine < 1e-3, "{} at {rpm} rpm: {fine}", c.label);
         }
     }
@@ -293,12 +309,19 @@ fn smooth_balance_is_the_settled_time_integration() {
 /// balance falls about fourfold when the step is quartered: it is the integrator's error.
 #[test]
 fn rectangular_time_integration_converges_to_the_balance() {
-    for c in cases().into_iter().filter(|c| c.waveform == Waveform::Rectangular) {
+    for c in cases()
+        .into_iter()
+        .filter(|c| c.waveform == Waveform::Rectangular)
+    {
         for &rpm in &c.speeds {
             let (coarse, scale) = compare(&c, rpm, 2, 64);
             let (fine, _) = compare(&c, rpm, 8, 64);
             println!("{} at {rpm} rpm: dynamic deflection {scale:.3e} m, difference {coarse:.2e} (h), {fine:.2e} (h/4)", c.label);
-            assert!(fine < coarse / 3.0, "{} at {rpm} rpm: {coarse} then {fine}", c.label);
+            assert!(
+                fine < coarse / 3.0,
+                "{} at {rpm} rpm: {coarse} then {fine}",
+                c.label
+            );
         }
     }
 }

@@ -1,0 +1,136 @@
+//! `epicycle response`: the forced response under load across a speed range, by harmonic
+//! balance: dynamic mesh forces and factors, transmission errors, bearing forces, and the
+//! peaks labelled with their mode and excitation order.
+
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use epicycle_core::loadsharing::MAX_TORQUE;
+use epicycle_core::response::{
+    forced_response, option_errors, ResponseOptions, DEFAULT_HARMONICS, MAX_HARMONICS, MAX_POINTS,
+};
+use epicycle_core::Model;
+use epicycle_io::output::response::{response_csv, response_json, response_table};
+use epicycle_io::output::Provenance;
+use epicycle_io::units;
+
+use crate::error::{InputError, Problems};
+use crate::options::{Input, OutFormat, OutputFile, Quiet, TableFormat};
+use crate::parse::{parse_usize, parse_value, speed_range, TO_RPM};
+
+/// The options of `epicycle response`.
+#[derive(Args)]
+pub(crate) struct ResponseArgs {
+    #[command(flatten)]
+    input: Input,
+    /// Sun speed range, e.g. 100rpm..6000rpm.
+    #[arg(long, default_value = "100rpm..6000rpm", allow_hyphen_values = true)]
+    speed: String,
+    /// Number of speeds, evenly spaced over the range (default 1000).
+    #[arg(long, allow_hyphen_values = true)]
+    points: Option<String>,
+    /// Input torque on the sun (default 100 N m), balanced by the carrier.
+    #[arg(long, allow_hyphen_values = true)]
+    torque: Option<String>,
+    /// Mesh-frequency harmonics kept by the balance (default 12; a stiffness that jumps
+    /// needs them to reach the highest natural frequency, which the output checks).
+    #[arg(long, allow_hyphen_values = true)]
+    harmonics: Option<String>,
+    /// Skip the Floquet stability of each speed.
+    #[arg(long)]
+    no_stability: bool,
+    #[command(flatten)]
+    format: TableFormat,
+    #[command(flatten)]
+    quiet: Quiet,
+    #[command(flatten)]
+    out: OutputFile,
+}
+
+/// Runs `epicycle response`.
+pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
+    let mut pr = Problems::default();
+    let range = match speed_range("speed", &args.speed) {
+        Ok((lo, _)) if lo <= 0.0 => {
+            pr.push(format!(
+                "--speed {}: sun speeds must be positive",
+                args.speed
+            ));
+            None
+        }
+        other => pr.take(other),
+    };
+    let points = match &args.points {
+        Some(t) => pr.take(parse_usize("points", t, 2, MAX_POINTS)),
+        None => Some(1000),
+    };
+    let torque = match &args.torque {
+        Some(t) => pr
+            .take(parse_value("torque", t, units::Kind::Torque))
+            .and_then(|v| {
+                if v > 0.0 && v <= MAX_TORQUE {
+                    Some(v)
+                } else {
+                    pr.push(format!(
+                        "--torque {t}: the torque must be positive and at most {MAX_TORQUE:e} N m"
+                    ));
+                    None
+                }
+            }),
+        None => Some(100.0),
+    };
+    let harmonics = match &args.harmonics {
+        Some(t) => pr.take(parse_usize("harmonics", t, 1, MAX_HARMONICS)),
+        None => Some(DEFAULT_HARMONICS),
+    };
+    pr.push_some(args.out.problem());
+    pr.finish("response options", false)?;
+    let (Some((lo, hi)), Some(points), Some(torque), Some(harmonics)) =
+        (range, points, torque, harmonics)
+    else {
+        unreachable!("a missing option was reported above");
+    };
+    let (lo, hi) = (lo * TO_RPM, hi * TO_RPM);
+    let speeds: Vec<f64> = (0..points)
+        .map(|i| lo + (hi - lo) * i as f64 / (points - 1) as f64)
+        .collect();
+    let loaded = args.input.load()?;
+    let g = &loaded.gearbox;
+    let a = &loaded.settings;
+    let options = ResponseOptions {
+        sun_rpm: speeds,
+        torque,
+        harmonics,
+        stability: !args.no_stability,
+    };
+    // The rules that need the gearbox (the base period of a damaged tooth), as flag errors.
+    let errors = option_errors(g, a, &options);
+    if !errors.is_empty() {
+        let lines: Vec<String> = errors
+            .iter()
+            .map(|e| format!("--{} {}: {}", e.path, e.value, e.rule))
+            .collect();
+        bail!(InputError(lines.join("\n")));
+    }
+    let bar = args
+        .quiet
+        .bar(points as u64, "{msg} [{bar:40}] {pos}/{len} ({eta})");
+    bar.set_message("harmonic balance");
+    let r = forced_response(g, a, &options, &|done| bar.set_position(done as u64))
+        .context("forced response failed")?;
+    bar.finish_and_clear();
+    let model = Model::new(g, a.model);
+    let p = Provenance::new(&g.name, &loaded.source, &model);
+    let text = args.format.render(
+        || response_table(&p, &r),
+        || response_json(&p, &r),
+        || response_csv(&p, &r),
+    )?;
+    args.out.write(&text)?;
+    // The table says it itself; the data formats carry it per speed (`resolved`).
+    if !matches!(args.format.format, OutFormat::Table) {
+        if let Some(note) = epicycle_io::output::response::unresolved_note(&r) {
+            args.quiet.note(format_args!("note: {note}"));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,234 @@
+//! The forced response over speed as a table, JSON and CSV.
+
+use epicycle_core::response::ForcedResponse;
+use serde_json::{json, Value};
+
+use super::Provenance;
+
+/// Speeds where the kept harmonics miss the highest natural frequency, as a phrase (empty
+/// when every speed is resolved).
+pub fn unresolved_note(r: &ForcedResponse) -> Option<String> {
+    let bad: Vec<f64> = r
+        .sun_rpm
+        .iter()
+        .zip(&r.resolved)
+        .filter(|(_, ok)| !**ok)
+        .map(|(s, _)| *s)
+        .collect();
+    let hi = bad.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lowest, lowest_mesh) =
+        r.sun_rpm
+            .iter()
+            .zip(&r.mesh_hz)
+            .fold((f64::INFINITY, f64::INFINITY), |a, (&s, &f)| {
+                if s < a.0 {
+                    (s, f)
+                } else {
+                    a
+                }
+            });
+    (!bad.is_empty()).then(|| {
+        format!(
+            "{} of {} speeds (up to {:.0} rpm) keep harmonics below the highest natural frequency ({:.0} Hz): there a stiffness that jumps excites modes the balance leaves out and the truncation estimate is not a bound; raise --harmonics ({:.0} reach it from {:.0} rpm up) or use a smooth waveform",
+            bad.len(),
+            r.sun_rpm.len(),
+            hi,
+            r.highest_natural_hz,
+            (r.highest_natural_hz / lowest_mesh).ceil(),
+            lowest
+        )
+    })
+}
+
+/// The speeds of Floquet instability as a phrase.
+fn unstable_note(r: &ForcedResponse) -> Option<String> {
+    let u = r.unstable.as_ref()?;
+    let speeds: Vec<f64> = r
+        .sun_rpm
+        .iter()
+        .zip(u)
+        .filter(|(_, x)| **x)
+        .map(|(s, _)| *s)
+        .collect();
+    (!speeds.is_empty()).then(|| {
+        format!(
+            "PARAMETRIC INSTABILITY (Floquet) at {} of {} speeds, from {:.0} to {:.0} rpm: the periodic response there is unstable and the gearbox does not settle on it",
+            speeds.len(),
+            r.sun_rpm.len(),
+            speeds[0],
+            speeds[speeds.len() - 1]
+        )
+    })
+}
+
+/// The table of `epicycle response`: the settings, the labelled peaks and, per mesh and
+/// bearing, the worst value over the speeds.
+pub fn response_table(p: &Provenance, r: &ForcedResponse) -> String {
+    let mut o = p.table_title("forced response by harmonic balance");
+    o.push_str(&format!(
+        "torque {} N m on the sun; {} waveform, eps {}; damping ratio {}; {} mesh harmonics (base period {} mesh periods, {} unknowns per speed)\n",
+        r.torque_nm, r.waveform, r.eps, r.damping_ratio, r.harmonics, r.period, r.unknowns
+    ));
+    let (lo, hi) = (r.sun_rpm[0], r.sun_rpm[r.sun_rpm.len() - 1]);
+    o.push_str(&format!(
+        "{} sun speeds from {lo:.1} to {hi:.1} rpm (mesh {:.1} to {:.1} Hz); largest truncation estimate {:.2e}\n",
+        r.sun_rpm.len(),
+        r.mesh_hz[0],
+        r.mesh_hz[r.mesh_hz.len() - 1],
+        r.truncation.iter().copied().fold(0.0, f64::max)
+    ));
+    for note in [unresolved_note(r), unstable_note(r)].into_iter().flatten() {
+        o.push_str(&format!("note: {note}\n"));
+    }
+    let lost = r.contact_loss.iter().filter(|x| **x).count();
+    if lost > 0 {
+        o.push_str(&format!(
+            "CONTACT LOSS at {lost} speeds: a mesh force falls below zero, the teeth separate and this linear result does not hold there\n"
+        ));
+    }
+    o.push_str("\npeaks of the largest dynamic factor:\n");
+    o.push_str(&format!(
+        "{:>10}  {:>10}  {:>7}  {:<20}  {:>5}  {:>10}  {:>6}  {:>6}\n",
+        "sun rpm", "mesh Hz", "K_v", "mesh", "mode", "mode Hz", "order", "share"
+    ));
+    if r.peaks.is_empty() {
+        o.push_str("  (none in the range)\n");
+    }
+    for k in &r.peaks {
+        o.push_str(&format!(
+            "{:>10.1}  {:>10.2}  {:>7.4}  {:<20}  {:>5}  {:>10.2}  {:>6.3}  {:>5.0}%\n",
+            k.sun_rpm,
+            k.mesh_hz,
+            k.dynamic_factor,
+            k.mesh,
+            k.mode_group,
+            k.mode_hz,
+            k.order,
+            100.0 * k.share
+        ));
+    }
+    o.push_str("\nmeshes (worst over the speeds):\n");
+    o.push_str(&format!(
+        "{:<20}  {:>12}  {:>8}  {:>12}  {:>8}  {:>12}  {:>12}\n",
+        "mesh", "static (N)", "max K_v", "at rpm", "min (N)", "STE pp (um)", "max DTE (um)"
+    ));
+    for m in &r.meshes {
+        let (j, kv) =
+            m.dynamic_factor
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |a, (j, &v)| if v > a.1 { (j, v) } else { a },
+                );
+        let min = m.min_force_n.iter().copied().fold(f64::INFINITY, f64::min);
+        let dte = m.dte_pp_m.iter().copied().fold(0.0, f64::max);
+        o.push_str(&format!(
+            "{:<20}  {:>12.2}  {:>8.4}  {:>12.1}  {:>8.1}  {:>12.4}  {:>12.4}\n",
+            m.name,
+            m.static_force_n,
+            kv,
+            r.sun_rpm[j],
+            min,
+            m.static_te_pp_m * 1e6,
+            dte * 1e6
+        ));
+    }
+    if !r.bearings.is_empty() {
+        o.push_str("\nbearings and supports (worst over the speeds; resultant of the translational springs):\n");
+        o.push_str(&format!(
+            "{:<20}  {:>12}  {:>12}  {:>12}  {:>12}\n",
+            "bearing", "static (N)", "max (N)", "at rpm", "dynamic (N)"
+        ));
+        for b in &r.bearings {
+            let (j, mx) =
+                b.max_force_n
+                    .iter()
+                    .enumerate()
+                    .fold(
+                        (0, f64::NEG_INFINITY),
+                        |a, (j, &v)| if v > a.1 { (j, v) } else { a },
+                    );
+            let dy = b.dynamic_amplitude_n.iter().copied().fold(0.0, f64::max);
+            o.push_str(&format!(
+                "{:<20}  {:>12.2}  {:>12.2}  {:>12.1}  {:>12.2}\n",
+                b.name, b.static_force_n, mx, r.sun_rpm[j], dy
+            ));
+        }
+    }
+    o.push_str("\n(-o FILE --format csv writes every speed; --format json everything)\n");
+    o
+}
+
+/// The JSON of `epicycle response --format json`.
+pub fn response_json(p: &Provenance, r: &ForcedResponse) -> Value {
+    p.document(json!({ "response": r }))
+}
+
+/// The CSV of `epicycle response --format csv`: one row per speed, per mesh its maximum
+/// and minimum force, dynamic factor and DTE, per bearing its maximum and dynamic force.
+pub fn response_csv(p: &Provenance, r: &ForcedResponse) -> String {
+    let mut o = p.csv_header("forced response");
+    o.push_str(&format!(
+        "# torque {} N m; {} waveform, eps {}; damping ratio {}; {} mesh harmonics; static mesh forces (N): {}\n",
+        r.torque_nm,
+        r.waveform,
+        r.eps,
+        r.damping_ratio,
+        r.harmonics,
+        r.meshes
+            .iter()
+            .map(|m| format!("{} {}", m.key, m.static_force_n))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    let mut head = vec![
+        "sun_rpm".to_string(),
+        "mesh_hz".into(),
+        "truncation".into(),
+        "resolved".into(),
+        "contact_loss".into(),
+    ];
+    if r.growth_rate.is_some() {
+        head.push("floquet_growth_rate_per_s".into());
+        head.push("floquet_unstable".into());
+    }
+    for m in &r.meshes {
+        for q in ["max_force_n", "min_force_n", "dynamic_factor", "dte_pp_m"] {
+            head.push(format!("{}_{q}", m.key));
+        }
+    }
+    for b in &r.bearings {
+        for q in ["max_force_n", "dynamic_force_n"] {
+            head.push(format!("{}_{q}", b.key));
+        }
+    }
+    o.push_str(&head.join(","));
+    o.push('\n');
+    for j in 0..r.sun_rpm.len() {
+        let mut row = vec![
+            r.sun_rpm[j].to_string(),
+            r.mesh_hz[j].to_string(),
+            r.truncation[j].to_string(),
+            r.resolved[j].to_string(),
+            r.contact_loss[j].to_string(),
+        ];
+        if let (Some(g), Some(u)) = (&r.growth_rate, &r.unstable) {
+            row.push(g[j].to_string());
+            row.push(u[j].to_string());
+        }
+        for m in &r.meshes {
+            row.push(m.max_force_n[j].to_string());
+            row.push(m.min_force_n[j].to_string());
+            row.push(m.dynamic_factor[j].to_string());
+            row.push(m.dte_pp_m[j].to_string());
+        }
+        for b in &r.bearings {
+            row.push(b.max_force_n[j].to_string());
+            row.push(b.dynamic_amplitude_n[j].to_string());
+        }
+        o.push_str(&row.join(","));
+        o.push('\n');
+    }
+    o
+}
