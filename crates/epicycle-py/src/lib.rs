@@ -1543,8 +1543,22 @@ impl GearboxCore {
                 &mut errors,
             );
         }
-        let torque = opt_quantity(torque, "torque", units::Kind::Torque, &mut errors)
-            .map(|t| t.unwrap_or(100.0));
+        let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
+            Some(Some(t)) if t > 0.0 && t <= epicycle_core::loadsharing::MAX_TORQUE => Some(t),
+            Some(Some(t)) => {
+                errors.push(FieldError::new(
+                    "torque",
+                    format!("{} N m", show_f64(t)),
+                    format!(
+                        "the torque must be positive and at most {:e} N m",
+                        epicycle_core::loadsharing::MAX_TORQUE
+                    ),
+                ));
+                None
+            }
+            Some(None) => Some(100.0),
+            None => None,
+        };
         let harmonics = integer(
             harmonics,
             "harmonics",
@@ -1561,7 +1575,7 @@ impl GearboxCore {
             errors.extend(
                 response::option_errors(self.g(), self.a(), &o)
                     .into_iter()
-                    .filter(|e| e.path != "speed"),
+                    .filter(|e| e.path != "speed" && e.path != "torque"),
             );
         }
         check(py, "the response options", errors)?;

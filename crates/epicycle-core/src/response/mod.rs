@@ -603,6 +603,22 @@ pub fn forced_response(
     };
     let mut qs = qs;
     turn(&mut qs);
+    // The dynamic factor divides by the static force: it must be a (normal) number.
+    if let Some((m, f)) = qs
+        .force
+        .iter()
+        .enumerate()
+        .find(|(_, f)| !(f.2.is_normal() && f.2 > 0.0))
+    {
+        return Err(AnalysisError::SimulationFailed {
+            cause: format!(
+                "the static force of the {} under {} N m is {} N: it underflows (a torque too small for double precision, or masses and stiffnesses too many orders of magnitude apart), and the dynamic factor has nothing to be taken against",
+                p.mesh_components[m].label(),
+                short_number(o.torque),
+                short_number(f.2)
+            ),
+        });
+    }
     let kin = Kinematics::of(g);
     let mesh_hz: Vec<f64> = o.sun_rpm.iter().map(|&r| kin.mesh_hz(r)).collect();
     let halved = p.system.halved();
@@ -724,7 +740,58 @@ pub fn forced_response(
         peaks: Vec::new(),
     };
     out.peaks = peaks(&p, &out);
+    check_finite(&out)?;
     Ok(out)
+}
+
+/// Every number of the result is finite, or the error names the first that is not.
+fn check_finite(r: &ForcedResponse) -> Result<(), AnalysisError> {
+    let mut series: Vec<(String, &Vec<f64>)> = vec![("truncation".into(), &r.truncation)];
+    for m in &r.meshes {
+        series.push((format!("{} maximum force", m.name), &m.max_force_n));
+        series.push((format!("{} minimum force", m.name), &m.min_force_n));
+        series.push((format!("{} dynamic factor", m.name), &m.dynamic_factor));
+        series.push((format!("{} transmission error", m.name), &m.dte_pp_m));
+    }
+    for b in &r.bearings {
+        series.push((format!("{} force", b.name), &b.max_force_n));
+        series.push((format!("{} dynamic force", b.name), &b.dynamic_amplitude_n));
+    }
+    if let Some(g) = &r.growth_rate {
+        series.push(("Floquet growth rate".into(), g));
+    }
+    for (name, v) in series {
+        if let Some(j) = v.iter().position(|x| !x.is_finite()) {
+            return Err(AnalysisError::SimulationFailed {
+                cause: format!(
+                    "the {name} at {} rpm is not a finite number: the gearbox's values are out of the range the balance can represent",
+                    short_number(r.sun_rpm[j])
+                ),
+            });
+        }
+    }
+    let statics = r
+        .meshes
+        .iter()
+        .map(|m| {
+            (
+                m.name.as_str(),
+                [m.static_force_n, m.quasi_static_max_n, m.static_te_pp_m],
+            )
+        })
+        .chain(
+            r.bearings
+                .iter()
+                .map(|b| (b.name.as_str(), [b.static_force_n, 0.0, 0.0])),
+        );
+    for (name, v) in statics {
+        if v.iter().any(|x| !x.is_finite()) {
+            return Err(AnalysisError::SimulationFailed {
+                cause: format!("the static solution of the {name} is not a finite number"),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Indices of the local maxima of `v` that stand [`PEAK_PROMINENCE`] above the higher of
