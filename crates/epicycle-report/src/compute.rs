@@ -1,5 +1,6 @@
 //! Runs the analyses, with the same library calls as the command-line tool's commands.
 
+use epicycle_core::response::{self, ForcedResponse, ResponseOptions};
 use epicycle_core::frequencies::{self, campbell, Characteristic};
 use epicycle_core::modal::rotating::{
     CriticalSpeeds, RotatingModes, RotatingSystem, RAD_S_PER_RPM, SEARCH_POINTS,
@@ -80,6 +81,9 @@ pub struct Results {
     /// The modes against carrier speed and the critical speeds (none for the torsional
     /// model, which has no translation for a turning carrier to act on).
     pub carrier_sweep: Option<CarrierSweep>,
+    /// The forced response under the simulation's torque over the stability map's speeds
+    /// (`epicycle response`), or why it was left out.
+    pub forced: Result<ForcedResponse, String>,
     /// The fault families in the simulated signal ([`frequencies::fault_family`]): the
     /// simulated faults', and the file's damaged tooth's unless a simulated tooth fault
     /// replaces it.
@@ -318,9 +322,12 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
 
     progress("modes against carrier speed", 0.9);
     let carrier_sweep = carrier_sweep(&model, g, s).map_err(analysis("carrier-speed sweep"))?;
+    progress("forced response", 0.95);
+    let forced = forced(g, a, s, settings.input_torque)?;
 
     Ok(Results {
         carrier_sweep,
+        forced,
         gearbox: g.clone(),
         settings: a.clone(),
         warnings: loaded.warnings.iter().map(|w| w.to_string()).collect(),
@@ -350,6 +357,36 @@ fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     (0..n)
         .map(|i| lo + (hi - lo) * i as f64 / (n - 1).max(1) as f64)
         .collect()
+}
+
+/// Speeds of the forced response.
+const FORCED_POINTS: usize = 400;
+
+/// The forced response over the stability map's speed range at `torque` (100 N m when the
+/// simulation runs unloaded), with the default harmonics; left out, with the reason, for a
+/// damaged tooth (its long base period makes the balance too large for a report).
+fn forced(
+    g: &Gearbox,
+    a: &AnalysisSettings,
+    s: &Settings,
+    torque: f64,
+) -> Result<Result<ForcedResponse, String>, ReportError> {
+    let q = a.mesh_variation.damage_period(g);
+    if q > 1 {
+        return Ok(Err(format!(
+            "The damaged tooth makes the base period {q} mesh periods long, and the balance \
+             {q} times larger per harmonic: too large for the report. Run `epicycle response` \
+             with few harmonics (docs/forced-response.md)."
+        )));
+    }
+    let torque = if torque > 0.0 { torque } else { 100.0 };
+    let o = ResponseOptions {
+        torque,
+        ..ResponseOptions::new(linspace(s.stability_rpm.0, s.stability_rpm.1, FORCED_POINTS))
+    };
+    response::forced_response(g, a, &o, &|_| {})
+        .map(Ok)
+        .map_err(analysis("forced response"))
 }
 
 /// Carrier speeds of the sweep's figure.

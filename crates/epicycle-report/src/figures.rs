@@ -122,6 +122,22 @@ pub fn all(r: &Results, s: &Settings) -> Result<Vec<Figure>, ReportError> {
             (920, 520),
         )?);
     }
+    if let Some(((title, caption, plot), (t2, c2, p2))) = forced_response(r) {
+        out.push(figure(
+            "forced-response",
+            &title,
+            caption,
+            Plot::Xy(plot),
+            (920, 500),
+        )?);
+        out.push(figure(
+            "forced-campbell",
+            &t2,
+            c2,
+            Plot::Xy(p2),
+            (920, 520),
+        )?);
+    }
     let (title, caption, plot) = spectrum(r, s);
     out.push(figure(
         "spectrum",
@@ -929,6 +945,189 @@ fn carrier_speed(r: &Results) -> Option<(String, String, XyPlot)> {
             y_range: Some((0.0, 1.05 * top_hz)),
         },
     ))
+}
+
+type Titled = (String, String, XyPlot);
+
+/// The dynamic factor against speed, and the labelled peaks on the Campbell diagram.
+fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
+    let f = r.forced.as_ref().ok()?;
+    let (lo, hi) = (*f.sun_rpm.first()?, *f.sun_rpm.last()?);
+    // The worst mesh of each family at each speed.
+    let family = |ring: bool| -> Vec<(f64, f64)> {
+        (0..f.sun_rpm.len())
+            .map(|j| {
+                let k = f
+                    .meshes
+                    .iter()
+                    .filter(|m| m.name.starts_with("ring") == ring)
+                    .map(|m| m.dynamic_factor[j])
+                    .fold(f64::NEG_INFINITY, f64::max);
+                (f.sun_rpm[j], k)
+            })
+            .collect()
+    };
+    let sun = family(false);
+    let ring = family(true);
+    let top = sun
+        .iter()
+        .chain(&ring)
+        .map(|p| p.1)
+        .fold(1.0, f64::max);
+    let bottom = sun
+        .iter()
+        .chain(&ring)
+        .map(|p| p.1)
+        .fold(1.0, f64::min);
+    let pad = 0.08 * (top - bottom).max(1e-6);
+    let mut series = vec![
+        Series {
+            name: "sun-planet meshes (largest)".into(),
+            points: sun,
+            colour: 0,
+            mark: Mark::Line,
+        },
+        Series {
+            name: "ring-planet meshes (largest)".into(),
+            points: ring,
+            colour: 1,
+            mark: Mark::Line,
+        },
+    ];
+    if let Some(u) = &f.unstable {
+        let points: Vec<(f64, f64)> = f
+            .sun_rpm
+            .iter()
+            .zip(u)
+            .filter(|(_, x)| **x)
+            .map(|(s, _)| (*s, 1.0))
+            .collect();
+        if !points.is_empty() {
+            series.push(Series {
+                name: "Floquet unstable".into(),
+                points,
+                colour: 3,
+                mark: Mark::Cross,
+            });
+        }
+    }
+    let shown: Vec<&epicycle_core::response::Peak> = {
+        let mut p: Vec<_> = f.peaks.iter().collect();
+        p.sort_by(|a, b| b.dynamic_factor.total_cmp(&a.dynamic_factor));
+        p.truncate(6);
+        p
+    };
+    series.push(Series {
+        name: "labelled peaks".into(),
+        points: f.peaks.iter().map(|p| (p.sun_rpm, p.dynamic_factor)).collect(),
+        colour: 2,
+        mark: Mark::Circle,
+    });
+    let labels = shown
+        .iter()
+        .map(|p| Label {
+            at: (p.sun_rpm, p.dynamic_factor),
+            text: format!("mode {} x {}", p.mode_group, order_text(p.order)),
+        })
+        .collect();
+    let caption = format!(
+        "The largest dynamic factor K_v (largest dynamic mesh force over the static force) of \
+         the sun-planet and of the ring-planet meshes against sun speed, under {} N m \
+         (`epicycle response`: harmonic balance of the time-varying mesh stiffness, {} mesh \
+         harmonics, {} waveform, eps {}, damping ratio {}). Each labelled peak names the mode \
+         group and the mesh order that carry most of its dynamic deflection.",
+        f.torque_nm, f.harmonics, f.waveform, f.eps, f.damping_ratio
+    );
+    let first = (
+        "Dynamic factor against speed".into(),
+        caption,
+        XyPlot {
+            title: "Dynamic mesh factor against sun speed".into(),
+            x_label: "sun speed (rpm)".into(),
+            y_label: "dynamic factor K_v".into(),
+            log_y: false,
+            series,
+            labels,
+            x_range: Some((lo, hi)),
+            y_range: Some((bottom - pad, top + pad)),
+        },
+    );
+    // Campbell: natural frequencies, the mesh orders of the peaks, and each peak where
+    // its order meets its mode.
+    let f_top = f.mode_hz.iter().copied().fold(0.0, f64::max).max(1.0);
+    let y_top = 1.1 * f_top;
+    let mut series: Vec<Series> = f
+        .mode_hz
+        .iter()
+        .enumerate()
+        .map(|(k, &hz)| Series {
+            name: if k == 0 {
+                "natural frequencies".into()
+            } else {
+                String::new()
+            },
+            points: vec![(lo, hz), (hi, hz)],
+            colour: 9,
+            mark: Mark::Dashed,
+        })
+        .collect();
+    let mut orders: Vec<f64> = f.peaks.iter().map(|p| p.order).collect();
+    orders.sort_by(f64::total_cmp);
+    orders.dedup();
+    for (k, order) in orders.iter().enumerate() {
+        let mesh_per_rpm = f.mesh_hz[0] / f.sun_rpm[0];
+        let end = (y_top / (order * mesh_per_rpm)).min(hi);
+        series.push(Series {
+            name: if k == 0 {
+                "mesh orders of the peaks".into()
+            } else {
+                String::new()
+            },
+            points: vec![(lo, order * mesh_per_rpm * lo), (end, order * mesh_per_rpm * end)],
+            colour: 0,
+            mark: Mark::Line,
+        });
+    }
+    series.push(Series {
+        name: "peaks".into(),
+        points: f.peaks.iter().map(|p| (p.sun_rpm, p.excitation_hz)).collect(),
+        colour: 3,
+        mark: Mark::Circle,
+    });
+    let labels = shown
+        .iter()
+        .map(|p| Label {
+            at: (p.sun_rpm, p.excitation_hz),
+            text: format!("K_v {:.3}", p.dynamic_factor),
+        })
+        .collect();
+    let second = (
+        "Forced-response peaks on the Campbell diagram".into(),
+        "The natural frequencies (dashed), the mesh orders that drive the forced-response \
+         peaks (lines: order times the mesh frequency) and each peak at its speed and \
+         excitation frequency: a peak sits where its order crosses its mode."
+            .to_string(),
+        XyPlot {
+            title: "Forced-response peaks on the Campbell diagram".into(),
+            x_label: "sun speed (rpm)".into(),
+            y_label: "frequency (Hz)".into(),
+            log_y: false,
+            series,
+            labels,
+            x_range: Some((lo, hi)),
+            y_range: Some((0.0, y_top)),
+        },
+    );
+    Some((first, second))
+}
+
+/// A mesh order for a label: an integer as such, a fraction to three decimals.
+fn order_text(order: f64) -> String {
+    if (order - order.round()).abs() < 1e-9 {
+        format!("{:.0} f_mesh", order)
+    } else {
+        format!("{order:.3} f_mesh")
+    }
 }
 
 fn campbell(r: &Results, s: &Settings) -> (String, String, XyPlot) {

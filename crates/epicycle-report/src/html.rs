@@ -139,6 +139,7 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
         ("stability", "Stability map"),
         ("campbell", "Campbell diagram"),
         ("carrier-speed", "Modes against carrier speed"),
+        ("forced-response", "Forced response under load"),
         ("spectrum", "Simulated spectrum"),
         ("fe", "FE comparison"),
     ] {
@@ -304,6 +305,14 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
     carrier_speed_section(&mut o, r);
     if let Some(i) = fig("carrier-speed") {
         figure_html(&mut o, &figures[i], i + 1);
+    }
+
+    o.push_str("<h2 id=\"forced-response\">Forced response under load</h2>\n");
+    forced_response_section(&mut o, r);
+    for name in ["forced-response", "forced-campbell"] {
+        if let Some(i) = fig(name) {
+            figure_html(&mut o, &figures[i], i + 1);
+        }
     }
 
     o.push_str("<h2 id=\"spectrum\">Simulated spectrum</h2>\n");
@@ -598,6 +607,103 @@ fn resonances_section(o: &mut String, r: &Results, paper: bool) {
              waveform.</p>\n",
         );
     }
+}
+
+fn forced_response_section(o: &mut String, r: &Results) {
+    let f = match &r.forced {
+        Ok(f) => f,
+        Err(why) => {
+            let _ = writeln!(o, "<p>{}</p>", esc(why));
+            return;
+        }
+    };
+    let (lo, hi) = (f.sun_rpm[0], f.sun_rpm[f.sun_rpm.len() - 1]);
+    let _ = writeln!(
+        o,
+        "<p>The steady periodic response under {} N m on the sun, at {} sun speeds from \
+         {lo:.0} to {hi:.0} rpm, by harmonic balance of the time-varying mesh stiffness \
+         ({} mesh harmonics, {} unknowns per speed; <code>epicycle response</code>, \
+         docs/forced-response.md). The dynamic factor K_v is the largest dynamic mesh force \
+         over the mean static force; the largest truncation estimate is {:.1e}.</p>",
+        f.torque_nm,
+        f.sun_rpm.len(),
+        f.harmonics,
+        f.unknowns,
+        f.truncation.iter().copied().fold(0.0, f64::max)
+    );
+    let notes = [
+        epicycle_io::output::response::unresolved_note(f),
+        f.unstable.as_ref().and_then(|u| {
+            let n = u.iter().filter(|x| **x).count();
+            (n > 0).then(|| {
+                format!(
+                    "{n} of the speeds are Floquet unstable: the periodic response is not reached there"
+                )
+            })
+        }),
+        {
+            let n = f.contact_loss.iter().filter(|x| **x).count();
+            (n > 0).then(|| {
+                format!(
+                    "at {n} speeds a mesh force falls below zero: the teeth separate, and the linear result does not hold there"
+                )
+            })
+        },
+    ];
+    for n in notes.into_iter().flatten() {
+        let _ = writeln!(o, "<p><strong>Note:</strong> {}</p>", esc(&n));
+    }
+    head(
+        o,
+        &[
+            "sun rpm",
+            "mesh Hz",
+            "K_v",
+            "mesh",
+            "mode group",
+            "mode (Hz)",
+            "mesh order",
+            "share",
+        ],
+    );
+    if f.peaks.is_empty() {
+        o.push_str("<tr><td colspan=\"8\">no peak in the range</td></tr>\n");
+    }
+    for p in &f.peaks {
+        let _ = writeln!(
+            o,
+            "<tr><td>{:.0}</td><td>{:.1}</td><td>{:.4}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{:.3}</td><td>{:.0}%</td></tr>",
+            p.sun_rpm,
+            p.mesh_hz,
+            p.dynamic_factor,
+            esc(&p.mesh),
+            p.mode_group,
+            p.mode_hz,
+            p.order,
+            100.0 * p.share
+        );
+    }
+    o.push_str("</table>\n");
+    head(
+        o,
+        &["bearing", "static force (N)", "largest force (N)", "at sun rpm"],
+    );
+    for b in &f.bearings {
+        let (j, mx) = b
+            .max_force_n
+            .iter()
+            .enumerate()
+            .fold((0, f64::NEG_INFINITY), |a, (j, &v)| if v > a.1 { (j, v) } else { a });
+        let _ = writeln!(
+            o,
+            "<tr><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{:.0}</td></tr>",
+            esc(&b.name),
+            b.static_force_n,
+            mx,
+            f.sun_rpm[j]
+        );
+    }
+    o.push_str("</table>\n");
 }
 
 fn carrier_speed_section(o: &mut String, r: &Results) {

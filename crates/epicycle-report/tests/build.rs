@@ -16,9 +16,13 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
     assert!(is_paper_case(&loaded.gearbox));
     let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
     // 8 mode groups, 2 energy charts, stiffness and its detail, resonances, 5 responses, stability,
-    // Campbell, the modes against carrier speed, spectrum, the sensor path.
-    assert_eq!(r.figures.len(), 8 + 2 + 2 + 1 + 5 + 5);
-    assert!(r.figures.iter().any(|f| f.name == "carrier-speed"));
+    // Campbell, the modes against carrier speed, the forced response and its peaks on the
+    // Campbell diagram, spectrum, the sensor path.
+    assert_eq!(r.figures.len(), 8 + 2 + 2 + 1 + 5 + 7);
+    for name in ["carrier-speed", "forced-response", "forced-campbell"] {
+        assert!(r.figures.iter().any(|f| f.name == name), "{name}");
+    }
+    assert!(r.html.contains("<h2 id=\"forced-response\">Forced response under load</h2>"));
     assert!(r.html.contains(
         "Divergence boundaries (a frequency passes through zero), carrier rpm: 224085, 243069"
     ));
