@@ -1,6 +1,5 @@
 //! Runs the analyses, with the same library calls as the command-line tool's commands.
 
-use epicycle_core::response::{self, ForcedResponse, ResponseOptions};
 use epicycle_core::frequencies::{self, campbell, Characteristic};
 use epicycle_core::modal::rotating::{
     CriticalSpeeds, RotatingModes, RotatingSystem, RAD_S_PER_RPM, SEARCH_POINTS,
@@ -8,6 +7,7 @@ use epicycle_core::modal::rotating::{
 use epicycle_core::modal::{self, Modes};
 use epicycle_core::model::equations::{self, Equations};
 use epicycle_core::perturbation::{self, response::FrequencyResponse, ResonanceAnalysis};
+use epicycle_core::response::{self, ForcedResponse, ResponseOptions};
 use epicycle_core::signal::{self, Spectrum};
 use epicycle_core::simulate::{self, Simulation, SimulationSettings};
 use epicycle_core::stability::{self, map::StabilityMap};
@@ -382,7 +382,11 @@ fn forced(
     let torque = if torque > 0.0 { torque } else { 100.0 };
     let o = ResponseOptions {
         torque,
-        ..ResponseOptions::new(linspace(s.stability_rpm.0, s.stability_rpm.1, FORCED_POINTS))
+        ..ResponseOptions::new(linspace(
+            s.stability_rpm.0,
+            s.stability_rpm.1,
+            FORCED_POINTS,
+        ))
     };
     response::forced_response(g, a, &o, &|_| {})
         .map(Ok)

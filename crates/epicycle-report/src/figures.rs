@@ -969,16 +969,8 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
     };
     let sun = family(false);
     let ring = family(true);
-    let top = sun
-        .iter()
-        .chain(&ring)
-        .map(|p| p.1)
-        .fold(1.0, f64::max);
-    let bottom = sun
-        .iter()
-        .chain(&ring)
-        .map(|p| p.1)
-        .fold(1.0, f64::min);
+    let top = sun.iter().chain(&ring).map(|p| p.1).fold(1.0, f64::max);
+    let bottom = sun.iter().chain(&ring).map(|p| p.1).fold(1.0, f64::min);
     let pad = 0.08 * (top - bottom).max(1e-6);
     let mut series = vec![
         Series {
@@ -1019,7 +1011,11 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
     };
     series.push(Series {
         name: "labelled peaks".into(),
-        points: f.peaks.iter().map(|p| (p.sun_rpm, p.dynamic_factor)).collect(),
+        points: f
+            .peaks
+            .iter()
+            .map(|p| (p.sun_rpm, p.dynamic_factor))
+            .collect(),
         colour: 2,
         mark: Mark::Circle,
     });
@@ -1083,14 +1079,21 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
             } else {
                 String::new()
             },
-            points: vec![(lo, order * mesh_per_rpm * lo), (end, order * mesh_per_rpm * end)],
+            points: vec![
+                (lo, order * mesh_per_rpm * lo),
+                (end, order * mesh_per_rpm * end),
+            ],
             colour: 0,
             mark: Mark::Line,
         });
     }
     series.push(Series {
         name: "peaks".into(),
-        points: f.peaks.iter().map(|p| (p.sun_rpm, p.excitation_hz)).collect(),
+        points: f
+            .peaks
+            .iter()
+            .map(|p| (p.sun_rpm, p.excitation_hz))
+            .collect(),
         colour: 3,
         mark: Mark::Circle,
     });

@@ -686,14 +686,22 @@ fn forced_response_section(o: &mut String, r: &Results) {
     o.push_str("</table>\n");
     head(
         o,
-        &["bearing", "static force (N)", "largest force (N)", "at sun rpm"],
+        &[
+            "bearing",
+            "static force (N)",
+            "largest force (N)",
+            "at sun rpm",
+        ],
     );
     for b in &f.bearings {
-        let (j, mx) = b
-            .max_force_n
-            .iter()
-            .enumerate()
-            .fold((0, f64::NEG_INFINITY), |a, (j, &v)| if v > a.1 { (j, v) } else { a });
+        let (j, mx) =
+            b.max_force_n
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::NEG_INFINITY),
+                    |a, (j, &v)| if v > a.1 { (j, v) } else { a },
+                );
         let _ = writeln!(
             o,
             "<tr><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{:.0}</td></tr>",

@@ -22,7 +22,9 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
     for name in ["carrier-speed", "forced-response", "forced-campbell"] {
         assert!(r.figures.iter().any(|f| f.name == name), "{name}");
     }
-    assert!(r.html.contains("<h2 id=\"forced-response\">Forced response under load</h2>"));
+    assert!(r
+        .html
+        .contains("<h2 id=\"forced-response\">Forced response under load</h2>"));
     assert!(r.html.contains(
         "Divergence boundaries (a frequency passes through zero), carrier rpm: 224085, 243069"
     ));
