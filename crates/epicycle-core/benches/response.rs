@@ -69,7 +69,10 @@ fn best(mut f: impl FnMut()) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-fn input(c: &Case) -> (Value, Vec<Vec<Vec<(f64, f64)>>>) {
+/// Per speed, per mesh, per harmonic: `(re, im)` of the deflection.
+type Deflections = Vec<Vec<Vec<(f64, f64)>>>;
+
+fn input(c: &Case) -> (Value, Deflections) {
     let p = response::prepare(&c.g, &c.a, 100.0, DEFAULT_HARMONICS).expect("prepare");
     let s = &p.system;
     let kin = epicycle_core::geometry::Kinematics::of(&c.g);
