@@ -48,6 +48,9 @@ pub struct HarmonicBalance {
     pub harmonics: usize,
     /// Base period, mesh periods.
     pub period: u32,
+    /// Harmonic modal forces beyond the static load: `(k, F_k per mode)`, the force
+    /// `2 Re{F_k e^{i k Omega t}}` (k from 1; none for the gearbox's own excitation).
+    pub forcing: Vec<(usize, Vec<C64>)>,
 }
 
 /// The steady periodic response at one speed.
@@ -100,28 +103,164 @@ impl HarmonicBalance {
             .collect()
     }
 
-    /// The stiffness-variation force on the modes at harmonic `k` from the deflection
-    /// harmonics `d` (`d[m][j]`, j = 0..=H): `sum_m k0_m b_m sum_j c_{m,k-j} d_{m,j}`.
-    fn variation_force(&self, k: i64, d: &[Vec<C64>]) -> Vec<C64> {
-        let n = self.omega.len();
+    /// Harmonic `k` of mesh `m`'s stiffness-variation force from the deflection
+    /// harmonics `d` (`d[m][j]`, j = 0..=H): `k0_m sum_j c_{m,k-j} d_{m,j}`.
+    fn mesh_variation_force(&self, m: usize, k: i64, d: &[Vec<C64>]) -> C64 {
         let h = self.harmonics as i64;
-        let mut f = vec![C64::new(0.0, 0.0); n];
-        for (m, (k0, b)) in self.meshes.iter().enumerate() {
-            let mut s = C64::new(0.0, 0.0);
-            for j in -h..=h {
-                let dj = if j >= 0 {
-                    d[m][j as usize]
-                } else {
-                    d[m][(-j) as usize].conj()
-                };
-                s += self.c(m, k - j) * dj;
-            }
-            let s = s * *k0;
-            for (fi, bi) in f.iter_mut().zip(b) {
-                *fi += s * *bi;
+        let mut s = C64::new(0.0, 0.0);
+        for j in -h..=h {
+            let dj = if j >= 0 {
+                d[m][j as usize]
+            } else {
+                d[m][(-j) as usize].conj()
+            };
+            s += self.c(m, k - j) * dj;
+        }
+        s * self.meshes[m].0
+    }
+
+    /// Base angular frequency at mesh frequency `mesh_hz`, rad/s.
+    pub fn base_omega(&self, mesh_hz: f64) -> f64 {
+        TAU * mesh_hz / f64::from(self.period)
+    }
+
+    /// Index of `Re d_{m,k}` among the real unknowns (`Re d_0`, then `Re d_k, Im d_k` for
+    /// k = 1..=H, per mesh).
+    pub fn col_re(&self, m: usize, k: usize) -> usize {
+        m * (2 * self.harmonics + 1) + if k == 0 { 0 } else { 2 * k - 1 }
+    }
+
+    /// Index of `Im d_{m,k}` (k >= 1).
+    pub fn col_im(&self, m: usize, k: usize) -> usize {
+        m * (2 * self.harmonics + 1) + 2 * k
+    }
+
+    /// `G_{nm}(k)` for k = 0..=H at base angular frequency `w_base`.
+    pub fn transfer(&self, w_base: f64) -> Vec<Vec<Vec<C64>>> {
+        let n = self.omega.len();
+        (0..=self.harmonics as i64)
+            .map(|k| {
+                let inv = self.inverse_dynamic(k, w_base);
+                self.meshes
+                    .iter()
+                    .map(|(_, bn)| {
+                        self.meshes
+                            .iter()
+                            .map(|(_, bm)| (0..n).map(|i| inv[i] * (bn[i] * bm[i])).sum::<C64>())
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The real matrix `I + G(k) W` of the deflection harmonics, where the coupling of
+    /// `d_{m,j}` into harmonic `k` is `weight(m, k - j)` (for the linear balance
+    /// `k0_m c_{m,k-j}`; for the nonlinear one's Newton step, the harmonics of the
+    /// tangent stiffness less its mean).
+    pub fn matrix(&self, g: &[Vec<Vec<C64>>], weight: &dyn Fn(usize, i64) -> C64) -> Mat<f64> {
+        let nm = self.meshes.len();
+        let h = self.harmonics;
+        let size = self.unknowns();
+        let mut a = Mat::<f64>::zeros(size, size);
+        for k in 0..=h {
+            let ki = k as i64;
+            for nr in 0..nm {
+                let (row_re, row_im) = (self.col_re(nr, k), self.col_im(nr, k));
+                a[(row_re, self.col_re(nr, k))] += 1.0;
+                if k > 0 {
+                    a[(row_im, self.col_im(nr, k))] += 1.0;
+                }
+                for m in 0..nm {
+                    let gk = g[k][nr][m];
+                    // d_{m,0} is real.
+                    let a0 = gk * weight(m, ki);
+                    a[(row_re, self.col_re(m, 0))] += a0.re;
+                    if k > 0 {
+                        a[(row_im, self.col_re(m, 0))] += a0.im;
+                    }
+                    for j in 1..=h {
+                        let ji = j as i64;
+                        // d_j = u + i v, d_-j = u - i v.
+                        let plus = gk * weight(m, ki - ji);
+                        let minus = gk * weight(m, ki + ji);
+                        let cu = plus + minus;
+                        let cv = (plus - minus) * C64::new(0.0, 1.0);
+                        a[(row_re, self.col_re(m, j))] += cu.re;
+                        a[(row_re, self.col_im(m, j))] += cv.re;
+                        if k > 0 {
+                            a[(row_im, self.col_re(m, j))] += cu.im;
+                            a[(row_im, self.col_im(m, j))] += cv.im;
+                        }
+                    }
+                }
             }
         }
-        f
+        a
+    }
+
+    /// The deflection harmonics the load alone gives, `b_n^T D_k^-1 F_k`: the static load
+    /// at k = 0 and the harmonic forcing, as the real right-hand side.
+    pub fn linear_deflection(&self, w_base: f64) -> Vec<f64> {
+        let n = self.omega.len();
+        let mut rhs = vec![0.0; self.unknowns()];
+        for (nr, (_, b)) in self.meshes.iter().enumerate() {
+            let inv0 = self.inverse_dynamic(0, w_base);
+            let lin: C64 = (0..n).map(|i| inv0[i] * (b[i] * self.load[i])).sum();
+            rhs[self.col_re(nr, 0)] = lin.re;
+            for (k, f) in &self.forcing {
+                if *k == 0 || *k > self.harmonics {
+                    continue;
+                }
+                let inv = self.inverse_dynamic(*k as i64, w_base);
+                let v: C64 = (0..n).map(|i| inv[i] * f[i] * b[i]).sum();
+                rhs[self.col_re(nr, *k)] += v.re;
+                rhs[self.col_im(nr, *k)] += v.im;
+            }
+        }
+        rhs
+    }
+
+    /// The deflection harmonics `d[m][k]`, k = 0..=H, from the real unknowns `x`.
+    pub fn deflections(&self, x: &[f64]) -> Vec<Vec<C64>> {
+        (0..self.meshes.len())
+            .map(|m| {
+                (0..=self.harmonics)
+                    .map(|k| {
+                        let im = if k == 0 { 0.0 } else { x[self.col_im(m, k)] };
+                        C64::new(x[self.col_re(m, k)], im)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The modal response `Y_k = D_k^-1 (F_k - P_k)` from the deflection harmonics and the
+    /// mesh forces' harmonics `p[m][k]` beyond the mean stiffness (k = 0..=H).
+    pub fn modal_response(&self, w_base: f64, p: &[Vec<C64>]) -> Vec<Vec<C64>> {
+        let n = self.omega.len();
+        (0..=self.harmonics)
+            .map(|k| {
+                let inv = self.inverse_dynamic(k as i64, w_base);
+                (0..n)
+                    .map(|i| {
+                        let mut f = if k == 0 {
+                            C64::new(self.load[i], 0.0)
+                        } else {
+                            self.forcing
+                                .iter()
+                                .filter(|(kk, _)| *kk == k)
+                                .map(|(_, v)| v[i])
+                                .sum()
+                        };
+                        for (m, (_, b)) in self.meshes.iter().enumerate() {
+                            f -= p[m][k] * b[i];
+                        }
+                        inv[i] * f
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     /// The steady periodic response at mesh frequency `mesh_hz` (0: the quasi-static
@@ -133,91 +272,26 @@ impl HarmonicBalance {
         let nm = self.meshes.len();
         let h = self.harmonics;
         let hi = h as i64;
-        let w_base = TAU * mesh_hz / f64::from(self.period);
-        let stride = 2 * h + 1;
-        let size = nm * stride;
-        // Real unknowns per mesh: Re d_0, then (Re d_k, Im d_k) for k = 1..=H.
-        let col_re = |m: usize, k: usize| m * stride + if k == 0 { 0 } else { 2 * k - 1 };
-        let col_im = |m: usize, k: usize| m * stride + 2 * k;
-        let inv: Vec<Vec<C64>> = (0..=hi).map(|k| self.inverse_dynamic(k, w_base)).collect();
-        let mut a = Mat::<f64>::zeros(size, size);
-        let mut rhs = Mat::<f64>::zeros(size, 1);
-        for k in 0..=h {
-            // G_{nm}(k) = sum_i b_n,i b_m,i / D_k,i.
-            let g: Vec<Vec<C64>> = self
-                .meshes
-                .iter()
-                .map(|(_, bn)| {
-                    self.meshes
-                        .iter()
-                        .map(|(_, bm)| (0..n).map(|i| inv[k][i] * (bn[i] * bm[i])).sum::<C64>())
-                        .collect()
-                })
-                .collect();
-            for nr in 0..nm {
-                let (row_re, row_im) = (col_re(nr, k), col_im(nr, k));
-                a[(row_re, col_re(nr, k))] += 1.0;
-                if k > 0 {
-                    a[(row_im, col_im(nr, k))] += 1.0;
-                }
-                if k == 0 {
-                    let lin: C64 = (0..n)
-                        .map(|i| inv[0][i] * (self.meshes[nr].1[i] * self.load[i]))
-                        .sum();
-                    rhs[(row_re, 0)] = lin.re;
-                }
-                for (m, (k0, _)) in self.meshes.iter().enumerate() {
-                    let gk = g[nr][m] * *k0;
-                    let ki = k as i64;
-                    // d_{m,0} is real.
-                    let a0 = gk * self.c(m, ki);
-                    a[(row_re, col_re(m, 0))] += a0.re;
-                    if k > 0 {
-                        a[(row_im, col_re(m, 0))] += a0.im;
-                    }
-                    for j in 1..=h {
-                        let ji = j as i64;
-                        // d_j = u + i v, d_-j = u - i v.
-                        let plus = gk * self.c(m, ki - ji);
-                        let minus = gk * self.c(m, ki + ji);
-                        let cu = plus + minus;
-                        let cv = (plus - minus) * C64::new(0.0, 1.0);
-                        a[(row_re, col_re(m, j))] += cu.re;
-                        a[(row_re, col_im(m, j))] += cv.re;
-                        if k > 0 {
-                            a[(row_im, col_re(m, j))] += cu.im;
-                            a[(row_im, col_im(m, j))] += cv.im;
-                        }
-                    }
-                }
-            }
-        }
+        let w_base = self.base_omega(mesh_hz);
+        let size = self.unknowns();
+        let g = self.transfer(w_base);
+        let a = self.matrix(&g, &|m, hh| self.c(m, hh) * self.meshes[m].0);
+        let lin = self.linear_deflection(w_base);
+        let rhs = Mat::<f64>::from_fn(size, 1, |i, _| lin[i]);
         let x = a.partial_piv_lu().solve(&rhs);
         if (0..size).any(|i| !x[(i, 0)].is_finite()) {
             return None;
         }
-        let deflection: Vec<Vec<C64>> = (0..nm)
+        let xs: Vec<f64> = (0..size).map(|i| x[(i, 0)]).collect();
+        let deflection = self.deflections(&xs);
+        let p: Vec<Vec<C64>> = (0..nm)
             .map(|m| {
-                (0..=h)
-                    .map(|k| {
-                        let im = if k == 0 { 0.0 } else { x[(col_im(m, k), 0)] };
-                        C64::new(x[(col_re(m, k), 0)], im)
-                    })
+                (0..=hi)
+                    .map(|k| self.mesh_variation_force(m, k, &deflection))
                     .collect()
             })
             .collect();
-        // The modal response from the deflections: Y_k = D_k^-1 (f delta_k0 - P_k).
-        let modal: Vec<Vec<C64>> = (0..=hi)
-            .map(|k| {
-                let p = self.variation_force(k, &deflection);
-                (0..n)
-                    .map(|i| {
-                        let f = if k == 0 { self.load[i] } else { 0.0 };
-                        inv[k as usize][i] * (f - p[i])
-                    })
-                    .collect()
-            })
-            .collect();
+        let modal = self.modal_response(w_base, &p);
         // Residual: the deflections the modal response gives against those solved for.
         let scale = deflection
             .iter()
@@ -282,6 +356,7 @@ mod tests {
             load: vec![20.0],
             harmonics: h,
             period: 1,
+            forcing: Vec::new(),
         }
     }
 

@@ -26,6 +26,7 @@
 //! damping as [`crate::simulate::Damping::Modal`] without damage).
 
 pub mod hb;
+pub mod nonlinear;
 
 use num_complex::Complex64 as C64;
 use rayon::prelude::*;
@@ -356,6 +357,7 @@ pub fn prepare(
             load: modal_load,
             harmonics: h,
             period: p.schedule.period,
+            forcing: Vec::new(),
         },
         mesh_components: schedule.meshes.iter().map(|m| m.component).collect(),
         schedule,

@@ -1,0 +1,693 @@
+//! Nonlinear mesh contact: a mesh transmits force only in compression (tooth separation),
+//! and with backlash the back flanks meet after a separation `b`. The periodic orbits are
+//! found by harmonic balance with the alternating frequency-time scheme, traced over
+//! speed by pseudo-arclength continuation (so that the branch can turn back at a fold
+//! and the jumps and hysteresis between up- and down-sweeps show), each with its Floquet
+//! stability.
+//!
+//! The mesh force is `W_m(t) = k0_m s_m(t) g(d_m(t))`, with `g(d) = d` in contact
+//! (`d >= 0`), `0` while the flanks are apart (`-b <= d < 0`) and `d + b` on the back
+//! flanks (`d < -b`). With the linear part of the mean stiffness kept on the left (the
+//! modes), the balance in the deflection harmonics of [`super::hb`] becomes
+//! `R(d) = d + G(k) N_k(d) - d_lin = 0`, `N_m(t) = k0_m s_m(t) g(d_m(t)) - k0_m s̄_m d_m(t)`:
+//! the harmonics `N_k` come from samples of one period (the time part), and the Newton
+//! step's Jacobian is the linear balance's matrix with the harmonics of the tangent
+//! stiffness `k0_m s_m(t) g'(d_m(t)) - k0_m s̄_m` in place of `k0_m c_{m,h}`. Without contact
+//! loss `g` is the identity and the balance is the linear one.
+//!
+//! The samples are midpoints of equal steps of the base period; the time-to-harmonic
+//! transform is a direct sum over them with a precomputed table (at 64 to a few hundred
+//! samples and up to 2H harmonics a table is as fast as an FFT and keeps the midpoints).
+//!
+//! Floquet stability: the variational equation of the orbit in the balanced modal state
+//! `[W y, y']` with the tangent stiffness, piecewise constant over the sample steps, as a
+//! product of matrix exponentials over one base period; the orbit is stable when the
+//! spectral radius is below 1.
+
+use faer::linalg::solvers::Solve;
+use faer::Mat;
+use num_complex::Complex64 as C64;
+
+use super::hb::HarmonicBalance;
+use crate::stiffness::MeshSchedule;
+
+const TAU: f64 = std::f64::consts::TAU;
+
+/// The contact law of every mesh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Separation at which the back flanks meet, m (`None`: they never do).
+    pub backlash: Option<f64>,
+}
+
+impl Contact {
+    /// `(g(d), g'(d))`.
+    pub fn law(&self, d: f64) -> (f64, f64) {
+        if d >= 0.0 {
+            (d, 1.0)
+        } else {
+            match self.backlash {
+                Some(b) if d < -b => (d + b, 1.0),
+                _ => (0.0, 0.0),
+            }
+        }
+    }
+}
+
+/// The nonlinear balance of a [`HarmonicBalance`] system.
+pub struct NonlinearBalance<'a> {
+    /// The linear system it extends.
+    pub hb: &'a HarmonicBalance,
+    /// The contact law.
+    pub contact: Contact,
+    /// `k0_m s_m` at each sample, N/m (`[m][s]`).
+    stiffness: Vec<Vec<f64>>,
+    /// `k0_m s̄_m`, N/m.
+    mean: Vec<f64>,
+    /// Sample phases (base periods).
+    phases: Vec<f64>,
+    /// `e^{i 2 pi k x_s}`, k = 0..=2H (`[s][k]`).
+    z: Vec<Vec<C64>>,
+}
+
+/// A periodic orbit.
+#[derive(Debug, Clone)]
+pub struct Orbit {
+    /// Mesh frequency, Hz.
+    pub mesh_hz: f64,
+    /// The real unknowns (deflection harmonics, [`HarmonicBalance::col_re`]).
+    pub x: Vec<f64>,
+    /// Largest mesh force over the period, per mesh, N.
+    pub max_force: Vec<f64>,
+    /// Smallest mesh deflection over the period, per mesh, m (below 0: separated).
+    pub min_deflection: Vec<f64>,
+    /// Largest fraction of the period any mesh spends out of contact.
+    pub separated: f64,
+    /// Floquet spectral radius, when computed.
+    pub spectral_radius: Option<f64>,
+    /// Newton iterations of its corrector.
+    pub iterations: usize,
+}
+
+impl Orbit {
+    /// Stable by Floquet (spectral radius below 1 by more than 1e-6), when computed.
+    pub fn stable(&self) -> Option<bool> {
+        self.spectral_radius.map(|r| r < 1.0 - 1e-6)
+    }
+}
+
+/// How a branch is traced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContinuationOptions {
+    /// Start and end of the mesh-frequency range, Hz (either order).
+    pub from_hz: f64,
+    /// End of the range, Hz.
+    pub to_hz: f64,
+    /// Largest arclength step, as a fraction of the range (scaled units).
+    pub max_step: f64,
+    /// The most orbits on the branch.
+    pub max_points: usize,
+    /// Floquet stability of every orbit.
+    pub floquet: bool,
+}
+
+impl Default for ContinuationOptions {
+    fn default() -> Self {
+        ContinuationOptions {
+            from_hz: 0.0,
+            to_hz: 0.0,
+            max_step: 0.01,
+            max_points: 2000,
+            floquet: true,
+        }
+    }
+}
+
+/// A traced branch of periodic orbits.
+#[derive(Debug, Clone)]
+pub struct Branch {
+    /// The orbits in order of arclength.
+    pub orbits: Vec<Orbit>,
+    /// Indices of the orbits where the mesh frequency turns back (folds).
+    pub folds: Vec<usize>,
+}
+
+impl<'a> NonlinearBalance<'a> {
+    /// The balance of `hb` whose stiffness signals `schedule` gives, with `contact`, on
+    /// `samples` points of the base period (at least `4 (2H + 1)`).
+    pub fn new(
+        hb: &'a HarmonicBalance,
+        schedule: &MeshSchedule,
+        contact: Contact,
+        samples: usize,
+    ) -> Self {
+        let means: Vec<f64> = (0..hb.meshes.len()).map(|m| schedule.mean(m)).collect();
+        Self::with_signals(
+            hb,
+            &|m, tau| schedule.value(m, tau),
+            &means,
+            contact,
+            samples,
+        )
+    }
+
+    /// As [`NonlinearBalance::new`] with the relative stiffness `value(m, tau)` (tau in mesh
+    /// periods) and its means given directly.
+    pub fn with_signals(
+        hb: &'a HarmonicBalance,
+        value: &dyn Fn(usize, f64) -> f64,
+        means: &[f64],
+        contact: Contact,
+        samples: usize,
+    ) -> Self {
+        let h = hb.harmonics;
+        let count = samples.max(4 * (2 * h + 1));
+        let q = f64::from(hb.period);
+        let phases: Vec<f64> = (0..count)
+            .map(|s| (s as f64 + 0.5) / count as f64)
+            .collect();
+        let stiffness = hb
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(m, (k0, _))| phases.iter().map(|&x| k0 * value(m, x * q)).collect())
+            .collect();
+        let mean = hb
+            .meshes
+            .iter()
+            .zip(means)
+            .map(|((k0, _), s)| k0 * s)
+            .collect();
+        let z = phases
+            .iter()
+            .map(|&x| {
+                (0..=2 * h)
+                    .map(|k| C64::from_polar(1.0, TAU * k as f64 * x))
+                    .collect()
+            })
+            .collect();
+        NonlinearBalance {
+            hb,
+            contact,
+            stiffness,
+            mean,
+            phases,
+            z,
+        }
+    }
+
+    /// Number of samples.
+    pub fn samples(&self) -> usize {
+        self.phases.len()
+    }
+
+    /// Mesh deflections at the samples (`[m][s]`).
+    pub fn deflection_samples(&self, x: &[f64]) -> Vec<Vec<f64>> {
+        let d = self.hb.deflections(x);
+        d.iter()
+            .map(|dm| {
+                self.z
+                    .iter()
+                    .map(|z| {
+                        dm[0].re
+                            + 2.0
+                                * dm[1..]
+                                    .iter()
+                                    .zip(&z[1..])
+                                    .map(|(a, b)| (a * b).re)
+                                    .sum::<f64>()
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Harmonics 0..=`top` of a sampled signal.
+    fn harmonics_of(&self, v: &[f64], top: usize) -> Vec<C64> {
+        let n = v.len() as f64;
+        (0..=top)
+            .map(|k| {
+                v.iter()
+                    .zip(&self.z)
+                    .map(|(x, z)| z[k].conj() * *x)
+                    .sum::<C64>()
+                    / n
+            })
+            .collect()
+    }
+
+    /// The nonlinear forces' and the tangent stiffness's harmonics at `x`: `N[m][k]`
+    /// (k = 0..=H) and `kappa[m][h]` (h = 0..=2H).
+    fn forces(&self, x: &[f64]) -> (Vec<Vec<C64>>, Vec<Vec<C64>>) {
+        let h = self.hb.harmonics;
+        let d = self.deflection_samples(x);
+        let mut nh = Vec::new();
+        let mut kh = Vec::new();
+        for (m, dm) in d.iter().enumerate() {
+            let (mut n, mut k) = (Vec::new(), Vec::new());
+            for (s, &v) in dm.iter().enumerate() {
+                let (g, dg) = self.contact.law(v);
+                n.push(self.stiffness[m][s] * g - self.mean[m] * v);
+                k.push(self.stiffness[m][s] * dg - self.mean[m]);
+            }
+            nh.push(self.harmonics_of(&n, h));
+            kh.push(self.harmonics_of(&k, 2 * h));
+        }
+        (nh, kh)
+    }
+
+    /// The residual `R(x)` at mesh frequency `mesh_hz`, and its Jacobian.
+    pub fn residual(&self, x: &[f64], mesh_hz: f64) -> (Vec<f64>, Mat<f64>) {
+        let hb = self.hb;
+        let w = hb.base_omega(mesh_hz);
+        let g = hb.transfer(w);
+        let (nh, kh) = self.forces(x);
+        let lin = hb.linear_deflection(w);
+        let mut r: Vec<f64> = x.iter().zip(&lin).map(|(a, b)| a - b).collect();
+        let nm = hb.meshes.len();
+        for k in 0..=hb.harmonics {
+            for n in 0..nm {
+                let v: C64 = (0..nm).map(|m| g[k][n][m] * nh[m][k]).sum();
+                r[hb.col_re(n, k)] += v.re;
+                if k > 0 {
+                    r[hb.col_im(n, k)] += v.im;
+                }
+            }
+        }
+        let weight = |m: usize, hh: i64| {
+            let a = hh.unsigned_abs() as usize;
+            match kh[m].get(a) {
+                Some(&v) if hh >= 0 => v,
+                Some(&v) => v.conj(),
+                None => C64::new(0.0, 0.0),
+            }
+        };
+        let j = hb.matrix(&g, &weight);
+        (r, j)
+    }
+
+    /// Newton's method from `x0` at `mesh_hz`: the orbit, or `None` when it does not
+    /// converge in 60 steps (a step below 1e-10 of the largest unknown).
+    pub fn solve(&self, mesh_hz: f64, x0: &[f64]) -> Option<(Vec<f64>, usize)> {
+        let mut x = x0.to_vec();
+        for it in 1..=60 {
+            let (r, j) = self.residual(&x, mesh_hz);
+            let rhs = Mat::<f64>::from_fn(r.len(), 1, |i, _| r[i]);
+            let dx = j.partial_piv_lu().solve(&rhs);
+            let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let mut step = 0.0f64;
+            for (i, xi) in x.iter_mut().enumerate() {
+                *xi -= dx[(i, 0)];
+                step = step.max(dx[(i, 0)].abs());
+            }
+            if !step.is_finite() {
+                return None;
+            }
+            if step <= 1e-10 * scale {
+                return Some((x, it));
+            }
+        }
+        None
+    }
+
+    /// The orbit's measures at `x`.
+    pub fn orbit(&self, mesh_hz: f64, x: Vec<f64>, iterations: usize, floquet: bool) -> Orbit {
+        let d = self.deflection_samples(&x);
+        let mut max_force = Vec::new();
+        let mut min_deflection = Vec::new();
+        let mut separated = 0.0f64;
+        for (m, dm) in d.iter().enumerate() {
+            let mut hi = f64::NEG_INFINITY;
+            let mut lo = f64::INFINITY;
+            let mut out = 0usize;
+            for (s, &v) in dm.iter().enumerate() {
+                hi = hi.max(self.stiffness[m][s] * self.contact.law(v).0);
+                lo = lo.min(v);
+                if self.contact.law(v).1 == 0.0 {
+                    out += 1;
+                }
+            }
+            max_force.push(hi);
+            min_deflection.push(lo);
+            separated = separated.max(out as f64 / dm.len() as f64);
+        }
+        let spectral_radius = floquet.then(|| self.spectral_radius(&x, mesh_hz));
+        Orbit {
+            mesh_hz,
+            x,
+            max_force,
+            min_deflection,
+            separated,
+            spectral_radius,
+            iterations,
+        }
+    }
+
+    /// Floquet spectral radius of the orbit `x` at `mesh_hz`: the product over the sample
+    /// steps of the exponentials of the variational equation's state matrix in
+    /// `[W y, y']`, with the tangent stiffness at the step's sample.
+    // The sample index runs over two tables (stiffness and deflection) at once.
+    #[allow(clippy::needless_range_loop)]
+    pub fn spectral_radius(&self, x: &[f64], mesh_hz: f64) -> f64 {
+        let hb = self.hb;
+        let n = hb.omega.len();
+        let n2 = 2 * n;
+        let d = self.deflection_samples(x);
+        let steps = self.samples();
+        let h = TAU / hb.base_omega(mesh_hz) / steps as f64;
+        let mut phi = Mat::<f64>::identity(n2, n2);
+        for s in 0..steps {
+            let mut a = Mat::<f64>::zeros(n2, n2);
+            for i in 0..n {
+                let w = hb.omega[i];
+                a[(i, n + i)] = w * h;
+                a[(n + i, i)] = -w * h;
+                a[(n + i, n + i)] = -2.0 * hb.zeta * w * h;
+            }
+            for (m, (_, b)) in hb.meshes.iter().enumerate() {
+                let kap = self.stiffness[m][s] * self.contact.law(d[m][s]).1 - self.mean[m];
+                if kap == 0.0 {
+                    continue;
+                }
+                for i in 0..n {
+                    for j in 0..n {
+                        a[(n + i, j)] -= kap * b[i] * b[j] / hb.omega[j] * h;
+                    }
+                }
+            }
+            phi = &crate::stability::expm::expm(&a) * &phi;
+        }
+        let mut dense: Vec<f64> = (0..n2 * n2).map(|k| phi[(k / n2, k % n2)]).collect();
+        crate::stability::hqr::spectral_radius(&mut dense, n2).unwrap_or(f64::INFINITY)
+    }
+
+    /// Traces the branch of orbits from `o.from_hz` to `o.to_hz` by pseudo-arclength
+    /// continuation, starting from the linear response.
+    ///
+    /// # Errors
+    /// A message when the first orbit does not converge or the continuation stalls
+    /// (the step falls below 1e-6 of the range), naming the mesh frequency.
+    pub fn continuation(&self, o: &ContinuationOptions) -> Result<Branch, String> {
+        let hb = self.hb;
+        let range = o.to_hz - o.from_hz;
+        if !(range.is_finite() && range != 0.0) {
+            return Err("the continuation needs two different mesh frequencies".into());
+        }
+        let start = hb
+            .solve(o.from_hz)
+            .ok_or_else(|| format!("the linear balance is singular at {} Hz", o.from_hz))?;
+        let mut x0 = vec![0.0; hb.unknowns()];
+        for (m, d) in start.deflection.iter().enumerate() {
+            for (k, v) in d.iter().enumerate() {
+                x0[hb.col_re(m, k)] = v.re;
+                if k > 0 {
+                    x0[hb.col_im(m, k)] = v.im;
+                }
+            }
+        }
+        let (x, it) = self
+            .solve(o.from_hz, &x0)
+            .ok_or_else(|| format!("no periodic orbit converged at {} Hz", o.from_hz))?;
+        let sx = x.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+        let sf = range.abs();
+        let size = x.len();
+        // Scaled state v = (x / sx, f / sf).
+        let scaled =
+            |x: &[f64], f: f64| -> Vec<f64> { x.iter().map(|v| v / sx).chain([f / sf]).collect() };
+        let mut orbits = vec![self.orbit(o.from_hz, x.clone(), it, o.floquet)];
+        let mut v = scaled(&x, o.from_hz);
+        let mut tangent = vec![0.0; size + 1];
+        tangent[size] = range.signum();
+        let mut ds = 0.5 * o.max_step;
+        let min_step = 1e-6;
+        while orbits.len() < o.max_points {
+            let pred: Vec<f64> = v.iter().zip(&tangent).map(|(a, t)| a + ds * t).collect();
+            match self.corrector(&pred, &tangent, sx, sf) {
+                Some((nv, iterations)) => {
+                    let f = nv[size] * sf;
+                    let step: Vec<f64> = nv.iter().zip(&v).map(|(a, b)| a - b).collect();
+                    let norm = step.iter().map(|s| s * s).sum::<f64>().sqrt();
+                    if norm == 0.0 {
+                        return Err(format!("the continuation stalled at {f:.6} Hz"));
+                    }
+                    tangent = step.iter().map(|s| s / norm).collect();
+                    v = nv;
+                    let xs: Vec<f64> = v[..size].iter().map(|a| a * sx).collect();
+                    orbits.push(self.orbit(f, xs, iterations, o.floquet));
+                    if (f - o.to_hz) * range.signum() >= 0.0 {
+                        break;
+                    }
+                    if iterations <= 3 {
+                        ds = (ds * 1.5).min(o.max_step);
+                    } else if iterations > 6 {
+                        ds *= 0.5;
+                    }
+                }
+                None => {
+                    ds *= 0.5;
+                    if ds < min_step {
+                        return Err(format!(
+                            "the continuation stalled at {:.6} Hz (the arclength step fell below {min_step:e} of the range)",
+                            v[size] * sf
+                        ));
+                    }
+                }
+            }
+        }
+        let folds = (1..orbits.len().saturating_sub(1))
+            .filter(|&i| {
+                let a = orbits[i].mesh_hz - orbits[i - 1].mesh_hz;
+                let b = orbits[i + 1].mesh_hz - orbits[i].mesh_hz;
+                a * b < 0.0
+            })
+            .collect();
+        Ok(Branch { orbits, folds })
+    }
+
+    /// Newton's method on the balance plus the arclength condition
+    /// `t . (v - pred) = 0`, in the scaled state; the state and its iterations.
+    fn corrector(&self, pred: &[f64], t: &[f64], sx: f64, sf: f64) -> Option<(Vec<f64>, usize)> {
+        let size = pred.len() - 1;
+        let mut v = pred.to_vec();
+        for it in 1..=12 {
+            let x: Vec<f64> = v[..size].iter().map(|a| a * sx).collect();
+            let f = v[size] * sf;
+            let (r, j) = self.residual(&x, f);
+            // dR/df by a forward difference (the balance depends on f through G(k)).
+            let df = 1e-7 * f.abs().max(1e-3);
+            let (r2, _) = self.residual(&x, f + df);
+            let mut a = Mat::<f64>::zeros(size + 1, size + 1);
+            let mut rhs = Mat::<f64>::zeros(size + 1, 1);
+            for i in 0..size {
+                for k in 0..size {
+                    a[(i, k)] = j[(i, k)] * sx;
+                }
+                a[(i, size)] = (r2[i] - r[i]) / df * sf;
+                rhs[(i, 0)] = r[i];
+            }
+            let mut c = 0.0;
+            for k in 0..=size {
+                a[(size, k)] = t[k];
+                c += t[k] * (v[k] - pred[k]);
+            }
+            rhs[(size, 0)] = c;
+            let dv = a.partial_piv_lu().solve(&rhs);
+            let mut step = 0.0f64;
+            for (k, vk) in v.iter_mut().enumerate() {
+                *vk -= dv[(k, 0)];
+                step = step.max(dv[(k, 0)].abs());
+            }
+            if !step.is_finite() {
+                return None;
+            }
+            let scale = r.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if step <= 1e-10 && scale.is_finite() {
+                return Some((v, it));
+            }
+        }
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::response::hb::Periodic;
+
+    const W: f64 = 100.0;
+    const ZETA: f64 = 0.05;
+    /// Static deflection 1, harmonic force amplitude `A` times the static load.
+    const A: f64 = 0.25;
+
+    /// The single-degree-of-freedom clearance (one-sided spring) oscillator
+    /// `y'' + 2 zeta w y' + w^2 g(y) = w^2 (1 + A cos(W_f t))`, as a one-mode, one-mesh
+    /// balance: the mesh is the spring, the static load presses it to a deflection of 1.
+    fn oscillator(h: usize) -> HarmonicBalance {
+        HarmonicBalance {
+            omega: vec![W],
+            zeta: ZETA,
+            meshes: vec![(W * W, vec![1.0])],
+            variation: vec![vec![C64::new(0.0, 0.0); 2 * h + 1]],
+            load: vec![W * W],
+            harmonics: h,
+            period: 1,
+            forcing: vec![(1, vec![C64::new(0.5 * A * W * W, 0.0)])],
+        }
+    }
+
+    fn balance(hb: &HarmonicBalance) -> NonlinearBalance<'_> {
+        NonlinearBalance::with_signals(hb, &|_, _| 1.0, &[1.0], Contact { backlash: None }, 1024)
+    }
+
+    /// The oscillator integrated in time (RK4, 4000 steps a period) from `(y, v)` for
+    /// `periods` periods at forcing frequency `f` Hz; the range of y over the last period.
+    fn integrate(f: f64, y0: f64, v0: f64, periods: usize) -> (f64, f64) {
+        let steps = 4000;
+        let h = 1.0 / f / steps as f64;
+        let acc = |t: f64, y: f64, v: f64| {
+            let g = y.max(0.0);
+            W * W * (1.0 + A * (TAU * f * t).cos()) - 2.0 * ZETA * W * v - W * W * g
+        };
+        let (mut y, mut v, mut t) = (y0, v0, 0.0);
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in 0..periods {
+            for _ in 0..steps {
+                let (k1y, k1v) = (v, acc(t, y, v));
+                let (k2y, k2v) = (
+                    v + 0.5 * h * k1v,
+                    acc(t + 0.5 * h, y + 0.5 * h * k1y, v + 0.5 * h * k1v),
+                );
+                let (k3y, k3v) = (
+                    v + 0.5 * h * k2v,
+                    acc(t + 0.5 * h, y + 0.5 * h * k2y, v + 0.5 * h * k2v),
+                );
+                let (k4y, k4v) = (v + h * k3v, acc(t + h, y + h * k3y, v + h * k3v));
+                y += h / 6.0 * (k1y + 2.0 * k2y + 2.0 * k3y + k4y);
+                v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+                t += h;
+                if p + 1 == periods {
+                    lo = lo.min(y);
+                    hi = hi.max(y);
+                }
+            }
+        }
+        (lo, hi)
+    }
+
+    #[test]
+    fn without_contact_loss_the_linear_balance() {
+        // Far below resonance the deflection stays positive: one Newton step from the
+        // linear solution and no change.
+        let hb = oscillator(8);
+        let nl = balance(&hb);
+        let f = 3.0;
+        let lin = hb.solve(f).unwrap();
+        let mut x0 = vec![0.0; hb.unknowns()];
+        for (k, v) in lin.deflection[0].iter().enumerate() {
+            x0[hb.col_re(0, k)] = v.re;
+            if k > 0 {
+                x0[hb.col_im(0, k)] = v.im;
+            }
+        }
+        let (x, _) = nl.solve(f, &x0).unwrap();
+        for (a, b) in x.iter().zip(&x0) {
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+        let o = nl.orbit(f, x, 1, true);
+        assert_eq!(o.separated, 0.0);
+        assert!(o.stable().unwrap());
+    }
+
+    /// The softening clearance oscillator: past the loss of contact its resonance bends
+    /// to lower frequency, the branch folds twice, the orbits between the folds are
+    /// unstable and those outside them stable, and the time integration settles on the
+    /// lower or the upper stable orbit depending on where it starts: the jump and the
+    /// hysteresis between an up- and a down-sweep.
+    #[test]
+    fn clearance_oscillator_folds_and_time_integration_finds_both_stable_orbits() {
+        let hb = oscillator(24);
+        let nl = balance(&hb);
+        let f_n = W / TAU;
+        let branch = nl
+            .continuation(&ContinuationOptions {
+                from_hz: 0.6 * f_n,
+                to_hz: 1.3 * f_n,
+                max_step: 0.01,
+                max_points: 3000,
+                floquet: true,
+            })
+            .unwrap();
+        assert_eq!(branch.folds.len(), 2, "folds {:?}", branch.folds);
+        let (f1, f2) = (
+            branch.orbits[branch.folds[0]].mesh_hz,
+            branch.orbits[branch.folds[1]].mesh_hz,
+        );
+        let (lo_f, hi_f) = (f1.min(f2), f1.max(f2));
+        assert!(
+            lo_f < f_n && hi_f < 1.05 * f_n,
+            "softening: folds at {f1} and {f2} Hz, natural {f_n}"
+        );
+        // Between the folds the middle part is unstable, the outer parts stable.
+        let (a, b) = (branch.folds[0], branch.folds[1]);
+        for (i, o) in branch.orbits.iter().enumerate() {
+            let inside = i > a + 1 && i + 1 < b;
+            let outside = i + 1 < a || i > b + 1;
+            if inside {
+                assert_eq!(o.stable(), Some(false), "orbit {i} at {} Hz", o.mesh_hz);
+            } else if outside {
+                assert_eq!(o.stable(), Some(true), "orbit {i} at {} Hz", o.mesh_hz);
+            }
+        }
+        // At a frequency between the folds: the orbits of the lower and upper stable parts.
+        let f = 0.5 * (lo_f + hi_f);
+        let crossing = |range: std::ops::Range<usize>| {
+            range
+                .into_iter()
+                .find(|&i| {
+                    let (p, q) = (&branch.orbits[i], &branch.orbits[i + 1]);
+                    (p.mesh_hz - f) * (q.mesh_hz - f) <= 0.0
+                })
+                .unwrap()
+        };
+        let first = crossing(0..a);
+        let last = crossing(b..branch.orbits.len() - 1);
+        // Each orbit at f: its range, and its state (y, y') at t = 0.
+        let polish = |i: usize| {
+            let (x, _) = nl.solve(f, &branch.orbits[i].x).unwrap();
+            let d = nl.deflection_samples(&x);
+            let lo = d[0].iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = d[0].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let c = &hb.deflections(&x)[0];
+            let y0 = Periodic::evaluate(c, 0.0);
+            let v0: f64 = c
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(k, ck)| 2.0 * (ck * C64::new(0.0, TAU * f * k as f64)).re)
+                .sum();
+            ((lo, hi), (y0, v0))
+        };
+        let ((small, _), (large, start)) = {
+            let (p, q) = (polish(first), polish(last));
+            if p.0 .1 - p.0 .0 < q.0 .1 - q.0 .0 {
+                (p, q)
+            } else {
+                (q, p)
+            }
+        };
+        // From the static deflection at rest: the small orbit. From the large orbit's
+        // state: the large one, which is therefore an attractor too. (Measured: 7e-8 and
+        // 1.3e-6 of the amplitude; the bound leaves room for the 24 harmonics' truncation
+        // and the integrator's step.)
+        let from_rest = integrate(f, 1.0, 0.0, 300);
+        let from_large = integrate(f, start.0, start.1, 300);
+        for (got, want) in [(from_rest, small), (from_large, large)] {
+            let amp = want.1 - want.0;
+            assert!(
+                (got.0 - want.0).abs() < 1e-5 * amp && (got.1 - want.1).abs() < 1e-5 * amp,
+                "time integration {got:?}, balance {want:?}"
+            );
+        }
+        assert!(large.1 - large.0 > 1.5 * (small.1 - small.0));
+    }
+}
