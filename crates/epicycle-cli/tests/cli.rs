@@ -332,6 +332,63 @@ fn forced_response_over_a_speed_range() {
 }
 
 #[test]
+fn contact_response_folds_and_jumps() {
+    let text = ok(&["example", "paper"])
+        .replace("# [mesh_variation]", "[mesh_variation]")
+        .replace("# eps = 1e-3", "eps = 0.2")
+        .replace("damping_ratio = 0.01", "damping_ratio = 0.02");
+    let text = text.replacen("# waveform = \"rectangular\"", "waveform = \"cosine\" #", 1);
+    let path = std::env::temp_dir().join(format!("epicycle-contact-{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&ok(&[
+        "response",
+        path.to_str().unwrap(),
+        "--contact",
+        "--speed",
+        "180rpm..260rpm",
+        "--format",
+        "json",
+    ]))
+    .unwrap();
+    let r = &v["contact_response"];
+    let folds = r["folds"].as_array().unwrap();
+    assert_eq!(folds.len(), 2, "{folds:?}");
+    // Softening: the up-sweep jumps at the higher speed, the down-sweep at the lower.
+    assert_eq!(folds[0]["sweep"], "up-sweep");
+    assert_eq!(folds[1]["sweep"], "down-sweep");
+    assert!(folds[0]["sun_rpm"].as_f64().unwrap() > folds[1]["sun_rpm"].as_f64().unwrap());
+    let separated: Vec<f64> = r["separated"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(separated.iter().any(|&s| s > 0.3));
+    let table = ok(&[
+        "response",
+        path.to_str().unwrap(),
+        "--contact",
+        "--speed",
+        "180rpm..260rpm",
+    ]);
+    assert!(
+        table.contains("the up-sweep jumps here") && table.contains("UNSTABLE"),
+        "{table}"
+    );
+    let err = fails(&["response", "--backlash", "50um"]);
+    assert!(err.contains("backlash needs --contact"), "{err}");
+    let err = fails(&[
+        "response",
+        path.to_str().unwrap(),
+        "--contact",
+        "--backlash",
+        "-1um",
+    ]);
+    assert!(err.contains("--backlash -1um"), "{err}");
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
 fn bad_carrier_speeds_are_refused_together() {
     let err = fails(&[
         "modes",

@@ -6,10 +6,13 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use epicycle_core::loadsharing::MAX_TORQUE;
 use epicycle_core::response::{
-    forced_response, option_errors, ResponseOptions, DEFAULT_HARMONICS, MAX_HARMONICS, MAX_POINTS,
+    contact_response, forced_response, option_errors, ContactOptions, ResponseOptions,
+    DEFAULT_HARMONICS, MAX_HARMONICS, MAX_POINTS,
 };
 use epicycle_core::Model;
-use epicycle_io::output::response::{response_csv, response_json, response_table};
+use epicycle_io::output::response::{
+    contact_csv, contact_json, contact_table, response_csv, response_json, response_table,
+};
 use epicycle_io::output::Provenance;
 use epicycle_io::units;
 
@@ -35,9 +38,18 @@ pub(crate) struct ResponseArgs {
     /// needs them to reach the highest natural frequency, which the output checks).
     #[arg(long, allow_hyphen_values = true)]
     harmonics: Option<String>,
-    /// Skip the Floquet stability of each speed.
+    /// Skip the Floquet stability of each speed (with --contact: of the orbits).
     #[arg(long)]
     no_stability: bool,
+    /// Nonlinear contact: a mesh carries force only in compression. Traces the periodic
+    /// orbits over the speed range by arclength continuation, with the folds where an up-
+    /// or a down-sweep jumps, and their Floquet stability (--points is not used).
+    #[arg(long)]
+    contact: bool,
+    /// With --contact: the back flanks meet after this separation (e.g. 50um); without it
+    /// they never do.
+    #[arg(long, allow_hyphen_values = true)]
+    backlash: Option<String>,
     #[command(flatten)]
     format: TableFormat,
     #[command(flatten)]
@@ -82,8 +94,26 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
         Some(t) => pr.take(parse_usize("harmonics", t, 1, MAX_HARMONICS)),
         None => Some(DEFAULT_HARMONICS),
     };
+    let backlash = match &args.backlash {
+        Some(t) if !args.contact => {
+            pr.push(format!("--backlash {t}: backlash needs --contact"));
+            None
+        }
+        Some(t) => pr
+            .take(parse_value("backlash", t, units::Kind::Length))
+            .and_then(|v| {
+                if v > 0.0 && v.is_finite() {
+                    Some(Some(v))
+                } else {
+                    pr.push(format!("--backlash {t}: the backlash must be positive"));
+                    None
+                }
+            }),
+        None => Some(None),
+    };
     pr.push_some(args.out.problem());
     pr.finish("response options", false)?;
+    let backlash = backlash.expect("checked");
     let (Some((lo, hi)), Some(points), Some(torque), Some(harmonics)) =
         (range, points, torque, harmonics)
     else {
@@ -110,6 +140,26 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
             .map(|e| format!("--{} {}: {}", e.path, e.value, e.rule))
             .collect();
         bail!(InputError(lines.join("\n")));
+    }
+    if args.contact {
+        let c = ContactOptions {
+            backlash,
+            floquet_every: if args.no_stability {
+                0
+            } else {
+                ContactOptions::default().floquet_every
+            },
+            ..ContactOptions::default()
+        };
+        let r = contact_response(g, a, &options, &c).context("contact response failed")?;
+        let model = Model::new(g, a.model);
+        let p = Provenance::new(&g.name, &loaded.source, &model);
+        let text = args.format.render(
+            || contact_table(&p, &r),
+            || contact_json(&p, &r),
+            || contact_csv(&p, &r),
+        )?;
+        return args.out.write(&text);
     }
     let bar = args
         .quiet

@@ -707,10 +707,7 @@ pub fn forced_response(
     let highest = p.mode_group.iter().map(|x| x.1).fold(0.0, f64::max);
     let reach = p.system.harmonics as f64 / f64::from(p.system.period);
     let out_mesh_hz = mesh_hz.clone();
-    // Only a stiffness that jumps has harmonics without end.
-    let jumps = p.schedule.meshes.iter().any(|m| m.window.is_some())
-        || (p.schedule.waveform == crate::stiffness::Waveform::Rectangular
-            && p.schedule.amplitude > 0.0);
+    let jumps = stiffness_jumps(&p.schedule);
     let mut mode_hz: Vec<(usize, f64)> = p.mode_group.clone();
     mode_hz.dedup_by_key(|x| x.0);
     let mut out = ForcedResponse {
@@ -794,6 +791,249 @@ fn check_finite(r: &ForcedResponse) -> Result<(), AnalysisError> {
         }
     }
     Ok(())
+}
+
+/// What the nonlinear contact analysis takes beyond [`ResponseOptions`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ContactOptions {
+    /// Separation at which the back flanks meet, m (`None`: they never do).
+    pub backlash: Option<f64>,
+    /// Samples of the base period for the frequency-time transform.
+    pub samples: usize,
+    /// Floquet stability every this many orbits (and beside every fold; 0: none).
+    pub floquet_every: usize,
+}
+
+impl Default for ContactOptions {
+    fn default() -> Self {
+        ContactOptions {
+            backlash: None,
+            samples: 512,
+            floquet_every: 5,
+        }
+    }
+}
+
+/// Where the branch turns back: a jump of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fold {
+    /// Sun speed, rpm.
+    pub sun_rpm: f64,
+    /// Mesh frequency, Hz.
+    pub mesh_hz: f64,
+    /// The largest dynamic factor there.
+    pub dynamic_factor: f64,
+    /// `up-sweep` (the branch turns back while the speed rose: a rising speed jumps off
+    /// it here) or `down-sweep`.
+    pub sweep: String,
+}
+
+/// The branch of periodic orbits with nonlinear contact over a speed range.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactResponse {
+    /// Model that ran.
+    pub model: String,
+    /// Waveform of the mesh stiffness variation.
+    pub waveform: String,
+    /// Its amplitude.
+    pub eps: f64,
+    /// Modal damping ratio.
+    pub damping_ratio: f64,
+    /// Input torque, N m.
+    pub torque_nm: f64,
+    /// Mesh harmonics kept.
+    pub harmonics: usize,
+    /// Backlash, m (none: the back flanks never meet).
+    pub backlash_m: Option<f64>,
+    /// Samples of the period.
+    pub samples: usize,
+    /// Mean static force per mesh (the linear quasi-static one), N.
+    pub static_force_n: Vec<f64>,
+    /// Per orbit, in order along the branch: sun speed, rpm.
+    pub sun_rpm: Vec<f64>,
+    /// Mesh frequency, Hz.
+    pub mesh_hz: Vec<f64>,
+    /// Largest dynamic factor over the meshes.
+    pub dynamic_factor: Vec<f64>,
+    /// Largest fraction of the period a mesh is out of contact.
+    pub separated: Vec<f64>,
+    /// Floquet spectral radius where computed.
+    pub spectral_radius: Vec<Option<f64>>,
+    /// Stable where computed.
+    pub stable: Vec<Option<bool>>,
+    /// False where a mesh loses contact (or the stiffness jumps) and the kept harmonics
+    /// fall short of the highest natural frequency: each loss and regain of contact rings
+    /// every mode, and the orbit is then only approximate (raise the harmonics).
+    pub resolved: Vec<bool>,
+    /// Highest natural frequency, Hz.
+    pub highest_natural_hz: f64,
+    /// The folds.
+    pub folds: Vec<Fold>,
+}
+
+/// The system of `p` with every mesh turned to deflect positively in compression (the
+/// sense of its static force: contact is lost when the deflection falls below zero), and
+/// the mean static force of every mesh, N.
+///
+/// # Errors
+/// [`AnalysisError::SimulationFailed`] when the quasi-static balance is singular or a
+/// static force underflows.
+pub fn contact_system(p: &Prepared) -> Result<(HarmonicBalance, Vec<f64>), AnalysisError> {
+    let ev = Evaluator::new(p);
+    let quasi = p
+        .system
+        .solve(0.0)
+        .ok_or_else(|| AnalysisError::SimulationFailed {
+            cause: "the quasi-static balance is singular".into(),
+        })?;
+    let qs = ev.evaluate(&quasi);
+    let sense: Vec<f64> = qs.force.iter().map(|f| f.2.signum()).collect();
+    let mut system = p.system.clone();
+    for ((_, b), sg) in system.meshes.iter_mut().zip(&sense) {
+        b.iter_mut().for_each(|v| *v *= sg);
+    }
+    let static_force: Vec<f64> = qs.force.iter().map(|f| f.2.abs()).collect();
+    if let Some((m, _)) = static_force
+        .iter()
+        .enumerate()
+        .find(|(_, f)| !(f.is_normal() && **f > 0.0))
+    {
+        return Err(AnalysisError::SimulationFailed {
+            cause: format!(
+                "the static force of the {} underflows to 0 N: nothing presses its teeth together",
+                p.mesh_components[m].label()
+            ),
+        });
+    }
+    Ok((system, static_force))
+}
+
+/// Traces the periodic orbits of `g` under `s` with nonlinear contact from the first to
+/// the last speed of `o` (its torque and harmonics; its stability flag is ignored: `c`
+/// says where Floquet runs).
+///
+/// # Errors
+/// As [`forced_response`] for the options; [`AnalysisError::SimulationFailed`] when the
+/// continuation does not converge.
+pub fn contact_response(
+    g: &Gearbox,
+    s: &AnalysisSettings,
+    o: &ResponseOptions,
+    c: &ContactOptions,
+) -> Result<ContactResponse, AnalysisError> {
+    let mut errors = s.validate(g).err().map(|e| e.errors).unwrap_or_default();
+    errors.extend(option_errors(g, s, o));
+    if o.sun_rpm.len() < 2 {
+        errors.push(FieldError::new(
+            "speed",
+            format!("{} speeds", o.sun_rpm.len()),
+            "the continuation runs between two speeds",
+        ));
+    }
+    if let Some(b) = c.backlash {
+        if !(b.is_finite() && b > 0.0 && b <= crate::simulate::deflection_limit(g)) {
+            errors.push(FieldError::new(
+                "backlash",
+                format!("{} m", short_number(b)),
+                "the backlash must be positive and at most the smallest module",
+            ));
+        }
+    }
+    if !errors.is_empty() {
+        return Err(InvalidGearbox { errors }.into());
+    }
+    let p = prepare(g, s, o.torque, o.harmonics)?;
+    let (system, static_force) = contact_system(&p)?;
+    let nl = nonlinear::NonlinearBalance::new(
+        &system,
+        &p.schedule,
+        nonlinear::Contact {
+            backlash: c.backlash,
+        },
+        c.samples,
+    );
+    let kin = Kinematics::of(g);
+    let highest = p.mode_group.iter().map(|x| x.1).fold(0.0, f64::max);
+    let reach = system.harmonics as f64 / f64::from(system.period);
+    let jumps = stiffness_jumps(&p.schedule);
+    let (lo, hi) = (o.sun_rpm[0], o.sun_rpm[o.sun_rpm.len() - 1]);
+    let branch = nl
+        .continuation(&nonlinear::ContinuationOptions {
+            from_hz: kin.mesh_hz(lo),
+            to_hz: kin.mesh_hz(hi),
+            floquet_every: c.floquet_every,
+            ..Default::default()
+        })
+        .map_err(|cause| AnalysisError::SimulationFailed { cause })?;
+    let factor = |orbit: &nonlinear::Orbit| {
+        orbit
+            .max_force
+            .iter()
+            .zip(&static_force)
+            .map(|(w, s)| w / s)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let folds = branch
+        .folds
+        .iter()
+        .map(|&i| {
+            let o = &branch.orbits[i];
+            let rising = o.mesh_hz > branch.orbits[i - 1].mesh_hz;
+            Fold {
+                sun_rpm: kin.sun_rpm(o.mesh_hz),
+                mesh_hz: o.mesh_hz,
+                dynamic_factor: factor(o),
+                sweep: if rising { "up-sweep" } else { "down-sweep" }.into(),
+            }
+        })
+        .collect();
+    let out = ContactResponse {
+        model: s.model.name().into(),
+        waveform: s.mesh_variation.waveform.name().into(),
+        eps: s.mesh_variation.amplitude,
+        damping_ratio: g.damping_ratio,
+        torque_nm: o.torque,
+        harmonics: o.harmonics,
+        backlash_m: c.backlash,
+        samples: nl.samples(),
+        static_force_n: static_force.clone(),
+        sun_rpm: branch
+            .orbits
+            .iter()
+            .map(|x| kin.sun_rpm(x.mesh_hz))
+            .collect(),
+        mesh_hz: branch.orbits.iter().map(|x| x.mesh_hz).collect(),
+        dynamic_factor: branch.orbits.iter().map(factor).collect(),
+        separated: branch.orbits.iter().map(|x| x.separated).collect(),
+        spectral_radius: branch.orbits.iter().map(|x| x.spectral_radius).collect(),
+        stable: branch.orbits.iter().map(|x| x.stable()).collect(),
+        resolved: branch
+            .orbits
+            .iter()
+            .map(|x| {
+                let kinks = x.separated > 0.0 || jumps;
+                !kinks || reach * x.mesh_hz >= highest
+            })
+            .collect(),
+        highest_natural_hz: highest,
+        folds,
+    };
+    if let Some(j) = out.dynamic_factor.iter().position(|v| !v.is_finite()) {
+        return Err(AnalysisError::SimulationFailed {
+            cause: format!(
+                "the dynamic factor at {} rpm is not a finite number",
+                short_number(out.sun_rpm[j])
+            ),
+        });
+    }
+    Ok(out)
+}
+
+/// True when some mesh stiffness jumps (a rectangular waveform, a damage window): only
+/// such a signal has harmonics without end.
+fn stiffness_jumps(s: &crate::stiffness::MeshSchedule) -> bool {
+    s.meshes.iter().any(|m| m.window.is_some())
+        || (s.waveform == crate::stiffness::Waveform::Rectangular && s.amplitude > 0.0)
 }
 
 /// Indices of the local maxima of `v` that stand [`PEAK_PROMINENCE`] above the higher of

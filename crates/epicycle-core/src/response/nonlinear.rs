@@ -26,12 +26,16 @@
 
 use faer::linalg::solvers::Solve;
 use faer::Mat;
-use num_complex::Complex64 as C64;
+pub use num_complex::Complex64 as C64;
 
 use super::hb::HarmonicBalance;
 use crate::stiffness::MeshSchedule;
 
 const TAU: f64 = std::f64::consts::TAU;
+
+/// The most steps of the Floquet product over a period: the samples are taken in groups,
+/// each step with the tangent stiffness of its group's middle sample.
+pub const FLOQUET_STEPS: usize = 1024;
 
 /// The contact law of every mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,8 +111,10 @@ pub struct ContinuationOptions {
     pub max_step: f64,
     /// The most orbits on the branch.
     pub max_points: usize,
-    /// Floquet stability of every orbit.
-    pub floquet: bool,
+    /// Floquet stability of every `floquet_every`-th orbit and of the orbits beside each
+    /// fold (0: none). Between folds the stability changes only at other bifurcations
+    /// (period doubling, torus), which a spot check every few orbits still sees.
+    pub floquet_every: usize,
 }
 
 impl Default for ContinuationOptions {
@@ -118,7 +124,7 @@ impl Default for ContinuationOptions {
             to_hz: 0.0,
             max_step: 0.01,
             max_points: 2000,
-            floquet: true,
+            floquet_every: 1,
         }
     }
 }
@@ -256,12 +262,23 @@ impl<'a> NonlinearBalance<'a> {
         (nh, kh)
     }
 
-    /// The residual `R(x)` at mesh frequency `mesh_hz`, and its Jacobian.
-    pub fn residual(&self, x: &[f64], mesh_hz: f64) -> (Vec<f64>, Mat<f64>) {
+    /// The residual `R(x)` at mesh frequency `mesh_hz` alone.
+    pub fn residual_only(&self, x: &[f64], mesh_hz: f64) -> Vec<f64> {
         let hb = self.hb;
         let w = hb.base_omega(mesh_hz);
         let g = hb.transfer(w);
-        let (nh, kh) = self.forces(x);
+        let (nh, _) = self.forces(x);
+        self.assemble_residual(x, w, &g, &nh)
+    }
+
+    fn assemble_residual(
+        &self,
+        x: &[f64],
+        w: f64,
+        g: &[Vec<Vec<C64>>],
+        nh: &[Vec<C64>],
+    ) -> Vec<f64> {
+        let hb = self.hb;
         let lin = hb.linear_deflection(w);
         let mut r: Vec<f64> = x.iter().zip(&lin).map(|(a, b)| a - b).collect();
         let nm = hb.meshes.len();
@@ -274,6 +291,16 @@ impl<'a> NonlinearBalance<'a> {
                 }
             }
         }
+        r
+    }
+
+    /// The residual `R(x)` at mesh frequency `mesh_hz`, and its Jacobian.
+    pub fn residual(&self, x: &[f64], mesh_hz: f64) -> (Vec<f64>, Mat<f64>) {
+        let hb = self.hb;
+        let w = hb.base_omega(mesh_hz);
+        let g = hb.transfer(w);
+        let (nh, kh) = self.forces(x);
+        let r = self.assemble_residual(x, w, &g, &nh);
         let weight = |m: usize, hh: i64| {
             let a = hh.unsigned_abs() as usize;
             match kh[m].get(a) {
@@ -343,9 +370,10 @@ impl<'a> NonlinearBalance<'a> {
         }
     }
 
-    /// Floquet spectral radius of the orbit `x` at `mesh_hz`: the product over the sample
-    /// steps of the exponentials of the variational equation's state matrix in
-    /// `[W y, y']`, with the tangent stiffness at the step's sample.
+    /// Floquet spectral radius of the orbit `x` at `mesh_hz`: the product over equal steps
+    /// (the samples, or groups of them up to [`FLOQUET_STEPS`] steps) of the exponentials
+    /// of the variational equation's state matrix in `[W y, y']`, with the tangent
+    /// stiffness at the step's middle sample.
     // The sample index runs over two tables (stiffness and deflection) at once.
     #[allow(clippy::needless_range_loop)]
     pub fn spectral_radius(&self, x: &[f64], mesh_hz: f64) -> f64 {
@@ -353,10 +381,13 @@ impl<'a> NonlinearBalance<'a> {
         let n = hb.omega.len();
         let n2 = 2 * n;
         let d = self.deflection_samples(x);
-        let steps = self.samples();
+        let samples = self.samples();
+        let group = samples.div_ceil(FLOQUET_STEPS);
+        let steps = samples / group;
         let h = TAU / hb.base_omega(mesh_hz) / steps as f64;
         let mut phi = Mat::<f64>::identity(n2, n2);
-        for s in 0..steps {
+        for step in 0..steps {
+            let s = step * group + group / 2;
             let mut a = Mat::<f64>::zeros(n2, n2);
             for i in 0..n {
                 let w = hb.omega[i];
@@ -414,7 +445,7 @@ impl<'a> NonlinearBalance<'a> {
         // Scaled state v = (x / sx, f / sf).
         let scaled =
             |x: &[f64], f: f64| -> Vec<f64> { x.iter().map(|v| v / sx).chain([f / sf]).collect() };
-        let mut orbits = vec![self.orbit(o.from_hz, x.clone(), it, o.floquet)];
+        let mut orbits = vec![self.orbit(o.from_hz, x.clone(), it, false)];
         let mut v = scaled(&x, o.from_hz);
         let mut tangent = vec![0.0; size + 1];
         tangent[size] = range.signum();
@@ -433,7 +464,7 @@ impl<'a> NonlinearBalance<'a> {
                     tangent = step.iter().map(|s| s / norm).collect();
                     v = nv;
                     let xs: Vec<f64> = v[..size].iter().map(|a| a * sx).collect();
-                    orbits.push(self.orbit(f, xs, iterations, o.floquet));
+                    orbits.push(self.orbit(f, xs, iterations, false));
                     if (f - o.to_hz) * range.signum() >= 0.0 {
                         break;
                     }
@@ -454,13 +485,22 @@ impl<'a> NonlinearBalance<'a> {
                 }
             }
         }
-        let folds = (1..orbits.len().saturating_sub(1))
+        let folds: Vec<usize> = (1..orbits.len().saturating_sub(1))
             .filter(|&i| {
                 let a = orbits[i].mesh_hz - orbits[i - 1].mesh_hz;
                 let b = orbits[i + 1].mesh_hz - orbits[i].mesh_hz;
                 a * b < 0.0
             })
             .collect();
+        if o.floquet_every > 0 {
+            let last = orbits.len() - 1;
+            for (i, orbit) in orbits.iter_mut().enumerate() {
+                let beside = folds.iter().any(|&f| i + 2 >= f && i <= f + 2);
+                if i % o.floquet_every == 0 || beside || i == last {
+                    orbit.spectral_radius = Some(self.spectral_radius(&orbit.x, orbit.mesh_hz));
+                }
+            }
+        }
         Ok(Branch { orbits, folds })
     }
 
@@ -475,7 +515,7 @@ impl<'a> NonlinearBalance<'a> {
             let (r, j) = self.residual(&x, f);
             // dR/df by a forward difference (the balance depends on f through G(k)).
             let df = 1e-7 * f.abs().max(1e-3);
-            let (r2, _) = self.residual(&x, f + df);
+            let r2 = self.residual_only(&x, f + df);
             let mut a = Mat::<f64>::zeros(size + 1, size + 1);
             let mut rhs = Mat::<f64>::zeros(size + 1, 1);
             for i in 0..size {
@@ -614,7 +654,7 @@ mod tests {
                 to_hz: 1.3 * f_n,
                 max_step: 0.01,
                 max_points: 3000,
-                floquet: true,
+                floquet_every: 1,
             })
             .unwrap();
         assert_eq!(branch.folds.len(), 2, "folds {:?}", branch.folds);
@@ -627,16 +667,19 @@ mod tests {
             lo_f < f_n && hi_f < 1.05 * f_n,
             "softening: folds at {f1} and {f2} Hz, natural {f_n}"
         );
-        // Between the folds the middle part is unstable, the outer parts stable.
+        // Between the folds the middle part is unstable, the outer parts stable. At a fold
+        // a multiplier passes through 1 (as the square root of the distance), so within
+        // 1e-3 of a fold's frequency the step of the Floquet product decides the sign:
+        // those orbits are not judged.
         let (a, b) = (branch.folds[0], branch.folds[1]);
+        let near_fold =
+            |o: &Orbit| (o.mesh_hz - f1).abs() < 1e-3 * f1 || (o.mesh_hz - f2).abs() < 1e-3 * f2;
         for (i, o) in branch.orbits.iter().enumerate() {
-            let inside = i > a + 1 && i + 1 < b;
-            let outside = i + 1 < a || i > b + 1;
-            if inside {
-                assert_eq!(o.stable(), Some(false), "orbit {i} at {} Hz", o.mesh_hz);
-            } else if outside {
-                assert_eq!(o.stable(), Some(true), "orbit {i} at {} Hz", o.mesh_hz);
+            if near_fold(o) {
+                continue;
             }
+            let want = !(a < i && i < b);
+            assert_eq!(o.stable(), Some(want), "orbit {i} at {} Hz", o.mesh_hz);
         }
         // At a frequency between the folds: the orbits of the lower and upper stable parts.
         let f = 0.5 * (lo_f + hi_f);

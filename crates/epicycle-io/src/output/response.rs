@@ -1,6 +1,6 @@
 //! The forced response over speed as a table, JSON and CSV.
 
-use epicycle_core::response::ForcedResponse;
+use epicycle_core::response::{ContactResponse, ForcedResponse};
 use serde_json::{json, Value};
 
 use super::Provenance;
@@ -229,6 +229,115 @@ pub fn response_csv(p: &Provenance, r: &ForcedResponse) -> String {
         }
         o.push_str(&row.join(","));
         o.push('\n');
+    }
+    o
+}
+
+/// The table of `epicycle response --contact`: the settings, the folds (the jumps of an up-
+/// and a down-sweep) and about fifty orbits along the branch.
+pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
+    let mut o = p.table_title(
+        "periodic orbits with nonlinear contact (harmonic balance, arclength continuation)",
+    );
+    o.push_str(&format!(
+        "torque {} N m on the sun; {} waveform, eps {}; damping ratio {}; {} mesh harmonics, {} samples a period; contact lost below zero deflection{}\n",
+        r.torque_nm,
+        r.waveform,
+        r.eps,
+        r.damping_ratio,
+        r.harmonics,
+        r.samples,
+        match r.backlash_m {
+            Some(b) => format!(", back flanks meet after {:.1} um", b * 1e6),
+            None => ", no back-flank contact".into(),
+        }
+    ));
+    let unresolved = r.resolved.iter().filter(|x| !**x).count();
+    if unresolved > 0 {
+        o.push_str(&format!(
+            "note: {unresolved} of {} orbits lose contact with harmonics below the highest natural frequency ({:.0} Hz): each loss of contact rings every mode, and those orbits are approximate (on the paper's gearbox with 16 harmonics, within 0.3 % of the dynamic deflection of a time integration); raise --harmonics for the exact orbit, at a cost that grows as their cube\n",
+            r.sun_rpm.len(),
+            r.highest_natural_hz
+        ));
+    }
+    o.push_str("\nfolds (where a sweep jumps to the other stable branch):\n");
+    if r.folds.is_empty() {
+        o.push_str("  none: one orbit at every speed, no jump\n");
+    }
+    for f in &r.folds {
+        o.push_str(&format!(
+            "  {:>10.1} rpm ({:.2} Hz mesh), K_v {:.4}: the {} jumps here\n",
+            f.sun_rpm, f.mesh_hz, f.dynamic_factor, f.sweep
+        ));
+    }
+    // About fifty rows, on orbits whose stability was computed where it was.
+    let every = r
+        .stable
+        .iter()
+        .skip(1)
+        .position(Option::is_some)
+        .map_or(1, |i| i + 1);
+    let step = (r.sun_rpm.len() / 50).max(1).div_ceil(every) * every;
+    o.push_str(&format!(
+        "\n{} orbits along the branch (every {step}th):\n{:>10}  {:>10}  {:>8}  {:>10}  {:>10}\n",
+        r.sun_rpm.len(),
+        "sun rpm",
+        "mesh Hz",
+        "K_v",
+        "separated",
+        "stability"
+    ));
+    for j in (0..r.sun_rpm.len()).step_by(step) {
+        o.push_str(&format!(
+            "{:>10.2}  {:>10.3}  {:>8.4}  {:>9.1}%  {:>10}\n",
+            r.sun_rpm[j],
+            r.mesh_hz[j],
+            r.dynamic_factor[j],
+            100.0 * r.separated[j],
+            match r.stable[j] {
+                Some(true) => "stable",
+                Some(false) => "UNSTABLE",
+                None => "-",
+            }
+        ));
+    }
+    o.push_str("\n(--format csv writes every orbit; --format json everything)\n");
+    o
+}
+
+/// The JSON of `epicycle response --contact --format json`.
+pub fn contact_json(p: &Provenance, r: &ContactResponse) -> Value {
+    p.document(json!({ "contact_response": r }))
+}
+
+/// The CSV of `epicycle response --contact --format csv`: one row per orbit, in order
+/// along the branch.
+pub fn contact_csv(p: &Provenance, r: &ContactResponse) -> String {
+    let mut o = p.csv_header("periodic orbits with nonlinear contact");
+    o.push_str(&format!(
+        "# torque {} N m; {} waveform, eps {}; {} mesh harmonics; folds at {} rpm\n",
+        r.torque_nm,
+        r.waveform,
+        r.eps,
+        r.harmonics,
+        r.folds
+            .iter()
+            .map(|f| format!("{:.2} ({})", f.sun_rpm, f.sweep))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    o.push_str("sun_rpm,mesh_hz,dynamic_factor,separated,spectral_radius,stable,resolved\n");
+    for j in 0..r.sun_rpm.len() {
+        o.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            r.sun_rpm[j],
+            r.mesh_hz[j],
+            r.dynamic_factor[j],
+            r.separated[j],
+            r.spectral_radius[j].map_or(String::new(), |v| v.to_string()),
+            r.stable[j].map_or(String::new(), |v| v.to_string()),
+            r.resolved[j]
+        ));
     }
     o
 }

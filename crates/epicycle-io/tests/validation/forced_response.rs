@@ -325,3 +325,203 @@ fn rectangular_time_integration_converges_to_the_balance() {
         }
     }
 }
+
+/// The modal state `(y, y')` at t = 0 of the nonlinear orbit `x` of `nl` at `mesh_hz`:
+/// the balance's modal response to the contact forces' harmonics.
+fn orbit_state(
+    nl: &epicycle_core::response::nonlinear::NonlinearBalance,
+    p: &response::Prepared,
+    x: &[f64],
+    mesh_hz: f64,
+) -> Vec<f64> {
+    use epicycle_core::response::nonlinear::C64;
+    let sys = nl.hb;
+    let n = sys.omega.len();
+    let q = f64::from(sys.period);
+    let w_base = sys.base_omega(mesh_hz);
+    let samples = nl.deflection_samples(x);
+    let count = samples[0].len();
+    let mut pk = vec![vec![C64::new(0.0, 0.0); sys.harmonics + 1]; sys.meshes.len()];
+    for (m, dm) in samples.iter().enumerate() {
+        let (k0, mean) = (sys.meshes[m].0, p.schedule.mean(m));
+        for (s, &v) in dm.iter().enumerate() {
+            let phase = (s as f64 + 0.5) / count as f64;
+            let force = k0 * p.schedule.value(m, phase * q) * v.max(0.0) - k0 * mean * v;
+            for (k, pkk) in pk[m].iter_mut().enumerate() {
+                *pkk += C64::from_polar(
+                    force / count as f64,
+                    -std::f64::consts::TAU * k as f64 * phase,
+                );
+            }
+        }
+    }
+    let y = sys.modal_response(w_base, &pk);
+    let mut state = vec![0.0; 2 * n];
+    for j in 0..n {
+        state[j] = y[0][j].re + 2.0 * y[1..].iter().map(|yk| yk[j].re).sum::<f64>();
+        state[n + j] = 2.0
+            * y.iter()
+                .enumerate()
+                .skip(1)
+                .map(|(k, yk)| (yk[j] * C64::new(0.0, k as f64 * w_base)).re)
+                .sum::<f64>();
+    }
+    state
+}
+
+/// The largest difference over the 40th base period between the time integration of the
+/// modal equations with the contact law (RK4 in `y`; the mesh forces `k0 s(t) g(d)`
+/// evaluated in time, not from harmonics), started from the orbit's state, and the orbit's
+/// mesh deflections, relative to its largest dynamic deflection.
+fn integrate_from_orbit(
+    nl: &epicycle_core::response::nonlinear::NonlinearBalance,
+    p: &response::Prepared,
+    x: &[f64],
+    mesh_hz: f64,
+    omega_h: f64,
+    periods: usize,
+) -> f64 {
+    let sys = nl.hb;
+    let n = sys.omega.len();
+    let q = f64::from(sys.period);
+    let means: Vec<f64> = (0..sys.meshes.len()).map(|m| p.schedule.mean(m)).collect();
+    let d = sys.deflections(x);
+    let mut state = orbit_state(nl, p, x, mesh_hz);
+    let rhs = |t: f64, z: &[f64]| -> Vec<f64> {
+        let tau = mesh_hz * t;
+        let mut acc: Vec<f64> = (0..n)
+            .map(|j| {
+                sys.load[j] - 2.0 * sys.zeta * sys.omega[j] * z[n + j] - sys.omega[j].powi(2) * z[j]
+            })
+            .collect();
+        for (m, (k0, b)) in sys.meshes.iter().enumerate() {
+            let dm: f64 = (0..n).map(|j| b[j] * z[j]).sum();
+            let force = k0 * p.schedule.value(m, tau) * dm.max(0.0) - k0 * means[m] * dm;
+            for j in 0..n {
+                acc[j] -= b[j] * force;
+            }
+        }
+        z[n..].iter().copied().chain(acc).collect()
+    };
+    // Steps short against the fastest mode (omega h = 0.05).
+    let f_base = mesh_hz / q;
+    let top = sys.omega.iter().copied().fold(0.0, f64::max);
+    let per_period = ((top / f_base / omega_h).ceil() as usize).max(2000);
+    let h = 1.0 / f_base / per_period as f64;
+    let (mut t, mut err, mut scale) = (0.0, 0.0f64, 0.0f64);
+    for period in 0..periods {
+        for step in 0..per_period {
+            let k1 = rhs(t, &state);
+            let s2: Vec<f64> = state
+                .iter()
+                .zip(&k1)
+                .map(|(a, b)| a + 0.5 * h * b)
+                .collect();
+            let k2 = rhs(t + 0.5 * h, &s2);
+            let s3: Vec<f64> = state
+                .iter()
+                .zip(&k2)
+                .map(|(a, b)| a + 0.5 * h * b)
+                .collect();
+            let k3 = rhs(t + 0.5 * h, &s3);
+            let s4: Vec<f64> = state.iter().zip(&k3).map(|(a, b)| a + h * b).collect();
+            let k4 = rhs(t + h, &s4);
+            for j in 0..2 * n {
+                state[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+            t += h;
+            if period + 1 == periods {
+                let phase = ((step + 1) as f64 / per_period as f64).rem_euclid(1.0);
+                for (m, (_, b)) in sys.meshes.iter().enumerate() {
+                    let integrated: f64 = (0..n).map(|j| b[j] * state[j]).sum();
+                    let balanced = Periodic::evaluate(&d[m], phase);
+                    err = err.max((integrated - balanced).abs());
+                    scale = scale.max((balanced - d[m][0].re).abs());
+                }
+            }
+        }
+    }
+    err / scale
+}
+
+/// Contact loss: near a primary resonance under a light load the teeth separate, the
+/// branch folds (softening: the upper branch leans to lower speed), and the stable orbits
+/// that lose contact are periodic solutions of a time integration with the same contact
+/// law. Each loss and regain of contact is a kink of the mesh force that rings every mode,
+/// so (as with a stiffness that jumps) the balance converges once its harmonics reach the
+/// highest natural frequency: there the difference is 2e-5 to 2e-4 of the dynamic
+/// deflection (measured), 15 to 20 times less than with 16 harmonics, which do not reach
+/// it.
+#[test]
+fn nonlinear_orbits_are_periodic_solutions_of_the_time_integration() {
+    use epicycle_core::response::nonlinear::{Contact, ContinuationOptions, NonlinearBalance};
+    let mut g = example("paper");
+    g.damping_ratio = 0.02;
+    let mut a = AnalysisSettings::with_model(ModelKind::Paper);
+    a.mesh_variation.waveform = Waveform::Cosine;
+    a.mesh_variation.amplitude = 0.2;
+    let kin = epicycle_core::geometry::Kinematics::of(&g);
+    let p16 = response::prepare(&g, &a, 100.0, 16).unwrap();
+    let (sys16, _) = response::contact_system(&p16).unwrap();
+    let nl16 = NonlinearBalance::new(&sys16, &p16.schedule, Contact { backlash: None }, 512);
+    let branch = nl16
+        .continuation(&ContinuationOptions {
+            from_hz: kin.mesh_hz(180.0),
+            to_hz: kin.mesh_hz(260.0),
+            floquet_every: 0,
+            ..Default::default()
+        })
+        .unwrap();
+    assert_eq!(branch.folds.len(), 2, "{:?}", branch.folds);
+    let lowest = branch
+        .orbits
+        .iter()
+        .map(|o| o.mesh_hz)
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest < kin.mesh_hz(180.0),
+        "softening: the branch leans below the start"
+    );
+    let top_hz = sys16.omega.iter().copied().fold(0.0, f64::max) / std::f64::consts::TAU;
+    let mut checked = 0;
+    for o in branch
+        .orbits
+        .iter()
+        .filter(|o| o.separated > 0.05)
+        .step_by(150)
+    {
+        if nl16.spectral_radius(&o.x, o.mesh_hz) >= 1.0 {
+            continue;
+        }
+        // The same orbit with harmonics reaching 1.25 times the highest natural frequency.
+        let h = ((1.25 * top_hz / o.mesh_hz).ceil() as usize).min(100);
+        let ph = response::prepare(&g, &a, 100.0, h).unwrap();
+        let (sysh, _) = response::contact_system(&ph).unwrap();
+        let nlh =
+            NonlinearBalance::new(&sysh, &ph.schedule, Contact { backlash: None }, 8 * h + 64);
+        let mut x0 = vec![0.0; sysh.unknowns()];
+        for (m, dm) in sys16.deflections(&o.x).iter().enumerate() {
+            for (k, v) in dm.iter().enumerate() {
+                x0[sysh.col_re(m, k)] = v.re;
+                if k > 0 {
+                    x0[sysh.col_im(m, k)] = v.im;
+                }
+            }
+        }
+        let (xh, _) = nlh.solve(o.mesh_hz, &x0).unwrap();
+        let e16 = integrate_from_orbit(&nl16, &p16, &o.x, o.mesh_hz, 0.05, 10);
+        let eh = integrate_from_orbit(&nlh, &ph, &xh, o.mesh_hz, 0.05, 10);
+        println!(
+            "orbit at {:.2} rpm, out of contact {:.0} % of the period: difference {e16:.2e} with 16 harmonics, {eh:.2e} with {h}",
+            kin.sun_rpm(o.mesh_hz),
+            100.0 * o.separated
+        );
+        assert!(eh < 5e-4, "{eh}");
+        assert!(eh < 0.1 * e16, "{eh} {e16}");
+        checked += 1;
+    }
+    assert!(
+        checked >= 2,
+        "{checked} stable orbits with contact loss checked"
+    );
+}
