@@ -58,6 +58,7 @@ __all__ = [
     "InputError",
     "LoadSharing",
     "ForcedResponse",
+    "ContactResponse",
     "MeshStiffness",
     "Modes",
     "Peaks",
@@ -521,6 +522,53 @@ class ForcedResponse(_Result):
             cols[f"{key}_max_force_n"] = self.bearing_max_force_n[i]
             cols[f"{key}_dynamic_force_n"] = self.bearing_dynamic_force_n[i]
         return cols
+
+
+@_with_help
+@dataclasses.dataclass(frozen=True, eq=False, repr=False)
+class ContactResponse(_Result):
+    """The periodic orbits with tooth separation over a speed range, by harmonic balance and
+    arclength continuation (``epicycle response --contact``): ``o`` orbits along the
+    branch, which can turn back at folds."""
+
+    sun_rpm: FloatArray
+    """Sun speed of each orbit, rpm, shape ``(o,)`` (not monotonic: the branch folds)."""
+    mesh_hz: FloatArray
+    """Mesh frequency of each orbit, Hz, shape ``(o,)``."""
+    dynamic_factor: FloatArray
+    """Largest mesh force over the static force, shape ``(o,)``."""
+    separated: FloatArray
+    """Largest fraction of the period a mesh is out of contact, shape ``(o,)``."""
+    stable: List[Optional[bool]]
+    """Floquet verdict where computed (every fifth orbit and beside each fold), else None."""
+    resolved: BoolArray
+    """Where the harmonics reach the highest natural frequency or the orbit keeps contact."""
+    folds: List[Dict[str, Any]]
+    """``sun_rpm``, ``mesh_hz``, ``dynamic_factor``, ``sweep`` (``up-sweep`` or
+    ``down-sweep``: the sweep that jumps there)."""
+    model: str
+    """Model name."""
+    gearbox: str
+    """The gearbox's name."""
+    source: str
+    """Where the gearbox came from."""
+    epicycle_version: str
+    """The epicycle version that computed it."""
+    _document: str
+
+    def _summary(self) -> str:
+        return f"{len(self.sun_rpm)} orbits, {len(self.folds)} folds, model {self.model}"
+
+    def _columns(self) -> Dict[str, Any]:
+        """One row per orbit (``epicycle response --contact --format csv``)."""
+        return {
+            "sun_rpm": self.sun_rpm,
+            "mesh_hz": self.mesh_hz,
+            "dynamic_factor": self.dynamic_factor,
+            "separated": self.separated,
+            "stable": self.stable,
+            "resolved": self.resolved,
+        }
 
 
 @_with_help
@@ -1515,6 +1563,34 @@ class Gearbox:
             peaks=r["peaks"],
             harmonics=r["harmonics"],
             torque_n_m=r["torque_nm"],
+            model=doc["model"],
+            _document=d["document"],
+            **_provenance(doc),
+        )
+
+    def contact_response(
+        self,
+        speeds_rpm: ArrayLike,
+        torque: Optional[Quantity] = None,
+        harmonics: Optional[Integer] = None,
+        backlash: Optional[Quantity] = None,
+        stability: bool = True,
+    ) -> ContactResponse:
+        """The periodic orbits with tooth separation (and back-flank contact after
+        ``backlash``) between the two sun speeds ``speeds_rpm`` (rpm), traced by arclength
+        continuation with their folds and Floquet stability (``epicycle response
+        --contact``; docs/forced-response.md)."""
+        d = self._core.contact_response(speeds_rpm, torque, harmonics, backlash, bool(stability))
+        doc = json.loads(d["document"])
+        r = doc["contact_response"]
+        return ContactResponse(
+            sun_rpm=d["sun_rpm"],
+            mesh_hz=d["mesh_hz"],
+            dynamic_factor=d["dynamic_factor"],
+            separated=d["separated"],
+            stable=r["stable"],
+            resolved=np.array(r["resolved"], dtype=bool),
+            folds=r["folds"],
             model=doc["model"],
             _document=d["document"],
             **_provenance(doc),

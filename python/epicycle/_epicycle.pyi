@@ -91,6 +91,14 @@ class GearboxCore:
     def carrier_speed_modes(
         self, carrier_speed: Any, critical_up_to: Optional[Any] = None
     ) -> Dict[str, Any]: ...
+    def contact_response(
+        self,
+        speeds_rpm: Any,
+        torque: Optional[Any],
+        harmonics: Optional[Any],
+        backlash: Optional[Any],
+        stability: bool,
+    ) -> Dict[str, Any]: ...
     def response(
         self,
         speeds_rpm: Any,

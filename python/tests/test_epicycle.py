@@ -285,6 +285,26 @@ def test_response_equals_the_cli_json(cli: str) -> None:
     assert {p for p, _, _ in info.value.errors} >= {"speeds_rpm", "torque", "harmonics"}
 
 
+def test_contact_response_equals_the_cli_json(cli: str, tmp_path: Any) -> None:
+    text = subprocess.run([cli, "example", "paper"], capture_output=True, text=True).stdout
+    text = (text.replace("# [mesh_variation]", "[mesh_variation]").replace("# eps = 1e-3", "eps = 0.2")
+            .replace("damping_ratio = 0.01", "damping_ratio = 0.02")
+            .replace('# waveform = "rectangular"', 'waveform = "cosine" #', 1))
+    path = tmp_path / "contact.toml"
+    path.write_text(text)
+    proc = subprocess.run([cli, "response", str(path), "--contact", "--speed", "190rpm..240rpm",
+                           "--format", "json"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    ref = json.loads(proc.stdout)
+    r = epicycle.load(str(path)).contact_response([190.0, 240.0])
+    assert r.to_dict() == json.loads(json.dumps(ref))
+    assert [f["sweep"] for f in r.folds] == ["up-sweep", "down-sweep"]
+    assert r.separated.max() > 0.2 and len(r.stable) == len(r.sun_rpm)
+    with pytest.raises(InputError) as info:
+        epicycle.example("paper").contact_response([100.0], -1, 0, "-5 um")
+    assert {p for p, _, _ in info.value.errors} >= {"speeds_rpm", "torque", "harmonics"}
+
+
 def test_paper_modes_match_the_pinned_values() -> None:
     # crates/epicycle-io/tests/validation/paper_table2.rs, same tolerance.
     pinned = [

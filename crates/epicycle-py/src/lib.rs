@@ -1621,6 +1621,97 @@ impl GearboxCore {
         Ok(d)
     }
 
+    /// The periodic orbits with tooth separation between two sun speeds by arclength
+    /// continuation (as `epicycle response --contact`).
+    #[pyo3(signature = (speeds_rpm, torque=None, harmonics=None, backlash=None, stability=true))]
+    fn contact_response<'py>(
+        &self,
+        py: Python<'py>,
+        speeds_rpm: &Bound<'py, PyAny>,
+        torque: Option<&Bound<'py, PyAny>>,
+        harmonics: Option<&Bound<'py, PyAny>>,
+        backlash: Option<&Bound<'py, PyAny>>,
+        stability: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use epicycle_core::response::{self, ContactOptions, ResponseOptions, DEFAULT_HARMONICS};
+        use epicycle_io::output::response::contact_json;
+        let mut errors = Vec::new();
+        let speeds = array1(speeds_rpm, "speeds_rpm", &mut errors);
+        if let Some(v) = &speeds {
+            grid_axis(
+                ("speeds_rpm", " rpm"),
+                v,
+                |s| epicycle_core::operating::speed_error("speeds_rpm", s).is_none(),
+                (
+                    "give the two sun speeds the continuation runs between",
+                    epicycle_core::operating::SPEED_RULE,
+                ),
+                &mut errors,
+            );
+            if v.len() != 2 || v.first() == v.last() {
+                errors.push(FieldError::new(
+                    "speeds_rpm",
+                    format!("{} speeds", v.len()),
+                    "give two different sun speeds, the ends of the range",
+                ));
+            }
+        }
+        let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
+            Some(Some(t)) if t > 0.0 && t <= epicycle_core::loadsharing::MAX_TORQUE => Some(t),
+            Some(Some(t)) => {
+                errors.push(FieldError::new(
+                    "torque",
+                    format!("{} N m", show_f64(t)),
+                    format!(
+                        "the torque must be positive and at most {:e} N m",
+                        epicycle_core::loadsharing::MAX_TORQUE
+                    ),
+                ));
+                None
+            }
+            Some(None) => Some(100.0),
+            None => None,
+        };
+        let harmonics = integer(
+            harmonics,
+            "harmonics",
+            (1, response::MAX_HARMONICS as i128),
+            &mut errors,
+        );
+        let backlash = opt_quantity(backlash, "backlash", units::Kind::Length, &mut errors);
+        check(py, "the contact-response options", errors)?;
+        let o = ResponseOptions {
+            sun_rpm: speeds.expect("checked"),
+            torque: torque.expect("checked"),
+            harmonics: harmonics
+                .expect("checked")
+                .map_or(DEFAULT_HARMONICS, |h| h as usize),
+            stability: false,
+        };
+        let c = ContactOptions {
+            backlash: backlash.expect("checked"),
+            floquet_every: if stability {
+                ContactOptions::default().floquet_every
+            } else {
+                0
+            },
+            ..ContactOptions::default()
+        };
+        let g = self.g().clone();
+        let a = self.a().clone();
+        let r = py
+            .detach(move || response::contact_response(&g, &a, &o, &c))
+            .map_err(|e| analysis_error(py, e))?;
+        let document = contact_json(&self.provenance(), &r).to_string();
+        let d = PyDict::new(py);
+        d.set_item("sun_rpm", arr1(py, r.sun_rpm.clone()))?;
+        d.set_item("mesh_hz", arr1(py, r.mesh_hz.clone()))?;
+        d.set_item("dynamic_factor", arr1(py, r.dynamic_factor.clone()))?;
+        d.set_item("separated", arr1(py, r.separated.clone()))?;
+        d.set_item("document", document)?;
+        Ok(d)
+    }
+
     /// Modes at a carrier speed in the carrier frame, with the critical speeds (as
     /// `epicycle modes --carrier-speed`).
     #[pyo3(signature = (carrier_speed, critical_up_to=None))]
