@@ -115,3 +115,23 @@ pub(crate) fn parse_grid(text: &str) -> Result<(usize, usize)> {
     }
     Ok((a, b))
 }
+
+/// The `--torque` of a command: positive and at most [`MAX_TORQUE`] N m, 100 N m when not
+/// given; `None` with the problem kept in `pr`.
+///
+/// [`MAX_TORQUE`]: epicycle_core::loadsharing::MAX_TORQUE
+pub(crate) fn torque_flag(pr: &mut crate::error::Problems, text: Option<&str>) -> Option<f64> {
+    use epicycle_core::loadsharing::MAX_TORQUE;
+    let Some(t) = text else {
+        return Some(100.0);
+    };
+    let v = pr.take(parse_value("torque", t, units::Kind::Torque))?;
+    if v > 0.0 && v <= MAX_TORQUE {
+        Some(v)
+    } else {
+        pr.push(format!(
+            "--torque {t}: the torque must be positive and at most {MAX_TORQUE:e} N m"
+        ));
+        None
+    }
+}

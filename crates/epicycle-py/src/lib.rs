@@ -881,6 +881,26 @@ enum Origin {
 // ---------------------------------------------------------------------------------------
 // Conversions of results.
 
+/// A `torque` argument: a torque quantity, positive and at most
+/// [`epicycle_core::loadsharing::MAX_TORQUE`], 100 N m when not given; `None` with the
+/// error kept.
+fn torque_arg(v: Option<&Bound<'_, PyAny>>, errors: &mut Vec<FieldError>) -> Option<f64> {
+    use epicycle_core::loadsharing::MAX_TORQUE;
+    match opt_quantity(v, "torque", units::Kind::Torque, errors) {
+        Some(Some(t)) if t > 0.0 && t <= MAX_TORQUE => Some(t),
+        Some(Some(t)) => {
+            errors.push(FieldError::new(
+                "torque",
+                format!("{} N m", show_f64(t)),
+                format!("the torque must be positive and at most {MAX_TORQUE:e} N m"),
+            ));
+            None
+        }
+        Some(None) => Some(100.0),
+        None => None,
+    }
+}
+
 fn arr1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)
 }
@@ -1420,9 +1440,7 @@ impl GearboxCore {
         samples: Option<&Bound<'py, PyAny>>,
         seed: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use epicycle_core::loadsharing::{
-            monte_carlo, StaticSystem, MAX_SAMPLES, MAX_TOLERANCE, MAX_TORQUE,
-        };
+        use epicycle_core::loadsharing::{monte_carlo, StaticSystem, MAX_SAMPLES, MAX_TOLERANCE};
         use epicycle_io::output::load_sharing::{load_sharing_json, LoadSharingRun};
         let mut errors = Vec::new();
         let model = Model::new(self.g(), self.a().model);
@@ -1433,19 +1451,7 @@ impl GearboxCore {
                 "the model has no planet translations, so a pin error has nothing to act on: use the planar or a paper model",
             ));
         }
-        let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
-            Some(Some(t)) if t > 0.0 && t <= MAX_TORQUE => Some(t),
-            Some(Some(t)) => {
-                errors.push(FieldError::new(
-                    "torque",
-                    format!("{} N m", show_f64(t)),
-                    format!("the torque must be positive and at most {MAX_TORQUE:e} N m"),
-                ));
-                None
-            }
-            Some(None) => Some(100.0),
-            None => None,
-        };
+        let torque = torque_arg(torque, &mut errors);
         let specs = strings(
             pin_errors,
             "pin_errors",
@@ -1543,22 +1549,7 @@ impl GearboxCore {
                 &mut errors,
             );
         }
-        let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
-            Some(Some(t)) if t > 0.0 && t <= epicycle_core::loadsharing::MAX_TORQUE => Some(t),
-            Some(Some(t)) => {
-                errors.push(FieldError::new(
-                    "torque",
-                    format!("{} N m", show_f64(t)),
-                    format!(
-                        "the torque must be positive and at most {:e} N m",
-                        epicycle_core::loadsharing::MAX_TORQUE
-                    ),
-                ));
-                None
-            }
-            Some(None) => Some(100.0),
-            None => None,
-        };
+        let torque = torque_arg(torque, &mut errors);
         let harmonics = integer(
             harmonics,
             "harmonics",
@@ -1656,22 +1647,7 @@ impl GearboxCore {
                 ));
             }
         }
-        let torque = match opt_quantity(torque, "torque", units::Kind::Torque, &mut errors) {
-            Some(Some(t)) if t > 0.0 && t <= epicycle_core::loadsharing::MAX_TORQUE => Some(t),
-            Some(Some(t)) => {
-                errors.push(FieldError::new(
-                    "torque",
-                    format!("{} N m", show_f64(t)),
-                    format!(
-                        "the torque must be positive and at most {:e} N m",
-                        epicycle_core::loadsharing::MAX_TORQUE
-                    ),
-                ));
-                None
-            }
-            Some(None) => Some(100.0),
-            None => None,
-        };
+        let torque = torque_arg(torque, &mut errors);
         let harmonics = integer(
             harmonics,
             "harmonics",

@@ -694,14 +694,7 @@ fn forced_response_section(o: &mut String, r: &Results) {
         ],
     );
     for b in &f.bearings {
-        let (j, mx) =
-            b.max_force_n
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::NEG_INFINITY),
-                    |a, (j, &v)| if v > a.1 { (j, v) } else { a },
-                );
+        let (j, mx) = epicycle_core::response::largest(&b.max_force_n);
         let _ = writeln!(
             o,
             "<tr><td>{}</td><td>{:.1}</td><td>{:.1}</td><td>{:.0}</td></tr>",

@@ -3,9 +3,7 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use epicycle_core::loadsharing::{
-    monte_carlo, PinError, StaticSystem, MAX_SAMPLES, MAX_TOLERANCE, MAX_TORQUE,
-};
+use epicycle_core::loadsharing::{monte_carlo, PinError, StaticSystem, MAX_SAMPLES, MAX_TOLERANCE};
 use epicycle_core::Model;
 use epicycle_io::output::load_sharing::{
     load_sharing_csv, load_sharing_json, load_sharing_table, LoadSharingRun,
@@ -15,7 +13,7 @@ use epicycle_io::units;
 
 use crate::error::{InputError, Problems};
 use crate::options::{Input, TableFormat};
-use crate::parse::{parse_count, parse_usize, parse_value};
+use crate::parse::{parse_count, parse_usize, parse_value, torque_flag};
 
 /// The options of `epicycle load-sharing`.
 #[derive(Args)]
@@ -47,21 +45,7 @@ pub(crate) struct LoadSharingArgs {
 /// Runs `epicycle load-sharing`.
 pub(crate) fn exec(args: LoadSharingArgs) -> Result<()> {
     let mut pr = Problems::default();
-    let torque = match &args.torque {
-        Some(t) => pr
-            .take(parse_value("torque", t, units::Kind::Torque))
-            .and_then(|v| {
-                if v > 0.0 && v <= MAX_TORQUE {
-                    Some(v)
-                } else {
-                    pr.push(format!(
-                        "--torque {t}: the torque must be positive and at most {MAX_TORQUE:e} N m"
-                    ));
-                    None
-                }
-            }),
-        None => Some(100.0),
-    };
+    let torque = torque_flag(&mut pr, args.torque.as_deref());
     let tolerance = args.tolerance.as_deref().and_then(|t| {
         let v = pr.take(parse_value("tolerance", t, units::Kind::Length))?;
         if (0.0..=MAX_TOLERANCE).contains(&v) {

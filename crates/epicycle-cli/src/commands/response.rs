@@ -4,7 +4,6 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use epicycle_core::loadsharing::MAX_TORQUE;
 use epicycle_core::response::{
     contact_response, forced_response, option_errors, ContactOptions, ResponseOptions,
     DEFAULT_HARMONICS, MAX_HARMONICS, MAX_POINTS,
@@ -18,7 +17,7 @@ use epicycle_io::units;
 
 use crate::error::{InputError, Problems};
 use crate::options::{Input, OutFormat, OutputFile, Quiet, TableFormat};
-use crate::parse::{parse_usize, parse_value, speed_range, TO_RPM};
+use crate::parse::{parse_usize, parse_value, speed_range, torque_flag, TO_RPM};
 
 /// The options of `epicycle response`.
 #[derive(Args)]
@@ -75,21 +74,7 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
         Some(t) => pr.take(parse_usize("points", t, 2, MAX_POINTS)),
         None => Some(1000),
     };
-    let torque = match &args.torque {
-        Some(t) => pr
-            .take(parse_value("torque", t, units::Kind::Torque))
-            .and_then(|v| {
-                if v > 0.0 && v <= MAX_TORQUE {
-                    Some(v)
-                } else {
-                    pr.push(format!(
-                        "--torque {t}: the torque must be positive and at most {MAX_TORQUE:e} N m"
-                    ));
-                    None
-                }
-            }),
-        None => Some(100.0),
-    };
+    let torque = torque_flag(&mut pr, args.torque.as_deref());
     let harmonics = match &args.harmonics {
         Some(t) => pr.take(parse_usize("harmonics", t, 1, MAX_HARMONICS)),
         None => Some(DEFAULT_HARMONICS),
@@ -141,6 +126,8 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
             .collect();
         bail!(InputError(lines.join("\n")));
     }
+    let model = Model::new(g, a.model);
+    let p = Provenance::new(&g.name, &loaded.source, &model);
     if args.contact {
         let c = ContactOptions {
             backlash,
@@ -152,8 +139,6 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
             ..ContactOptions::default()
         };
         let r = contact_response(g, a, &options, &c).context("contact response failed")?;
-        let model = Model::new(g, a.model);
-        let p = Provenance::new(&g.name, &loaded.source, &model);
         let text = args.format.render(
             || contact_table(&p, &r),
             || contact_json(&p, &r),
@@ -168,8 +153,6 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
     let r = forced_response(g, a, &options, &|done| bar.set_position(done as u64))
         .context("forced response failed")?;
     bar.finish_and_clear();
-    let model = Model::new(g, a.model);
-    let p = Provenance::new(&g.name, &loaded.source, &model);
     let text = args.format.render(
         || response_table(&p, &r),
         || response_json(&p, &r),

@@ -217,6 +217,15 @@ impl ForcedResponse {
     }
 }
 
+/// The index and value of the largest entry of `v` (the first of equals; `(0, -inf)` for
+/// an empty slice).
+pub fn largest(v: &[f64]) -> (usize, f64) {
+    v.iter().enumerate().fold(
+        (0, f64::NEG_INFINITY),
+        |a, (j, &x)| if x > a.1 { (j, x) } else { a },
+    )
+}
+
 /// The errors of the options, all at once (paths `speed`, `torque`, `harmonics`).
 pub fn option_errors(g: &Gearbox, s: &AnalysisSettings, o: &ResponseOptions) -> Vec<FieldError> {
     let mut e = Vec::new();

@@ -1,6 +1,6 @@
 //! The forced response over speed as a table, JSON and CSV.
 
-use epicycle_core::response::{ContactResponse, ForcedResponse};
+use epicycle_core::response::{largest, ContactResponse, ForcedResponse};
 use serde_json::{json, Value};
 
 use super::Provenance;
@@ -113,14 +113,7 @@ pub fn response_table(p: &Provenance, r: &ForcedResponse) -> String {
         "mesh", "static (N)", "max K_v", "at rpm", "min (N)", "STE pp (um)", "max DTE (um)"
     ));
     for m in &r.meshes {
-        let (j, kv) =
-            m.dynamic_factor
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::NEG_INFINITY),
-                    |a, (j, &v)| if v > a.1 { (j, v) } else { a },
-                );
+        let (j, kv) = largest(&m.dynamic_factor);
         let min = m.min_force_n.iter().copied().fold(f64::INFINITY, f64::min);
         let dte = m.dte_pp_m.iter().copied().fold(0.0, f64::max);
         o.push_str(&format!(
@@ -141,14 +134,7 @@ pub fn response_table(p: &Provenance, r: &ForcedResponse) -> String {
             "bearing", "static (N)", "max (N)", "at rpm", "dynamic (N)"
         ));
         for b in &r.bearings {
-            let (j, mx) =
-                b.max_force_n
-                    .iter()
-                    .enumerate()
-                    .fold(
-                        (0, f64::NEG_INFINITY),
-                        |a, (j, &v)| if v > a.1 { (j, v) } else { a },
-                    );
+            let (j, mx) = largest(&b.max_force_n);
             let dy = b.dynamic_amplitude_n.iter().copied().fold(0.0, f64::max);
             o.push_str(&format!(
                 "{:<20}  {:>12.2}  {:>12.2}  {:>12.1}  {:>12.2}\n",

@@ -21,7 +21,8 @@ use faer::Mat;
 
 const TAU: f64 = std::f64::consts::TAU;
 
-fn example(name: &str) -> Gearbox {
+/// A built-in example by file name (shared with the forced-response checks).
+pub(super) fn example(name: &str) -> Gearbox {
     let text = match name {
         "paper" => include_str!("../../../../examples/paper.toml"),
         "lin_parker_1999_n3" => include_str!("../../../../examples/lin_parker_1999_n3.toml"),

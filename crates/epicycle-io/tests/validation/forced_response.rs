@@ -16,15 +16,7 @@ use epicycle_core::simulate::{self, SimulationSettings};
 use epicycle_core::stiffness::Waveform;
 use epicycle_core::{Gearbox, Model, ModelKind};
 
-fn example(name: &str) -> Gearbox {
-    let text = match name {
-        "paper" => include_str!("../../../../examples/paper.toml"),
-        "lin_parker_1999_n3" => include_str!("../../../../examples/lin_parker_1999_n3.toml"),
-        "lin_parker_1999_n5" => include_str!("../../../../examples/lin_parker_1999_n5.toml"),
-        _ => unreachable!(),
-    };
-    epicycle_io::load_str(text, name).unwrap().gearbox
-}
+use super::carrier_rotation::example;
 
 /// A comparison case: gearbox, model, waveform, eps, damping ratio and sun speeds.
 struct Case {
