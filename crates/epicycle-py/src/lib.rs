@@ -881,6 +881,22 @@ enum Origin {
 // ---------------------------------------------------------------------------------------
 // Conversions of results.
 
+/// A `speeds_rpm` argument: sun speeds in rpm within the analyses' limits; `empty` is the
+/// rule when none is given.
+fn sun_speeds(v: &Bound<'_, PyAny>, empty: &str, errors: &mut Vec<FieldError>) -> Option<Vec<f64>> {
+    let speeds = array1(v, "speeds_rpm", errors);
+    if let Some(s) = &speeds {
+        grid_axis(
+            ("speeds_rpm", " rpm"),
+            s,
+            |x| epicycle_core::operating::speed_error("speeds_rpm", x).is_none(),
+            (empty, epicycle_core::operating::SPEED_RULE),
+            errors,
+        );
+    }
+    speeds
+}
+
 /// A `torque` argument: a torque quantity, positive and at most
 /// [`epicycle_core::loadsharing::MAX_TORQUE`], 100 N m when not given; `None` with the
 /// error kept.
@@ -1536,19 +1552,7 @@ impl GearboxCore {
         use epicycle_core::response::{self, ResponseOptions, DEFAULT_HARMONICS};
         use epicycle_io::output::response::response_json;
         let mut errors = Vec::new();
-        let speeds = array1(speeds_rpm, "speeds_rpm", &mut errors);
-        if let Some(v) = &speeds {
-            grid_axis(
-                ("speeds_rpm", " rpm"),
-                v,
-                |s| epicycle_core::operating::speed_error("speeds_rpm", s).is_none(),
-                (
-                    "give at least one sun speed",
-                    epicycle_core::operating::SPEED_RULE,
-                ),
-                &mut errors,
-            );
-        }
+        let speeds = sun_speeds(speeds_rpm, "give at least one sun speed", &mut errors);
         let torque = torque_arg(torque, &mut errors);
         let harmonics = integer(
             harmonics,
@@ -1627,18 +1631,12 @@ impl GearboxCore {
         use epicycle_core::response::{self, ContactOptions, ResponseOptions, DEFAULT_HARMONICS};
         use epicycle_io::output::response::contact_json;
         let mut errors = Vec::new();
-        let speeds = array1(speeds_rpm, "speeds_rpm", &mut errors);
+        let speeds = sun_speeds(
+            speeds_rpm,
+            "give the two sun speeds the continuation runs between",
+            &mut errors,
+        );
         if let Some(v) = &speeds {
-            grid_axis(
-                ("speeds_rpm", " rpm"),
-                v,
-                |s| epicycle_core::operating::speed_error("speeds_rpm", s).is_none(),
-                (
-                    "give the two sun speeds the continuation runs between",
-                    epicycle_core::operating::SPEED_RULE,
-                ),
-                &mut errors,
-            );
             if v.len() != 2 || v.first() == v.last() {
                 errors.push(FieldError::new(
                     "speeds_rpm",
