@@ -377,6 +377,13 @@ fn contact_response_folds_and_jumps() {
     );
     let err = fails(&["response", "--backlash", "50um"]);
     assert!(err.contains("backlash needs --contact"), "{err}");
+    let err = fails(&["response", "--contact", "--transmission-error", "1um"]);
+    assert!(err.contains("--transmission-error 1um"), "{err}");
+    let out = ok(&["response", "--transmission-error", "2um", "--points", "20"]);
+    assert!(
+        out.contains("unloaded transmission error 2.000 um"),
+        "{out}"
+    );
     let err = fails(&[
         "response",
         path.to_str().unwrap(),

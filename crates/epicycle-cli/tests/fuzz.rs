@@ -698,7 +698,13 @@ fn commands() -> Vec<(&'static str, Vec<&'static str>, Vec<&'static str>)> {
         ),
         (
             "response",
-            vec!["--speed", "--points", "--torque", "--harmonics"],
+            vec![
+                "--speed",
+                "--points",
+                "--torque",
+                "--harmonics",
+                "--transmission-error",
+            ],
             vec!["--points", "20", "--no-stability"],
         ),
         ("example", vec![], vec![]),

@@ -1566,6 +1566,7 @@ impl GearboxCore {
                 torque: t,
                 harmonics: h.map_or(DEFAULT_HARMONICS, |h| h as usize),
                 stability,
+                transmission_error: 0.0,
             };
             errors.extend(
                 response::option_errors(self.g(), self.a(), &o)
@@ -1581,6 +1582,7 @@ impl GearboxCore {
                 .expect("checked")
                 .map_or(DEFAULT_HARMONICS, |h| h as usize),
             stability,
+            transmission_error: 0.0,
         };
         let g = self.g().clone();
         let a = self.a().clone();
@@ -1661,6 +1663,7 @@ impl GearboxCore {
                 .expect("checked")
                 .map_or(DEFAULT_HARMONICS, |h| h as usize),
             stability: false,
+            transmission_error: 0.0,
         };
         let c = ContactOptions {
             backlash: backlash.expect("checked"),

@@ -45,6 +45,10 @@ pub(crate) struct ResponseArgs {
     /// or a down-sweep jumps, and their Floquet stability (--points is not used).
     #[arg(long)]
     contact: bool,
+    /// Unloaded transmission error of every mesh at the mesh frequency (peak, e.g. 2um),
+    /// each in its own mesh phase: a displacement excitation beside the stiffness variation.
+    #[arg(long, allow_hyphen_values = true)]
+    transmission_error: Option<String>,
     /// With --contact: the back flanks meet after this separation (e.g. 50um); without it
     /// they never do.
     #[arg(long, allow_hyphen_values = true)]
@@ -96,8 +100,19 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
             }),
         None => Some(None),
     };
+    let transmission_error = match &args.transmission_error {
+        Some(t) if args.contact => {
+            pr.push(format!(
+                "--transmission-error {t}: the contact analysis takes no unloaded transmission error yet"
+            ));
+            None
+        }
+        Some(t) => pr.take(parse_value("transmission-error", t, units::Kind::Length)),
+        None => Some(0.0),
+    };
     pr.push_some(args.out.problem());
     pr.finish("response options", false)?;
+    let transmission_error = transmission_error.expect("checked");
     let backlash = backlash.expect("checked");
     let (Some((lo, hi)), Some(points), Some(torque), Some(harmonics)) =
         (range, points, torque, harmonics)
@@ -116,13 +131,14 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
         torque,
         harmonics,
         stability: !args.no_stability,
+        transmission_error,
     };
     // The rules that need the gearbox (the base period of a damaged tooth), as flag errors.
     let errors = option_errors(g, a, &options);
     if !errors.is_empty() {
         let lines: Vec<String> = errors
             .iter()
-            .map(|e| format!("--{} {}: {}", e.path, e.value, e.rule))
+            .map(|e| format!("--{} {}: {}", e.path.replace('_', "-"), e.value, e.rule))
             .collect();
         bail!(InputError(lines.join("\n")));
     }

@@ -69,16 +69,20 @@ pub struct ResponseOptions {
     pub harmonics: usize,
     /// Also the Floquet growth rate at each speed.
     pub stability: bool,
+    /// Peak of every mesh's unloaded transmission error at the mesh frequency, m (0: none;
+    /// [`Prepared::with_transmission_error`]).
+    pub transmission_error: f64,
 }
 
 impl ResponseOptions {
-    /// Default harmonics, stability on, 100 N m.
+    /// Default harmonics, stability on, 100 N m, no unloaded transmission error.
     pub fn new(sun_rpm: Vec<f64>) -> Self {
         ResponseOptions {
             sun_rpm,
             torque: 100.0,
             harmonics: DEFAULT_HARMONICS,
             stability: true,
+            transmission_error: 0.0,
         }
     }
 }
@@ -162,6 +166,8 @@ pub struct ForcedResponse {
     pub damping_ratio: f64,
     /// Input torque on the sun, N m.
     pub torque_nm: f64,
+    /// Peak unloaded transmission error of every mesh at the mesh frequency, m.
+    pub transmission_error_m: f64,
     /// Mesh-frequency harmonics kept.
     pub harmonics: usize,
     /// Base period, mesh periods.
@@ -253,6 +259,17 @@ pub fn option_errors(g: &Gearbox, s: &AnalysisSettings, o: &ResponseOptions) -> 
             ),
         ));
     }
+    let te_limit = crate::simulate::deflection_limit(g);
+    if !(o.transmission_error.is_finite() && (0.0..=te_limit).contains(&o.transmission_error)) {
+        e.push(FieldError::new(
+            "transmission_error",
+            format!("{} m", short_number(o.transmission_error)),
+            format!(
+                "the unloaded transmission error must be from 0 to the smallest module ({} mm)",
+                crate::simulate::sig(te_limit * 1e3)
+            ),
+        ));
+    }
     let q = s.mesh_variation.damage_period(g) as usize;
     if !(1..=MAX_HARMONICS).contains(&o.harmonics) {
         e.push(FieldError::new(
@@ -296,6 +313,68 @@ pub struct Prepared {
     /// Mode group of each elastic mode (index into the modal analysis's groups, from 1),
     /// with its frequency, Hz.
     pub mode_group: Vec<(usize, f64)>,
+    /// Per mesh, the complex amplitude `E_m` of its unloaded transmission error at the
+    /// mesh frequency, `e_m(t) = 2 Re{E_m e^{i 2 pi f_mesh t}}`, m (empty: none;
+    /// [`Prepared::with_transmission_error`]).
+    pub transmission_error: Vec<C64>,
+}
+
+impl Prepared {
+    /// Adds an unloaded transmission error of peak `amplitude` (m) at the mesh frequency to
+    /// every mesh, in the mesh's own phase: `e_m(tau) = amplitude cos(2 pi (tau - gamma_m))`
+    /// along its deflection, a displacement excitation. The mesh force becomes
+    /// `k_m(t) (d_m - e_m)`, so the modes are forced by `sum_m b_m k_m(t) e_m(t)`: its
+    /// harmonics, the stiffness's convolved with the error's, go into the balance's
+    /// forcing (and its mean into the static load).
+    pub fn with_transmission_error(mut self, amplitude: f64) -> Self {
+        if amplitude == 0.0 {
+            return self;
+        }
+        let q = self.system.period as i64;
+        let h = self.system.harmonics as i64;
+        let n = self.system.omega.len();
+        let te: Vec<C64> = self
+            .schedule
+            .meshes
+            .iter()
+            .map(|m| C64::from_polar(0.5 * amplitude, -std::f64::consts::TAU * m.phase))
+            .collect();
+        let means: Vec<f64> = (0..te.len()).map(|m| self.schedule.mean(m)).collect();
+        let coefficient = |m: usize, k: i64| -> C64 {
+            let a = k.unsigned_abs() as usize;
+            let c = self.system.variation[m].get(a).copied().unwrap_or_default();
+            if k >= 0 {
+                c
+            } else {
+                c.conj()
+            }
+        };
+        let mut forcing: Vec<(usize, Vec<C64>)> = Vec::new();
+        for k in 0..=h {
+            let mut f = vec![C64::new(0.0, 0.0); n];
+            for (m, (k0, b)) in self.system.meshes.iter().enumerate() {
+                let (e, ec) = (te[m], te[m].conj());
+                let mut ke = coefficient(m, k - q) * e + coefficient(m, k + q) * ec;
+                if k == q {
+                    ke += e * means[m];
+                }
+                let ke = ke * *k0;
+                for (fi, bi) in f.iter_mut().zip(b) {
+                    *fi += ke * *bi;
+                }
+            }
+            if k == 0 {
+                for (l, fi) in self.system.load.iter_mut().zip(&f) {
+                    *l += fi.re;
+                }
+            } else {
+                forcing.push((k as usize, f));
+            }
+        }
+        self.system.forcing = forcing;
+        self.transmission_error = te;
+        self
+    }
 }
 
 /// Builds the system of `g` under `s` at `torque` with `mesh_harmonics` mesh harmonics.
@@ -372,6 +451,7 @@ pub fn prepare(
         schedule,
         bearings,
         mode_group,
+        transmission_error: Vec::new(),
     })
 }
 
@@ -411,6 +491,8 @@ struct Evaluator<'a> {
     z: Vec<Vec<C64>>,
     /// Mean relative stiffness `s̄_m` per mesh.
     mean_stiffness: Vec<f64>,
+    /// The unloaded transmission error at each sample (`[m][s]`, m; empty: none).
+    te: Vec<Vec<f64>>,
 }
 
 struct Evaluated {
@@ -446,9 +528,20 @@ impl<'a> Evaluator<'a> {
                     .collect()
             })
             .collect();
+        let te = p
+            .transmission_error
+            .iter()
+            .map(|e| {
+                phases
+                    .iter()
+                    .map(|&x| 2.0 * (e * C64::from_polar(1.0, std::f64::consts::TAU * q * x)).re)
+                    .collect()
+            })
+            .collect();
         Evaluator {
             p,
             phases,
+            te,
             stiffness,
             z,
             mean_stiffness,
@@ -499,7 +592,8 @@ impl<'a> Evaluator<'a> {
             );
             for s in 0..samples {
                 let v = self.series(d, s);
-                let w = self.stiffness[m][s] * v;
+                let e = self.te.get(m).map_or(0.0, |t| t[s]);
+                let w = self.stiffness[m][s] * (v - e);
                 hi = hi.max(w);
                 lo = lo.min(w);
                 dhi = dhi.max(v);
@@ -510,6 +604,11 @@ impl<'a> Evaluator<'a> {
             // carry the torque exactly, whatever the truncation.
             let (k0, _) = &self.p.system.meshes[m];
             let c = &self.p.system.variation[m];
+            // Less the mean of `k e`, `2 k0 Re{conj(c_q) E}`, with a transmission error.
+            let q = self.p.system.period as usize;
+            let ke = self.p.transmission_error.get(m).map_or(0.0, |e| {
+                2.0 * (c.get(q).copied().unwrap_or_default().conj() * e).re
+            });
             let mean = k0
                 * (self.mean_stiffness[m] * d[0].re
                     + 2.0
@@ -517,7 +616,8 @@ impl<'a> Evaluator<'a> {
                             .iter()
                             .zip(&c[1..])
                             .map(|(dj, cj)| (cj.conj() * dj).re)
-                            .sum::<f64>());
+                            .sum::<f64>()
+                    - ke);
             force.push((hi, lo, mean));
             deflection_pp.push(dhi - dlo);
         }
@@ -572,7 +672,7 @@ pub fn forced_response(
     if !errors.is_empty() {
         return Err(InvalidGearbox { errors }.into());
     }
-    let p = prepare(g, s, o.torque, o.harmonics)?;
+    let p = prepare(g, s, o.torque, o.harmonics)?.with_transmission_error(o.transmission_error);
     let ev = Evaluator::new(&p);
     let quasi = p
         .system
@@ -725,6 +825,7 @@ pub fn forced_response(
         eps: s.mesh_variation.amplitude,
         damping_ratio: g.damping_ratio,
         torque_nm: o.torque,
+        transmission_error_m: o.transmission_error,
         harmonics: o.harmonics,
         period: p.system.period,
         unknowns: p.system.unknowns(),
@@ -932,6 +1033,13 @@ pub fn contact_response(
 ) -> Result<ContactResponse, AnalysisError> {
     let mut errors = s.validate(g).err().map(|e| e.errors).unwrap_or_default();
     errors.extend(option_errors(g, s, o));
+    if o.transmission_error != 0.0 {
+        errors.push(FieldError::new(
+            "transmission_error",
+            format!("{} m", short_number(o.transmission_error)),
+            "the contact analysis takes no unloaded transmission error yet",
+        ));
+    }
     if o.sun_rpm.len() < 2 {
         errors.push(FieldError::new(
             "speed",

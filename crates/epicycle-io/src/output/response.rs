@@ -69,6 +69,12 @@ pub fn response_table(p: &Provenance, r: &ForcedResponse) -> String {
         "torque {} N m on the sun; {} waveform, eps {}; damping ratio {}; {} mesh harmonics (base period {} mesh periods, {} unknowns per speed)\n",
         r.torque_nm, r.waveform, r.eps, r.damping_ratio, r.harmonics, r.period, r.unknowns
     ));
+    if r.transmission_error_m > 0.0 {
+        o.push_str(&format!(
+            "unloaded transmission error {:.3} um (peak) on every mesh at the mesh frequency, in its own mesh phase\n",
+            r.transmission_error_m * 1e6
+        ));
+    }
     let (lo, hi) = (r.sun_rpm[0], r.sun_rpm[r.sun_rpm.len() - 1]);
     o.push_str(&format!(
         "{} sun speeds from {lo:.1} to {hi:.1} rpm (mesh {:.1} to {:.1} Hz); largest truncation estimate {:.2e}\n",

@@ -517,3 +517,75 @@ fn nonlinear_orbits_are_periodic_solutions_of_the_time_integration() {
         "{checked} stable orbits with contact loss checked"
     );
 }
+
+/// An unloaded transmission error without stiffness variation (eps = 0) is a plain
+/// harmonic displacement excitation: the balance's deflection at the mesh frequency must
+/// be the modal frequency response to `sum_m b_m k0_m e_m`, computed here directly, and the
+/// static part must be the torque's alone. With the variation on, the response is linear
+/// in the error: doubling it doubles the change it makes.
+#[test]
+fn transmission_error_is_the_modal_frequency_response() {
+    use epicycle_core::response::nonlinear::C64;
+    for (g, model) in [
+        (example("paper"), ModelKind::Paper),
+        (example("lin_parker_1999_n3"), ModelKind::Planar),
+    ] {
+        let mut a = AnalysisSettings::with_model(model);
+        a.mesh_variation.amplitude = 0.0;
+        let amplitude = 2e-6;
+        let base = response::prepare(&g, &a, 100.0, 8).unwrap();
+        let with = response::prepare(&g, &a, 100.0, 8)
+            .unwrap()
+            .with_transmission_error(amplitude);
+        let sys = &with.system;
+        let kin = epicycle_core::geometry::Kinematics::of(&g);
+        for rpm in [700.0, 2300.0] {
+            let f = kin.mesh_hz(rpm);
+            let sol = sys.solve(f).unwrap();
+            let plain = base.system.solve(f).unwrap();
+            let w = std::f64::consts::TAU * f;
+            for (n, (_, bn)) in sys.meshes.iter().enumerate() {
+                let mut want = C64::new(0.0, 0.0);
+                for (i, &wi) in sys.omega.iter().enumerate() {
+                    let d = C64::new(wi * wi - w * w, 2.0 * sys.zeta * wi * w);
+                    let force: C64 = sys
+                        .meshes
+                        .iter()
+                        .zip(&with.transmission_error)
+                        .map(|((k0, bm), e)| e * (k0 * bm[i]))
+                        .sum();
+                    want += force * bn[i] / d;
+                }
+                let got = sol.deflection[n][1];
+                assert!((got - want).norm() < 1e-9 * want.norm(), "{got} {want}");
+                assert!(
+                    (sol.deflection[n][0].re - plain.deflection[n][0].re).abs()
+                        < 1e-12 * plain.deflection[n][0].re.abs()
+                );
+            }
+        }
+        // Linear in the error with the variation on.
+        a.mesh_variation.amplitude = 0.2;
+        let f = kin.mesh_hz(1500.0);
+        let d = |amp: f64| {
+            response::prepare(&g, &a, 100.0, 8)
+                .unwrap()
+                .with_transmission_error(amp)
+                .system
+                .solve(f)
+                .unwrap()
+                .deflection
+        };
+        let (d0, d1, d2) = (d(0.0), d(amplitude), d(2.0 * amplitude));
+        for m in 0..d0.len() {
+            for k in 0..d0[m].len() {
+                let one = d1[m][k] - d0[m][k];
+                let two = d2[m][k] - d0[m][k];
+                assert!(
+                    (two - one * 2.0).norm() <= 1e-9 * d0[m][0].norm(),
+                    "{m} {k}"
+                );
+            }
+        }
+    }
+}
