@@ -1532,14 +1532,19 @@ class Gearbox:
         harmonics: Optional[Integer] = None,
         stability: bool = True,
         progress: Optional[Progress] = None,
+        transmission_error: Optional[Quantity] = None,
     ) -> ForcedResponse:
         """The steady periodic response under ``torque`` (on the sun, default 100 N m) at
         each sun speed of ``speeds_rpm`` (numbers in rpm) by harmonic balance with
         ``harmonics`` mesh harmonics (default 12): dynamic mesh forces and factors,
         transmission errors, bearing forces, labelled peaks, and with ``stability`` the
         Floquet growth rate per speed (``epicycle response``; docs/forced-response.md).
-        Runs without the GIL, in parallel; ``progress`` gets the fraction done."""
-        d = self._core.response(speeds_rpm, torque, harmonics, bool(stability), progress)
+        ``transmission_error`` (e.g. ``"2 um"``) adds every mesh's unloaded transmission
+        error at the mesh frequency, in its own phase. Runs without the GIL, in parallel;
+        ``progress`` gets the fraction done."""
+        d = self._core.response(
+            speeds_rpm, torque, harmonics, bool(stability), progress, transmission_error
+        )
         doc = json.loads(d["document"])
         r = doc["response"]
         return ForcedResponse(

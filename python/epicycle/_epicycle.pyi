@@ -106,6 +106,7 @@ class GearboxCore:
         harmonics: Optional[Any],
         stability: bool,
         progress: Optional[Any],
+        transmission_error: Optional[Any] = None,
     ) -> Dict[str, Any]: ...
     def resonances(
         self,

@@ -280,6 +280,9 @@ def test_response_equals_the_cli_json(cli: str) -> None:
     # Without the stability: no growth rates; bad options are reported together.
     q = epicycle.example("paper").response([1500.0, 3000.0], stability=False)
     assert q.unstable is None and q.growth_rate is None and len(q.sun_rpm) == 2
+    te = epicycle.example("paper").response([1500.0, 3000.0], stability=False, transmission_error="2 um")
+    assert te.to_dict()["response"]["transmission_error_m"] == 2e-6
+    assert not np.array_equal(te.max_force_n, q.max_force_n)
     with pytest.raises(InputError) as info:
         epicycle.example("paper").response([-1.0], -5, 0)
     assert {p for p, _, _ in info.value.errors} >= {"speeds_rpm", "torque", "harmonics"}

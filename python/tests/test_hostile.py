@@ -679,6 +679,8 @@ def option_cases() -> Iterator[Case]:
         yield case(f"response(torque={v!r:.50})", lambda v=v: paper.response([1500.0], v, 2, False), ["torque"])
     for v in ints + NOT_NUMBERS:
         yield case(f"response(harmonics={v!r})", lambda v=v: paper.response([1500.0], 100, v, False), ["harmonics"])
+    for v in numbers(2e-6) + NOT_NUMBERS + ["2 um", "1 kg", "-5 um", "nan m", "1e308 m", "1 m"]:
+        yield case(f"response(transmission_error={v!r:.50})", lambda v=v: paper.response([1500.0], 100, 2, False, None, v), ["transmission_error"])
     for v in numbers(5e-5) + NOT_NUMBERS + ["50 um", "1 kg", "-5 um", "nan m", "1e308 m", "1 m"]:
         yield case(f"contact_response(backlash={v!r:.50})", lambda v=v: paper.contact_response([1500.0, 1510.0], 100, 2, v, False), ["backlash"])
     for v in arrays + [[0.0], [-5.0], [1e300]]:

@@ -1539,7 +1539,8 @@ impl GearboxCore {
     /// (as `epicycle response`): `torque` on the sun (default 100 N m), `harmonics` mesh
     /// harmonics (default 12), the Floquet stability of each speed unless `stability` is
     /// false.
-    #[pyo3(signature = (speeds_rpm, torque=None, harmonics=None, stability=true, progress=None))]
+    #[pyo3(signature = (speeds_rpm, torque=None, harmonics=None, stability=true, progress=None, transmission_error=None))]
+    #[allow(clippy::too_many_arguments)]
     fn response<'py>(
         &self,
         py: Python<'py>,
@@ -1548,25 +1549,33 @@ impl GearboxCore {
         harmonics: Option<&Bound<'py, PyAny>>,
         stability: bool,
         progress: Option<&Bound<'py, PyAny>>,
+        transmission_error: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         use epicycle_core::response::{self, ResponseOptions, DEFAULT_HARMONICS};
         use epicycle_io::output::response::response_json;
         let mut errors = Vec::new();
         let speeds = sun_speeds(speeds_rpm, "give at least one sun speed", &mut errors);
         let torque = torque_arg(torque, &mut errors);
+        let te = opt_quantity(
+            transmission_error,
+            "transmission_error",
+            units::Kind::Length,
+            &mut errors,
+        )
+        .map(|t| t.unwrap_or(0.0));
         let harmonics = integer(
             harmonics,
             "harmonics",
             (1, response::MAX_HARMONICS as i128),
             &mut errors,
         );
-        if let (Some(s), Some(t), Some(h)) = (&speeds, torque, harmonics) {
+        if let (Some(s), Some(t), Some(h), Some(e)) = (&speeds, torque, harmonics, te) {
             let o = ResponseOptions {
                 sun_rpm: s.clone(),
                 torque: t,
                 harmonics: h.map_or(DEFAULT_HARMONICS, |h| h as usize),
                 stability,
-                transmission_error: 0.0,
+                transmission_error: e,
             };
             errors.extend(
                 response::option_errors(self.g(), self.a(), &o)
@@ -1582,7 +1591,7 @@ impl GearboxCore {
                 .expect("checked")
                 .map_or(DEFAULT_HARMONICS, |h| h as usize),
             stability,
-            transmission_error: 0.0,
+            transmission_error: te.expect("checked"),
         };
         let g = self.g().clone();
         let a = self.a().clone();
