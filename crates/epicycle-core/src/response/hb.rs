@@ -85,13 +85,8 @@ impl HarmonicBalance {
     }
 
     /// `c_{m,h}` for any integer `h` (conjugate symmetric, zero beyond `2H`).
-    fn c(&self, m: usize, h: i64) -> C64 {
-        let a = h.unsigned_abs() as usize;
-        match self.variation[m].get(a) {
-            Some(&v) if h >= 0 => v,
-            Some(&v) => v.conj(),
-            None => C64::new(0.0, 0.0),
-        }
+    pub fn c(&self, m: usize, h: i64) -> C64 {
+        harmonic(&self.variation[m], h)
     }
 
     /// `1 / D_k` per mode at base angular frequency `w_base`.
@@ -204,18 +199,21 @@ impl HarmonicBalance {
     pub fn linear_deflection(&self, w_base: f64) -> Vec<f64> {
         let n = self.omega.len();
         let mut rhs = vec![0.0; self.unknowns()];
+        let inv0 = self.inverse_dynamic(0, w_base);
+        let forced: Vec<(usize, &Vec<C64>, Vec<C64>)> = self
+            .forcing
+            .iter()
+            .filter(|(k, _)| (1..=self.harmonics).contains(k))
+            .map(|(k, f)| (*k, f, self.inverse_dynamic(*k as i64, w_base)))
+            .collect();
         for (nr, (_, b)) in self.meshes.iter().enumerate() {
-            let inv0 = self.inverse_dynamic(0, w_base);
             let lin: C64 = (0..n).map(|i| inv0[i] * (b[i] * self.load[i])).sum();
             rhs[self.col_re(nr, 0)] = lin.re;
-            for (k, f) in &self.forcing {
-                if *k == 0 || *k > self.harmonics {
-                    continue;
-                }
-                let inv = self.inverse_dynamic(*k as i64, w_base);
+            for (k, f, inv) in &forced {
+                let k = *k;
                 let v: C64 = (0..n).map(|i| inv[i] * f[i] * b[i]).sum();
-                rhs[self.col_re(nr, *k)] += v.re;
-                rhs[self.col_im(nr, *k)] += v.im;
+                rhs[self.col_re(nr, k)] += v.re;
+                rhs[self.col_im(nr, k)] += v.im;
             }
         }
         rhs
@@ -315,6 +313,28 @@ impl HarmonicBalance {
     }
 }
 
+/// Harmonic `h` (any integer) of a real signal from its harmonics `c[0..]`: `c_-h` is the
+/// conjugate of `c_h`, and harmonics beyond the list are zero.
+pub fn harmonic(c: &[C64], h: i64) -> C64 {
+    match c.get(h.unsigned_abs() as usize) {
+        Some(&v) if h >= 0 => v,
+        Some(&v) => v.conj(),
+        None => C64::new(0.0, 0.0),
+    }
+}
+
+/// The real signal `c_0 + 2 sum_k Re{c_k z_k}` from its harmonics `c[k]` and the table
+/// `z[k] = e^{i k theta}` of one instant (k from 0; the shorter of the two sets the terms).
+pub fn series_at(c: &[C64], z: &[C64]) -> f64 {
+    c[0].re
+        + 2.0
+            * c[1..]
+                .iter()
+                .zip(&z[1..])
+                .map(|(a, b)| (a * b).re)
+                .sum::<f64>()
+}
+
 impl Periodic {
     /// A real periodic signal from its harmonics `c[k]`, k = 0..=H, at base-period phase
     /// `x` in [0, 1): `c_0 + 2 sum Re{c_k e^{i 2 pi k x}}`.
@@ -396,9 +416,10 @@ mod tests {
             for s in 0..64 {
                 let x = s as f64 / 64.0;
                 let y = Periodic::evaluate(&p.modal.iter().map(|v| v[0]).collect::<Vec<_>>(), x);
+                // The first and second derivatives of the series.
                 let series = |order: i32| {
                     let z = C64::from_polar(1.0, TAU * x);
-                    let mut v = if order == 0 { p.modal[0][0].re } else { 0.0 };
+                    let mut v = 0.0;
                     let mut zk = C64::new(1.0, 0.0);
                     for (k, m) in p.modal.iter().enumerate().skip(1) {
                         zk *= z;

@@ -304,6 +304,8 @@ pub type Springs = Vec<(f64, Vec<f64>)>;
 pub struct Prepared {
     /// The system.
     pub system: HarmonicBalance,
+    /// The input torque it is loaded with, N m.
+    pub torque: f64,
     /// The mesh schedule (the harmonics of the balance's coefficients).
     pub schedule: crate::stiffness::MeshSchedule,
     /// Per mesh: its component.
@@ -320,6 +322,24 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// Highest natural frequency, Hz.
+    pub fn highest_natural_hz(&self) -> f64 {
+        self.mode_group.iter().map(|x| x.1).fold(0.0, f64::max)
+    }
+
+    /// Whether the balance resolves the response at `mesh_hz`: true unless something kinks
+    /// the mesh forces (a stiffness that jumps, as a rectangular waveform or a damage
+    /// window, or `kinks`: a loss of contact) while the highest kept excitation,
+    /// `H f_mesh / q` with `H` the base harmonics, falls short of the highest natural
+    /// frequency. Kinks ring every mode; a smooth stiffness's harmonics end.
+    pub fn resolved(&self, mesh_hz: f64, kinks: bool) -> bool {
+        let s = &self.schedule;
+        let jumps = s.meshes.iter().any(|m| m.window.is_some())
+            || (s.waveform == crate::stiffness::Waveform::Rectangular && s.amplitude > 0.0);
+        let reach = self.system.harmonics as f64 / f64::from(self.system.period);
+        !(jumps || kinks) || reach * mesh_hz >= self.highest_natural_hz()
+    }
+
     /// Adds an unloaded transmission error of peak `amplitude` (m) at the mesh frequency to
     /// every mesh, in the mesh's own phase: `e_m(tau) = amplitude cos(2 pi (tau - gamma_m))`
     /// along its deflection, a displacement excitation. The mesh force becomes
@@ -340,21 +360,12 @@ impl Prepared {
             .map(|m| C64::from_polar(0.5 * amplitude, -std::f64::consts::TAU * m.phase))
             .collect();
         let means: Vec<f64> = (0..te.len()).map(|m| self.schedule.mean(m)).collect();
-        let coefficient = |m: usize, k: i64| -> C64 {
-            let a = k.unsigned_abs() as usize;
-            let c = self.system.variation[m].get(a).copied().unwrap_or_default();
-            if k >= 0 {
-                c
-            } else {
-                c.conj()
-            }
-        };
         let mut forcing: Vec<(usize, Vec<C64>)> = Vec::new();
         for k in 0..=h {
             let mut f = vec![C64::new(0.0, 0.0); n];
             for (m, (k0, b)) in self.system.meshes.iter().enumerate() {
                 let (e, ec) = (te[m], te[m].conj());
-                let mut ke = coefficient(m, k - q) * e + coefficient(m, k + q) * ec;
+                let mut ke = self.system.c(m, k - q) * e + self.system.c(m, k + q) * ec;
                 if k == q {
                     ke += e * means[m];
                 }
@@ -437,6 +448,7 @@ pub fn prepare(
         .map(|md| (md.group, md.frequency_hz))
         .collect();
     Ok(Prepared {
+        torque,
         system: HarmonicBalance {
             omega: coupling.omega.clone(),
             zeta: coupling.zeta,
@@ -549,14 +561,7 @@ impl<'a> Evaluator<'a> {
     }
 
     fn series(&self, c: &[C64], s: usize) -> f64 {
-        let z = &self.z[s];
-        c[0].re
-            + 2.0
-                * c[1..]
-                    .iter()
-                    .zip(&z[1..])
-                    .map(|(a, b)| (a * b).re)
-                    .sum::<f64>()
+        hb::series_at(c, &self.z[s])
     }
 
     /// The largest difference of the mesh deflections of `b` from `a`'s, relative to the
@@ -674,13 +679,11 @@ pub fn forced_response(
     }
     let p = prepare(g, s, o.torque, o.harmonics)?.with_transmission_error(o.transmission_error);
     let ev = Evaluator::new(&p);
-    let quasi = p
-        .system
-        .solve(0.0)
-        .ok_or_else(|| AnalysisError::SimulationFailed {
-            cause: "the quasi-static balance is singular".into(),
-        })?;
-    let qs = ev.evaluate(&quasi);
+    let QuasiStatic {
+        solution: quasi,
+        evaluated: qs,
+        sense,
+    } = quasi_static(&p, &ev)?;
     let limit = crate::simulate::deflection_limit(g);
     let largest = quasi
         .deflection
@@ -701,35 +704,6 @@ pub fn forced_response(
         }
         .into());
     }
-    // The sense of compression of each mesh is that of its static force: the torque
-    // presses every mesh's teeth together, whatever the sign of the model's deflection
-    // (the paper model's ring-planet deflections are negative under it).
-    let sense: Vec<f64> = qs.force.iter().map(|f| f.2.signum()).collect();
-    let turn = |e: &mut Evaluated| {
-        for (f, s) in e.force.iter_mut().zip(&sense) {
-            if *s < 0.0 {
-                *f = (-f.1, -f.0, -f.2);
-            }
-        }
-    };
-    let mut qs = qs;
-    turn(&mut qs);
-    // The dynamic factor divides by the static force: it must be a (normal) number.
-    if let Some((m, f)) = qs
-        .force
-        .iter()
-        .enumerate()
-        .find(|(_, f)| !(f.2.is_normal() && f.2 > 0.0))
-    {
-        return Err(AnalysisError::SimulationFailed {
-            cause: format!(
-                "the static force of the {} under {} N m is {} N: it underflows (a torque too small for double precision, or masses and stiffnesses too many orders of magnitude apart), and the dynamic factor has nothing to be taken against",
-                p.mesh_components[m].label(),
-                short_number(o.torque),
-                short_number(f.2)
-            ),
-        });
-    }
     let kin = Kinematics::of(g);
     let mesh_hz: Vec<f64> = o.sun_rpm.iter().map(|&r| kin.mesh_hz(r)).collect();
     let halved = p.system.halved();
@@ -740,7 +714,7 @@ pub fn forced_response(
             let sol = p.system.solve(f)?;
             let half = halved.solve(f)?;
             let mut e = ev.evaluate(&sol);
-            turn(&mut e);
+            turn(&mut e, &sense);
             let truncation = ev.difference(&sol, &half);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1);
             Some(AtSpeed {
@@ -813,10 +787,7 @@ pub fn forced_response(
     } else {
         (None, None)
     };
-    let highest = p.mode_group.iter().map(|x| x.1).fold(0.0, f64::max);
-    let reach = p.system.harmonics as f64 / f64::from(p.system.period);
-    let out_mesh_hz = mesh_hz.clone();
-    let jumps = stiffness_jumps(&p.schedule);
+    let resolved = mesh_hz.iter().map(|&f| p.resolved(f, false)).collect();
     let mut mode_hz: Vec<(usize, f64)> = p.mode_group.clone();
     mode_hz.dedup_by_key(|x| x.0);
     let mut out = ForcedResponse {
@@ -834,11 +805,8 @@ pub fn forced_response(
         meshes,
         bearings,
         truncation: at.iter().map(|a| a.truncation).collect(),
-        resolved: out_mesh_hz
-            .iter()
-            .map(|f| !jumps || reach * f >= highest)
-            .collect(),
-        highest_natural_hz: highest,
+        resolved,
+        highest_natural_hz: p.highest_natural_hz(),
         contact_loss: at
             .iter()
             .map(|a| a.min_force.iter().any(|&w| w < 0.0))
@@ -989,33 +957,69 @@ pub struct ContactResponse {
 /// [`AnalysisError::SimulationFailed`] when the quasi-static balance is singular or a
 /// static force underflows.
 pub fn contact_system(p: &Prepared) -> Result<(HarmonicBalance, Vec<f64>), AnalysisError> {
-    let ev = Evaluator::new(p);
-    let quasi = p
+    let q = quasi_static(p, &Evaluator::new(p))?;
+    let mut system = p.system.clone();
+    for ((_, b), sg) in system.meshes.iter_mut().zip(&q.sense) {
+        b.iter_mut().for_each(|v| *v *= sg);
+    }
+    Ok((system, q.evaluated.force.iter().map(|f| f.2).collect()))
+}
+
+/// The quasi-static solution, evaluated with every mesh turned to its sense of compression.
+struct QuasiStatic {
+    solution: Periodic,
+    evaluated: Evaluated,
+    /// Per mesh, the sign of its static force in the model's deflection: the torque
+    /// presses every mesh's teeth together, whatever the sign of the model's deflection
+    /// (the paper model's ring-planet deflections are negative under it).
+    sense: Vec<f64>,
+}
+
+/// Mesh forces in each mesh's sense of compression (`sense`, [`QuasiStatic::sense`]).
+fn turn(e: &mut Evaluated, sense: &[f64]) {
+    for (f, s) in e.force.iter_mut().zip(sense) {
+        if *s < 0.0 {
+            *f = (-f.1, -f.0, -f.2);
+        }
+    }
+}
+
+/// Solves and evaluates the quasi-static balance of `p` (at mesh frequency 0), each mesh
+/// turned to its sense of compression.
+///
+/// # Errors
+/// [`AnalysisError::SimulationFailed`] when the balance is singular or a static force is
+/// not a normal positive number (the dynamic factor divides by it).
+fn quasi_static(p: &Prepared, ev: &Evaluator) -> Result<QuasiStatic, AnalysisError> {
+    let solution = p
         .system
         .solve(0.0)
         .ok_or_else(|| AnalysisError::SimulationFailed {
             cause: "the quasi-static balance is singular".into(),
         })?;
-    let qs = ev.evaluate(&quasi);
-    let sense: Vec<f64> = qs.force.iter().map(|f| f.2.signum()).collect();
-    let mut system = p.system.clone();
-    for ((_, b), sg) in system.meshes.iter_mut().zip(&sense) {
-        b.iter_mut().for_each(|v| *v *= sg);
-    }
-    let static_force: Vec<f64> = qs.force.iter().map(|f| f.2.abs()).collect();
-    if let Some((m, _)) = static_force
+    let mut evaluated = ev.evaluate(&solution);
+    let sense: Vec<f64> = evaluated.force.iter().map(|f| f.2.signum()).collect();
+    turn(&mut evaluated, &sense);
+    if let Some((m, f)) = evaluated
+        .force
         .iter()
         .enumerate()
-        .find(|(_, f)| !(f.is_normal() && **f > 0.0))
+        .find(|(_, f)| !(f.2.is_normal() && f.2 > 0.0))
     {
         return Err(AnalysisError::SimulationFailed {
             cause: format!(
-                "the static force of the {} underflows to 0 N: nothing presses its teeth together",
-                p.mesh_components[m].label()
+                "the static force of the {} under {} N m is {} N: it underflows (a torque too small for double precision, or masses and stiffnesses too many orders of magnitude apart), and the dynamic factor has nothing to be taken against",
+                p.mesh_components[m].label(),
+                short_number(p.torque),
+                short_number(f.2)
             ),
         });
     }
-    Ok((system, static_force))
+    Ok(QuasiStatic {
+        solution,
+        evaluated,
+        sense,
+    })
 }
 
 /// Traces the periodic orbits of `g` under `s` with nonlinear contact from the first to
@@ -1070,9 +1074,6 @@ pub fn contact_response(
         c.samples,
     );
     let kin = Kinematics::of(g);
-    let highest = p.mode_group.iter().map(|x| x.1).fold(0.0, f64::max);
-    let reach = system.harmonics as f64 / f64::from(system.period);
-    let jumps = stiffness_jumps(&p.schedule);
     let (lo, hi) = (o.sun_rpm[0], o.sun_rpm[o.sun_rpm.len() - 1]);
     let branch = nl
         .continuation(&nonlinear::ContinuationOptions {
@@ -1127,12 +1128,9 @@ pub fn contact_response(
         resolved: branch
             .orbits
             .iter()
-            .map(|x| {
-                let kinks = x.separated > 0.0 || jumps;
-                !kinks || reach * x.mesh_hz >= highest
-            })
+            .map(|x| p.resolved(x.mesh_hz, x.separated > 0.0))
             .collect(),
-        highest_natural_hz: highest,
+        highest_natural_hz: p.highest_natural_hz(),
         folds,
     };
     if let Some(j) = out.dynamic_factor.iter().position(|v| !v.is_finite()) {
@@ -1144,13 +1142,6 @@ pub fn contact_response(
         });
     }
     Ok(out)
-}
-
-/// True when some mesh stiffness jumps (a rectangular waveform, a damage window): only
-/// such a signal has harmonics without end.
-fn stiffness_jumps(s: &crate::stiffness::MeshSchedule) -> bool {
-    s.meshes.iter().any(|m| m.window.is_some())
-        || (s.waveform == crate::stiffness::Waveform::Rectangular && s.amplitude > 0.0)
 }
 
 /// Indices of the local maxima of `v` that stand [`PEAK_PROMINENCE`] above the higher of

@@ -28,7 +28,7 @@ use faer::linalg::solvers::Solve;
 use faer::Mat;
 pub use num_complex::Complex64 as C64;
 
-use super::hb::HarmonicBalance;
+use super::hb::{harmonic, series_at, HarmonicBalance};
 use crate::stiffness::MeshSchedule;
 
 const TAU: f64 = std::f64::consts::TAU;
@@ -209,22 +209,10 @@ impl<'a> NonlinearBalance<'a> {
 
     /// Mesh deflections at the samples (`[m][s]`).
     pub fn deflection_samples(&self, x: &[f64]) -> Vec<Vec<f64>> {
-        let d = self.hb.deflections(x);
-        d.iter()
-            .map(|dm| {
-                self.z
-                    .iter()
-                    .map(|z| {
-                        dm[0].re
-                            + 2.0
-                                * dm[1..]
-                                    .iter()
-                                    .zip(&z[1..])
-                                    .map(|(a, b)| (a * b).re)
-                                    .sum::<f64>()
-                    })
-                    .collect()
-            })
+        self.hb
+            .deflections(x)
+            .iter()
+            .map(|dm| self.z.iter().map(|z| series_at(dm, z)).collect())
             .collect()
     }
 
@@ -260,6 +248,27 @@ impl<'a> NonlinearBalance<'a> {
             kh.push(self.harmonics_of(&k, 2 * h));
         }
         (nh, kh)
+    }
+
+    /// The modal state `[y, y']` at t = 0 of the orbit `x` at `mesh_hz` (elastic modal
+    /// coordinates): the balance's modal response to the orbit's nonlinear mesh forces.
+    pub fn modal_state(&self, x: &[f64], mesh_hz: f64) -> Vec<f64> {
+        let hb = self.hb;
+        let w = hb.base_omega(mesh_hz);
+        let (nh, _) = self.forces(x);
+        let y = hb.modal_response(w, &nh);
+        let n = hb.omega.len();
+        let position =
+            (0..n).map(|j| y[0][j].re + 2.0 * y[1..].iter().map(|yk| yk[j].re).sum::<f64>());
+        let velocity = (0..n).map(|j| {
+            2.0 * y
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(k, yk)| (yk[j] * C64::new(0.0, k as f64 * w)).re)
+                .sum::<f64>()
+        });
+        position.chain(velocity).collect()
     }
 
     /// The residual `R(x)` at mesh frequency `mesh_hz` alone.
@@ -301,15 +310,7 @@ impl<'a> NonlinearBalance<'a> {
         let g = hb.transfer(w);
         let (nh, kh) = self.forces(x);
         let r = self.assemble_residual(x, w, &g, &nh);
-        let weight = |m: usize, hh: i64| {
-            let a = hh.unsigned_abs() as usize;
-            match kh[m].get(a) {
-                Some(&v) if hh >= 0 => v,
-                Some(&v) => v.conj(),
-                None => C64::new(0.0, 0.0),
-            }
-        };
-        let j = hb.matrix(&g, &weight);
+        let j = hb.matrix(&g, &|m, hh| harmonic(&kh[m], hh));
         (r, j)
     }
 
@@ -552,7 +553,6 @@ impl<'a> NonlinearBalance<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::response::hb::Periodic;
 
     const W: f64 = 100.0;
     const ZETA: f64 = 0.05;
@@ -700,15 +700,8 @@ mod tests {
             let d = nl.deflection_samples(&x);
             let lo = d[0].iter().copied().fold(f64::INFINITY, f64::min);
             let hi = d[0].iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            let c = &hb.deflections(&x)[0];
-            let y0 = Periodic::evaluate(c, 0.0);
-            let v0: f64 = c
-                .iter()
-                .enumerate()
-                .skip(1)
-                .map(|(k, ck)| 2.0 * (ck * C64::new(0.0, TAU * f * k as f64)).re)
-                .sum();
-            ((lo, hi), (y0, v0))
+            let state = nl.modal_state(&x, f);
+            ((lo, hi), (state[0], state[1]))
         };
         let ((small, _), (large, start)) = {
             let (p, q) = (polish(first), polish(last));

@@ -318,49 +318,6 @@ fn rectangular_time_integration_converges_to_the_balance() {
     }
 }
 
-/// The modal state `(y, y')` at t = 0 of the nonlinear orbit `x` of `nl` at `mesh_hz`:
-/// the balance's modal response to the contact forces' harmonics.
-fn orbit_state(
-    nl: &epicycle_core::response::nonlinear::NonlinearBalance,
-    p: &response::Prepared,
-    x: &[f64],
-    mesh_hz: f64,
-) -> Vec<f64> {
-    use epicycle_core::response::nonlinear::C64;
-    let sys = nl.hb;
-    let n = sys.omega.len();
-    let q = f64::from(sys.period);
-    let w_base = sys.base_omega(mesh_hz);
-    let samples = nl.deflection_samples(x);
-    let count = samples[0].len();
-    let mut pk = vec![vec![C64::new(0.0, 0.0); sys.harmonics + 1]; sys.meshes.len()];
-    for (m, dm) in samples.iter().enumerate() {
-        let (k0, mean) = (sys.meshes[m].0, p.schedule.mean(m));
-        for (s, &v) in dm.iter().enumerate() {
-            let phase = (s as f64 + 0.5) / count as f64;
-            let force = k0 * p.schedule.value(m, phase * q) * v.max(0.0) - k0 * mean * v;
-            for (k, pkk) in pk[m].iter_mut().enumerate() {
-                *pkk += C64::from_polar(
-                    force / count as f64,
-                    -std::f64::consts::TAU * k as f64 * phase,
-                );
-            }
-        }
-    }
-    let y = sys.modal_response(w_base, &pk);
-    let mut state = vec![0.0; 2 * n];
-    for j in 0..n {
-        state[j] = y[0][j].re + 2.0 * y[1..].iter().map(|yk| yk[j].re).sum::<f64>();
-        state[n + j] = 2.0
-            * y.iter()
-                .enumerate()
-                .skip(1)
-                .map(|(k, yk)| (yk[j] * C64::new(0.0, k as f64 * w_base)).re)
-                .sum::<f64>();
-    }
-    state
-}
-
 /// The largest difference over the 40th base period between the time integration of the
 /// modal equations with the contact law (RK4 in `y`; the mesh forces `k0 s(t) g(d)`
 /// evaluated in time, not from harmonics), started from the orbit's state, and the orbit's
@@ -378,7 +335,7 @@ fn integrate_from_orbit(
     let q = f64::from(sys.period);
     let means: Vec<f64> = (0..sys.meshes.len()).map(|m| p.schedule.mean(m)).collect();
     let d = sys.deflections(x);
-    let mut state = orbit_state(nl, p, x, mesh_hz);
+    let mut state = nl.modal_state(x, mesh_hz);
     let rhs = |t: f64, z: &[f64]| -> Vec<f64> {
         let tau = mesh_hz * t;
         let mut acc: Vec<f64> = (0..n)
