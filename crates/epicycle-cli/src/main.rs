@@ -69,6 +69,10 @@ enum Command {
     /// 5 and 6. Every generated file (geometry script, mesh, deck, results) stays in the
     /// output folder.
     Fe(commands::fe::FeArgs),
+    /// A parameter study: a base gearbox, fields varied on grids, lists or Monte Carlo
+    /// distributions, and analyses run on every variant in parallel; one Apache Parquet
+    /// row per variant with its inputs, outputs, status and provenance. Restartable.
+    Sweep(commands::sweep::SweepArgs),
     /// One self-contained HTML report of every analysis (gearbox, equations, modes with
     /// mode-shape pictures, energy, mesh stiffness, resonances, responses, stability map,
     /// Campbell diagram, simulated spectrum, FE comparison), each figure also as SVG and PNG.
@@ -93,6 +97,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Simulate(args) => commands::simulate::exec(args),
         Command::Diagnose(args) => commands::diagnose::exec(args),
         Command::Fe(args) => commands::fe::exec(args),
+        Command::Sweep(args) => commands::sweep::exec(args),
         Command::Report(args) => commands::report::exec(args),
         Command::Example(args) => commands::example::exec(args),
     }

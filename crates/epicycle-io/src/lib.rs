@@ -17,4 +17,4 @@ pub mod ring_modes;
 pub mod schema;
 pub mod units;
 
-pub use schema::{load_file, load_str, load_str_in, read_file, LoadError, Loaded};
+pub use schema::{load_file, load_str, load_str_in, load_table_in, read_file, LoadError, Loaded};

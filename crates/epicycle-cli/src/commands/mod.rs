@@ -14,3 +14,4 @@ pub(crate) mod response;
 pub(crate) mod simulate;
 pub(crate) mod stability;
 pub(crate) mod stiffness;
+pub(crate) mod sweep;

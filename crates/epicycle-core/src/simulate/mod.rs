@@ -24,7 +24,7 @@ pub mod analysis;
 pub mod antialias;
 pub mod housing;
 pub mod newmark;
-pub(crate) mod rng;
+pub mod rng;
 mod run;
 
 use serde::Serialize;

@@ -1,13 +1,17 @@
-//! A small deterministic random generator (SplitMix64) for measurement noise and bearing
-//! slip. Written here so that a seed reproduces a signal bit for bit whatever version of a
+//! A small deterministic random generator (SplitMix64) for measurement noise, bearing
+//! slip, the load-sharing Monte Carlo and the parameter studies' draws. Written here so
+//! that a seed reproduces a signal or a study bit for bit whatever version of a
 //! random-number crate is installed; statistical quality far beyond this is not needed.
 
-pub(crate) struct Rng {
+/// SplitMix64 with Box-Muller normals.
+#[derive(Debug, Clone)]
+pub struct Rng {
     state: u64,
     spare: Option<f64>,
 }
 
 impl Rng {
+    /// The generator of this seed.
     pub fn new(seed: u64) -> Self {
         Rng {
             state: seed ^ 0x9E37_79B9_7F4A_7C15,
@@ -15,7 +19,8 @@ impl Rng {
         }
     }
 
-    fn next_u64(&mut self) -> u64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
         self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.state;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);

@@ -302,6 +302,17 @@ pub fn load_str_in(
                 .collect::<Vec<_>>()
                 .join("\n"),
         })?;
+    load_table_in(&table, source_name, base)
+}
+
+/// [`load_str_in`] for a TOML table already parsed: a gearbox file's tree, for example
+/// one a parameter study has changed in some fields (`epicycle sweep`). The same two
+/// stages and the same errors as for the text.
+pub fn load_table_in(
+    table: &Table,
+    source_name: &str,
+    base: Option<&Path>,
+) -> Result<Loaded, LoadError> {
     let invalid = |errors| LoadError::Invalid {
         source_name: source_name.to_string(),
         invalid: InvalidGearbox { errors },
@@ -310,8 +321,8 @@ pub fn load_str_in(
         base: base.map(Path::to_path_buf),
         ..Reader::default()
     };
-    let raw = r.read(&table);
-    let simulation = r.simulation(&table, raw.as_ref().map(|(g, _)| g));
+    let raw = r.read(table);
+    let simulation = r.simulation(table, raw.as_ref().map(|(g, _)| g));
     if !r.errors.is_empty() {
         return Err(invalid(r.errors));
     }

@@ -1,0 +1,281 @@
+//! The analyses of one variant and their output columns.
+
+use epicycle_core::frequencies::campbell::OperatingSpeed;
+use epicycle_core::{frequencies, modal, perturbation, stability, Model};
+use epicycle_io::Loaded;
+
+use crate::study::Analyses;
+
+/// The type of a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// 64-bit float.
+    Float,
+    /// 64-bit integer.
+    Integer,
+    /// Boolean.
+    Flag,
+    /// UTF-8 text.
+    Text,
+    /// A list of 64-bit floats.
+    FloatList,
+}
+
+/// An output column: its name, type and what it holds (with its unit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputColumn {
+    /// Name, `analysis.quantity_unit`.
+    pub name: &'static str,
+    /// Type.
+    pub kind: Kind,
+    /// What it is.
+    pub description: &'static str,
+}
+
+const fn col(name: &'static str, kind: Kind, description: &'static str) -> OutputColumn {
+    OutputColumn {
+        name,
+        kind,
+        description,
+    }
+}
+
+/// The columns of `modes`.
+pub const MODES: &[OutputColumn] = &[
+    col(
+        "modes.frequencies_hz",
+        Kind::FloatList,
+        "distinct natural frequencies of the elastic modes, ascending, Hz (a degenerate pair once)",
+    ),
+    col(
+        "modes.lowest_hz",
+        Kind::Float,
+        "lowest elastic natural frequency, Hz",
+    ),
+    col(
+        "modes.count",
+        Kind::Integer,
+        "number of elastic modes (with multiplicity)",
+    ),
+    col(
+        "modes.rigid_body",
+        Kind::Integer,
+        "number of rigid-body modes",
+    ),
+];
+
+/// The columns of `frequencies`.
+pub const FREQUENCIES: &[OutputColumn] = &[
+    col(
+        "frequencies.sun_rpm",
+        Kind::Float,
+        "sun speed they are computed at (the operating speed, or the middle of its range), rpm",
+    ),
+    col("frequencies.mesh_hz", Kind::Float, "mesh frequency, Hz"),
+    col("frequencies.carrier_hz", Kind::Float, "carrier speed, Hz"),
+    col(
+        "frequencies.planet_relative_hz",
+        Kind::Float,
+        "planet speed relative to the carrier, Hz",
+    ),
+    col(
+        "frequencies.planet_pass_hz",
+        Kind::Float,
+        "planet-pass frequency n f_c, Hz",
+    ),
+    col(
+        "frequencies.sun_fault_hz",
+        Kind::Float,
+        "sun tooth fault frequency n f_m / Z_s, Hz",
+    ),
+    col(
+        "frequencies.planet_fault_hz",
+        Kind::Float,
+        "planet tooth fault frequency f_m / Z_p (one flank), Hz",
+    ),
+    col(
+        "frequencies.ring_fault_hz",
+        Kind::Float,
+        "ring tooth fault frequency n f_m / Z_r, Hz",
+    ),
+];
+
+/// The columns of `resonances`.
+pub const RESONANCES: &[OutputColumn] = &[
+    col("resonances.possible_count", Kind::Integer, "number of distinct possible resonance frequencies"),
+    col("resonances.realised_hz", Kind::FloatList, "distinct realised excitation frequencies over every component, ascending, Hz"),
+    col("resonances.realised_count", Kind::Integer, "number of distinct realised resonance frequencies"),
+    col("resonances.in_operating_range", Kind::Integer, "realised resonances reached inside the operating speed range (a constant speed: within 5 %); null without a speed"),
+    col("resonances.nearest_sun_rpm", Kind::Float, "sun speed of the realised resonance nearest the operating range, rpm; null without a speed"),
+    col("resonances.margin_rpm", Kind::Float, "its distance from the operating range (0 inside it), rpm; null without a speed"),
+];
+
+/// The columns of `stability`.
+pub const STABILITY: &[OutputColumn] = &[
+    col(
+        "stability.sun_rpm",
+        Kind::Float,
+        "sun speed of the Floquet point (the operating speed, or the middle of its range), rpm",
+    ),
+    col(
+        "stability.spectral_radius",
+        Kind::Float,
+        "spectral radius of the monodromy matrix at the file's eps",
+    ),
+    col(
+        "stability.growth_rate_per_s",
+        Kind::Float,
+        "Floquet growth rate, 1/s (positive: unstable)",
+    ),
+    col(
+        "stability.unstable",
+        Kind::Flag,
+        "whether the operating point is Floquet unstable",
+    ),
+];
+
+/// The output columns of `a`, in order.
+pub fn columns(a: &Analyses) -> Vec<OutputColumn> {
+    let mut v = Vec::new();
+    for (on, cols) in [
+        (a.modes, MODES),
+        (a.frequencies, FREQUENCIES),
+        (a.resonances, RESONANCES),
+        (a.stability, STABILITY),
+    ] {
+        if on {
+            v.extend_from_slice(cols);
+        }
+    }
+    v
+}
+
+/// One output value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Out {
+    /// A float.
+    Float(f64),
+    /// An integer.
+    Integer(i64),
+    /// A boolean.
+    Flag(bool),
+    /// A list of floats.
+    FloatList(Vec<f64>),
+    /// No value.
+    Null,
+}
+
+fn float(x: f64) -> Out {
+    Out::Float(x)
+}
+
+/// Every asked analysis of one loaded variant, the values in the order of [`columns`].
+///
+/// # Errors
+/// The first analysis's error, as a message naming the analysis, or a non-finite value.
+pub fn run(loaded: &Loaded, a: &Analyses) -> Result<Vec<Out>, String> {
+    let g = &loaded.gearbox;
+    let s = &loaded.settings;
+    let mut out = Vec::new();
+    let speed_rpm = s.speed.map(|v| v.representative_rpm());
+    let need_speed = |what: &str| {
+        speed_rpm.ok_or_else(|| {
+            format!(
+                "{what}: the gearbox gives no operating speed; set [operating] speed (or vary it)"
+            )
+        })
+    };
+    if a.modes {
+        let model = Model::new(g, s.model);
+        let m = modal::analyse(&model).map_err(|e| format!("modes: {e}"))?;
+        let elastic: Vec<f64> = m
+            .groups
+            .iter()
+            .map(|gr| gr.frequency_hz)
+            .filter(|&f| f > 0.0)
+            .collect();
+        let count = m.modes.iter().filter(|md| md.frequency_hz > 0.0).count();
+        out.push(Out::FloatList(elastic.clone()));
+        out.push(elastic.first().map_or(Out::Null, |&f| float(f)));
+        out.push(Out::Integer(count as i64));
+        out.push(Out::Integer(m.rigid_body_modes as i64));
+    }
+    if a.frequencies {
+        let rpm = need_speed("frequencies")?;
+        let c = frequencies::characteristic(g, &s.mesh_variation.phasing, rpm, 1, 0)
+            .map_err(|e| format!("frequencies: {e}"))?;
+        let sp = c.speeds;
+        let n = c.planets as f64;
+        out.extend([
+            float(rpm),
+            float(sp.mesh_hz),
+            float(sp.carrier_hz),
+            float(sp.planet_relative_hz),
+            float(sp.planet_pass_hz),
+            float(n * sp.mesh_hz / f64::from(c.teeth.sun)),
+            float(sp.mesh_hz / f64::from(c.teeth.planet)),
+            float(n * sp.mesh_hz / f64::from(c.teeth.ring)),
+        ]);
+    }
+    if a.resonances {
+        let (r, _) =
+            perturbation::study::resonances(g, s, None).map_err(|e| format!("resonances: {e}"))?;
+        let mut realised: Vec<&perturbation::Resonance> = r
+            .resonances
+            .iter()
+            .filter(|x| !x.realised_for.is_empty())
+            .collect();
+        realised.sort_by(|x, y| x.excitation_hz.total_cmp(&y.excitation_hz));
+        let mut hz: Vec<f64> = realised.iter().map(|x| x.excitation_hz).collect();
+        hz.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
+        let distinct = hz.len() as i64;
+        out.push(Out::Integer(r.possible_hz.len() as i64));
+        out.push(Out::FloatList(hz));
+        out.push(Out::Integer(distinct));
+        match s.speed {
+            None => out.extend([Out::Null, Out::Null, Out::Null]),
+            Some(speed) => {
+                let window = OperatingSpeed::of(speed);
+                let (lo, hi) = window.window();
+                let inside = realised
+                    .iter()
+                    .filter(|x| window.contains(x.sun_rpm))
+                    .map(|x| x.sun_rpm)
+                    .collect::<Vec<_>>();
+                let mut distinct = inside.clone();
+                distinct.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
+                let distance = |rpm: f64| (lo - rpm).max(rpm - hi).max(0.0);
+                let nearest = realised
+                    .iter()
+                    .map(|x| x.sun_rpm)
+                    .min_by(|x, y| distance(*x).total_cmp(&distance(*y)));
+                out.push(Out::Integer(distinct.len() as i64));
+                match nearest {
+                    Some(rpm) => out.extend([float(rpm), float(distance(rpm))]),
+                    None => out.extend([Out::Null, Out::Null]),
+                }
+            }
+        }
+    }
+    if a.stability {
+        let rpm = need_speed("stability")?;
+        let eps = s.mesh_variation.amplitude;
+        let map = stability::stability_map(g, s, &[rpm], &[eps], &|_| {})
+            .map_err(|e| format!("stability: {e}"))?;
+        out.extend([
+            float(rpm),
+            float(map.spectral_radius[0][0]),
+            float(map.growth_rate[0][0]),
+            Out::Flag(map.floquet_unstable[0][0]),
+        ]);
+    }
+    let finite = out.iter().all(|o| match o {
+        Out::Float(x) => x.is_finite(),
+        Out::FloatList(v) => v.iter().all(|x| x.is_finite()),
+        _ => true,
+    });
+    if !finite {
+        return Err("an output is not a finite number (the variant is ill-conditioned)".into());
+    }
+    Ok(out)
+}

@@ -1,0 +1,925 @@
+//! The study file (TOML): the base gearbox, the parameters to vary and the analyses, read
+//! with every error located (field path, value, rule), as gearbox files are.
+
+use std::path::{Path, PathBuf};
+
+use epicycle_core::FieldError;
+use epicycle_io::units;
+use toml::{Table, Value};
+
+use crate::variant::{Distribution, Parameter, ParameterKind, Values};
+use crate::SweepError;
+
+/// The study-file schema version this build reads.
+pub const STUDY_SCHEMA_VERSION: i64 = 1;
+/// The most variants a study may have (grid points times samples).
+pub const MAX_VARIANTS: u64 = 100_000_000;
+/// The most points of one grid or values of one list.
+pub const MAX_POINTS: usize = 1_000_000;
+/// The default number of rows per Parquet file.
+pub const DEFAULT_ROWS_PER_FILE: usize = 4096;
+/// The most rows per Parquet file.
+pub const MAX_ROWS_PER_FILE: usize = 1_000_000;
+/// The smallest probability a truncated normal may keep (its draws are rejection samples,
+/// about `1 / p` normals each).
+pub const MIN_TRUNCATED_PROBABILITY: f64 = 1e-3;
+/// The largest study file read, bytes.
+pub const MAX_STUDY_BYTES: usize = 1 << 20;
+
+/// Where the base gearbox comes from.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Base {
+    /// A gearbox file (its path as resolved from the study file's folder).
+    File(PathBuf),
+    /// A built-in example, by name.
+    Example(String),
+}
+
+/// The analyses run on each variant, with their settings.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Analyses {
+    /// Natural frequencies (`epicycle modes`).
+    pub modes: bool,
+    /// Characteristic frequencies at the operating speed (`epicycle frequencies`).
+    pub frequencies: bool,
+    /// Possible and realised resonances with their margin to the operating speed
+    /// (`epicycle resonances`).
+    pub resonances: bool,
+    /// Floquet stability at the operating speed and the file's `eps` (one point of
+    /// `epicycle stability`).
+    pub stability: bool,
+}
+
+impl Analyses {
+    /// The names of the analyses asked for, in output order.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        for (on, name) in [
+            (self.modes, "modes"),
+            (self.frequencies, "frequencies"),
+            (self.resonances, "resonances"),
+            (self.stability, "stability"),
+        ] {
+            if on {
+                v.push(name);
+            }
+        }
+        v
+    }
+}
+
+/// A parameter study, read and checked.
+#[derive(Debug, Clone)]
+pub struct Study {
+    /// Name (the file's `name`, or its file name).
+    pub name: String,
+    /// Where the study came from (a path).
+    pub source: String,
+    /// The study file's text (its hash is the study's identity).
+    pub text: String,
+    /// The base gearbox.
+    pub base: Base,
+    /// The base gearbox file's TOML tree.
+    pub base_table: Table,
+    /// The base gearbox file's text (part of the study's identity).
+    pub base_text: String,
+    /// The folder the base gearbox's own file names are found from.
+    pub base_dir: Option<PathBuf>,
+    /// The seed of every random draw.
+    pub seed: u64,
+    /// Monte Carlo draws per grid point (1 without random parameters).
+    pub samples: u64,
+    /// Rows per Parquet file.
+    pub rows_per_file: usize,
+    /// The parameters, in file order.
+    pub parameters: Vec<Parameter>,
+    /// The analyses.
+    pub analyses: Analyses,
+}
+
+fn fe(path: impl Into<String>, value: impl Into<String>, rule: impl Into<String>) -> FieldError {
+    FieldError::new(path, value, rule)
+}
+
+/// A value as the messages quote it.
+fn shown(v: &Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 80 {
+        format!("{}...", s.chars().take(77).collect::<String>())
+    } else {
+        s
+    }
+}
+
+impl Study {
+    /// Reads a study file.
+    ///
+    /// # Errors
+    /// [`SweepError::Io`] when it cannot be read, [`SweepError::Syntax`] for invalid TOML,
+    /// [`SweepError::Invalid`] with every rule it breaks.
+    pub fn load(path: &Path) -> Result<Study, SweepError> {
+        let io = |e: std::io::Error| SweepError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if !meta.is_file() {
+            return Err(SweepError::Io {
+                path: path.display().to_string(),
+                message: "not a regular file; give a study file (TOML)".into(),
+            });
+        }
+        if meta.len() > MAX_STUDY_BYTES as u64 {
+            return Err(SweepError::Io {
+                path: path.display().to_string(),
+                message: format!(
+                    "the file has {} bytes; a study file is at most {MAX_STUDY_BYTES} bytes",
+                    meta.len()
+                ),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(io)?;
+        Study::from_str_in(&text, &path.display().to_string(), path.parent())
+    }
+
+    /// Reads a study from its text; `source` names it in messages and `dir` is the folder
+    /// its gearbox path is relative to (the working folder when `None`).
+    ///
+    /// # Errors
+    /// As [`Study::load`].
+    pub fn from_str_in(text: &str, source: &str, dir: Option<&Path>) -> Result<Study, SweepError> {
+        if text.len() > MAX_STUDY_BYTES {
+            return Err(SweepError::Io {
+                path: source.into(),
+                message: format!("a study file is at most {MAX_STUDY_BYTES} bytes"),
+            });
+        }
+        let table: Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| SweepError::Syntax {
+                source_name: source.into(),
+                message: e.to_string().trim().to_string(),
+            })?;
+        let mut errors = Vec::new();
+        let known = [
+            "schema_version",
+            "name",
+            "gearbox",
+            "example",
+            "seed",
+            "samples",
+            "rows_per_file",
+            "vary",
+            "analyses",
+        ];
+        for k in table.keys() {
+            if !known.contains(&k.as_str()) {
+                errors.push(fe(
+                    k.as_str(),
+                    shown(&table[k]),
+                    format!("unknown key; a study file has {}", known.join(", ")),
+                ));
+            }
+        }
+        match table.get("schema_version") {
+            None => errors.push(fe(
+                "schema_version",
+                "(missing)",
+                format!("give schema_version = {STUDY_SCHEMA_VERSION}"),
+            )),
+            Some(Value::Integer(STUDY_SCHEMA_VERSION)) => {}
+            Some(v) => errors.push(fe(
+                "schema_version",
+                shown(v),
+                format!("this build reads study files of schema_version = {STUDY_SCHEMA_VERSION}"),
+            )),
+        }
+        let name = match table.get("name") {
+            None => Path::new(source)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "study".into()),
+            Some(Value::String(s)) if !s.trim().is_empty() => s.clone(),
+            Some(v) => {
+                errors.push(fe("name", shown(v), "a non-empty string"));
+                String::new()
+            }
+        };
+        let base = read_base(&table, dir, &mut errors);
+        let seed = match table.get("seed") {
+            None => 1,
+            Some(Value::Integer(s)) if *s >= 0 => *s as u64,
+            Some(v) => {
+                errors.push(fe("seed", shown(v), "a whole number, 0 or more"));
+                1
+            }
+        };
+        let samples = positive_int(&table, "samples", 1, MAX_VARIANTS, &mut errors);
+        let rows_per_file = positive_int(
+            &table,
+            "rows_per_file",
+            DEFAULT_ROWS_PER_FILE as u64,
+            MAX_ROWS_PER_FILE as u64,
+            &mut errors,
+        ) as usize;
+        let analyses = read_analyses(&table, &mut errors);
+        let parameters = match table.get("vary") {
+            None => Vec::new(),
+            Some(Value::Array(a)) => a
+                .iter()
+                .enumerate()
+                .filter_map(|(i, v)| read_parameter(i, v, &mut errors))
+                .collect(),
+            Some(v) => {
+                errors.push(fe(
+                    "vary",
+                    shown(v),
+                    "a list of parameters: [[vary]] tables with field = \"...\" and one of values, grid, uniform, normal, truncated_normal",
+                ));
+                Vec::new()
+            }
+        };
+        for (i, p) in parameters.iter().enumerate() {
+            if parameters[..i].iter().any(|q| q.field == p.field) {
+                errors.push(fe(
+                    format!("vary[{i}].field"),
+                    format!("\"{}\"", p.field),
+                    "each field is varied by one parameter only",
+                ));
+            }
+        }
+        let random = parameters.iter().any(|p| p.is_random());
+        if !random && table.contains_key("samples") && samples > 1 {
+            errors.push(fe(
+                "samples",
+                samples.to_string(),
+                "samples are Monte Carlo draws: give a parameter with uniform, normal or truncated_normal, or leave samples out",
+            ));
+        }
+        let grid_points = parameters
+            .iter()
+            .filter_map(|p| p.grid_len())
+            .try_fold(1u64, |acc, n| acc.checked_mul(n as u64));
+        let variants = grid_points.and_then(|g| g.checked_mul(samples));
+        if variants.is_none_or(|v| v > MAX_VARIANTS) {
+            errors.push(fe(
+                "vary",
+                format!(
+                    "{} grid points x {samples} samples",
+                    grid_points.map_or("too many".into(), |g| g.to_string())
+                ),
+                format!("a study has at most {MAX_VARIANTS} variants; split it"),
+            ));
+        }
+        // The base gearbox must load, and each field must be one the gearbox file has.
+        let mut base_table = Table::new();
+        let mut base_text = String::new();
+        let mut base_dir = None;
+        if let Some(b) = &base {
+            match base_source(b) {
+                Err(message) => errors.push(fe(
+                    match b {
+                        Base::File(_) => "gearbox",
+                        Base::Example(_) => "example",
+                    },
+                    match b {
+                        Base::File(p) => format!("\"{}\"", p.display()),
+                        Base::Example(n) => format!("\"{n}\""),
+                    },
+                    message,
+                )),
+                Ok((text, bdir)) => match text.parse::<Table>() {
+                    Err(e) => errors.push(fe(
+                        "gearbox",
+                        describe_base(b),
+                        format!(
+                            "the base gearbox is not valid TOML: {}",
+                            e.to_string().trim()
+                        ),
+                    )),
+                    Ok(t) => {
+                        let loaded =
+                            epicycle_io::load_table_in(&t, &describe_base(b), bdir.as_deref());
+                        if let Err(e) = &loaded {
+                            errors.push(fe(
+                                "gearbox",
+                                describe_base(b),
+                                format!("the base gearbox does not load: {e}"),
+                            ));
+                        } else {
+                            let speed_varied =
+                                parameters.iter().any(|p| p.field.starts_with("operating."));
+                            let no_speed =
+                                loaded.as_ref().is_ok_and(|l| l.settings.speed.is_none());
+                            if no_speed && !speed_varied {
+                                for (on, name) in [
+                                    (analyses.frequencies, "frequencies"),
+                                    (analyses.stability, "stability"),
+                                ] {
+                                    if on {
+                                        errors.push(fe(
+                                            format!("analyses.{name}"),
+                                            "true",
+                                            format!("{name} are computed at the operating speed, and the base gearbox ({}) gives none: set [operating] speed in it, or vary operating.speed (values = [\"1500 rpm\"])", describe_base(b)),
+                                        ));
+                                    }
+                                }
+                            }
+                            for (i, p) in parameters.iter().enumerate() {
+                                errors.extend(crate::variant::check_field(
+                                    i,
+                                    p,
+                                    &t,
+                                    bdir.as_deref(),
+                                ));
+                            }
+                        }
+                        base_table = t;
+                        base_text = text;
+                        base_dir = bdir;
+                    }
+                },
+            }
+        }
+        if !errors.is_empty() {
+            return Err(SweepError::Invalid {
+                source_name: source.into(),
+                errors,
+            });
+        }
+        Ok(Study {
+            name,
+            source: source.into(),
+            text: text.into(),
+            base: base.expect("a missing base is an error above"),
+            base_table,
+            base_text,
+            base_dir,
+            seed,
+            samples,
+            rows_per_file,
+            parameters,
+            analyses,
+        })
+    }
+
+    /// The number of grid points (the product of the grid and list parameters' sizes).
+    pub fn grid_points(&self) -> u64 {
+        self.parameters
+            .iter()
+            .filter_map(|p| p.grid_len())
+            .map(|n| n as u64)
+            .product()
+    }
+
+    /// The number of variants: grid points times samples.
+    pub fn variants(&self) -> u64 {
+        self.grid_points() * self.samples
+    }
+
+    /// The study's identity: a 64-bit FNV-1a hash of the study text and the base gearbox
+    /// text, in hex. (For telling studies apart, not for security; written here because
+    /// the standard library's hasher is not stable across Rust versions.)
+    pub fn hash(&self) -> String {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in self
+            .text
+            .bytes()
+            .chain(std::iter::once(0))
+            .chain(self.base_text.bytes())
+        {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+        format!("{h:016x}")
+    }
+
+    /// How the base gearbox is named in messages and outputs.
+    pub fn base_name(&self) -> String {
+        describe_base(&self.base)
+    }
+}
+
+fn describe_base(b: &Base) -> String {
+    match b {
+        Base::File(p) => p.display().to_string(),
+        Base::Example(n) => format!("built-in example '{n}'"),
+    }
+}
+
+/// The base gearbox's text and the folder its own file names are found from.
+fn base_source(b: &Base) -> Result<(String, Option<PathBuf>), String> {
+    match b {
+        Base::Example(n) => epicycle_io::examples::find(n)
+            .map(|e| (e.toml.to_string(), None))
+            .ok_or_else(|| {
+                format!(
+                    "no built-in example of that name; the examples are {}",
+                    epicycle_io::examples::EXAMPLES
+                        .iter()
+                        .map(|e| e.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                )
+            }),
+        Base::File(p) => epicycle_io::read_file(p)
+            .map(|t| (t, p.parent().map(Path::to_path_buf)))
+            .map_err(|e| e.to_string()),
+    }
+}
+
+fn read_base(table: &Table, dir: Option<&Path>, errors: &mut Vec<FieldError>) -> Option<Base> {
+    match (table.get("gearbox"), table.get("example")) {
+        (Some(_), Some(_)) => {
+            errors.push(fe(
+                "gearbox",
+                "(with example)",
+                "give either gearbox = \"file.toml\" or example = \"name\", not both",
+            ));
+            None
+        }
+        (None, None) => {
+            errors.push(fe(
+                "gearbox",
+                "(missing)",
+                "name the base gearbox: gearbox = \"file.toml\" (relative to the study file) or example = \"paper\"",
+            ));
+            None
+        }
+        (Some(Value::String(p)), None) => {
+            let path = Path::new(p);
+            Some(Base::File(match dir {
+                Some(d) if path.is_relative() => d.join(path),
+                _ => path.to_path_buf(),
+            }))
+        }
+        (None, Some(Value::String(n))) => Some(Base::Example(n.clone())),
+        (Some(v), None) => {
+            errors.push(fe("gearbox", shown(v), "a path (string)"));
+            None
+        }
+        (None, Some(v)) => {
+            errors.push(fe(
+                "example",
+                shown(v),
+                "the name of a built-in example (string)",
+            ));
+            None
+        }
+    }
+}
+
+fn positive_int(
+    table: &Table,
+    key: &str,
+    default: u64,
+    max: u64,
+    errors: &mut Vec<FieldError>,
+) -> u64 {
+    match table.get(key) {
+        None => default,
+        Some(Value::Integer(n)) if *n >= 1 && (*n as u64) <= max => *n as u64,
+        Some(v) => {
+            errors.push(fe(key, shown(v), format!("a whole number from 1 to {max}")));
+            default
+        }
+    }
+}
+
+fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
+    let names = ["modes", "frequencies", "resonances", "stability"];
+    let mut a = Analyses::default();
+    match table.get("analyses") {
+        None => errors.push(fe(
+            "analyses",
+            "(missing)",
+            format!(
+                "name the analyses to run on each variant: [analyses] with any of {} = true",
+                names.join(", ")
+            ),
+        )),
+        Some(Value::Table(t)) => {
+            for (k, v) in t {
+                let on = match v {
+                    Value::Boolean(b) => *b,
+                    _ => {
+                        errors.push(fe(format!("analyses.{k}"), shown(v), "true or false"));
+                        false
+                    }
+                };
+                match k.as_str() {
+                    "modes" => a.modes = on,
+                    "frequencies" => a.frequencies = on,
+                    "resonances" => a.resonances = on,
+                    "stability" => a.stability = on,
+                    _ => errors.push(fe(
+                        format!("analyses.{k}"),
+                        shown(v),
+                        format!("unknown analysis; the analyses are {}", names.join(", ")),
+                    )),
+                }
+            }
+            if a.names().is_empty() && errors.iter().all(|e| !e.path.starts_with("analyses")) {
+                errors.push(fe(
+                    "analyses",
+                    "(none on)",
+                    format!("turn on at least one of {}", names.join(", ")),
+                ));
+            }
+        }
+        Some(v) => errors.push(fe(
+            "analyses",
+            shown(v),
+            "a table: [analyses] modes = true, ...",
+        )),
+    }
+    a
+}
+
+/// One number of a parameter: a TOML number (SI, or the parameter's `unit`) or a quantity
+/// string (`"5e8 N/m"`), as its SI value and dimension.
+fn number(
+    path: &str,
+    v: &Value,
+    unit: Option<&(String, f64, units::Dim)>,
+    errors: &mut Vec<FieldError>,
+) -> Option<(f64, Option<units::Dim>)> {
+    let r = match v {
+        Value::Integer(i) => Some((*i as f64, None)),
+        Value::Float(x) => Some((*x, None)),
+        Value::String(s) => match units::parse(s) {
+            Ok(q) if q.bare => Some((q.value, None)),
+            Ok(q) => Some((q.value, Some(q.dim))),
+            Err(e) => {
+                errors.push(fe(
+                    path,
+                    shown(v),
+                    format!("a number or a quantity with a unit: {e}"),
+                ));
+                return None;
+            }
+        },
+        _ => {
+            errors.push(fe(
+                path,
+                shown(v),
+                "a number or a quantity with a unit (\"5e8 N/m\")",
+            ));
+            return None;
+        }
+    };
+    let (x, dim) = r?;
+    if !x.is_finite() {
+        errors.push(fe(path, shown(v), "a finite number"));
+        return None;
+    }
+    // A bare number is in the parameter's unit when it names one.
+    Some(match (dim, unit, v) {
+        (None, Some((_, factor, d)), Value::Integer(_) | Value::Float(_)) => (x * factor, Some(*d)),
+        _ => (x, dim),
+    })
+}
+
+fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<Parameter> {
+    let at = |k: &str| format!("vary[{i}].{k}");
+    let Value::Table(t) = v else {
+        errors.push(fe(
+            format!("vary[{i}]"),
+            shown(v),
+            "a table with field = \"...\" and a distribution",
+        ));
+        return None;
+    };
+    let kinds = ["values", "grid", "uniform", "normal", "truncated_normal"];
+    let known = [
+        "field",
+        "unit",
+        "values",
+        "grid",
+        "uniform",
+        "normal",
+        "truncated_normal",
+    ];
+    let before = errors.len();
+    for k in t.keys() {
+        if !known.contains(&k.as_str()) {
+            errors.push(fe(
+                at(k),
+                shown(&t[k]),
+                format!("unknown key; a parameter has {}", known.join(", ")),
+            ));
+        }
+    }
+    let field = match t.get("field") {
+        Some(Value::String(s)) => match crate::variant::parse_path(s) {
+            Ok(_) => Some(s.clone()),
+            Err(rule) => {
+                errors.push(fe(at("field"), format!("\"{s}\""), rule));
+                None
+            }
+        },
+        Some(v) => {
+            errors.push(fe(
+                at("field"),
+                shown(v),
+                "the dotted path of a gearbox field (\"mesh.sun_planet\")",
+            ));
+            None
+        }
+        None => {
+            errors.push(fe(
+                at("field"),
+                "(missing)",
+                "the dotted path of a gearbox field (\"mesh.sun_planet\")",
+            ));
+            None
+        }
+    };
+    let unit = match t.get("unit") {
+        None => None,
+        Some(Value::String(u)) => match units::parse(&format!("1 {u}")) {
+            Ok(q) if !q.bare => Some((u.clone(), q.value, q.dim)),
+            Ok(_) | Err(_) => {
+                errors.push(fe(
+                    at("unit"),
+                    format!("\"{u}\""),
+                    "a unit (\"N/m\", \"kg\", \"rpm\")",
+                ));
+                None
+            }
+        },
+        Some(v) => {
+            errors.push(fe(at("unit"), shown(v), "a unit (string)"));
+            None
+        }
+    };
+    let given: Vec<&str> = kinds
+        .iter()
+        .copied()
+        .filter(|k| t.contains_key(*k))
+        .collect();
+    if given.len() != 1 {
+        errors.push(fe(
+            format!("vary[{i}]"),
+            if given.is_empty() {
+                "(no distribution)".into()
+            } else {
+                given.join(", ")
+            },
+            format!("give exactly one of {}", kinds.join(", ")),
+        ));
+        return None;
+    }
+    let kind_name = given[0];
+    let spec = &t[kind_name];
+    let mut dims: Vec<Option<units::Dim>> = Vec::new();
+    let mut num = |key: &str, v: &Value, errors: &mut Vec<FieldError>| {
+        let r = number(&at(key), v, unit.as_ref(), errors);
+        if let Some((_, d)) = r {
+            dims.push(d);
+        }
+        r.map(|(x, _)| x)
+    };
+    let get = |key: &str, errors: &mut Vec<FieldError>| -> Option<Value> {
+        match spec {
+            Value::Table(s) => {
+                let v = s.get(key).cloned();
+                if v.is_none() {
+                    errors.push(fe(
+                        at(&format!("{kind_name}.{key}")),
+                        "(missing)",
+                        format!("{kind_name} needs {key}"),
+                    ));
+                }
+                v
+            }
+            _ => None,
+        }
+    };
+    let table_keys = |keys: &[&str], errors: &mut Vec<FieldError>| match spec {
+        Value::Table(s) => {
+            for k in s.keys() {
+                if !keys.contains(&k.as_str()) {
+                    errors.push(fe(
+                        at(&format!("{kind_name}.{k}")),
+                        shown(&s[k]),
+                        format!("unknown key; {kind_name} has {}", keys.join(", ")),
+                    ));
+                }
+            }
+            true
+        }
+        _ => {
+            errors.push(fe(
+                at(kind_name),
+                shown(spec),
+                format!(
+                    "a table: {kind_name} = {{ {} }}",
+                    keys.iter()
+                        .map(|k| format!("{k} = ..."))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            ));
+            false
+        }
+    };
+    let kind = match kind_name {
+        "values" => {
+            let Value::Array(list) = spec else {
+                errors.push(fe(at("values"), shown(spec), "a list of values"));
+                return None;
+            };
+            if list.is_empty() || list.len() > MAX_POINTS {
+                errors.push(fe(
+                    at("values"),
+                    format!("{} values", list.len()),
+                    format!("from 1 to {MAX_POINTS} values"),
+                ));
+                return None;
+            }
+            let strings: Vec<Option<&str>> = list.iter().map(Value::as_str).collect();
+            let words = list
+                .iter()
+                .all(|v| matches!(v, Value::String(s) if units::parse(s).is_err()));
+            if words {
+                let w: Vec<String> = strings
+                    .into_iter()
+                    .map(|s| s.unwrap_or_default().to_string())
+                    .collect();
+                ParameterKind::Values(Values::Text(w))
+            } else if list.iter().all(|v| matches!(v, Value::Boolean(_))) {
+                ParameterKind::Values(Values::Flags(
+                    list.iter().map(|v| v.as_bool() == Some(true)).collect(),
+                ))
+            } else {
+                let mut xs = Vec::new();
+                for (j, v) in list.iter().enumerate() {
+                    if let Some(x) = num(&format!("values[{}]", j + 1), v, errors) {
+                        xs.push(x);
+                    }
+                }
+                let integers = list.iter().all(Value::is_integer) && unit.is_none();
+                ParameterKind::Values(if integers {
+                    Values::Integers(list.iter().filter_map(Value::as_integer).collect())
+                } else {
+                    Values::Numbers(xs)
+                })
+            }
+        }
+        "grid" => {
+            if !table_keys(&["from", "to", "points", "scale"], errors) {
+                return None;
+            }
+            let from = get("from", errors).and_then(|v| num("grid.from", &v, errors));
+            let to = get("to", errors).and_then(|v| num("grid.to", &v, errors));
+            let points = match get("points", errors) {
+                Some(Value::Integer(n)) if n >= 2 && (n as usize) <= MAX_POINTS => Some(n as usize),
+                Some(v) => {
+                    errors.push(fe(
+                        at("grid.points"),
+                        shown(&v),
+                        format!("a whole number from 2 to {MAX_POINTS}"),
+                    ));
+                    None
+                }
+                None => None,
+            };
+            let log = match spec.get("scale") {
+                None => false,
+                Some(Value::String(s)) if s == "linear" => false,
+                Some(Value::String(s)) if s == "log" => true,
+                Some(v) => {
+                    errors.push(fe(
+                        at("grid.scale"),
+                        shown(v),
+                        "\"linear\" (the default) or \"log\"",
+                    ));
+                    false
+                }
+            };
+            let (from, to, points) = (from?, to?, points?);
+            if log && (from <= 0.0 || to <= 0.0) {
+                errors.push(fe(
+                    at("grid"),
+                    format!("from {from:e} to {to:e}"),
+                    "a log grid needs positive ends",
+                ));
+                return None;
+            }
+            ParameterKind::Grid {
+                from,
+                to,
+                points,
+                log,
+            }
+        }
+        "uniform" => {
+            if !table_keys(&["low", "high"], errors) {
+                return None;
+            }
+            let low = get("low", errors).and_then(|v| num("uniform.low", &v, errors));
+            let high = get("high", errors).and_then(|v| num("uniform.high", &v, errors));
+            let (low, high) = (low?, high?);
+            if low >= high {
+                errors.push(fe(
+                    at("uniform"),
+                    format!("low {low:e}, high {high:e}"),
+                    "low must be below high",
+                ));
+                return None;
+            }
+            ParameterKind::Random(Distribution::Uniform { low, high })
+        }
+        "normal" | "truncated_normal" => {
+            let truncated = kind_name == "truncated_normal";
+            let keys: &[&str] = if truncated {
+                &["mean", "std", "low", "high"]
+            } else {
+                &["mean", "std"]
+            };
+            if !table_keys(keys, errors) {
+                return None;
+            }
+            let mean =
+                get("mean", errors).and_then(|v| num(&format!("{kind_name}.mean"), &v, errors));
+            let std = get("std", errors).and_then(|v| num(&format!("{kind_name}.std"), &v, errors));
+            let (low, high) = if truncated {
+                (
+                    get("low", errors).and_then(|v| num("truncated_normal.low", &v, errors)),
+                    get("high", errors).and_then(|v| num("truncated_normal.high", &v, errors)),
+                )
+            } else {
+                (Some(f64::NEG_INFINITY), Some(f64::INFINITY))
+            };
+            let (mean, std, low, high) = (mean?, std?, low?, high?);
+            if std <= 0.0 {
+                errors.push(fe(
+                    at(&format!("{kind_name}.std")),
+                    format!("{std:e}"),
+                    "the standard deviation must be positive",
+                ));
+                return None;
+            }
+            if truncated {
+                if low >= high {
+                    errors.push(fe(
+                        at("truncated_normal"),
+                        format!("low {low:e}, high {high:e}"),
+                        "low must be below high",
+                    ));
+                    return None;
+                }
+                let p = crate::variant::normal_probability(mean, std, low, high);
+                if p.is_nan() || p < MIN_TRUNCATED_PROBABILITY {
+                    errors.push(fe(
+                        at("truncated_normal"),
+                        format!("mean {mean:e}, std {std:e}, low {low:e}, high {high:e}"),
+                        format!("the interval keeps {p:.2e} of the normal distribution; at least {MIN_TRUNCATED_PROBABILITY:e} is needed (widen it or move the mean)"),
+                    ));
+                    return None;
+                }
+            }
+            ParameterKind::Random(Distribution::Normal {
+                mean,
+                std,
+                low,
+                high,
+            })
+        }
+        _ => unreachable!("the kinds are listed above"),
+    };
+    // Every number of a parameter has one dimension (or none: SI by convention).
+    let first = dims.iter().flatten().next().copied();
+    if dims.iter().any(|d| d.is_some() && *d != first) {
+        errors.push(fe(
+            format!("vary[{i}]"),
+            shown(spec),
+            "every value of a parameter must have the same kind of unit",
+        ));
+    }
+    if errors.len() > before {
+        return None;
+    }
+    let (unit_name, factor) = match (&unit, first) {
+        (Some((u, f, d)), Some(fd)) if *d != fd => {
+            errors.push(fe(
+                at("unit"),
+                format!("\"{u}\""),
+                "the unit must be of the values' kind",
+            ));
+            let _ = f;
+            return None;
+        }
+        (Some((u, f, _)), _) => (Some(u.clone()), *f),
+        (None, Some(d)) => (Some(crate::variant::si_unit(d)), 1.0),
+        (None, None) => (None, 1.0),
+    };
+    Some(Parameter {
+        field: field?,
+        unit: unit_name,
+        unit_factor: factor,
+        kind,
+        index: i,
+    })
+}
