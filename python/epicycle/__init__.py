@@ -12,6 +12,8 @@ data:
 - :meth:`Gearbox.stability` -> :class:`StabilityMap` (Floquet map on a speed x eps grid)
 - :meth:`Gearbox.frequencies` -> :class:`Frequencies` (characteristic frequencies, Campbell)
 - :meth:`Gearbox.simulate` -> :class:`Simulation` (accelerometer signal on the ring housing)
+- :func:`sweep` -> :class:`Sweep` (a parameter study file, locally or on a Dask cluster;
+  one Parquet row per variant)
 
 Conventions (as in docs/models.md): SI units inside; frequencies in Hz, speeds in rpm where
 a name says ``_rpm``; every array's unit is in its name or its field's documentation.
@@ -44,6 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _epicycle
 from ._epicycle import AnalysisError, InputError
+from ._sweep import Sweep, study_info, sweep
 
 __version__: str = _epicycle.__version__
 
@@ -66,6 +69,7 @@ __all__ = [
     "Resonances",
     "Simulation",
     "StabilityMap",
+    "Sweep",
     "amplitude_spectrum",
     "diagnose",
     "envelope_spectrum",
@@ -76,6 +80,8 @@ __all__ = [
     "loads",
     "order_spectrum",
     "spectrogram",
+    "study_info",
+    "sweep",
     "welch",
 ]
 

@@ -3,7 +3,8 @@
 //! pytest suite `python/tests` against it, with `EPICYCLE_BIN` naming this crate's binary
 //! so that the package's results are compared with the command line's.
 //!
-//! Needs `python3` with the pip packages `maturin`, `pytest`, `numpy` and `mypy` (`.ci/run`
+//! Needs `python3` with the pip packages `maturin`, `pytest`, `numpy`, `mypy`, `pyarrow` and
+//! `dask[distributed]` (`.ci/run`
 //! installs them). A missing one fails the test with the package to install; it never
 //! skips.
 
@@ -70,6 +71,9 @@ fn python_package_passes_pytest() {
     require(&py, "pytest", "pytest");
     require(&py, "numpy", "numpy");
     require(&py, "mypy", "mypy");
+    // The parameter studies' tests read the Parquet rows and run a Dask LocalCluster.
+    require(&py, "pyarrow", "pyarrow");
+    require(&py, "distributed", "dask[distributed]");
 
     let root = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../..")

@@ -21,6 +21,7 @@ mod eigvals;
 mod extra;
 mod run;
 mod signals;
+mod sweep;
 
 use epicycle_core::frequencies::{self, campbell, FrequencyError};
 use epicycle_core::operating::Speed;
@@ -66,7 +67,7 @@ const MAX_GRID: usize = 2000;
 const MAX_STRINGS: usize = 1000;
 
 /// An `InputError` with every field error and the full message.
-fn input_error(py: Python<'_>, message: &str, errors: &[FieldError]) -> PyErr {
+pub(crate) fn input_error(py: Python<'_>, message: &str, errors: &[FieldError]) -> PyErr {
     let err = PyErr::new::<InputError, _>(message.to_string());
     let value = err.value(py);
     let set = || -> PyResult<()> {
@@ -2748,5 +2749,9 @@ fn _epicycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(signals::welch, m)?)?;
     m.add_function(wrap_pyfunction!(signals::spectrogram, m)?)?;
     m.add_function(wrap_pyfunction!(signals::order_spectrum, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_study, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_prepare, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_part, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
     Ok(())
 }

@@ -310,6 +310,14 @@ pub fn part_done(study: &Study, dir: &Path, first: u64, len: u64) -> bool {
         .is_some_and(|(h, n)| h == study.hash() && n == len as i64)
 }
 
+/// The parts of the study not yet written in `dir` (all of them in a new folder).
+pub fn pending(study: &Study, dir: &Path) -> Vec<std::ops::Range<u64>> {
+    parts(study)
+        .into_iter()
+        .filter(|r| !part_done(study, dir, r.start, r.end - r.start))
+        .collect()
+}
+
 /// Computes and writes one part (the rows of `range`): what a Dask worker runs. Returns
 /// the number of failed variants.
 ///
@@ -366,12 +374,8 @@ pub fn run(
 ) -> Result<Summary, SweepError> {
     prepare_dir(study, dir, force)?;
     let total = study.variants();
-    let parts = parts(study);
-    let todo: Vec<_> = parts
-        .iter()
-        .filter(|r| !part_done(study, dir, r.start, r.end - r.start))
-        .cloned()
-        .collect();
+    let files = parts(study).len();
+    let todo = pending(study, dir);
     let skipped = total - todo.iter().map(|r| r.end - r.start).sum::<u64>();
     let done = AtomicU64::new(skipped);
     progress(skipped, total);
@@ -387,6 +391,6 @@ pub fn run(
         computed: total - skipped,
         skipped,
         failed,
-        files: parts.len(),
+        files,
     })
 }

@@ -580,6 +580,29 @@ fn number(
     })
 }
 
+/// The unit a quantity is written in (`"1500 rpm"`: rpm, with its SI value and
+/// dimension), or `None` for a bare number.
+fn written_unit(text: &str) -> Option<(String, f64, units::Dim)> {
+    let t = text.trim();
+    let end = t
+        .char_indices()
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit()
+                || c == '.'
+                || ((c == '+' || c == '-') && (i == 0 || t[..i].ends_with(['e', 'E'])))
+                || ((c == 'e' || c == 'E')
+                    && t[i + 1..]
+                        .starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+')))
+        })
+        .map_or(t.len(), |(i, _)| i);
+    let u = t[end..].trim();
+    if u.is_empty() {
+        return None;
+    }
+    let q = units::parse(&format!("1 {u}")).ok()?;
+    (!q.bare).then(|| (u.to_string(), q.value, q.dim))
+}
+
 fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<Parameter> {
     let at = |k: &str| format!("vary[{i}].{k}");
     let Value::Table(t) = v else {
@@ -673,10 +696,14 @@ fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<P
     let kind_name = given[0];
     let spec = &t[kind_name];
     let mut dims: Vec<Option<units::Dim>> = Vec::new();
+    let mut written: Option<(String, f64, units::Dim)> = None;
     let mut num = |key: &str, v: &Value, errors: &mut Vec<FieldError>| {
         let r = number(&at(key), v, unit.as_ref(), errors);
         if let Some((_, d)) = r {
             dims.push(d);
+            if written.is_none() {
+                written = v.as_str().and_then(written_unit);
+            }
         }
         r.map(|(x, _)| x)
     };
@@ -912,7 +939,11 @@ fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<P
             return None;
         }
         (Some((u, f, _)), _) => (Some(u.clone()), *f),
-        (None, Some(d)) => (Some(crate::variant::si_unit(d)), 1.0),
+        // No unit named: the unit the first value is written in, else SI.
+        (None, Some(d)) => match written {
+            Some((u, f, wd)) if wd == d => (Some(u), f),
+            _ => (Some(crate::variant::si_unit(d)), 1.0),
+        },
         (None, None) => (None, 1.0),
     };
     Some(Parameter {

@@ -1,0 +1,131 @@
+"""Parameter studies: :func:`sweep` runs a study file (the format of ``epicycle sweep``,
+docs/sweep.md) on this machine or on a Dask cluster, and writes the same Parquet files
+either way: one row per variant, ``rows_per_file`` rows a file.
+
+On a cluster each task is one file: a worker reads the study file, computes its rows
+through the Rust core and writes ``part-<first variant>.parquet`` into the output folder.
+So the study file, the base gearbox file and the output folder must be on a file system
+every worker sees (the paths are made absolute here); the workers need this package
+installed. Rows do not depend on where they are computed: a variant's draws come from the
+study's seed, the draw and the parameter alone.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import time
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+from . import _epicycle
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _part(study: str, output: str, first: int, end: int) -> Tuple[int, int, int]:
+    """One Dask task: the rows ``first..end`` written; returns ``(first, end, failed)``."""
+    return first, end, _epicycle.sweep_part(study, output, first, end)
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """What :func:`sweep` did, and where the rows are.
+
+    ``variants``: rows of the study; ``computed``: rows this run wrote; ``skipped``: rows
+    found already written (a restarted study); ``failed``: rows of this run whose variant
+    failed (status ``failed``, with its error); ``files``: Parquet files of the study;
+    ``output``: the folder; ``engine``: ``"local"`` or ``"dask"``; ``seconds``: the
+    wall-clock time of the run; ``manifest``: the study's ``_study.json`` (columns, units,
+    hash, provenance).
+    """
+
+    variants: int
+    computed: int
+    skipped: int
+    failed: int
+    files: int
+    output: str
+    engine: str
+    seconds: float
+    manifest: Dict[str, Any]
+
+    def table(self) -> Any:
+        """The rows as a ``pyarrow.Table``, in variant order (needs ``pyarrow``)."""
+        try:
+            import pyarrow.dataset as ds
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("Sweep.table() needs pyarrow: pip install pyarrow") from e
+        t = ds.dataset(self.output, format="parquet").to_table()
+        return t.sort_by("variant")
+
+    def to_pandas(self) -> Any:
+        """The rows as a ``pandas.DataFrame`` (needs ``pyarrow`` and ``pandas``)."""
+        return self.table().to_pandas()
+
+
+def study_info(study: PathLike) -> Dict[str, Any]:
+    """The study file read and checked (raises :class:`InputError` with every error):
+    its name, hash, number of variants, parts and manifest."""
+    info = _epicycle.sweep_study(os.fspath(study))
+    info["manifest"] = json.loads(info["manifest"])
+    return info
+
+
+def sweep(
+    study: PathLike,
+    output: PathLike = "sweep",
+    client: Optional[Any] = None,
+    force: bool = False,
+) -> Sweep:
+    """Runs the study file ``study`` into the folder ``output`` and returns a
+    :class:`Sweep`.
+
+    Without ``client`` the rows are computed here, on every core (the Rust core's thread
+    pool), exactly as ``epicycle sweep STUDY -o OUTPUT`` does. With a
+    ``dask.distributed.Client`` each Parquet file is one task on the cluster
+    (``client.map``); the rows are identical to the local run's. Either way the parts
+    already written for this study are skipped, and a folder that holds another study's
+    rows raises :class:`InputError` unless ``force``.
+    """
+    path = os.path.abspath(os.fspath(study))
+    out = os.path.abspath(os.fspath(output))
+    started = time.perf_counter()
+    if client is None:
+        s = _epicycle.sweep_run(path, out, bool(force))
+        engine = "local"
+    else:
+        info = _epicycle.sweep_study(path)
+        todo: List[Tuple[int, int]] = _epicycle.sweep_prepare(path, out, bool(force))
+        futures = client.map(
+            _part,
+            [path] * len(todo),
+            [out] * len(todo),
+            [a for a, _ in todo],
+            [b for _, b in todo],
+            pure=False,
+        )
+        results = client.gather(futures)
+        computed = sum(b - a for a, b, _ in results)
+        s = {
+            "variants": info["variants"],
+            "computed": computed,
+            "skipped": info["variants"] - computed,
+            "failed": sum(f for _, _, f in results),
+            "files": len(info["parts"]),
+        }
+        engine = "dask"
+    seconds = time.perf_counter() - started
+    with open(os.path.join(out, "_study.json"), encoding="utf-8") as f:
+        manifest = json.load(f)
+    return Sweep(
+        variants=int(s["variants"]),
+        computed=int(s["computed"]),
+        skipped=int(s["skipped"]),
+        failed=int(s["failed"]),
+        files=int(s["files"]),
+        output=out,
+        engine=engine,
+        seconds=seconds,
+        manifest=manifest,
+    )
