@@ -99,3 +99,63 @@ def test_another_study_in_the_folder_is_refused(tmp_path: Path) -> None:
     assert s.computed == 2 and rows(out).num_rows == 2
     info = epicycle.study_info(other)
     assert info["variants"] == 2 and json.dumps(info["manifest"])
+
+
+DATASET = ROOT / "examples" / "studies" / "fault_dataset.toml"
+
+
+def test_fault_dataset_is_labelled_deterministic_and_equals_simulate(tmp_path: Path, cli: Path) -> None:
+    import numpy as np
+
+    local = epicycle.sweep(DATASET, tmp_path / "local")
+    assert (local.variants, local.failed) == (96, 0)
+    t = rows(tmp_path / "local")
+    faults = t.column("simulation.faults").to_pylist()
+    labels = list(zip(t.column("label.component").to_pylist(), t.column("label.fault").to_pylist(),
+                      t.column("label.size").to_pylist(), t.column("label.planet").to_pylist()))
+    expected = {
+        "none": ("none", "healthy", 0.0, None),
+        "sun-tooth:depth=0.1": ("sun", "tooth", 0.1, None),
+        "sun-tooth:depth=0.3": ("sun", "tooth", 0.3, None),
+        "planet-tooth:planet=2,depth=0.3": ("planet", "tooth", 0.3, 2),
+        "ring-tooth:depth=0.3": ("ring", "tooth", 0.3, None),
+    }
+    for f, lab in zip(faults, labels):
+        if f in expected:
+            assert lab == expected[f], (f, lab)
+        else:
+            assert f == "bearing-outer:planet=1" and lab[:2] == ("planet-bearing", "bearing-outer") and lab[3] == 1
+    # Every record has its own noise seed, and one file.
+    seeds = t.column("signal.seed").to_pylist()
+    assert len(set(seeds)) == 96 and min(seeds) >= 0
+    files = t.column("signal.file").to_pylist()
+    assert all((tmp_path / "local" / f).is_file() for f in files)
+
+    # The same dataset from two Dask workers: the same index and the same bytes.
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        epicycle.sweep(DATASET, tmp_path / "dask", client=client)
+    assert rows(tmp_path / "dask").equals(t)
+    for f in files:
+        assert (tmp_path / "dask" / f).read_bytes() == (tmp_path / "local" / f).read_bytes()
+
+    # A record is `epicycle simulate` of its variant with its seed (an independent route:
+    # the gearbox file's fields given as flags instead of set in its tree).
+    r = t.slice(40, 1).to_pylist()[0]
+    x = np.load(tmp_path / "local" / r["signal.file"])
+    assert x.shape == (r["signal.samples"],) and x.dtype == np.float64
+    out = tmp_path / "sim"
+    proc = subprocess.run(
+        [str(cli), "simulate", str(ROOT / "examples" / "paper.toml"), "--quiet", "-o", str(out),
+         "--speed", f'{r["operating.speed"]}rpm', "--torque", f'{r["simulation.torque"]} N m',
+         "--snr", str(r["simulation.snr_db"]), "--sensor-angle", f'{r["simulation.sensor_angle"]} deg',
+         "--duration", "0.25s", "--sample-rate", "25.6kHz", "--seed", str(r["signal.seed"]),
+         *([] if r["simulation.faults"] == "none" else ["--fault", r["simulation.faults"]])],
+        capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    lines = [l for l in (out / "signal.csv").read_text().splitlines() if not l.startswith("#")]
+    col = lines[0].split(",").index("acceleration_m_per_s2")
+    y = np.array([float(l.split(",")[col]) for l in lines[1:]])
+    assert y.shape == x.shape
+    assert np.max(np.abs(x - y)) <= 1e-6 * np.max(np.abs(y)), np.max(np.abs(x - y))

@@ -1,10 +1,15 @@
 //! The analyses of one variant and their output columns.
 
+use std::path::Path;
+
+use epicycle_core::diagnose::indicators;
 use epicycle_core::frequencies::campbell::OperatingSpeed;
+use epicycle_core::simulate::{self, Fault};
+use epicycle_core::stiffness::DamagedGear;
 use epicycle_core::{frequencies, modal, perturbation, stability, Model};
 use epicycle_io::Loaded;
 
-use crate::study::Analyses;
+use crate::study::{Analyses, SignalFormat};
 
 /// The type of a column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -134,6 +139,28 @@ pub const STABILITY: &[OutputColumn] = &[
     ),
 ];
 
+/// The columns of `signal`: the simulated accelerometer signal's file, its settings,
+/// condition indicators, and the labels of its faults (a labelled fault dataset).
+pub const SIGNAL: &[OutputColumn] = &[
+    col("signal.file", Kind::Text, "the signal's file, relative to the study folder (_signals/variant-<n>.npy: float64 acceleration, m/s^2; or .wav: 32-bit float scaled to 0.9 of full scale)"),
+    col("signal.samples", Kind::Integer, "samples of the signal"),
+    col("signal.sample_rate_hz", Kind::Float, "sample rate, Hz"),
+    col("signal.sun_rpm", Kind::Float, "mean sun speed over the signal, rpm"),
+    col("signal.torque_nm", Kind::Float, "input torque, N m"),
+    col("signal.snr_db", Kind::Float, "signal-to-noise ratio of the added noise, dB; null: noise-free"),
+    col("signal.sensor_angle_deg", Kind::Float, "angle of the sensor on the ring housing, deg"),
+    col("signal.seed", Kind::Integer, "seed of the noise and the bearing slip"),
+    col("signal.full_scale", Kind::Float, "WAV only: the acceleration of full scale (1.0), m/s^2; null for npy"),
+    col("signal.rms", Kind::Float, "RMS of the signal (mean removed), m/s^2"),
+    col("signal.kurtosis", Kind::Float, "kurtosis of the signal (3 for a Gaussian)"),
+    col("signal.crest_factor", Kind::Float, "crest factor of the signal (peak over RMS)"),
+    col("label.component", Kind::Text, "the faulty component: none, sun, planet, ring or planet-bearing (several faults: joined by +)"),
+    col("label.fault", Kind::Text, "the fault: healthy, tooth, bearing-outer, bearing-inner or bearing-roller (several: joined by +)"),
+    col("label.size", Kind::Float, "the first fault's size: a tooth's fraction of mesh stiffness lost, a bearing defect's impulse in N; 0 when healthy"),
+    col("label.planet", Kind::Integer, "the first fault's planet (from 1) for a planet tooth or bearing; null otherwise"),
+    col("label.faults", Kind::Integer, "number of faults"),
+];
+
 /// The output columns of `a`, in order.
 pub fn columns(a: &Analyses) -> Vec<OutputColumn> {
     let mut v = Vec::new();
@@ -142,6 +169,7 @@ pub fn columns(a: &Analyses) -> Vec<OutputColumn> {
         (a.frequencies, FREQUENCIES),
         (a.resonances, RESONANCES),
         (a.stability, STABILITY),
+        (a.signal.is_some(), SIGNAL),
     ] {
         if on {
             v.extend_from_slice(cols);
@@ -161,6 +189,8 @@ pub enum Out {
     Flag(bool),
     /// A list of floats.
     FloatList(Vec<f64>),
+    /// Text.
+    Text(String),
     /// No value.
     Null,
 }
@@ -169,11 +199,22 @@ fn float(x: f64) -> Out {
     Out::Float(x)
 }
 
+/// Where a variant's signal goes.
+#[derive(Debug, Clone, Copy)]
+pub struct SignalTarget<'a> {
+    /// The study folder (`None`: the signal is simulated and summarised but not written).
+    pub dir: Option<&'a Path>,
+    /// The variant (the file's name).
+    pub variant: u64,
+    /// The seed used when the gearbox's `[simulation]` gives none.
+    pub seed: u64,
+}
+
 /// Every asked analysis of one loaded variant, the values in the order of [`columns`].
 ///
 /// # Errors
 /// The first analysis's error, as a message naming the analysis, or a non-finite value.
-pub fn run(loaded: &Loaded, a: &Analyses) -> Result<Vec<Out>, String> {
+pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Vec<Out>, String> {
     let g = &loaded.gearbox;
     let s = &loaded.settings;
     let mut out = Vec::new();
@@ -269,6 +310,13 @@ pub fn run(loaded: &Loaded, a: &Analyses) -> Result<Vec<Out>, String> {
             Out::Flag(map.floquet_unstable[0][0]),
         ]);
     }
+    if let Some(format) = a.signal {
+        let speed = s.speed.ok_or_else(|| {
+            "signal: the gearbox gives no operating speed; set [operating] speed (or vary it)"
+                .to_string()
+        })?;
+        out.extend(signal(loaded, speed, format, target)?);
+    }
     let finite = out.iter().all(|o| match o {
         Out::Float(x) => x.is_finite(),
         Out::FloatList(v) => v.iter().all(|x| x.is_finite()),
@@ -278,4 +326,121 @@ pub fn run(loaded: &Loaded, a: &Analyses) -> Result<Vec<Out>, String> {
         return Err("an output is not a finite number (the variant is ill-conditioned)".into());
     }
     Ok(out)
+}
+
+/// The simulated signal of a variant, written to its file, with its summary and labels.
+fn signal(
+    loaded: &Loaded,
+    speed: epicycle_core::operating::Speed,
+    format: SignalFormat,
+    target: SignalTarget<'_>,
+) -> Result<Vec<Out>, String> {
+    let g = &loaded.gearbox;
+    let mut settings = loaded.simulation.settings(g, speed);
+    if loaded.simulation.seed.is_none() {
+        settings.seed = target.seed;
+    }
+    let sim = simulate::simulate(g, &loaded.settings, &settings, &|_| {})
+        .map_err(|e| format!("signal: {e}"))?;
+    let x = &sim.acceleration;
+    let mut full_scale = Out::Null;
+    let file = match target.dir {
+        None => Out::Null,
+        Some(dir) => {
+            let ext = match format {
+                SignalFormat::Npy => "npy",
+                SignalFormat::Wav => "wav",
+            };
+            let rel = format!("_signals/variant-{:010}.{ext}", target.variant);
+            let path = dir.join(&rel);
+            let tmp = dir.join(format!(
+                "_signals/.variant-{:010}.{ext}.tmp",
+                target.variant
+            ));
+            let write = || -> std::io::Result<Option<f64>> {
+                let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+                let fs = match format {
+                    SignalFormat::Npy => {
+                        epicycle_io::output::signals::write_npy_f64(&mut w, x)?;
+                        None
+                    }
+                    SignalFormat::Wav => Some(epicycle_io::output::signals::write_wav_f32(
+                        &mut w,
+                        x,
+                        settings.sample_rate,
+                    )?),
+                };
+                std::io::Write::flush(&mut w)?;
+                drop(w);
+                std::fs::rename(&tmp, &path)?;
+                Ok(fs)
+            };
+            let fs =
+                write().map_err(|e| format!("signal: cannot write {}: {e}", path.display()))?;
+            full_scale = fs.map_or(Out::Null, Out::Float);
+            Out::Text(rel)
+        }
+    };
+    let mean_rpm = sim.sun_rpm.iter().sum::<f64>() / sim.sun_rpm.len().max(1) as f64;
+    let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
+    let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    let mut v = vec![
+        file,
+        Out::Integer(x.len() as i64),
+        Out::Float(sim.sample_rate),
+        Out::Float(mean_rpm),
+        Out::Float(settings.input_torque),
+        settings.snr_db.map_or(Out::Null, Out::Float),
+        Out::Float(settings.sensor_angle.to_degrees()),
+        Out::Integer(settings.seed as i64),
+        full_scale,
+        Out::Float(indicators::rms(&centred)),
+        Out::Float(indicators::kurtosis(&centred)),
+        Out::Float(indicators::crest_factor(&centred)),
+    ];
+    v.extend(labels(&settings.faults));
+    Ok(v)
+}
+
+/// The label columns of a run's faults.
+fn labels(faults: &[Fault]) -> Vec<Out> {
+    let part = |f: &Fault| -> (&'static str, &'static str, f64, Option<usize>) {
+        match f {
+            Fault::Tooth(d) => match d.gear {
+                DamagedGear::Sun => ("sun", "tooth", d.depth, None),
+                DamagedGear::Planet(i) => ("planet", "tooth", d.depth, Some(i + 1)),
+                DamagedGear::Ring => ("ring", "tooth", d.depth, None),
+            },
+            Fault::Bearing {
+                planet,
+                location,
+                force,
+                ..
+            } => ("planet-bearing", location.kind(), *force, Some(planet + 1)),
+        }
+    };
+    let parts: Vec<_> = faults.iter().map(part).collect();
+    let join = |k: usize| -> String {
+        parts
+            .iter()
+            .map(|p| if k == 0 { p.0 } else { p.1 })
+            .collect::<Vec<_>>()
+            .join("+")
+    };
+    match parts.first() {
+        None => vec![
+            Out::Text("none".into()),
+            Out::Text("healthy".into()),
+            Out::Float(0.0),
+            Out::Null,
+            Out::Integer(0),
+        ],
+        Some(first) => vec![
+            Out::Text(join(0)),
+            Out::Text(join(1)),
+            Out::Float(first.2),
+            first.3.map_or(Out::Null, |p| Out::Integer(p as i64)),
+            Out::Integer(parts.len() as i64),
+        ],
+    }
 }

@@ -40,7 +40,7 @@ use epicycle_core::FieldError;
 use rayon::prelude::*;
 use thiserror::Error;
 
-pub use study::{Analyses, Base, Study};
+pub use study::{Analyses, Base, SignalFormat, Study};
 use variant::Cell;
 
 /// Why a study could not run.
@@ -99,8 +99,9 @@ pub struct Row {
     pub warnings: Vec<String>,
 }
 
-/// Computes the row of variant `v`.
-pub fn row(study: &Study, v: u64) -> Row {
+/// Computes the row of variant `v`; a signal (a dataset study) is written into the
+/// study folder `dir` (not written when `None`).
+pub fn row(study: &Study, v: u64, dir: Option<&Path>) -> Row {
     let cells = variant::cells(&study.parameters, study.seed, study.samples, v);
     let mut table = study.base_table.clone();
     let mut set_error = None;
@@ -117,7 +118,15 @@ pub fn row(study: &Study, v: u64) -> Row {
         None => match epicycle_io::load_table_in(&table, &source, study.base_dir.as_deref()) {
             Err(e) => (Err(variant_error(&e)), Vec::new()),
             Ok(loaded) => (
-                analyses::run(&loaded, &study.analyses),
+                analyses::run(
+                    &loaded,
+                    &study.analyses,
+                    analyses::SignalTarget {
+                        dir,
+                        variant: v,
+                        seed: variant::noise_seed(study.seed, v),
+                    },
+                ),
                 loaded
                     .warnings
                     .iter()
@@ -150,12 +159,18 @@ fn variant_error(e: &epicycle_io::LoadError) -> String {
     }
 }
 
-/// The rows of variants `range`, computed in parallel (in variant order).
-pub fn rows(study: &Study, range: std::ops::Range<u64>, done: &(dyn Fn(u64) + Sync)) -> Vec<Row> {
+/// The rows of variants `range`, computed in parallel (in variant order); signals are
+/// written into `dir` when given.
+pub fn rows(
+    study: &Study,
+    range: std::ops::Range<u64>,
+    dir: Option<&Path>,
+    done: &(dyn Fn(u64) + Sync),
+) -> Vec<Row> {
     range
         .into_par_iter()
         .map(|v| {
-            let r = row(study, v);
+            let r = row(study, v, dir);
             done(1);
             r
         })
@@ -181,6 +196,9 @@ pub fn part_path(dir: &Path, first: u64) -> PathBuf {
 pub const STUDY_COPY: &str = "_study.toml";
 /// The manifest in the output folder.
 pub const MANIFEST: &str = "_study.json";
+/// The folder of a dataset's signal files (a leading `_`, so that reading the study
+/// folder as a Parquet dataset skips it).
+pub const SIGNALS: &str = "_signals";
 
 /// What a run did.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -330,7 +348,14 @@ pub fn write_part(
     done: &(dyn Fn(u64) + Sync),
 ) -> Result<u64, SweepError> {
     let first = range.start;
-    let rows = rows(study, range, done);
+    if study.analyses.signal.is_some() {
+        let signals = dir.join(SIGNALS);
+        std::fs::create_dir_all(&signals).map_err(|e| SweepError::Io {
+            path: signals.display().to_string(),
+            message: e.to_string(),
+        })?;
+    }
+    let rows = rows(study, range, Some(dir), done);
     let failed = rows.iter().filter(|r| r.outputs.is_err()).count() as u64;
     let path = part_path(dir, first);
     let units: serde_json::Value = study

@@ -188,7 +188,14 @@ fn table(
             ),
             Kind::Text => (
                 leaf(c.name, Physical::BYTE_ARRAY, false, string()),
-                Column::Text(vec![None; rows.len()]),
+                Column::Text(
+                    rows.iter()
+                        .map(|r| match get(r) {
+                            Some(Out::Text(t)) => Some(t),
+                            _ => None,
+                        })
+                        .collect(),
+                ),
             ),
             Kind::FloatList => (
                 float_list(c.name),

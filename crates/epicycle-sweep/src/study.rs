@@ -48,6 +48,19 @@ pub struct Analyses {
     /// Floquet stability at the operating speed and the file's `eps` (one point of
     /// `epicycle stability`).
     pub stability: bool,
+    /// The simulated accelerometer signal (`epicycle simulate` with the gearbox's
+    /// `[simulation]` section), one file per variant in this format, with its condition
+    /// indicators and fault labels: a labelled fault dataset.
+    pub signal: Option<SignalFormat>,
+}
+
+/// The file format of a dataset's signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SignalFormat {
+    /// numpy `.npy`, float64, m/s^2.
+    Npy,
+    /// 32-bit float WAV scaled to 0.9 of full scale (the scale is in the row).
+    Wav,
 }
 
 impl Analyses {
@@ -59,6 +72,7 @@ impl Analyses {
             (self.frequencies, "frequencies"),
             (self.resonances, "resonances"),
             (self.stability, "stability"),
+            (self.signal.is_some(), "signal"),
         ] {
             if on {
                 v.push(name);
@@ -239,10 +253,11 @@ impl Study {
                 Vec::new()
             }
         };
+        // `parameters` leaves out the invalid ones: name each by its own place in the file.
         for (i, p) in parameters.iter().enumerate() {
             if parameters[..i].iter().any(|q| q.field == p.field) {
                 errors.push(fe(
-                    format!("vary[{i}].field"),
+                    format!("vary[{}].field", p.index),
                     format!("\"{}\"", p.field),
                     "each field is varied by one parameter only",
                 ));
@@ -325,9 +340,9 @@ impl Study {
                                     }
                                 }
                             }
-                            for (i, p) in parameters.iter().enumerate() {
+                            for p in &parameters {
                                 errors.extend(crate::variant::check_field(
-                                    i,
+                                    p.index,
                                     p,
                                     &t,
                                     bdir.as_deref(),
@@ -487,7 +502,7 @@ fn positive_int(
 }
 
 fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
-    let names = ["modes", "frequencies", "resonances", "stability"];
+    let names = ["modes", "frequencies", "resonances", "stability", "signal"];
     let mut a = Analyses::default();
     match table.get("analyses") {
         None => errors.push(fe(
@@ -500,6 +515,23 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
         )),
         Some(Value::Table(t)) => {
             for (k, v) in t {
+                if k == "signal" {
+                    a.signal = match v {
+                        Value::Boolean(false) => None,
+                        Value::Boolean(true) => Some(SignalFormat::Npy),
+                        Value::String(f) if f == "npy" => Some(SignalFormat::Npy),
+                        Value::String(f) if f == "wav" => Some(SignalFormat::Wav),
+                        _ => {
+                            errors.push(fe(
+                                "analyses.signal",
+                                shown(v),
+                                "true (numpy .npy files), \"npy\", \"wav\" or false",
+                            ));
+                            None
+                        }
+                    };
+                    continue;
+                }
                 let on = match v {
                     Value::Boolean(b) => *b,
                     _ => {
@@ -782,7 +814,7 @@ fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<P
             } else {
                 let mut xs = Vec::new();
                 for (j, v) in list.iter().enumerate() {
-                    if let Some(x) = num(&format!("values[{}]", j + 1), v, errors) {
+                    if let Some(x) = num(&format!("values[{j}]"), v, errors) {
                         xs.push(x);
                     }
                 }

@@ -303,6 +303,9 @@ pub fn set(table: &mut Table, path: &[Step], cell: &Cell) -> Result<(), String> 
     result
 }
 
+/// Keys of the gearbox file whose value is a list of words (written from one word).
+const LIST_FIELDS: &[&str] = &["faults"];
+
 fn set_in(root: &mut Value, path: &[Step], cell: &Cell) -> Result<(), String> {
     let (last, head) = path.split_last().ok_or("an empty path")?;
     let past = |n: usize, len: usize| format!("index {n} is past the end of an array of {len}");
@@ -331,13 +334,14 @@ fn set_in(root: &mut Value, path: &[Step], cell: &Cell) -> Result<(), String> {
     }
     match (last, here) {
         (Step::Key(k), Value::Table(t)) => {
-            let v = toml_value(cell, t.get(k));
+            let list = LIST_FIELDS.contains(&k.as_str());
+            let v = toml_value(cell, t.get(k), list);
             t.insert(k.clone(), v);
         }
         (Step::Index(n), Value::Array(a)) => {
             let len = a.len();
             let slot = a.get_mut(*n).ok_or_else(|| past(*n, len))?;
-            *slot = toml_value(cell, Some(slot));
+            *slot = toml_value(cell, Some(slot), false);
         }
         (Step::Key(k), _) => return Err(format!("'{k}' is under a value that is not a table")),
         (Step::Index(n), _) => return Err(format!("[{n}] is under a value that is not an array")),
@@ -345,9 +349,18 @@ fn set_in(root: &mut Value, path: &[Step], cell: &Cell) -> Result<(), String> {
     Ok(())
 }
 
-/// The TOML value of `cell` in place of `old`: a whole number stays whole.
-fn toml_value(cell: &Cell, old: Option<&Value>) -> Value {
+/// The TOML value of `cell` in place of `old`: a whole number stays whole, and a word in
+/// place of a list (`simulation.faults`) is that list's one entry (`"none"`: the empty
+/// list; several entries joined by `+`: `"sun-tooth:depth=0.3+bearing-outer:planet=1"`).
+fn toml_value(cell: &Cell, old: Option<&Value>, list: bool) -> Value {
     match cell {
+        Cell::Text(s) if list || matches!(old, Some(Value::Array(_))) => Value::Array(
+            s.split('+')
+                .map(str::trim)
+                .filter(|e| !e.is_empty() && *e != "none")
+                .map(|e| Value::String(e.to_string()))
+                .collect(),
+        ),
         Cell::Number(x)
             if matches!(old, Some(Value::Integer(_))) && x.fract() == 0.0 && x.abs() < 9e15 =>
         {
@@ -386,6 +399,13 @@ pub fn cells(parameters: &[Parameter], seed: u64, samples: u64, v: u64) -> Vec<C
             }
         })
         .collect()
+}
+
+/// The noise seed of variant `v` of a study with seed `seed`, for a simulation whose
+/// gearbox gives none: every variant's noise differs, and depends on the two alone. It is
+/// below 2^63, so that the row's signed 64-bit column holds it as it is.
+pub fn noise_seed(seed: u64, v: u64) -> u64 {
+    stream(seed, v, u64::MAX).next_u64() >> 1
 }
 
 /// The random stream of draw `draw` of parameter `k`: the seed, draw and parameter mixed

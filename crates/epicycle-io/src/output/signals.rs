@@ -128,6 +128,33 @@ pub fn write_wav_f32<W: Write + ?Sized>(w: &mut W, x: &[f64], sample_rate: f64) 
     Ok(full_scale)
 }
 
+/// Writes `x` as a numpy `.npy` file (format 1.0, little-endian float64, shape `(n,)`),
+/// in the unit of `x`: what `numpy.load` reads. Written here because the format is a
+/// 128-byte-aligned header and the raw values, less code than a crate's interface.
+///
+/// # Errors
+/// The error of the writer.
+pub fn write_npy_f64<W: Write + ?Sized>(w: &mut W, x: &[f64]) -> io::Result<()> {
+    let dict = format!(
+        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({},), }}",
+        x.len()
+    );
+    // Magic (6 bytes), version (2), header length (2), then the header padded with
+    // spaces and ended by a newline so that the data start on a multiple of 64 bytes.
+    let unpadded = 10 + dict.len() + 1;
+    let header_len = dict.len() + 1 + (64 - unpadded % 64) % 64;
+    let mut b = Vec::with_capacity(10 + header_len + 8 * x.len());
+    b.extend_from_slice(b"\x93NUMPY\x01\x00");
+    b.extend_from_slice(&(header_len as u16).to_le_bytes());
+    b.extend_from_slice(dict.as_bytes());
+    b.resize(10 + header_len - 1, b' ');
+    b.push(b'\n');
+    for v in x {
+        b.extend_from_slice(&v.to_le_bytes());
+    }
+    w.write_all(&b)
+}
+
 /// Writes an amplitude spectrum as CSV.
 pub fn write_spectrum_csv<W: Write + ?Sized>(
     w: &mut W,

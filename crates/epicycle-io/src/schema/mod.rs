@@ -81,6 +81,40 @@ pub struct SimulationDefaults {
 }
 
 impl SimulationDefaults {
+    /// The simulation these defaults describe for gearbox `g` at sun speed `speed` (the
+    /// `run_up` when the section gives one): every value the section leaves out at its
+    /// documented default (1 s at 51.2 kHz, 100 N m, no faults, no noise, seed 1, modal
+    /// damping, the sensor at 0 deg with its window's default width, the housing's modes).
+    /// What `epicycle sweep` simulates for each variant; the command line and the Python
+    /// package start from the same defaults and let their options override them.
+    pub fn settings(
+        &self,
+        g: &epicycle_core::Gearbox,
+        speed: epicycle_core::operating::Speed,
+    ) -> epicycle_core::simulate::SimulationSettings {
+        use epicycle_core::simulate::{Damping, SimulationSettings, SpeedProfile};
+        let mut s = SimulationSettings::new(speed.representative_rpm());
+        if let Some((from_rpm, to_rpm)) = self.run_up_rpm {
+            s.speed = SpeedProfile::RunUp { from_rpm, to_rpm };
+        }
+        s.duration = self.duration.unwrap_or(s.duration);
+        s.sample_rate = self.sample_rate.unwrap_or(s.sample_rate);
+        s.input_torque = self.torque.unwrap_or(s.input_torque);
+        s.faults = self.faults.clone();
+        s.snr_db = self.snr_db;
+        s.seed = self.seed.unwrap_or(s.seed);
+        if self.rayleigh == Some(true) {
+            s.damping = Damping::Rayleigh;
+        }
+        s.sensor_angle = self.sensor_angle.unwrap_or(s.sensor_angle);
+        s.sensor_window = self.sensor_window.unwrap_or_default();
+        s.sensor_width = self.sensor_width.unwrap_or(0.0);
+        s.housing = self.housing_modes(g);
+        s.ring_modes = self.ring_modes.clone();
+        s.extra_sensor_angles = self.extra_sensor_angles.clone();
+        s
+    }
+
     /// The housing's modes for gearbox `g`: a mode's damping defaults to
     /// [`epicycle_core::simulate::housing::DEFAULT_HOUSING_DAMPING`], its effective mass to
     /// the ring's.
