@@ -39,7 +39,7 @@ fn sweep_error(py: Python<'_>, e: SweepError) -> PyErr {
     }
 }
 
-fn load(py: Python<'_>, path: &PathBuf) -> PyResult<Study> {
+fn load(py: Python<'_>, path: &std::path::Path) -> PyResult<Study> {
     Study::load(path).map_err(|e| sweep_error(py, e))
 }
 

@@ -259,6 +259,33 @@ pub fn prepare_dir(study: &Study, dir: &Path, force: bool) -> Result<(), SweepEr
             }
         }
     }
+    if !manifest.exists() {
+        // Parts without a manifest (a manifest deleted by hand): another study's rows
+        // would be read with this one's, so they are refused (or with `force` removed).
+        let foreign = std::fs::read_dir(dir)
+            .map_err(|e| io(dir, e))?
+            .flatten()
+            .filter(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                name.starts_with("part-") && name.ends_with(".parquet")
+            })
+            .filter(|e| parquet_out::footer(&e.path()).is_none_or(|(h, _)| h != hash))
+            .map(|e| e.path())
+            .collect::<Vec<_>>();
+        if let Some(first) = foreign.first() {
+            if !force {
+                return Err(SweepError::OtherStudy {
+                    dir: dir.display().to_string(),
+                    found: parquet_out::footer(first)
+                        .map_or_else(|| "unreadable".into(), |(h, _)| h),
+                    expected: hash,
+                });
+            }
+            for p in &foreign {
+                std::fs::remove_file(p).map_err(|e| io(p, e))?;
+            }
+        }
+    }
     for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))?.flatten() {
         if entry
             .file_name()

@@ -605,9 +605,10 @@ fn number(
         errors.push(fe(path, shown(v), "a finite number"));
         return None;
     }
-    // A bare number is in the parameter's unit when it names one.
-    Some(match (dim, unit, v) {
-        (None, Some((_, factor, d)), Value::Integer(_) | Value::Float(_)) => (x * factor, Some(*d)),
+    // A bare number (a TOML number, or a string without a unit) is in the parameter's
+    // unit when it names one.
+    Some(match (dim, unit) {
+        (None, Some((_, factor, d))) => (x * factor, Some(*d)),
         _ => (x, dim),
     })
 }
