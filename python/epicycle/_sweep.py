@@ -19,8 +19,40 @@ import time
 from typing import Any, Dict, List, Optional, Tuple, Union
 
 from . import _epicycle
+from ._epicycle import InputError
 
 PathLike = Union[str, "os.PathLike[str]"]
+
+
+def _short(v: Any) -> str:
+    r = repr(v)
+    return r if len(r) <= 80 else r[:77] + "..."
+
+
+def _checked(**args: Any) -> None:
+    """Raises one InputError with every bad argument: ``study`` and ``output`` must be
+    paths (str or os.PathLike), ``force`` a bool, ``client`` None or a Dask client."""
+    errors = []
+    for name in ("study", "output"):
+        if name in args:
+            v = args[name]
+            ok = isinstance(v, str) or (isinstance(v, os.PathLike) and isinstance(os.fspath(v), str))
+            if not ok or (isinstance(v, str) and (v == "" or "\0" in v)):
+                errors.append((name, _short(v), "a path (str or os.PathLike), not empty"))
+    if "force" in args and not isinstance(args["force"], bool) and type(args["force"]).__name__ != "bool_":
+        errors.append(("force", _short(args["force"]), "True or False"))
+    if "client" in args and args["client"] is not None:
+        c = args["client"]
+        if not (callable(getattr(c, "map", None)) and callable(getattr(c, "gather", None))):
+            errors.append(("client", _short(c), "a dask.distributed.Client (with map and gather), or None for this machine"))
+    if errors:
+        e = InputError(
+            f"{len(errors)} error{'s' if len(errors) > 1 else ''} in the arguments:"
+            + "".join(f"\n  - {p}: {r}, got {v}" for p, v, r in errors)
+        )
+        e.errors = errors  # type: ignore[attr-defined]
+        e.field, e.value, e.rule = errors[0]  # type: ignore[attr-defined]
+        raise e
 
 
 def _part(study: str, output: str, first: int, end: int) -> Tuple[int, int, int]:
@@ -67,6 +99,7 @@ class Sweep:
 def study_info(study: PathLike) -> Dict[str, Any]:
     """The study file read and checked (raises :class:`InputError` with every error):
     its name, hash, number of variants, parts and manifest."""
+    _checked(study=study)
     info = _epicycle.sweep_study(os.fspath(study))
     info["manifest"] = json.loads(info["manifest"])
     return info
@@ -88,6 +121,7 @@ def sweep(
     already written for this study are skipped, and a folder that holds another study's
     rows raises :class:`InputError` unless ``force``.
     """
+    _checked(study=study, output=output, force=force, client=client)
     path = os.path.abspath(os.fspath(study))
     out = os.path.abspath(os.fspath(output))
     started = time.perf_counter()

@@ -159,3 +159,18 @@ def test_fault_dataset_is_labelled_deterministic_and_equals_simulate(tmp_path: P
     y = np.array([float(l.split(",")[col]) for l in lines[1:]])
     assert y.shape == x.shape
     assert np.max(np.abs(x - y)) <= 1e-6 * np.max(np.abs(y)), np.max(np.abs(x - y))
+
+
+def test_bad_arguments_are_input_errors_all_at_once(tmp_path: Path) -> None:
+    with pytest.raises(epicycle.InputError) as e:
+        epicycle.sweep(123, None, client=object(), force="yes")  # type: ignore[arg-type]
+    assert sorted(p for p, _, _ in e.value.errors) == ["client", "force", "output", "study"]
+    assert e.value.field == "study"
+    with pytest.raises(epicycle.InputError) as e:
+        epicycle.study_info(b"study.toml")  # type: ignore[arg-type]
+    assert e.value.field == "study"
+    # A folder is no study file; a missing one is the operating system's error.
+    with pytest.raises(epicycle.InputError):
+        epicycle.sweep(tmp_path, tmp_path / "out")
+    with pytest.raises(FileNotFoundError):
+        epicycle.sweep(tmp_path / "missing.toml", tmp_path / "out")

@@ -32,6 +32,9 @@ fn sweep_error(py: Python<'_>, e: SweepError) -> PyErr {
                 format!("the folder holds the rows of another study (hash {found}); give another folder or force=True"),
             )],
         ),
+        SweepError::NotAStudy { path, message: m } => {
+            input_error(py, &message, &[FieldError::new("study", path, m)])
+        }
         SweepError::Io { message: m, .. } if m.contains("No such file") => {
             PyFileNotFoundError::new_err(message)
         }

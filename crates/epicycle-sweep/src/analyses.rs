@@ -159,6 +159,8 @@ pub const SIGNAL: &[OutputColumn] = &[
     col("label.size", Kind::Float, "the first fault's size: a tooth's fraction of mesh stiffness lost, a bearing defect's impulse in N; 0 when healthy"),
     col("label.planet", Kind::Integer, "the first fault's planet (from 1) for a planet tooth or bearing; null otherwise"),
     col("label.faults", Kind::Integer, "number of faults"),
+    col("label.spec", Kind::Text, "the faults as written (the --fault syntax, joined by +; none when healthy)"),
+    col("label.physical_size_m", Kind::Float, "the first fault's physical size when it is given in physical units (a gearbox with [gears]): a root crack's depth, a spall's length or a chip's height, m; null for a fraction of stiffness, a broken tooth or a bearing defect"),
 ];
 
 /// The output columns of `a`, in order.
@@ -208,6 +210,8 @@ pub struct SignalTarget<'a> {
     pub variant: u64,
     /// The seed used when the gearbox's `[simulation]` gives none.
     pub seed: u64,
+    /// The variant's `simulation.faults` as written (for the labels).
+    pub specs: &'a [String],
 }
 
 /// Every asked analysis of one loaded variant, the values in the order of [`columns`].
@@ -399,7 +403,32 @@ fn signal(
         Out::Float(indicators::crest_factor(&centred)),
     ];
     v.extend(labels(&settings.faults));
+    v.push(Out::Text(if target.specs.is_empty() {
+        "none".into()
+    } else {
+        target.specs.join("+")
+    }));
+    v.push(
+        target
+            .specs
+            .first()
+            .and_then(|s| physical_size(s))
+            .map_or(Out::Null, Out::Float),
+    );
     Ok(v)
+}
+
+/// The physical size of a tooth fault written in physical units (`sun-tooth:crack=1mm`:
+/// 1e-3 m): the value of its `crack`, `spall` or `chip` key, in m.
+fn physical_size(spec: &str) -> Option<f64> {
+    let (_, keys) = spec.split_once(':')?;
+    keys.split(',').find_map(|kv| {
+        let (k, v) = kv.split_once('=')?;
+        matches!(k.trim(), "crack" | "spall" | "chip")
+            .then(|| epicycle_io::units::parse(v.trim()).ok())
+            .flatten()
+            .map(|q| q.value)
+    })
 }
 
 /// The label columns of a run's faults.

@@ -54,6 +54,14 @@ pub enum SweepError {
         /// What went wrong.
         message: String,
     },
+    /// The path is no study file: a folder, a device, over the size limit, not UTF-8.
+    #[error("{path}: {message}")]
+    NotAStudy {
+        /// The path.
+        path: String,
+        /// Why.
+        message: String,
+    },
     /// The study file is not valid TOML.
     #[error("{source_name} is not valid TOML: {message}")]
     Syntax {
@@ -113,6 +121,16 @@ pub fn row(study: &Study, v: u64, dir: Option<&Path>) -> Row {
         }
     }
     let source = format!("variant {v}");
+    let specs: Vec<String> = table
+        .get("simulation")
+        .and_then(|s| s.get("faults"))
+        .and_then(toml::Value::as_array)
+        .map(|a| {
+            a.iter()
+                .filter_map(|f| f.as_str().map(str::to_string))
+                .collect()
+        })
+        .unwrap_or_default();
     let (outputs, warnings) = match set_error {
         Some(e) => (Err(e), Vec::new()),
         None => match epicycle_io::load_table_in(&table, &source, study.base_dir.as_deref()) {
@@ -125,6 +143,7 @@ pub fn row(study: &Study, v: u64, dir: Option<&Path>) -> Row {
                         dir,
                         variant: v,
                         seed: variant::noise_seed(study.seed, v),
+                        specs: &specs,
                     },
                 ),
                 loaded

@@ -138,13 +138,13 @@ impl Study {
         };
         let meta = std::fs::metadata(path).map_err(io)?;
         if !meta.is_file() {
-            return Err(SweepError::Io {
+            return Err(SweepError::NotAStudy {
                 path: path.display().to_string(),
                 message: "not a regular file; give a study file (TOML)".into(),
             });
         }
         if meta.len() > MAX_STUDY_BYTES as u64 {
-            return Err(SweepError::Io {
+            return Err(SweepError::NotAStudy {
                 path: path.display().to_string(),
                 message: format!(
                     "the file has {} bytes; a study file is at most {MAX_STUDY_BYTES} bytes",
@@ -152,7 +152,16 @@ impl Study {
                 ),
             });
         }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::InvalidData {
+                SweepError::NotAStudy {
+                    path: path.display().to_string(),
+                    message: "not UTF-8 text; save the study file as UTF-8".into(),
+                }
+            } else {
+                io(e)
+            }
+        })?;
         Study::from_str_in(&text, &path.display().to_string(), path.parent())
     }
 

@@ -1377,3 +1377,116 @@ fn parts_of_another_study_without_a_manifest_are_refused_unless_forced() {
     let (again, _) = run(&b, d, false);
     assert_eq!((again.computed, again.skipped), (0, 5));
 }
+
+/// The outputs of a row by column name.
+fn outputs_of(study: &Study, r: &epicycle_sweep::Row) -> BTreeMap<&'static str, Out> {
+    let cols = epicycle_sweep::analyses::columns(&study.analyses);
+    let out = r.outputs.as_ref().expect("an ok row");
+    cols.iter()
+        .map(|c| c.name)
+        .zip(out.iter().cloned())
+        .collect()
+}
+
+#[test]
+fn a_dataset_labels_physical_tooth_damage_with_its_size_and_its_stiffness_loss() {
+    // The paper's gearbox with the tooth geometry ([gears], set by one-value parameters),
+    // and root cracks of 0.5, 1 and 2 mm on a sun tooth, beside a fraction.
+    let s = study(
+        r#"
+schema_version = 1
+example = "paper"
+[[vary]]
+field = "simulation.faults"
+values = ["sun-tooth:crack=0.5mm", "sun-tooth:crack=1mm", "sun-tooth:crack=2mm", "sun-tooth:depth=0.2", "none"]
+[[vary]]
+field = "gears.face_width"
+values = ["25 mm"]
+[[vary]]
+field = "gears.rack_tip_radius"
+values = [0.3]
+[[vary]]
+field = "gears.ring.tip_shortening"
+values = [0.15]
+[[vary]]
+field = "operating.speed"
+values = ["1500 rpm"]
+[[vary]]
+field = "simulation.duration"
+values = ["0.05 s"]
+[[vary]]
+field = "simulation.sample_rate"
+values = ["10 kHz"]
+[analyses]
+signal = true
+"#,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir_all(dir.path().join(epicycle_sweep::SIGNALS)).unwrap();
+    let rows = epicycle_sweep::rows(&s, 0..5, Some(dir.path()), &|_| {});
+    let o: Vec<_> = rows.iter().map(|r| outputs_of(&s, r)).collect();
+    let float = |m: &BTreeMap<&str, Out>, k: &str| match &m[k] {
+        Out::Float(x) => Some(*x),
+        Out::Null => None,
+        other => panic!("{k}: {other:?}"),
+    };
+    let text = |m: &BTreeMap<&str, Out>, k: &str| match &m[k] {
+        Out::Text(t) => t.clone(),
+        other => panic!("{k}: {other:?}"),
+    };
+    for (m, mm) in o.iter().zip([0.5, 1.0, 2.0]) {
+        assert_eq!(text(m, "label.component"), "sun");
+        assert_eq!(text(m, "label.fault"), "tooth");
+        assert_eq!(float(m, "label.physical_size_m"), Some(mm * 1e-3));
+        assert!(text(m, "label.spec").contains(&format!("crack={mm}mm").replace(".0mm", "mm")));
+    }
+    // The stiffness loss the label gives is the fault's own window (parsed independently
+    // from the same gearbox), and a deeper crack loses more.
+    let g = epicycle_io::load_table_in(
+        &{
+            let mut t: toml::Table = epicycle_io::examples::find("paper")
+                .unwrap()
+                .toml
+                .parse()
+                .unwrap();
+            t.insert(
+                "gears".into(),
+                toml::Value::Table(
+                    r#"face_width = "25 mm"
+rack_tip_radius = 0.3
+[ring]
+tip_shortening = 0.15"#
+                        .parse()
+                        .unwrap(),
+                ),
+            );
+            t
+        },
+        "paper with gears",
+        None,
+    )
+    .unwrap()
+    .gearbox;
+    let losses: Vec<f64> = o
+        .iter()
+        .take(3)
+        .map(|m| float(m, "label.size").unwrap())
+        .collect();
+    for (loss, mm) in losses.iter().zip(["0.5mm", "1mm", "2mm"]) {
+        let epicycle_core::simulate::Fault::Tooth(d) =
+            epicycle_io::faults::parse_for(&format!("sun-tooth:crack={mm}"), Some(&g)).unwrap()
+        else {
+            panic!("a tooth fault")
+        };
+        assert_eq!(*loss, d.depth);
+    }
+    assert!(
+        losses[0] > 0.0 && losses[0] < losses[1] && losses[1] < losses[2],
+        "{losses:?}"
+    );
+    // A fraction has no physical size; health has neither.
+    assert_eq!(float(&o[3], "label.size"), Some(0.2));
+    assert_eq!(float(&o[3], "label.physical_size_m"), None);
+    assert_eq!(text(&o[4], "label.spec"), "none");
+    assert_eq!(text(&o[4], "label.fault"), "healthy");
+}
