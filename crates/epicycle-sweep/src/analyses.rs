@@ -139,6 +139,21 @@ pub const STABILITY: &[OutputColumn] = &[
     ),
 ];
 
+/// Sun speeds of the `response` analysis over the operating range.
+pub const RESPONSE_POINTS: usize = 101;
+
+/// The columns of `response`.
+pub const RESPONSE: &[OutputColumn] = &[
+    col("response.torque_nm", Kind::Float, "input torque of the forced response (the gearbox's simulation.torque, else 100 N m), N m"),
+    col("response.max_dynamic_factor", Kind::Float, "largest dynamic factor K_v (largest mesh force over its static mean) over the meshes and 101 sun speeds across the operating range (a constant speed: +-5 %)"),
+    col("response.at_sun_rpm", Kind::Float, "the sun speed of that largest K_v, rpm"),
+    col("response.mesh", Kind::Text, "the mesh of that largest K_v"),
+    col("response.max_dte_pp_m", Kind::Float, "largest dynamic transmission error (peak-to-peak mesh deflection) over the meshes and speeds, m"),
+    col("response.contact_loss", Kind::Flag, "whether a mesh loses contact (a negative force) at some speed of the range"),
+    col("response.unstable_speeds", Kind::Integer, "speeds of the range that are Floquet unstable"),
+    col("response.resolved", Kind::Flag, "whether the 12 mesh harmonics reach the highest natural frequency at every speed (the truncation estimate is then a bound)"),
+];
+
 /// The columns of `signal`: the simulated accelerometer signal's file, its settings,
 /// condition indicators, and the labels of its faults (a labelled fault dataset).
 pub const SIGNAL: &[OutputColumn] = &[
@@ -171,6 +186,7 @@ pub fn columns(a: &Analyses) -> Vec<OutputColumn> {
         (a.frequencies, FREQUENCIES),
         (a.resonances, RESONANCES),
         (a.stability, STABILITY),
+        (a.response, RESPONSE),
         (a.signal.is_some(), SIGNAL),
     ] {
         if on {
@@ -314,6 +330,13 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
             Out::Flag(map.floquet_unstable[0][0]),
         ]);
     }
+    if a.response {
+        let speed = s.speed.ok_or_else(|| {
+            "response: the gearbox gives no operating speed; set [operating] speed (or vary it)"
+                .to_string()
+        })?;
+        out.extend(forced(loaded, speed)?);
+    }
     if let Some(format) = a.signal {
         let speed = s.speed.ok_or_else(|| {
             "signal: the gearbox gives no operating speed; set [operating] speed (or vary it)"
@@ -330,6 +353,51 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
         return Err("an output is not a finite number (the variant is ill-conditioned)".into());
     }
     Ok(out)
+}
+
+/// The forced response across the operating range: its worst dynamic factor and where.
+fn forced(loaded: &Loaded, speed: epicycle_core::operating::Speed) -> Result<Vec<Out>, String> {
+    use epicycle_core::response::{self, ResponseOptions};
+    let (lo, hi) = OperatingSpeed::of(speed).window();
+    let speeds: Vec<f64> = (0..RESPONSE_POINTS)
+        .map(|i| lo + (hi - lo) * i as f64 / (RESPONSE_POINTS - 1) as f64)
+        .collect();
+    let mut o = ResponseOptions::new(speeds);
+    o.torque = loaded.simulation.torque.unwrap_or(o.torque);
+    let r = response::forced_response(&loaded.gearbox, &loaded.settings, &o, &|_| {})
+        .map_err(|e| format!("response: {e}"))?;
+    let worst = r.worst_factor();
+    let (j, (kv, mesh)) =
+        worst
+            .iter()
+            .copied()
+            .enumerate()
+            .fold((0, (f64::NEG_INFINITY, 0)), |a, b| {
+                if b.1 .0 > a.1 .0 {
+                    b
+                } else {
+                    a
+                }
+            });
+    let dte = r
+        .meshes
+        .iter()
+        .flat_map(|m| m.dte_pp_m.iter().copied())
+        .fold(f64::NEG_INFINITY, f64::max);
+    let unstable = r
+        .unstable
+        .as_ref()
+        .map_or(0, |u| u.iter().filter(|&&x| x).count());
+    Ok(vec![
+        Out::Float(r.torque_nm),
+        Out::Float(kv),
+        Out::Float(r.sun_rpm[j]),
+        Out::Text(r.meshes[mesh].name.clone()),
+        Out::Float(dte),
+        Out::Flag(r.contact_loss.iter().any(|&c| c)),
+        Out::Integer(unstable as i64),
+        Out::Flag(r.resolved.iter().all(|&x| x)),
+    ])
 }
 
 /// The simulated signal of a variant, written to its file, with its summary and labels.

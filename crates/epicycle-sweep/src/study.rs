@@ -48,6 +48,9 @@ pub struct Analyses {
     /// Floquet stability at the operating speed and the file's `eps` (one point of
     /// `epicycle stability`).
     pub stability: bool,
+    /// The forced response under load across the operating range (`epicycle response`
+    /// with the gearbox's `simulation.torque`): the worst dynamic factor and where.
+    pub response: bool,
     /// The simulated accelerometer signal (`epicycle simulate` with the gearbox's
     /// `[simulation]` section), one file per variant in this format, with its condition
     /// indicators and fault labels: a labelled fault dataset.
@@ -72,6 +75,7 @@ impl Analyses {
             (self.frequencies, "frequencies"),
             (self.resonances, "resonances"),
             (self.stability, "stability"),
+            (self.response, "response"),
             (self.signal.is_some(), "signal"),
         ] {
             if on {
@@ -511,7 +515,14 @@ fn positive_int(
 }
 
 fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
-    let names = ["modes", "frequencies", "resonances", "stability", "signal"];
+    let names = [
+        "modes",
+        "frequencies",
+        "resonances",
+        "stability",
+        "response",
+        "signal",
+    ];
     let mut a = Analyses::default();
     match table.get("analyses") {
         None => errors.push(fe(
@@ -553,6 +564,7 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
                     "frequencies" => a.frequencies = on,
                     "resonances" => a.resonances = on,
                     "stability" => a.stability = on,
+                    "response" => a.response = on,
                     _ => errors.push(fe(
                         format!("analyses.{k}"),
                         shown(v),

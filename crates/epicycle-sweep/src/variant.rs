@@ -447,11 +447,11 @@ pub fn check_field(i: usize, p: &Parameter, base: &Table, dir: Option<&Path>) ->
                         at.clone(),
                         format!("\"{}\"", p.field),
                         format!(
-                            "the base gearbox with this field set to {} gives: {}: {}, got {}",
+                            "with this field set to {}, the base gearbox breaks a rule at {} = {}: {}",
                             describe(p, &p.representative()),
                             f.path,
-                            f.rule,
-                            f.value
+                            f.value,
+                            f.rule
                         ),
                     )
                 })

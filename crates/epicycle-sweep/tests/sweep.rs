@@ -1490,3 +1490,66 @@ tip_shortening = 0.15"#
     assert_eq!(text(&o[4], "label.spec"), "none");
     assert_eq!(text(&o[4], "label.fault"), "healthy");
 }
+
+#[test]
+fn the_response_analysis_is_the_forced_response_over_the_operating_window() {
+    let s = study(
+        r#"
+schema_version = 1
+example = "lin-parker-3"
+[[vary]]
+field = "operating.speed"
+values = ["2000 rpm"]
+[[vary]]
+field = "simulation.torque"
+values = ["250 N m"]
+[analyses]
+response = true
+"#,
+    );
+    let r = epicycle_sweep::row(&s, 0, None);
+    let o = outputs_of(&s, &r);
+    // The same response computed directly on the file with the two fields edited in.
+    let mut t: toml::Table = std::fs::read_to_string(lp3_path())
+        .unwrap()
+        .parse()
+        .unwrap();
+    t.insert(
+        "operating".into(),
+        toml::Value::Table(r#"speed = "2000 rpm""#.parse().unwrap()),
+    );
+    let loaded = epicycle_io::load_table_in(&t, "lp3", None).unwrap();
+    let speeds: Vec<f64> = (0..101)
+        .map(|i| 1900.0 + 200.0 * f64::from(i) / 100.0)
+        .collect();
+    let mut opts = epicycle_core::response::ResponseOptions::new(speeds.clone());
+    opts.torque = 250.0;
+    let f =
+        epicycle_core::response::forced_response(&loaded.gearbox, &loaded.settings, &opts, &|_| {})
+            .unwrap();
+    let (mut kv, mut at, mut mesh) = (f64::NEG_INFINITY, 0.0, String::new());
+    for m in &f.meshes {
+        for (j, &k) in m.dynamic_factor.iter().enumerate() {
+            if k > kv {
+                (kv, at, mesh) = (k, speeds[j], m.name.clone());
+            }
+        }
+    }
+    let get = |k: &str| match &o[k] {
+        Out::Float(x) => *x,
+        other => panic!("{k}: {other:?}"),
+    };
+    assert!((get("response.torque_nm") - 250.0).abs() < 1e-12);
+    assert!(
+        (get("response.max_dynamic_factor") - kv).abs() <= 1e-9 * kv,
+        "{} {kv}",
+        get("response.max_dynamic_factor")
+    );
+    assert!((get("response.at_sun_rpm") - at).abs() < 1e-6);
+    assert_eq!(o["response.mesh"], Out::Text(mesh));
+    assert!(kv >= 1.0);
+    assert_eq!(
+        o["response.resolved"],
+        Out::Flag(f.resolved.iter().all(|&x| x))
+    );
+}
