@@ -122,36 +122,31 @@ pub const STABILITY: &[OutputColumn] = &[
         Kind::Float,
         "sun speed of the Floquet point (the operating speed, or the middle of its range), rpm",
     ),
-    col(
-        "stability.spectral_radius",
-        Kind::Float,
-        "spectral radius of the monodromy matrix at the file's eps",
-    ),
+    col("stability.eps", Kind::Float, "the stiffness variation's eps of the point (the analysis's eps, else the file's)"),
+    col("stability.spectral_radius", Kind::Float, "spectral radius of the monodromy matrix"),
     col(
         "stability.growth_rate_per_s",
         Kind::Float,
         "Floquet growth rate, 1/s (positive: unstable)",
     ),
-    col(
-        "stability.unstable",
-        Kind::Flag,
-        "whether the operating point is Floquet unstable",
-    ),
+    col("stability.unstable", Kind::Flag, "whether the operating point is Floquet unstable"),
+    col("stability.perturbation_zone_rpm", Kind::Float, "the perturbation prediction: the sun speed of the centre of the first-order instability zone (a sum or principal resonance the damping does not suppress at this eps) nearest the operating range, rpm; null when there is none. A first-order estimate: at large eps it can predict zones the Floquet map does not have (stability.unstable is the Floquet verdict at the operating speed)"),
+    col("stability.perturbation_margin_rpm", Kind::Float, "the operating range's distance from that predicted zone's edge (0: they overlap), rpm; null when there is none"),
 ];
 
-/// Sun speeds of the `response` analysis over the operating range.
+/// Sun speeds of the `response` analysis over the operating range, by default.
 pub const RESPONSE_POINTS: usize = 101;
 
 /// The columns of `response`.
 pub const RESPONSE: &[OutputColumn] = &[
-    col("response.torque_nm", Kind::Float, "input torque of the forced response (the gearbox's simulation.torque, else 100 N m), N m"),
-    col("response.max_dynamic_factor", Kind::Float, "largest dynamic factor K_v (largest mesh force over its static mean) over the meshes and 101 sun speeds across the operating range (a constant speed: +-5 %)"),
+    col("response.torque_nm", Kind::Float, "input torque of the forced response (the analysis's torque, else the gearbox's simulation.torque, else 100 N m), N m"),
+    col("response.max_dynamic_factor", Kind::Float, "largest dynamic factor K_v (largest mesh force over its static mean) over the meshes and the sun speeds across the operating range (101 by default; a constant speed: +-5 %)"),
     col("response.at_sun_rpm", Kind::Float, "the sun speed of that largest K_v, rpm"),
     col("response.mesh", Kind::Text, "the mesh of that largest K_v"),
     col("response.max_dte_pp_m", Kind::Float, "largest dynamic transmission error (peak-to-peak mesh deflection) over the meshes and speeds, m"),
     col("response.contact_loss", Kind::Flag, "whether a mesh loses contact (a negative force) at some speed of the range"),
     col("response.unstable_speeds", Kind::Integer, "speeds of the range that are Floquet unstable"),
-    col("response.resolved", Kind::Flag, "whether the 12 mesh harmonics reach the highest natural frequency at every speed (the truncation estimate is then a bound)"),
+    col("response.resolved", Kind::Flag, "whether the mesh harmonics kept (12 by default) reach the highest natural frequency at every speed (the truncation estimate is then a bound)"),
 ];
 
 /// The columns of `signal`: the simulated accelerometer signal's file, its settings,
@@ -320,22 +315,48 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
     }
     if a.stability {
         let rpm = need_speed("stability")?;
-        let eps = s.mesh_variation.amplitude;
-        let map = stability::stability_map(g, s, &[rpm], &[eps], &|_| {})
+        let eps = a.stability_eps.unwrap_or(s.mesh_variation.amplitude);
+        let mut at_eps = s.clone();
+        at_eps.mesh_variation.amplitude = eps;
+        let map = stability::stability_map(g, &at_eps, &[rpm], &[eps], &|_| {})
             .map_err(|e| format!("stability: {e}"))?;
         out.extend([
             float(rpm),
+            float(eps),
             float(map.spectral_radius[0][0]),
             float(map.growth_rate[0][0]),
             Out::Flag(map.floquet_unstable[0][0]),
         ]);
+        // The first-order instability zones at this eps (sum and principal resonances
+        // that the damping does not suppress), in sun speed, and the operating range's
+        // distance from the nearest.
+        let (r, _) = perturbation::study::resonances(g, &at_eps, None)
+            .map_err(|e| format!("stability: {e}"))?;
+        let (lo, hi) = OperatingSpeed::of(s.speed.expect("checked above")).window();
+        let zones = r
+            .resonances
+            .iter()
+            .filter(|x| x.unstable_at_eps && x.excitation_hz > 0.0)
+            .map(|x| {
+                let per_hz = x.sun_rpm / x.excitation_hz;
+                (
+                    x.sun_rpm,
+                    (x.excitation_hz - x.instability_half_width_hz).max(0.0) * per_hz,
+                    (x.excitation_hz + x.instability_half_width_hz) * per_hz,
+                )
+            });
+        let gap = |(_, a, b): &(f64, f64, f64)| (a - hi).max(lo - b).max(0.0);
+        match zones.min_by(|x, y| gap(x).total_cmp(&gap(y))) {
+            Some(z) => out.extend([float(z.0), float(gap(&z))]),
+            None => out.extend([Out::Null, Out::Null]),
+        }
     }
     if a.response {
         let speed = s.speed.ok_or_else(|| {
             "response: the gearbox gives no operating speed; set [operating] speed (or vary it)"
                 .to_string()
         })?;
-        out.extend(forced(loaded, speed)?);
+        out.extend(forced(loaded, speed, a)?);
     }
     if let Some(format) = a.signal {
         let speed = s.speed.ok_or_else(|| {
@@ -356,14 +377,23 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
 }
 
 /// The forced response across the operating range: its worst dynamic factor and where.
-fn forced(loaded: &Loaded, speed: epicycle_core::operating::Speed) -> Result<Vec<Out>, String> {
+fn forced(
+    loaded: &Loaded,
+    speed: epicycle_core::operating::Speed,
+    a: &Analyses,
+) -> Result<Vec<Out>, String> {
     use epicycle_core::response::{self, ResponseOptions};
     let (lo, hi) = OperatingSpeed::of(speed).window();
-    let speeds: Vec<f64> = (0..RESPONSE_POINTS)
-        .map(|i| lo + (hi - lo) * i as f64 / (RESPONSE_POINTS - 1) as f64)
+    let n = a.response_points;
+    let speeds: Vec<f64> = (0..n)
+        .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
         .collect();
     let mut o = ResponseOptions::new(speeds);
-    o.torque = loaded.simulation.torque.unwrap_or(o.torque);
+    o.harmonics = a.response_harmonics;
+    o.torque = a
+        .response_torque
+        .or(loaded.simulation.torque)
+        .unwrap_or(o.torque);
     let r = response::forced_response(&loaded.gearbox, &loaded.settings, &o, &|_| {})
         .map_err(|e| format!("response: {e}"))?;
     let worst = r.worst_factor();

@@ -36,7 +36,7 @@ pub enum Base {
 }
 
 /// The analyses run on each variant, with their settings.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Analyses {
     /// Natural frequencies (`epicycle modes`).
     pub modes: bool,
@@ -48,9 +48,17 @@ pub struct Analyses {
     /// Floquet stability at the operating speed and the file's `eps` (one point of
     /// `epicycle stability`).
     pub stability: bool,
-    /// The forced response under load across the operating range (`epicycle response`
-    /// with the gearbox's `simulation.torque`): the worst dynamic factor and where.
+    /// The forced response under load across the operating range (`epicycle response`):
+    /// the worst dynamic factor and where.
     pub response: bool,
+    /// The stability point's `eps` (`None`: the gearbox file's).
+    pub stability_eps: Option<f64>,
+    /// The response's sun speeds across the operating range.
+    pub response_points: usize,
+    /// The response's mesh harmonics.
+    pub response_harmonics: usize,
+    /// The response's torque, N m (`None`: the gearbox's `simulation.torque`, else 100 N m).
+    pub response_torque: Option<f64>,
     /// The simulated accelerometer signal (`epicycle simulate` with the gearbox's
     /// `[simulation]` section), one file per variant in this format, with its condition
     /// indicators and fault labels: a labelled fault dataset.
@@ -64,6 +72,26 @@ pub enum SignalFormat {
     Npy,
     /// 32-bit float WAV scaled to 0.9 of full scale (the scale is in the row).
     Wav,
+}
+
+/// The most sun speeds of the `response` analysis.
+pub const MAX_RESPONSE_POINTS: usize = 10_000;
+
+impl Default for Analyses {
+    fn default() -> Self {
+        Analyses {
+            modes: false,
+            frequencies: false,
+            resonances: false,
+            stability: false,
+            response: false,
+            stability_eps: None,
+            response_points: crate::analyses::RESPONSE_POINTS,
+            response_harmonics: epicycle_core::response::DEFAULT_HARMONICS,
+            response_torque: None,
+            signal: None,
+        }
+    }
 }
 
 impl Analyses {
@@ -535,38 +563,157 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
         )),
         Some(Value::Table(t)) => {
             for (k, v) in t {
-                if k == "signal" {
-                    a.signal = match v {
-                        Value::Boolean(false) => None,
-                        Value::Boolean(true) => Some(SignalFormat::Npy),
-                        Value::String(f) if f == "npy" => Some(SignalFormat::Npy),
-                        Value::String(f) if f == "wav" => Some(SignalFormat::Wav),
-                        _ => {
+                let at = format!("analyses.{k}");
+                // An analysis is `true`, `false`, or a table of its settings.
+                let settings = match v {
+                    Value::Table(s) => Some(s),
+                    _ => None,
+                };
+                let known_settings: &[&str] = match k.as_str() {
+                    "stability" => &["eps"],
+                    "response" => &["points", "harmonics", "torque"],
+                    "signal" => &["format"],
+                    _ => &[],
+                };
+                if let Some(st) = settings {
+                    for key in st.keys() {
+                        if !known_settings.contains(&key.as_str()) {
                             errors.push(fe(
-                                "analyses.signal",
-                                shown(v),
-                                "true (numpy .npy files), \"npy\", \"wav\" or false",
+                                format!("{at}.{key}"),
+                                shown(&st[key]),
+                                if known_settings.is_empty() {
+                                    format!("{k} has no settings: give {k} = true")
+                                } else {
+                                    format!(
+                                        "unknown setting; {k} takes {}",
+                                        known_settings.join(", ")
+                                    )
+                                },
                             ));
-                            None
                         }
-                    };
-                    continue;
+                    }
                 }
                 let on = match v {
                     Value::Boolean(b) => *b,
+                    Value::Table(_) => true,
+                    Value::String(_) if k == "signal" => true,
                     _ => {
-                        errors.push(fe(format!("analyses.{k}"), shown(v), "true or false"));
+                        errors.push(fe(
+                            at.clone(),
+                            shown(v),
+                            if known_settings.is_empty() {
+                                "true or false".to_string()
+                            } else {
+                                format!(
+                                    "true, false or a table of its settings ({})",
+                                    known_settings.join(", ")
+                                )
+                            },
+                        ));
                         false
                     }
                 };
+                let setting = |key: &str| settings.and_then(|st| st.get(key));
                 match k.as_str() {
                     "modes" => a.modes = on,
                     "frequencies" => a.frequencies = on,
                     "resonances" => a.resonances = on,
-                    "stability" => a.stability = on,
-                    "response" => a.response = on,
+                    "stability" => {
+                        a.stability = on;
+                        if let Some(x) = setting("eps") {
+                            match x.as_float().or_else(|| x.as_integer().map(|i| i as f64)) {
+                                Some(e) if (0.0..1.0).contains(&e) => a.stability_eps = Some(e),
+                                _ => errors.push(fe(
+                                    format!("{at}.eps"),
+                                    shown(x),
+                                    "a number in [0, 1) (the stiffness variation's eps)",
+                                )),
+                            }
+                        }
+                    }
+                    "response" => {
+                        a.response = on;
+                        if let Some(x) = setting("points") {
+                            match x.as_integer() {
+                                Some(n) if (2..=MAX_RESPONSE_POINTS as i64).contains(&n) => {
+                                    a.response_points = n as usize
+                                }
+                                _ => errors.push(fe(
+                                    format!("{at}.points"),
+                                    shown(x),
+                                    format!("a whole number from 2 to {MAX_RESPONSE_POINTS}"),
+                                )),
+                            }
+                        }
+                        if let Some(x) = setting("harmonics") {
+                            let max = epicycle_core::response::MAX_HARMONICS as i64;
+                            match x.as_integer() {
+                                Some(n) if (1..=max).contains(&n) => {
+                                    a.response_harmonics = n as usize
+                                }
+                                _ => errors.push(fe(
+                                    format!("{at}.harmonics"),
+                                    shown(x),
+                                    format!("a whole number from 1 to {max}"),
+                                )),
+                            }
+                        }
+                        if let Some(x) = setting("torque") {
+                            let q = match x {
+                                Value::String(t) => units::parse(t).ok().filter(|q| {
+                                    q.bare
+                                        || q.dim
+                                            == units::parse("1 N m")
+                                                .map(|u| u.dim)
+                                                .unwrap_or_default()
+                                }),
+                                Value::Float(f) => Some(units::Quantity {
+                                    value: *f,
+                                    dim: Default::default(),
+                                    bare: true,
+                                }),
+                                Value::Integer(i) => Some(units::Quantity {
+                                    value: *i as f64,
+                                    dim: Default::default(),
+                                    bare: true,
+                                }),
+                                _ => None,
+                            };
+                            match q {
+                                Some(q) if q.value.is_finite() && q.value > 0.0 && q.value <= 1e12 => a.response_torque = Some(q.value),
+                                _ => errors.push(fe(format!("{at}.torque"), shown(x), "a positive torque up to 1e12 N m (\"100 N m\"; a bare number in N m)")),
+                            }
+                        }
+                    }
+                    "signal" => {
+                        let format = match v {
+                            Value::Table(st) => st
+                                .get("format")
+                                .cloned()
+                                .unwrap_or(Value::String("npy".into())),
+                            other => other.clone(),
+                        };
+                        a.signal = match (&format, on) {
+                            (_, false) => None,
+                            (Value::Boolean(true), _) => Some(SignalFormat::Npy),
+                            (Value::String(f), _) if f == "npy" => Some(SignalFormat::Npy),
+                            (Value::String(f), _) if f == "wav" => Some(SignalFormat::Wav),
+                            _ => {
+                                errors.push(fe(
+                                    if settings.is_some() {
+                                        format!("{at}.format")
+                                    } else {
+                                        at.clone()
+                                    },
+                                    shown(&format),
+                                    "true (numpy .npy files), \"npy\", \"wav\" or false",
+                                ));
+                                None
+                            }
+                        };
+                    }
                     _ => errors.push(fe(
-                        format!("analyses.{k}"),
+                        at.clone(),
                         shown(v),
                         format!("unknown analysis; the analyses are {}", names.join(", ")),
                     )),

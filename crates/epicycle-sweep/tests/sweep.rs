@@ -1553,3 +1553,94 @@ response = true
         Out::Flag(f.resolved.iter().all(|&x| x))
     );
 }
+
+#[test]
+fn analyses_take_their_settings_and_refuse_bad_ones() {
+    let bad = errors_of(
+        r#"
+schema_version = 1
+example = "lin-parker-3"
+[operating]
+[analyses]
+modes = { x = 1 }
+stability = { eps = 1.5 }
+response = { points = 1, harmonics = 0, torque = "-1 N m", colour = 1 }
+signal = { format = "flac" }
+"#,
+    );
+    for p in [
+        "analyses.modes.x",
+        "analyses.stability.eps",
+        "analyses.response.points",
+        "analyses.response.harmonics",
+        "analyses.response.torque",
+        "analyses.response.colour",
+        "analyses.signal.format",
+    ] {
+        assert!(bad.iter().any(|e| e.path == p), "no error at {p}: {bad:?}");
+    }
+    let s = study(
+        r#"
+schema_version = 1
+example = "lin-parker-3"
+[[vary]]
+field = "operating.speed"
+values = ["2000 rpm", "6000 rpm"]
+[analyses]
+stability = { eps = 0.2 }
+response = { points = 11, harmonics = 8, torque = "250 N m" }
+"#,
+    );
+    assert_eq!(
+        (
+            s.analyses.stability_eps,
+            s.analyses.response_points,
+            s.analyses.response_harmonics,
+            s.analyses.response_torque
+        ),
+        (Some(0.2), 11, 8, Some(250.0))
+    );
+    let rows = epicycle_sweep::rows(&s, 0..2, None, &|_| {});
+    let o: Vec<_> = rows.iter().map(|r| outputs_of(&s, r)).collect();
+    let f = |m: &BTreeMap<&str, Out>, k: &str| match &m[k] {
+        Out::Float(x) => *x,
+        other => panic!("{k}: {other:?}"),
+    };
+    assert_eq!(f(&o[0], "stability.eps"), 0.2);
+    assert_eq!(f(&o[0], "response.torque_nm"), 250.0);
+    // The predicted zone is the perturbation analysis's at eps = 0.2, computed directly:
+    // the nearest unsuppressed sum or principal resonance, in sun speed.
+    let mut loaded = epicycle_io::examples::load("lin-parker-3")
+        .unwrap()
+        .unwrap();
+    loaded.settings.mesh_variation.amplitude = 0.2;
+    let (r, _) =
+        epicycle_core::perturbation::study::resonances(&loaded.gearbox, &loaded.settings, None)
+            .unwrap();
+    for (m, rpm) in o.iter().zip([2000.0, 6000.0]) {
+        let (lo, hi) = (0.95 * rpm, 1.05 * rpm);
+        let best = r
+            .resonances
+            .iter()
+            .filter(|x| x.unstable_at_eps && x.excitation_hz > 0.0)
+            .map(|x| {
+                let k = x.sun_rpm / x.excitation_hz;
+                let (a, b) = (
+                    (x.excitation_hz - x.instability_half_width_hz) * k,
+                    (x.excitation_hz + x.instability_half_width_hz) * k,
+                );
+                ((a - hi).max(lo - b).max(0.0), x.sun_rpm)
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0))
+            .expect("Lin & Parker N = 3 has unstable zones at eps 0.2");
+        assert!(
+            (f(m, "stability.perturbation_margin_rpm") - best.0).abs() < 1e-6 * rpm.max(best.0)
+        );
+        assert!((f(m, "stability.perturbation_zone_rpm") - best.1).abs() < 1e-9 * best.1);
+    }
+    // At 6000 rpm the range comes nearer the zone than at 2000 rpm.
+    assert!(
+        f(&o[1], "stability.perturbation_margin_rpm")
+            < f(&o[0], "stability.perturbation_margin_rpm")
+    );
+}
