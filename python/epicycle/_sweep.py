@@ -16,7 +16,7 @@ import dataclasses
 import json
 import os
 import time
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 from . import _epicycle
 from ._epicycle import InputError
@@ -41,6 +41,8 @@ def _checked(**args: Any) -> None:
                 errors.append((name, _short(v), "a path (str or os.PathLike), not empty"))
     if "force" in args and not isinstance(args["force"], bool) and type(args["force"]).__name__ != "bool_":
         errors.append(("force", _short(args["force"]), "True or False"))
+    if args.get("progress") is not None and not callable(args["progress"]):
+        errors.append(("progress", _short(args["progress"]), "a callable given the fraction done, or None"))
     if "client" in args and args["client"] is not None:
         c = args["client"]
         if not (callable(getattr(c, "map", None)) and callable(getattr(c, "gather", None))):
@@ -110,27 +112,43 @@ def sweep(
     output: PathLike = "sweep",
     client: Optional[Any] = None,
     force: bool = False,
+    progress: Optional[Callable[[float], Any]] = None,
 ) -> Sweep:
     """Runs the study file ``study`` into the folder ``output`` and returns a
     :class:`Sweep`.
 
     Without ``client`` the rows are computed here, on every core (the Rust core's thread
-    pool), exactly as ``epicycle sweep STUDY -o OUTPUT`` does. With a
+    pool), exactly as ``epicycle sweep STUDY -o OUTPUT`` does, one Parquet file at a time:
+    Ctrl-C stops the study between files (a restart skips the files written).
+    ``progress``, a callable, is given the fraction of rows done (0 to 1) after each
+    file. With a
     ``dask.distributed.Client`` each Parquet file is one task on the cluster
     (``client.map``); the rows are identical to the local run's. Either way the parts
     already written for this study are skipped, and a folder that holds another study's
     rows raises :class:`InputError` unless ``force``.
     """
-    _checked(study=study, output=output, force=force, client=client)
+    _checked(study=study, output=output, force=force, client=client, progress=progress)
     path = os.path.abspath(os.fspath(study))
     out = os.path.abspath(os.fspath(output))
     started = time.perf_counter()
+    info = _epicycle.sweep_study(path)
+    todo: List[Tuple[int, int]] = _epicycle.sweep_prepare(path, out, bool(force))
+    total = int(info["variants"])
+    done = total - sum(b - a for a, b in todo)
+    if progress is not None:
+        progress(done / total if total else 1.0)
+    results: List[Tuple[int, int, int]] = []
     if client is None:
-        s = _epicycle.sweep_run(path, out, bool(force))
+        # One file at a time, each computed on every core by the Rust core: between
+        # files the interpreter runs, so Ctrl-C stops the study (the files written stay,
+        # and a restart skips them) and `progress` hears of each file.
+        for a, b in todo:
+            results.append(_part(path, out, a, b))
+            done += b - a
+            if progress is not None:
+                progress(done / total)
         engine = "local"
     else:
-        info = _epicycle.sweep_study(path)
-        todo: List[Tuple[int, int]] = _epicycle.sweep_prepare(path, out, bool(force))
         futures = client.map(
             _part,
             [path] * len(todo),
@@ -139,16 +157,25 @@ def sweep(
             [b for _, b in todo],
             pure=False,
         )
-        results = client.gather(futures)
-        computed = sum(b - a for a, b, _ in results)
-        s = {
-            "variants": info["variants"],
-            "computed": computed,
-            "skipped": info["variants"] - computed,
-            "failed": sum(f for _, _, f in results),
-            "files": len(info["parts"]),
-        }
+        if progress is None:
+            results = client.gather(futures)
+        else:
+            from distributed import as_completed
+
+            for fut in as_completed(futures):
+                a, b, f = fut.result()
+                results.append((a, b, f))
+                done += b - a
+                progress(done / total)
         engine = "dask"
+    computed = sum(b - a for a, b, _ in results)
+    s = {
+        "variants": total,
+        "computed": computed,
+        "skipped": total - computed,
+        "failed": sum(f for _, _, f in results),
+        "files": len(info["parts"]),
+    }
     seconds = time.perf_counter() - started
     with open(os.path.join(out, "_study.json"), encoding="utf-8") as f:
         manifest = json.load(f)

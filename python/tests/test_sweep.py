@@ -47,7 +47,9 @@ def test_dask_local_cluster_writes_the_same_rows(tmp_path: Path) -> None:
                                   dashboard_address=None) as cluster, \
             distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
-        remote = epicycle.sweep(TOLERANCE, tmp_path / "dask", client=client)
+        seen: list = []
+        remote = epicycle.sweep(TOLERANCE, tmp_path / "dask", client=client, progress=seen.append)
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and len(seen) == 4 and seen == sorted(seen)
     assert remote.engine == "dask" and remote.computed == 240 and remote.failed == 0
     a, b = rows(tmp_path / "local"), rows(tmp_path / "dask")
     assert a.num_rows == 240 and a.equals(b)
@@ -58,12 +60,16 @@ def test_dask_local_cluster_writes_the_same_rows(tmp_path: Path) -> None:
 
 def test_restart_skips_written_parts(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    first = epicycle.sweep(TOLERANCE, out)
+    seen: list = []
+    first = epicycle.sweep(TOLERANCE, out, progress=seen.append)
+    assert seen == [0.0, 80 / 240, 160 / 240, 1.0]
     parts = sorted(out.glob("part-*.parquet"))
     kept = parts[0].stat().st_mtime_ns
     parts[1].unlink()
-    again = epicycle.sweep(TOLERANCE, out)
+    seen.clear()
+    again = epicycle.sweep(TOLERANCE, out, progress=seen.append)
     assert (again.computed, again.skipped) == (80, 160)
+    assert seen == [160 / 240, 1.0]
     assert parts[0].stat().st_mtime_ns == kept
     whole = epicycle.sweep(TOLERANCE, tmp_path / "whole")
     assert rows(out).num_rows == first.variants and rows(out).equals(rows(tmp_path / "whole"))
@@ -163,8 +169,8 @@ def test_fault_dataset_is_labelled_deterministic_and_equals_simulate(tmp_path: P
 
 def test_bad_arguments_are_input_errors_all_at_once(tmp_path: Path) -> None:
     with pytest.raises(epicycle.InputError) as e:
-        epicycle.sweep(123, None, client=object(), force="yes")  # type: ignore[arg-type]
-    assert sorted(p for p, _, _ in e.value.errors) == ["client", "force", "output", "study"]
+        epicycle.sweep(123, None, client=object(), force="yes", progress=1)  # type: ignore[arg-type]
+    assert sorted(p for p, _, _ in e.value.errors) == ["client", "force", "output", "progress", "study"]
     assert e.value.field == "study"
     with pytest.raises(epicycle.InputError) as e:
         epicycle.study_info(b"study.toml")  # type: ignore[arg-type]

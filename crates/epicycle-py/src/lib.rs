@@ -2752,6 +2752,5 @@ fn _epicycle(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep::sweep_study, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_prepare, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_part, m)?)?;
-    m.add_function(wrap_pyfunction!(sweep::sweep_run, m)?)?;
     Ok(())
 }

@@ -1,13 +1,13 @@
 //! Parameter studies (`epicycle.sweep`): the study file read and checked, the output
 //! folder prepared, and one part (a Parquet file of rows) computed: what the local run
-//! and each Dask task call. The rows are those of `epicycle sweep`: the same crate
+//! (one part after another) and each Dask task call. The rows are those of `epicycle sweep`: the same crate
 //! (`epicycle-sweep`) computes and writes them.
 
 use std::path::PathBuf;
 
 use epicycle_core::FieldError;
 use epicycle_sweep::{Study, SweepError};
-use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError};
+use pyo3::exceptions::{PyFileNotFoundError, PyOSError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -117,29 +117,4 @@ pub(crate) fn sweep_part(
     }
     py.detach(|| epicycle_sweep::write_part(&s, &output, first..end, &|_| {}))
         .map_err(|e| sweep_error(py, e))
-}
-
-/// Runs the whole study into `output` on this machine (every core), skipping parts
-/// already written; returns the summary.
-#[pyfunction]
-pub(crate) fn sweep_run<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-    output: PathBuf,
-    force: bool,
-) -> PyResult<Bound<'py, PyDict>> {
-    let s = load(py, &path)?;
-    let summary = py
-        .detach(|| epicycle_sweep::run(&s, &output, force, &|_, _| {}))
-        .map_err(|e| sweep_error(py, e))?;
-    let d = PyDict::new(py);
-    d.set_item("variants", summary.variants)?;
-    d.set_item("computed", summary.computed)?;
-    d.set_item("skipped", summary.skipped)?;
-    d.set_item("failed", summary.failed)?;
-    d.set_item("files", summary.files)?;
-    if summary.files == 0 && summary.variants > 0 {
-        return Err(PyRuntimeError::new_err("no file written"));
-    }
-    Ok(d)
 }
