@@ -633,31 +633,25 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
                     }
                     "response" => {
                         a.response = on;
-                        if let Some(x) = setting("points") {
-                            match x.as_integer() {
-                                Some(n) if (2..=MAX_RESPONSE_POINTS as i64).contains(&n) => {
-                                    a.response_points = n as usize
+                        let mut whole = |key: &str, lo: usize, hi: usize, to: &mut usize| {
+                            if let Some(x) = setting(key) {
+                                match x.as_integer() {
+                                    Some(n) if n >= lo as i64 && n <= hi as i64 => *to = n as usize,
+                                    _ => errors.push(fe(
+                                        format!("{at}.{key}"),
+                                        shown(x),
+                                        format!("a whole number from {lo} to {hi}"),
+                                    )),
                                 }
-                                _ => errors.push(fe(
-                                    format!("{at}.points"),
-                                    shown(x),
-                                    format!("a whole number from 2 to {MAX_RESPONSE_POINTS}"),
-                                )),
                             }
-                        }
-                        if let Some(x) = setting("harmonics") {
-                            let max = epicycle_core::response::MAX_HARMONICS as i64;
-                            match x.as_integer() {
-                                Some(n) if (1..=max).contains(&n) => {
-                                    a.response_harmonics = n as usize
-                                }
-                                _ => errors.push(fe(
-                                    format!("{at}.harmonics"),
-                                    shown(x),
-                                    format!("a whole number from 1 to {max}"),
-                                )),
-                            }
-                        }
+                        };
+                        whole("points", 2, MAX_RESPONSE_POINTS, &mut a.response_points);
+                        whole(
+                            "harmonics",
+                            1,
+                            epicycle_core::response::MAX_HARMONICS,
+                            &mut a.response_harmonics,
+                        );
                         if let Some(x) = setting("torque") {
                             let q = match x {
                                 Value::String(t) => units::parse(t).ok().filter(|q| {
