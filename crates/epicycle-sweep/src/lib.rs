@@ -108,8 +108,34 @@ pub struct Row {
 }
 
 /// Computes the row of variant `v`; a signal (a dataset study) is written into the
-/// study folder `dir` (not written when `None`).
+/// study folder `dir` (not written when `None`). A panic in an analysis (a bug) is caught
+/// and becomes the variant's error, so that it does not stop the study.
 pub fn row(study: &Study, v: u64, dir: Option<&Path>) -> Row {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        row_unguarded(study, v, dir)
+    })) {
+        Ok(r) => r,
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "no message".into());
+            Row {
+                variant: v,
+                grid_point: v / study.samples,
+                draw: v % study.samples,
+                cells: variant::cells(&study.parameters, study.seed, study.samples, v),
+                outputs: Err(format!(
+                    "internal error: the analysis panicked ({what}); please report this with the study file"
+                )),
+                warnings: Vec::new(),
+            }
+        }
+    }
+}
+
+fn row_unguarded(study: &Study, v: u64, dir: Option<&Path>) -> Row {
     let cells = variant::cells(&study.parameters, study.seed, study.samples, v);
     let mut table = study.base_table.clone();
     let mut set_error = None;
