@@ -149,6 +149,18 @@ pub const RESPONSE: &[OutputColumn] = &[
     col("response.resolved", Kind::Flag, "whether the mesh harmonics kept (12 by default) reach the highest natural frequency at every speed (the truncation estimate is then a bound)"),
 ];
 
+/// The columns of `load_sharing`.
+pub const LOAD_SHARING: &[OutputColumn] = &[
+    col("load_sharing.torque_nm", Kind::Float, "input torque, N m (the analysis's torque, else the gearbox's simulation.torque, else 100 N m)"),
+    col("load_sharing.k_gamma", Kind::Float, "sun-planet mesh load factor K_gamma (largest planet load over the mean) with the analysis's pin errors (1 without)"),
+    col("load_sharing.k_gamma_ring", Kind::Float, "ring-planet mesh load factor with the pin errors"),
+    col("load_sharing.contact_loss", Kind::Flag, "whether a mesh is pulled into tension by the pin errors"),
+    col("load_sharing.mc_mean", Kind::Float, "mean K_gamma over random pins within the true-position tolerance (the study's seed: the same pins for every variant); null without a tolerance"),
+    col("load_sharing.mc_p95", Kind::Float, "its 95th percentile; null without a tolerance"),
+    col("load_sharing.mc_max", Kind::Float, "its largest; null without a tolerance"),
+    col("load_sharing.mc_contact_loss_samples", Kind::Integer, "samples in which a mesh lost contact; null without a tolerance"),
+];
+
 /// The columns of `signal`: the simulated accelerometer signal's file, its settings,
 /// condition indicators, and the labels of its faults (a labelled fault dataset).
 pub const SIGNAL: &[OutputColumn] = &[
@@ -182,6 +194,7 @@ pub fn columns(a: &Analyses) -> Vec<OutputColumn> {
         (a.resonances, RESONANCES),
         (a.stability, STABILITY),
         (a.response, RESPONSE),
+        (a.load_sharing, LOAD_SHARING),
         (a.signal.is_some(), SIGNAL),
     ] {
         if on {
@@ -223,6 +236,8 @@ pub struct SignalTarget<'a> {
     pub seed: u64,
     /// The variant's `simulation.faults` as written (for the labels).
     pub specs: &'a [String],
+    /// The study's seed (the load-sharing Monte Carlo's: the same pins for every variant).
+    pub seed_of_study: u64,
 }
 
 /// Every asked analysis of one loaded variant, the values in the order of [`columns`].
@@ -358,6 +373,9 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
         })?;
         out.extend(forced(loaded, speed, a)?);
     }
+    if a.load_sharing {
+        out.extend(load_sharing(loaded, a, target.seed_of_study)?);
+    }
     if let Some(format) = a.signal {
         let speed = s.speed.ok_or_else(|| {
             "signal: the gearbox gives no operating speed; set [operating] speed (or vary it)"
@@ -374,6 +392,47 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
         return Err("an output is not a finite number (the variant is ill-conditioned)".into());
     }
     Ok(out)
+}
+
+/// Load sharing with the analysis's pin errors, and over its tolerance.
+fn load_sharing(loaded: &Loaded, a: &Analyses, seed: u64) -> Result<Vec<Out>, String> {
+    use epicycle_core::loadsharing::{monte_carlo, StaticSystem};
+    let model = Model::new(&loaded.gearbox, loaded.settings.model);
+    if model.translations.is_empty() {
+        return Err(format!(
+            "load_sharing: the {} model has no planet translations, so a pin error has nothing to act on: vary or set model = \"planar\" (or \"paper\")",
+            model.kind
+        ));
+    }
+    let errors = a
+        .pin_errors
+        .iter()
+        .map(|t| epicycle_io::pin_errors::parse(t, model.planets))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| format!("load_sharing: pin error {e}"))?;
+    let torque = a.load_torque.or(loaded.simulation.torque).unwrap_or(100.0);
+    let sys =
+        StaticSystem::new(&loaded.gearbox, &model).map_err(|e| format!("load_sharing: {e}"))?;
+    let r = sys.solve_with(torque, &errors);
+    let mut v = vec![
+        Out::Float(torque),
+        Out::Float(r.k_gamma),
+        Out::Float(r.k_gamma_ring),
+        Out::Flag(!r.contact_loss.is_empty()),
+    ];
+    match a.pin_tolerance {
+        None => v.extend([Out::Null, Out::Null, Out::Null, Out::Null]),
+        Some(t) => {
+            let d = monte_carlo(&sys, torque, t, a.pin_samples, seed);
+            v.extend([
+                Out::Float(d.mean),
+                Out::Float(d.p95),
+                Out::Float(d.max),
+                Out::Integer(d.contact_loss_samples as i64),
+            ]);
+        }
+    }
+    Ok(v)
 }
 
 /// The forced response across the operating range: its worst dynamic factor and where.

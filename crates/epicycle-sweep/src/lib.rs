@@ -170,6 +170,7 @@ fn row_unguarded(study: &Study, v: u64, dir: Option<&Path>) -> Row {
                         variant: v,
                         seed: variant::noise_seed(study.seed, v),
                         specs: &specs,
+                        seed_of_study: study.seed,
                     },
                 ),
                 loaded

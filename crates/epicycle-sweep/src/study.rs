@@ -51,6 +51,17 @@ pub struct Analyses {
     /// The forced response under load across the operating range (`epicycle response`):
     /// the worst dynamic factor and where.
     pub response: bool,
+    /// Quasi-static load sharing (`epicycle load-sharing`): K_gamma with the pin errors,
+    /// and its distribution over a true-position tolerance.
+    pub load_sharing: bool,
+    /// Its torque, N m (`None`: the gearbox's `simulation.torque`, else 100 N m).
+    pub load_torque: Option<f64>,
+    /// Its pin errors, in the `--pin-error` syntax.
+    pub pin_errors: Vec<String>,
+    /// Its true-position tolerance, m (`None`: no Monte Carlo).
+    pub pin_tolerance: Option<f64>,
+    /// Its Monte Carlo samples.
+    pub pin_samples: usize,
     /// The stability point's `eps` (`None`: the gearbox file's).
     pub stability_eps: Option<f64>,
     /// The response's sun speeds across the operating range.
@@ -89,6 +100,11 @@ impl Default for Analyses {
             response_points: crate::analyses::RESPONSE_POINTS,
             response_harmonics: epicycle_core::response::DEFAULT_HARMONICS,
             response_torque: None,
+            load_sharing: false,
+            load_torque: None,
+            pin_errors: Vec::new(),
+            pin_tolerance: None,
+            pin_samples: 1000,
             signal: None,
         }
     }
@@ -104,6 +120,7 @@ impl Analyses {
             (self.resonances, "resonances"),
             (self.stability, "stability"),
             (self.response, "response"),
+            (self.load_sharing, "load_sharing"),
             (self.signal.is_some(), "signal"),
         ] {
             if on {
@@ -381,6 +398,18 @@ impl Study {
                                     }
                                 }
                             }
+                            if let Ok(l) = &loaded {
+                                let planets = l.gearbox.planet_count();
+                                for (i, t) in analyses.pin_errors.iter().enumerate() {
+                                    if let Err(e) = epicycle_io::pin_errors::parse(t, planets) {
+                                        errors.push(fe(
+                                            format!("analyses.load_sharing.pin_errors[{i}]"),
+                                            format!("\"{t}\""),
+                                            format!("{e} (the base gearbox has {planets} planets)"),
+                                        ));
+                                    }
+                                }
+                            }
                             for p in &parameters {
                                 errors.extend(crate::variant::check_field(
                                     p.index,
@@ -549,6 +578,7 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
         "resonances",
         "stability",
         "response",
+        "load_sharing",
         "signal",
     ];
     let mut a = Analyses::default();
@@ -572,6 +602,7 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
                 let known_settings: &[&str] = match k.as_str() {
                     "stability" => &["eps"],
                     "response" => &["points", "harmonics", "torque"],
+                    "load_sharing" => &["torque", "pin_errors", "tolerance", "samples"],
                     "signal" => &["format"],
                     _ => &[],
                 };
@@ -653,29 +684,60 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
                             &mut a.response_harmonics,
                         );
                         if let Some(x) = setting("torque") {
-                            let q = match x {
-                                Value::String(t) => units::parse(t).ok().filter(|q| {
-                                    q.bare
-                                        || q.dim
-                                            == units::parse("1 N m")
-                                                .map(|u| u.dim)
-                                                .unwrap_or_default()
-                                }),
-                                Value::Float(f) => Some(units::Quantity {
-                                    value: *f,
-                                    dim: Default::default(),
-                                    bare: true,
-                                }),
-                                Value::Integer(i) => Some(units::Quantity {
-                                    value: *i as f64,
-                                    dim: Default::default(),
-                                    bare: true,
-                                }),
-                                _ => None,
-                            };
+                            a.response_torque = torque_setting(&at, x, errors);
+                        }
+                    }
+                    "load_sharing" => {
+                        a.load_sharing = on;
+                        if let Some(x) = setting("torque") {
+                            a.load_torque = torque_setting(&at, x, errors);
+                        }
+                        if let Some(x) = setting("pin_errors") {
+                            match x.as_array() {
+                                Some(list) if list.len() <= 1000 => {
+                                    for (i, e) in list.iter().enumerate() {
+                                        match e.as_str() {
+                                            Some(t) => a.pin_errors.push(t.to_string()),
+                                            None => errors.push(fe(
+                                                format!("{at}.pin_errors[{i}]"),
+                                                shown(e),
+                                                "a pin error in the --pin-error syntax (\"1:tangential=20um,radial=-5um\")",
+                                            )),
+                                        }
+                                    }
+                                }
+                                _ => errors.push(fe(
+                                    format!("{at}.pin_errors"),
+                                    shown(x),
+                                    "a list of at most 1000 pin errors (\"1:tangential=20um,radial=-5um\")",
+                                )),
+                            }
+                        }
+                        if let Some(x) = setting("tolerance") {
+                            let max = epicycle_core::loadsharing::MAX_TOLERANCE;
+                            let q = x.as_str().and_then(|t| units::parse(t).ok());
                             match q {
-                                Some(q) if q.value.is_finite() && q.value > 0.0 && q.value <= 1e12 => a.response_torque = Some(q.value),
-                                _ => errors.push(fe(format!("{at}.torque"), shown(x), "a positive torque up to 1e12 N m (\"100 N m\"; a bare number in N m)")),
+                                Some(q) if (q.bare || q.dim == units::parse("1 m").map(|u| u.dim).unwrap_or_default()) && q.value > 0.0 && q.value <= max => {
+                                    a.pin_tolerance = Some(q.value)
+                                }
+                                _ => errors.push(fe(
+                                    format!("{at}.tolerance"),
+                                    shown(x),
+                                    format!("a true-position tolerance, a length from 0 to {max} m (\"20 um\")"),
+                                )),
+                            }
+                        }
+                        if let Some(x) = setting("samples") {
+                            let max = epicycle_core::loadsharing::MAX_SAMPLES;
+                            match x.as_integer() {
+                                Some(n) if n >= 1 && n as usize <= max => {
+                                    a.pin_samples = n as usize
+                                }
+                                _ => errors.push(fe(
+                                    format!("{at}.samples"),
+                                    shown(x),
+                                    format!("a whole number from 1 to {max}"),
+                                )),
                             }
                         }
                     }
@@ -728,6 +790,31 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
         )),
     }
     a
+}
+
+/// An analysis's torque setting: a positive torque up to 1e12 N m, a bare number in N m.
+fn torque_setting(at: &str, x: &Value, errors: &mut Vec<FieldError>) -> Option<f64> {
+    let newton_metre = units::parse("1 N m").map(|u| u.dim).unwrap_or_default();
+    let q = match x {
+        Value::String(t) => units::parse(t)
+            .ok()
+            .filter(|q| q.bare || q.dim == newton_metre)
+            .map(|q| q.value),
+        Value::Float(f) => Some(*f),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    };
+    match q {
+        Some(v) if v.is_finite() && v > 0.0 && v <= 1e12 => Some(v),
+        _ => {
+            errors.push(fe(
+                format!("{at}.torque"),
+                shown(x),
+                "a positive torque up to 1e12 N m (\"100 N m\"; a bare number in N m)",
+            ));
+            None
+        }
+    }
 }
 
 /// One number of a parameter: a TOML number (SI, or the parameter's `unit`) or a quantity

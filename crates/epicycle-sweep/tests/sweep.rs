@@ -1644,3 +1644,65 @@ response = { points = 11, harmonics = 8, torque = "250 N m" }
             < f(&o[0], "stability.perturbation_margin_rpm")
     );
 }
+
+#[test]
+fn load_sharing_follows_the_floating_sun_rule_across_variants() {
+    // A 30 um tangential pin error on planet 1, the sun's support from held to floating:
+    // three planets are equalised by a floating sun, four are not (the classic rule).
+    let text = |example: &str| {
+        format!(
+            r#"
+schema_version = 1
+example = "{example}"
+seed = 5
+[[vary]]
+field = "sun.bearing_stiffness"
+values = ["1e8 N/m", "1 N/m"]
+[analyses]
+load_sharing = {{ torque = "500 N m", pin_errors = ["1:tangential=30um"], tolerance = "20 um", samples = 50 }}
+"#
+        )
+    };
+    let k = |example: &str| -> Vec<(f64, f64, f64)> {
+        let s = study(&text(example));
+        epicycle_sweep::rows(&s, 0..2, None, &|_| {})
+            .iter()
+            .map(|r| {
+                let o = outputs_of(&s, r);
+                let f = |k: &str| match &o[k] {
+                    Out::Float(x) => *x,
+                    other => panic!("{k}: {other:?}"),
+                };
+                (
+                    f("load_sharing.k_gamma"),
+                    f("load_sharing.mc_mean"),
+                    f("load_sharing.torque_nm"),
+                )
+            })
+            .collect()
+    };
+    let n3 = k("lin-parker-3");
+    let n4 = k("lin-parker-4");
+    assert!(n3[0].0 > 1.01, "held sun, three planets: {n3:?}");
+    assert!(
+        (n3[1].0 - 1.0).abs() < 1e-6,
+        "floating sun, three planets: {n3:?}"
+    );
+    assert!(n4[1].0 > 1.01, "floating sun, four planets: {n4:?}");
+    assert_eq!(n3[0].2, 500.0);
+    // The Monte Carlo over the tolerance is the library's with the study's seed.
+    let loaded = epicycle_io::examples::load("lin-parker-4")
+        .unwrap()
+        .unwrap();
+    let model = Model::new(&loaded.gearbox, loaded.settings.model);
+    let sys = epicycle_core::loadsharing::StaticSystem::new(&loaded.gearbox, &model).unwrap();
+    let d = epicycle_core::loadsharing::monte_carlo(&sys, 500.0, 20e-6, 50, 5);
+    assert_eq!(n4[0].1, d.mean);
+    // Bad pin errors are located at study load.
+    let bad = errors_of(&text("lin-parker-3").replace("1:tangential=30um", "7:tangential=30um"));
+    assert!(
+        bad.iter()
+            .any(|e| e.path == "analyses.load_sharing.pin_errors[0]"),
+        "{bad:?}"
+    );
+}
