@@ -191,3 +191,23 @@ fn another_studys_folder_exits_2_unless_forced() {
     assert_eq!(parts(&out), ["part-0000000000.parquet"]);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn a_dry_run_prints_the_manifest_and_writes_nothing() {
+    let (d, s) = study_dir("dry-run", STUDY);
+    let out = d.join("out");
+    let r = epicycle(&["sweep", &s, "-o", arg(&out), "--dry-run"]);
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let m: serde_json::Value = serde_json::from_str(&r.stdout).expect("the manifest is JSON");
+    assert_eq!(m["variants"], 3);
+    assert_eq!(m["files"], 2);
+    assert_eq!(m["parameters"][0]["column"], "mesh.ring_planet");
+    assert_eq!(m["parameters"][0]["unit"], "N/m");
+    assert_eq!(m["outputs"][0]["column"], "modes.frequencies_hz");
+    assert!(!out.exists(), "a dry run writes nothing");
+    // A bad study is still refused, exit 2.
+    let (_, bad) = study_dir("dry-run-bad", &STUDY.replace("modes = true", "modes = 3"));
+    let r = epicycle(&["sweep", &bad, "--dry-run"]);
+    assert_eq!(r.code, Some(2), "{}", r.stderr);
+    assert!(r.stderr.contains("analyses.modes"), "{}", r.stderr);
+}

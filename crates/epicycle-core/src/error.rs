@@ -94,3 +94,13 @@ pub enum AnalysisError {
         cause: String,
     },
 }
+
+/// The message of a caught panic (`std::panic::catch_unwind`'s payload), when it carries
+/// one: a front end that turns a bug into an error for its user (the Python package, a
+/// parameter study's row) reports it.
+pub fn panic_message(payload: &(dyn std::any::Any + Send)) -> Option<String> {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+}

@@ -81,10 +81,7 @@ pub(crate) fn run<T: Send + 'static>(
                 }
                 Err(payload) if payload.is::<Stopped>() => {}
                 Err(payload) => {
-                    let msg = payload
-                        .downcast_ref::<&str>()
-                        .map(|s| s.to_string())
-                        .or_else(|| payload.downcast_ref::<String>().cloned())
+                    let msg = epicycle_core::error::panic_message(payload.as_ref())
                         .unwrap_or_else(|| "unknown cause".into());
                     let _ = tx.send(Err(msg));
                 }

@@ -116,10 +116,7 @@ pub fn row(study: &Study, v: u64, dir: Option<&Path>) -> Row {
     })) {
         Ok(r) => r,
         Err(payload) => {
-            let what = payload
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| payload.downcast_ref::<String>().cloned())
+            let what = epicycle_core::error::panic_message(payload.as_ref())
                 .unwrap_or_else(|| "no message".into());
             Row {
                 variant: v,

@@ -21,6 +21,10 @@ pub(crate) struct SweepArgs {
     /// Replace the rows of another study found in the output folder.
     #[arg(long)]
     force: bool,
+    /// Check the study file and print what it would run (variants, files, columns with
+    /// their units) without running it or writing anything.
+    #[arg(long)]
+    dry_run: bool,
     #[command(flatten)]
     quiet: Quiet,
 }
@@ -37,6 +41,10 @@ fn exit_code_of(e: SweepError, reading: bool) -> anyhow::Error {
 /// Runs `epicycle sweep`.
 pub(crate) fn exec(args: SweepArgs) -> Result<()> {
     let study = Study::load(&args.study).map_err(|e| exit_code_of(e, true))?;
+    if args.dry_run {
+        out!("{}", epicycle_sweep::manifest_json(&study));
+        return Ok(());
+    }
     let total = study.variants();
     let bar = args
         .quiet
