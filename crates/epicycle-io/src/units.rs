@@ -243,8 +243,9 @@ fn number_length(text: &str) -> Option<usize> {
     longest
 }
 
-/// Splits a leading number off `text`: the longest prefix that parses as a float.
-fn split_number(text: &str) -> Option<(f64, &str, &str)> {
+/// Splits a leading number off `text`: the longest prefix that parses as a float, as
+/// `(value, the number as written, the rest)` (the rest holds the unit, if any).
+pub fn split_number(text: &str) -> Option<(f64, &str, &str)> {
     let k = number_length(text)?;
     let (head, rest) = text.split_at(k);
     let v = head.replace('_', "").parse::<f64>().ok()?;
@@ -354,6 +355,28 @@ pub enum Kind {
 }
 
 impl Kind {
+    /// Every kind.
+    pub const ALL: [Kind; 13] = [
+        Kind::Length,
+        Kind::Mass,
+        Kind::Inertia,
+        Kind::Stiffness,
+        Kind::Force,
+        Kind::Torque,
+        Kind::Time,
+        Kind::Frequency,
+        Kind::TorsionalStiffness,
+        Kind::Angle,
+        Kind::Speed,
+        Kind::Pressure,
+        Kind::Number,
+    ];
+
+    /// The kind whose SI dimension is `d`, if one is.
+    pub fn of_dim(d: Dim) -> Option<Kind> {
+        Kind::ALL.into_iter().find(|k| k.dim() == d)
+    }
+
     /// The SI unit and some accepted examples, for messages.
     pub fn describe(self) -> &'static str {
         match self {

@@ -225,37 +225,47 @@ fn float(x: f64) -> Out {
     Out::Float(x)
 }
 
-/// Where a variant's signal goes.
+/// What the analyses of one variant need beyond its gearbox.
 #[derive(Debug, Clone, Copy)]
-pub struct SignalTarget<'a> {
-    /// The study folder (`None`: the signal is simulated and summarised but not written).
+pub struct Context<'a> {
+    /// The study folder, for a signal's file (`None`: the signal is simulated and
+    /// summarised but not written).
     pub dir: Option<&'a Path>,
-    /// The variant (the file's name).
+    /// The variant (a signal file's name).
     pub variant: u64,
-    /// The seed used when the gearbox's `[simulation]` gives none.
-    pub seed: u64,
+    /// The signal's noise seed when the gearbox's `[simulation]` gives none.
+    pub noise_seed: u64,
+    /// The study's seed (the load-sharing Monte Carlo's: the same pins for every variant).
+    pub study_seed: u64,
     /// The variant's `simulation.faults` as written (for the labels).
     pub specs: &'a [String],
-    /// The study's seed (the load-sharing Monte Carlo's: the same pins for every variant).
-    pub seed_of_study: u64,
+}
+
+/// The torque of an analysis: its own, else the gearbox's `simulation.torque`, else the
+/// simulation's default.
+fn torque_of(loaded: &Loaded, own: Option<f64>) -> f64 {
+    own.or(loaded.simulation.torque)
+        .unwrap_or_else(|| simulate::SimulationSettings::new(1.0).input_torque)
 }
 
 /// Every asked analysis of one loaded variant, the values in the order of [`columns`].
 ///
 /// # Errors
 /// The first analysis's error, as a message naming the analysis, or a non-finite value.
-pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Vec<Out>, String> {
+pub fn run(loaded: &Loaded, a: &Analyses, context: Context<'_>) -> Result<Vec<Out>, String> {
     let g = &loaded.gearbox;
     let s = &loaded.settings;
     let mut out = Vec::new();
-    let speed_rpm = s.speed.map(|v| v.representative_rpm());
     let need_speed = |what: &str| {
-        speed_rpm.ok_or_else(|| {
+        s.speed.ok_or_else(|| {
             format!(
                 "{what}: the gearbox gives no operating speed; set [operating] speed (or vary it)"
             )
         })
     };
+    // The perturbation analysis at the file's eps, for `resonances` and (at that eps)
+    // `stability`: computed once.
+    let mut at_file_eps = None;
     if a.modes {
         let model = Model::new(g, s.model);
         let m = modal::analyse(&model).map_err(|e| format!("modes: {e}"))?;
@@ -266,13 +276,14 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
             .filter(|&f| f > 0.0)
             .collect();
         let count = m.modes.iter().filter(|md| md.frequency_hz > 0.0).count();
-        out.push(Out::FloatList(elastic.clone()));
-        out.push(elastic.first().map_or(Out::Null, |&f| float(f)));
+        let lowest = elastic.first().map_or(Out::Null, |&f| float(f));
+        out.push(Out::FloatList(elastic));
+        out.push(lowest);
         out.push(Out::Integer(count as i64));
         out.push(Out::Integer(m.rigid_body_modes as i64));
     }
     if a.frequencies {
-        let rpm = need_speed("frequencies")?;
+        let rpm = need_speed("frequencies")?.representative_rpm();
         let c = frequencies::characteristic(g, &s.mesh_variation.phasing, rpm, 1, 0)
             .map_err(|e| format!("frequencies: {e}"))?;
         let sp = c.speeds;
@@ -291,6 +302,7 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
     if a.resonances {
         let (r, _) =
             perturbation::study::resonances(g, s, None).map_err(|e| format!("resonances: {e}"))?;
+        let r = &*at_file_eps.insert(r);
         let mut realised: Vec<&perturbation::Resonance> = r
             .resonances
             .iter()
@@ -308,12 +320,11 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
             Some(speed) => {
                 let window = OperatingSpeed::of(speed);
                 let (lo, hi) = window.window();
-                let inside = realised
+                let mut distinct = realised
                     .iter()
                     .filter(|x| window.contains(x.sun_rpm))
                     .map(|x| x.sun_rpm)
                     .collect::<Vec<_>>();
-                let mut distinct = inside.clone();
                 distinct.dedup_by(|x, y| (*x - *y).abs() <= 1e-9 * y.abs());
                 let distance = |rpm: f64| (lo - rpm).max(rpm - hi).max(0.0);
                 let nearest = realised
@@ -329,7 +340,8 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
         }
     }
     if a.stability {
-        let rpm = need_speed("stability")?;
+        let speed = need_speed("stability")?;
+        let rpm = speed.representative_rpm();
         let eps = a.stability_eps.unwrap_or(s.mesh_variation.amplitude);
         let mut at_eps = s.clone();
         at_eps.mesh_variation.amplitude = eps;
@@ -345,9 +357,17 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
         // The first-order instability zones at this eps (sum and principal resonances
         // that the damping does not suppress), in sun speed, and the operating range's
         // distance from the nearest.
-        let (r, _) = perturbation::study::resonances(g, &at_eps, None)
-            .map_err(|e| format!("stability: {e}"))?;
-        let (lo, hi) = OperatingSpeed::of(s.speed.expect("checked above")).window();
+        let computed;
+        let r = match &at_file_eps {
+            Some(r) if eps == s.mesh_variation.amplitude => r,
+            _ => {
+                computed = perturbation::study::resonances(g, &at_eps, None)
+                    .map_err(|e| format!("stability: {e}"))?
+                    .0;
+                &computed
+            }
+        };
+        let (lo, hi) = OperatingSpeed::of(speed).window();
         let zones = r
             .resonances
             .iter()
@@ -367,21 +387,13 @@ pub fn run(loaded: &Loaded, a: &Analyses, target: SignalTarget<'_>) -> Result<Ve
         }
     }
     if a.response {
-        let speed = s.speed.ok_or_else(|| {
-            "response: the gearbox gives no operating speed; set [operating] speed (or vary it)"
-                .to_string()
-        })?;
-        out.extend(forced(loaded, speed, a)?);
+        out.extend(forced(loaded, need_speed("response")?, a)?);
     }
     if a.load_sharing {
-        out.extend(load_sharing(loaded, a, target.seed_of_study)?);
+        out.extend(load_sharing(loaded, a, context.study_seed)?);
     }
     if let Some(format) = a.signal {
-        let speed = s.speed.ok_or_else(|| {
-            "signal: the gearbox gives no operating speed; set [operating] speed (or vary it)"
-                .to_string()
-        })?;
-        out.extend(signal(loaded, speed, format, target)?);
+        out.extend(signal(loaded, need_speed("signal")?, format, context)?);
     }
     let finite = out.iter().all(|o| match o {
         Out::Float(x) => x.is_finite(),
@@ -410,7 +422,7 @@ fn load_sharing(loaded: &Loaded, a: &Analyses, seed: u64) -> Result<Vec<Out>, St
         .map(|t| epicycle_io::pin_errors::parse(t, model.planets))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| format!("load_sharing: pin error {e}"))?;
-    let torque = a.load_torque.or(loaded.simulation.torque).unwrap_or(100.0);
+    let torque = torque_of(loaded, a.load_torque);
     let sys =
         StaticSystem::new(&loaded.gearbox, &model).map_err(|e| format!("load_sharing: {e}"))?;
     let r = sys.solve_with(torque, &errors);
@@ -449,10 +461,7 @@ fn forced(
         .collect();
     let mut o = ResponseOptions::new(speeds);
     o.harmonics = a.response_harmonics;
-    o.torque = a
-        .response_torque
-        .or(loaded.simulation.torque)
-        .unwrap_or(o.torque);
+    o.torque = torque_of(loaded, a.response_torque);
     let r = response::forced_response(&loaded.gearbox, &loaded.settings, &o, &|_| {})
         .map_err(|e| format!("response: {e}"))?;
     let worst = r.worst_factor();
@@ -494,51 +503,39 @@ fn signal(
     loaded: &Loaded,
     speed: epicycle_core::operating::Speed,
     format: SignalFormat,
-    target: SignalTarget<'_>,
+    context: Context<'_>,
 ) -> Result<Vec<Out>, String> {
     let g = &loaded.gearbox;
     let mut settings = loaded.simulation.settings(g, speed);
     if loaded.simulation.seed.is_none() {
-        settings.seed = target.seed;
+        settings.seed = context.noise_seed;
     }
     let sim = simulate::simulate(g, &loaded.settings, &settings, &|_| {})
         .map_err(|e| format!("signal: {e}"))?;
     let x = &sim.acceleration;
     let mut full_scale = Out::Null;
-    let file = match target.dir {
+    let file = match context.dir {
         None => Out::Null,
         Some(dir) => {
             let ext = match format {
                 SignalFormat::Npy => "npy",
                 SignalFormat::Wav => "wav",
             };
-            let rel = format!("_signals/variant-{:010}.{ext}", target.variant);
-            let path = dir.join(&rel);
-            let tmp = dir.join(format!(
-                "_signals/.variant-{:010}.{ext}.tmp",
-                target.variant
-            ));
-            let write = || -> std::io::Result<Option<f64>> {
-                let mut w = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-                let fs = match format {
+            let rel = format!("{}/variant-{:010}.{ext}", crate::SIGNALS, context.variant);
+            let scale = crate::write_whole(&dir.join(&rel), |w| {
+                match format {
                     SignalFormat::Npy => {
-                        epicycle_io::output::signals::write_npy_f64(&mut w, x)?;
-                        None
+                        epicycle_io::output::signals::write_npy_f64(w, x).map(|()| None)
                     }
-                    SignalFormat::Wav => Some(epicycle_io::output::signals::write_wav_f32(
-                        &mut w,
-                        x,
-                        settings.sample_rate,
-                    )?),
-                };
-                std::io::Write::flush(&mut w)?;
-                drop(w);
-                std::fs::rename(&tmp, &path)?;
-                Ok(fs)
-            };
-            let fs =
-                write().map_err(|e| format!("signal: cannot write {}: {e}", path.display()))?;
-            full_scale = fs.map_or(Out::Null, Out::Float);
+                    SignalFormat::Wav => {
+                        epicycle_io::output::signals::write_wav_f32(w, x, settings.sample_rate)
+                            .map(Some)
+                    }
+                }
+                .map_err(|e| format!("cannot write {rel}: {e}"))
+            })
+            .map_err(|e| format!("signal: {e}"))?;
+            full_scale = scale.map_or(Out::Null, Out::Float);
             Out::Text(rel)
         }
     };
@@ -560,13 +557,13 @@ fn signal(
         Out::Float(indicators::crest_factor(&centred)),
     ];
     v.extend(labels(&settings.faults));
-    v.push(Out::Text(if target.specs.is_empty() {
+    v.push(Out::Text(if context.specs.is_empty() {
         "none".into()
     } else {
-        target.specs.join("+")
+        context.specs.join("+")
     }));
     v.push(
-        target
+        context
             .specs
             .first()
             .and_then(|s| physical_size(s))

@@ -111,39 +111,52 @@ pub struct Row {
 /// study folder `dir` (not written when `None`). A panic in an analysis (a bug) is caught
 /// and becomes the variant's error, so that it does not stop the study.
 pub fn row(study: &Study, v: u64, dir: Option<&Path>) -> Row {
-    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        row_unguarded(study, v, dir)
-    })) {
-        Ok(r) => r,
-        Err(payload) => {
-            let what = epicycle_core::error::panic_message(payload.as_ref())
-                .unwrap_or_else(|| "no message".into());
-            Row {
-                variant: v,
-                grid_point: v / study.samples,
-                draw: v % study.samples,
-                cells: variant::cells(&study.parameters, study.seed, study.samples, v),
-                outputs: Err(format!(
-                    "internal error: the analysis panicked ({what}); please report this with the study file"
-                )),
-                warnings: Vec::new(),
-            }
-        }
+    let cells = variant::cells(&study.parameters, study.seed, study.samples, v);
+    let (outputs, warnings) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        outputs(study, v, &cells, dir)
+    }))
+    .unwrap_or_else(|payload| {
+        let what = epicycle_core::error::panic_message(payload.as_ref())
+            .unwrap_or_else(|| "no message".into());
+        (
+            Err(format!(
+                "internal error: the analysis panicked ({what}); please report this with the study file"
+            )),
+            Vec::new(),
+        )
+    });
+    Row {
+        variant: v,
+        grid_point: v / study.samples,
+        draw: v % study.samples,
+        cells,
+        outputs,
+        warnings,
     }
 }
 
-fn row_unguarded(study: &Study, v: u64, dir: Option<&Path>) -> Row {
-    let cells = variant::cells(&study.parameters, study.seed, study.samples, v);
+/// The outputs (or the error) and the consistency warnings of variant `v` with values
+/// `cells`: the base gearbox's tree with the fields set, loaded, analysed.
+fn outputs(
+    study: &Study,
+    v: u64,
+    cells: &[Cell],
+    dir: Option<&Path>,
+) -> (Result<Vec<analyses::Out>, String>, Vec<String>) {
     let mut table = study.base_table.clone();
-    let mut set_error = None;
-    for (p, c) in study.parameters.iter().zip(&cells) {
-        let path = variant::parse_path(&p.field).expect("checked when the study was read");
-        if let Err(rule) = variant::set(&mut table, &path, c) {
-            set_error = Some(format!("{}: {rule}", p.field));
-            break;
+    for (p, c) in study.parameters.iter().zip(cells) {
+        if let Err(rule) = variant::set(&mut table, &p.steps, c) {
+            return (Err(format!("{}: {rule}", p.field)), Vec::new());
         }
     }
-    let source = format!("variant {v}");
+    let loaded = match epicycle_io::load_table_in(
+        &table,
+        &format!("variant {v}"),
+        study.base_dir.as_deref(),
+    ) {
+        Ok(l) => l,
+        Err(e) => return (Err(variant_error(&e)), Vec::new()),
+    };
     let specs: Vec<String> = table
         .get("simulation")
         .and_then(|s| s.get("faults"))
@@ -154,37 +167,51 @@ fn row_unguarded(study: &Study, v: u64, dir: Option<&Path>) -> Row {
                 .collect()
         })
         .unwrap_or_default();
-    let (outputs, warnings) = match set_error {
-        Some(e) => (Err(e), Vec::new()),
-        None => match epicycle_io::load_table_in(&table, &source, study.base_dir.as_deref()) {
-            Err(e) => (Err(variant_error(&e)), Vec::new()),
-            Ok(loaded) => (
-                analyses::run(
-                    &loaded,
-                    &study.analyses,
-                    analyses::SignalTarget {
-                        dir,
-                        variant: v,
-                        seed: variant::noise_seed(study.seed, v),
-                        specs: &specs,
-                        seed_of_study: study.seed,
-                    },
-                ),
-                loaded
-                    .warnings
-                    .iter()
-                    .map(|w| format!("{}: {}", w.path, w.message))
-                    .collect(),
-            ),
-        },
-    };
-    Row {
+    let context = analyses::Context {
+        dir,
         variant: v,
-        grid_point: v / study.samples,
-        draw: v % study.samples,
-        cells,
-        outputs,
-        warnings,
+        noise_seed: variant::noise_seed(study.seed, v),
+        study_seed: study.seed,
+        specs: &specs,
+    };
+    let warnings = loaded
+        .warnings
+        .iter()
+        .map(|w| format!("{}: {}", w.path, w.message))
+        .collect();
+    (analyses::run(&loaded, &study.analyses, context), warnings)
+}
+
+/// Writes the file `path` whole or not at all: `write` fills a hidden temporary file
+/// beside it (`.NAME.tmp`, which readers of the folder skip), renamed to `path` when it
+/// has finished. The error names the file.
+pub(crate) fn write_whole<T>(
+    path: &Path,
+    write: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> Result<T, String>,
+) -> Result<T, String> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let file =
+        std::fs::File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    let value = write(&mut w)?;
+    std::io::Write::flush(&mut w).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    drop(w);
+    std::fs::rename(&tmp, path)
+        .map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), path.display()))?;
+    Ok(value)
+}
+
+/// Whether a file name is a part of a study (`part-<n>.parquet`), or a part's temporary
+/// file (`.part-<n>.parquet.tmp`) when `temporary`.
+fn is_part(name: &str, temporary: bool) -> bool {
+    if temporary {
+        name.starts_with(".part-") && name.ends_with(".parquet.tmp")
+    } else {
+        name.starts_with("part-") && name.ends_with(".parquet")
     }
 }
 
@@ -294,9 +321,7 @@ pub fn prepare_dir(study: &Study, dir: &Path, force: bool) -> Result<(), SweepEr
             }
             for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))?.flatten() {
                 let name = entry.file_name().to_string_lossy().into_owned();
-                if (name.starts_with("part-") && name.ends_with(".parquet"))
-                    || (name.starts_with(".part-") && name.ends_with(".parquet.tmp"))
-                {
+                if is_part(&name, false) || is_part(&name, true) {
                     std::fs::remove_file(entry.path()).map_err(|e| io(&entry.path(), e))?;
                 }
             }
@@ -308,10 +333,7 @@ pub fn prepare_dir(study: &Study, dir: &Path, force: bool) -> Result<(), SweepEr
         let foreign = std::fs::read_dir(dir)
             .map_err(|e| io(dir, e))?
             .flatten()
-            .filter(|e| {
-                let name = e.file_name().to_string_lossy().into_owned();
-                name.starts_with("part-") && name.ends_with(".parquet")
-            })
+            .filter(|e| is_part(&e.file_name().to_string_lossy(), false))
             .filter(|e| parquet_out::footer(&e.path()).is_none_or(|(h, _)| h != hash))
             .map(|e| e.path())
             .collect::<Vec<_>>();
@@ -330,12 +352,7 @@ pub fn prepare_dir(study: &Study, dir: &Path, force: bool) -> Result<(), SweepEr
         }
     }
     for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))?.flatten() {
-        if entry
-            .file_name()
-            .to_string_lossy()
-            .ends_with(".parquet.tmp")
-            && entry.file_name().to_string_lossy().starts_with(".part-")
-        {
+        if is_part(&entry.file_name().to_string_lossy(), true) {
             let _ = std::fs::remove_file(entry.path());
         }
     }

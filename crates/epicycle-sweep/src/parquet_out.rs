@@ -232,8 +232,7 @@ fn levels<T: Clone>(v: &[Option<T>]) -> (Vec<T>, Vec<i16>) {
     (v.iter().flatten().cloned().collect(), def)
 }
 
-/// Writes `rows` to `path` (through a temporary file renamed into place, so that a file
-/// under its final name is always whole).
+/// Writes `rows` to `path` (whole or not at all: [`crate::write_whole`]).
 ///
 /// # Errors
 /// The writer's or the file system's message.
@@ -259,95 +258,88 @@ pub fn write(
             .set_created_by(format!("epicycle {}", env!("CARGO_PKG_VERSION")))
             .build(),
     );
-    // Hidden (a leading `.`) until whole, so that a reader of the folder never sees it.
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let file = File::create(&tmp).map_err(|e| format!("cannot create {}: {e}", tmp.display()))?;
-    let mut w = SerializedFileWriter::new(file, schema, props).map_err(|e| e.to_string())?;
-    let err = |e: parquet::errors::ParquetError| e.to_string();
-    {
-        let mut rg = w.next_row_group().map_err(err)?;
-        let mut cols = cols.into_iter();
-        while let Some(mut cw) = rg.next_column().map_err(err)? {
-            let f = &fields[fields.len() - cols.len()];
-            let required = f.get_basic_info().repetition() == Repetition::REQUIRED;
-            let col = cols
-                .next()
-                .ok_or("more columns in the schema than filled")?;
-            let def = |d: Vec<i16>| if required { None } else { Some(d) };
-            match col {
-                Column::Int(v) => {
-                    let (x, d) = levels(&v);
-                    cw.typed::<Int64Type>()
-                        .write_batch(&x, def(d).as_deref(), None)
-                        .map_err(err)?;
-                }
-                Column::Float(v) => {
-                    let (x, d) = levels(&v);
-                    cw.typed::<DoubleType>()
-                        .write_batch(&x, def(d).as_deref(), None)
-                        .map_err(err)?;
-                }
-                Column::Flag(v) => {
-                    let (x, d) = levels(&v);
-                    cw.typed::<BoolType>()
-                        .write_batch(&x, def(d).as_deref(), None)
-                        .map_err(err)?;
-                }
-                Column::Text(v) => {
-                    let (x, d) = levels(&v);
-                    let x: Vec<ByteArray> = x
-                        .into_iter()
-                        .map(|s| ByteArray::from(s.into_bytes()))
-                        .collect();
-                    cw.typed::<ByteArrayType>()
-                        .write_batch(&x, def(d).as_deref(), None)
-                        .map_err(err)?;
-                }
-                Column::FloatList(v) => {
-                    // Levels of `optional group (LIST) { repeated group list { required
-                    // double element } }`: a null list 0, an empty one 1, an element 2;
-                    // repetition 0 starts a row, 1 continues its list.
-                    let (mut x, mut d, mut r) = (Vec::new(), Vec::new(), Vec::new());
-                    for row in &v {
-                        match row {
-                            None => {
-                                d.push(0);
-                                r.push(0);
-                            }
-                            Some(list) if list.is_empty() => {
-                                d.push(1);
-                                r.push(0);
-                            }
-                            Some(list) => {
-                                for (i, &e) in list.iter().enumerate() {
-                                    x.push(e);
-                                    d.push(2);
-                                    r.push(i16::from(i > 0));
+    crate::write_whole(path, |file| {
+        let mut w = SerializedFileWriter::new(file, schema, props).map_err(|e| e.to_string())?;
+        let err = |e: parquet::errors::ParquetError| e.to_string();
+        {
+            let mut rg = w.next_row_group().map_err(err)?;
+            let mut cols = cols.into_iter();
+            while let Some(mut cw) = rg.next_column().map_err(err)? {
+                let f = &fields[fields.len() - cols.len()];
+                let required = f.get_basic_info().repetition() == Repetition::REQUIRED;
+                let col = cols
+                    .next()
+                    .ok_or("more columns in the schema than filled")?;
+                let def = |d: Vec<i16>| if required { None } else { Some(d) };
+                match col {
+                    Column::Int(v) => {
+                        let (x, d) = levels(&v);
+                        cw.typed::<Int64Type>()
+                            .write_batch(&x, def(d).as_deref(), None)
+                            .map_err(err)?;
+                    }
+                    Column::Float(v) => {
+                        let (x, d) = levels(&v);
+                        cw.typed::<DoubleType>()
+                            .write_batch(&x, def(d).as_deref(), None)
+                            .map_err(err)?;
+                    }
+                    Column::Flag(v) => {
+                        let (x, d) = levels(&v);
+                        cw.typed::<BoolType>()
+                            .write_batch(&x, def(d).as_deref(), None)
+                            .map_err(err)?;
+                    }
+                    Column::Text(v) => {
+                        let (x, d) = levels(&v);
+                        let x: Vec<ByteArray> = x
+                            .into_iter()
+                            .map(|s| ByteArray::from(s.into_bytes()))
+                            .collect();
+                        cw.typed::<ByteArrayType>()
+                            .write_batch(&x, def(d).as_deref(), None)
+                            .map_err(err)?;
+                    }
+                    Column::FloatList(v) => {
+                        // Levels of `optional group (LIST) { repeated group list { required
+                        // double element } }`: a null list 0, an empty one 1, an element 2;
+                        // repetition 0 starts a row, 1 continues its list.
+                        let (mut x, mut d, mut r) = (Vec::new(), Vec::new(), Vec::new());
+                        for row in &v {
+                            match row {
+                                None => {
+                                    d.push(0);
+                                    r.push(0);
+                                }
+                                Some(list) if list.is_empty() => {
+                                    d.push(1);
+                                    r.push(0);
+                                }
+                                Some(list) => {
+                                    for (i, &e) in list.iter().enumerate() {
+                                        x.push(e);
+                                        d.push(2);
+                                        r.push(i16::from(i > 0));
+                                    }
                                 }
                             }
                         }
+                        cw.typed::<DoubleType>()
+                            .write_batch(&x, Some(&d), Some(&r))
+                            .map_err(err)?;
                     }
-                    cw.typed::<DoubleType>()
-                        .write_batch(&x, Some(&d), Some(&r))
-                        .map_err(err)?;
                 }
+                cw.close().map_err(err)?;
             }
-            cw.close().map_err(err)?;
+            rg.close().map_err(err)?;
         }
-        rg.close().map_err(err)?;
-    }
-    w.append_key_value_metadata(KeyValue::new(HASH_KEY.to_string(), hash.to_string()));
-    for (k, v) in metadata {
-        w.append_key_value_metadata(KeyValue::new(k.clone(), v.clone()));
-    }
-    w.close().map_err(err)?;
-    std::fs::rename(&tmp, path)
-        .map_err(|e| format!("cannot move {} to {}: {e}", tmp.display(), path.display()))?;
-    Ok(())
+        w.append_key_value_metadata(KeyValue::new(HASH_KEY.to_string(), hash.to_string()));
+        for (k, v) in metadata {
+            w.append_key_value_metadata(KeyValue::new(k.clone(), v.clone()));
+        }
+        w.close().map_err(err)?;
+        Ok(())
+    })
 }
 
 /// The study hash and row count of a whole Parquet file (`None`: unreadable or not ours).

@@ -715,11 +715,12 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
                         }
                         if let Some(x) = setting("tolerance") {
                             let max = epicycle_core::loadsharing::MAX_TOLERANCE;
-                            let q = x.as_str().and_then(|t| units::parse(t).ok());
+                            let q = x
+                                .as_str()
+                                .and_then(|t| units::parse(t).ok())
+                                .and_then(|q| units::convert(&q, units::Kind::Length).ok());
                             match q {
-                                Some(q) if (q.bare || q.dim == units::parse("1 m").map(|u| u.dim).unwrap_or_default()) && q.value > 0.0 && q.value <= max => {
-                                    a.pin_tolerance = Some(q.value)
-                                }
+                                Some(v) if v > 0.0 && v <= max => a.pin_tolerance = Some(v),
                                 _ => errors.push(fe(
                                     format!("{at}.tolerance"),
                                     shown(x),
@@ -794,12 +795,10 @@ fn read_analyses(table: &Table, errors: &mut Vec<FieldError>) -> Analyses {
 
 /// An analysis's torque setting: a positive torque up to 1e12 N m, a bare number in N m.
 fn torque_setting(at: &str, x: &Value, errors: &mut Vec<FieldError>) -> Option<f64> {
-    let newton_metre = units::parse("1 N m").map(|u| u.dim).unwrap_or_default();
     let q = match x {
         Value::String(t) => units::parse(t)
             .ok()
-            .filter(|q| q.bare || q.dim == newton_metre)
-            .map(|q| q.value),
+            .and_then(|q| units::convert(&q, units::Kind::Torque).ok()),
         Value::Float(f) => Some(*f),
         Value::Integer(i) => Some(*i as f64),
         _ => None,
@@ -865,19 +864,8 @@ fn number(
 /// The unit a quantity is written in (`"1500 rpm"`: rpm, with its SI value and
 /// dimension), or `None` for a bare number.
 fn written_unit(text: &str) -> Option<(String, f64, units::Dim)> {
-    let t = text.trim();
-    let end = t
-        .char_indices()
-        .find(|&(i, c)| {
-            !(c.is_ascii_digit()
-                || c == '.'
-                || ((c == '+' || c == '-') && (i == 0 || t[..i].ends_with(['e', 'E'])))
-                || ((c == 'e' || c == 'E')
-                    && t[i + 1..]
-                        .starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+')))
-        })
-        .map_or(t.len(), |(i, _)| i);
-    let u = t[end..].trim();
+    let (_, _, rest) = units::split_number(text.trim())?;
+    let u = rest.trim();
     if u.is_empty() {
         return None;
     }
@@ -917,7 +905,7 @@ fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<P
     }
     let field = match t.get("field") {
         Some(Value::String(s)) => match crate::variant::parse_path(s) {
-            Ok(_) => Some(s.clone()),
+            Ok(steps) => Some((s.clone(), steps)),
             Err(rule) => {
                 errors.push(fe(at("field"), format!("\"{s}\""), rule));
                 None
@@ -1228,8 +1216,10 @@ fn read_parameter(i: usize, v: &Value, errors: &mut Vec<FieldError>) -> Option<P
         },
         (None, None) => (None, 1.0),
     };
+    let (field, steps) = field?;
     Some(Parameter {
-        field: field?,
+        field,
+        steps,
         unit: unit_name,
         unit_factor: factor,
         kind,

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use epicycle_core::simulate::rng::Rng;
 use epicycle_core::FieldError;
-use epicycle_io::units::Dim;
+use epicycle_io::units::{Dim, Kind};
 use toml::{Table, Value};
 
 /// A list of values.
@@ -80,6 +80,8 @@ pub enum ParameterKind {
 pub struct Parameter {
     /// Dotted path of the gearbox field (`mesh.sun_planet`, `planets.angles[1]`).
     pub field: String,
+    /// The path's steps ([`parse_path`] of `field`), parsed once.
+    pub steps: Vec<Step>,
     /// The unit of its column (`None`: a plain number or a word).
     pub unit: Option<String>,
     /// SI value of one `unit`.
@@ -207,41 +209,24 @@ pub fn normal_probability(mean: f64, std: f64, low: f64, high: f64) -> f64 {
     0.5 * (libm::erfc(z(low)) - libm::erfc(z(high)))
 }
 
-/// The SI unit of a dimension, for a column's label.
+/// The SI unit of a dimension, for a column's label: the unit of the gearbox file's kind
+/// of that dimension, else the base units' powers.
 pub fn si_unit(d: Dim) -> String {
-    let named = match (d.kg, d.m, d.s, d.rad) {
-        (1, 0, -2, 0) => Some("N/m"),
-        (1, 0, 0, 0) => Some("kg"),
-        (0, 1, 0, 0) => Some("m"),
-        (1, 2, 0, 0) => Some("kg m^2"),
-        (1, 2, -2, -1) => Some("N m/rad"),
-        (1, 2, -2, 0) => Some("N m"),
-        (0, 0, -1, 1) => Some("rad/s"),
-        (0, 0, 0, 1) => Some("rad"),
-        (0, 0, -1, 0) => Some("Hz"),
-        (0, 0, 1, 0) => Some("s"),
-        (1, 1, -2, 0) => Some("N"),
-        (1, -1, -2, 0) => Some("Pa"),
-        (1, 0, -1, 0) => Some("N s/m"),
-        _ => None,
-    };
-    named.map_or_else(
-        || {
-            [("kg", d.kg), ("m", d.m), ("s", d.s), ("rad", d.rad)]
-                .iter()
-                .filter(|(_, p)| *p != 0)
-                .map(|(u, p)| {
-                    if *p == 1 {
-                        u.to_string()
-                    } else {
-                        format!("{u}^{p}")
-                    }
-                })
-                .collect::<Vec<_>>()
-                .join(" ")
-        },
-        str::to_string,
-    )
+    match Kind::of_dim(d) {
+        Some(k) => k.si_unit().to_string(),
+        None => [("kg", d.kg), ("m", d.m), ("s", d.s), ("rad", d.rad)]
+            .iter()
+            .filter(|(_, p)| *p != 0)
+            .map(|(u, p)| {
+                if *p == 1 {
+                    u.to_string()
+                } else {
+                    format!("{u}^{p}")
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(" "),
+    }
 }
 
 /// One step of a field path: a key, or an index into an array.
@@ -421,11 +406,8 @@ fn stream(seed: u64, draw: u64, k: u64) -> Rng {
 /// representative value it refuses (every variant would fail alike).
 pub fn check_field(i: usize, p: &Parameter, base: &Table, dir: Option<&Path>) -> Vec<FieldError> {
     let at = format!("vary[{i}].field");
-    let Ok(path) = parse_path(&p.field) else {
-        return Vec::new();
-    };
     let mut t = base.clone();
-    if let Err(rule) = set(&mut t, &path, &p.representative()) {
+    if let Err(rule) = set(&mut t, &p.steps, &p.representative()) {
         return vec![FieldError::new(at, format!("\"{}\"", p.field), rule)];
     }
     match epicycle_io::load_table_in(&t, "the base gearbox", dir) {
