@@ -338,7 +338,7 @@ impl PoleForm {
         let groups: Vec<&[&[usize]]> = chunks
             .chunks(chunks.len().div_ceil(GROUPS).max(1))
             .collect();
-        let partial: Vec<fmm::Sums> = groups
+        let partial: Vec<fmm::Finished> = groups
             .par_iter()
             .map(|group| {
                 let mut targets = fmm::Targets::new(sorted.to_vec(), nc);
@@ -350,22 +350,12 @@ impl PoleForm {
                     }
                     targets.add(&batch.z, &batch.rho_re, &batch.rho_im, &batch.mass);
                 }
-                targets.finish()
+                targets.finish_segments()
             })
             .collect();
-        let mut sums = fmm::Sums {
-            re: vec![0.0; sorted.len() * nc],
-            trunc: vec![0.0; sorted.len() * nc],
-            mass: vec![0.0; sorted.len() * nc],
-        };
+        let mut sums = fmm::Sums::zero(sorted.len() * nc);
         for p in &partial {
-            for (a, b) in [
-                (&mut sums.re, &p.re),
-                (&mut sums.trunc, &p.trunc),
-                (&mut sums.mass, &p.mass),
-            ] {
-                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-            }
+            p.add_to(&mut sums);
         }
         (sums, chunks.len())
     }

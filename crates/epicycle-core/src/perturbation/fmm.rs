@@ -60,6 +60,16 @@ fn abs(z: C64) -> f64 {
     (z.re * z.re + z.im * z.im).sqrt()
 }
 
+/// A vector of `len` zeros, written rather than allocated zeroed: `vec![0.0; len]` takes
+/// fresh pages from the kernel's zero page, and the first write to each (these vectors are
+/// accumulated into, read before written) then costs a copy-on-write fault and a TLB
+/// shootdown across the threads; written zeros cost one ordinary fault per page.
+pub(super) fn zeroed(len: usize) -> Vec<f64> {
+    let mut v = Vec::with_capacity(len);
+    v.resize(len, 0.0);
+    v
+}
+
 /// `dst (m x n) += alpha a (m x k) b (k x n)`, all row-major.
 pub(super) fn gemm(
     dst: &mut [f64],
@@ -200,9 +210,9 @@ impl Targets {
                     f: f.to_vec(),
                     nodes,
                     locals: (0..count).map(|_| None).collect(),
-                    re: vec![0.0; f.len() * nc],
-                    trunc: vec![0.0; f.len() * nc],
-                    mass: vec![0.0; f.len() * nc],
+                    re: zeroed(f.len() * nc),
+                    trunc: zeroed(f.len() * nc),
+                    mass: zeroed(f.len() * nc),
                     lists: Lists::default(),
                     scratch: Scratch::default(),
                 }
@@ -243,23 +253,64 @@ impl Targets {
     }
 
     /// Finishes the sums (translates the local expansions down to the targets).
-    pub fn finish(mut self) -> Sums {
+    #[cfg(test)]
+    pub fn finish(self) -> Sums {
+        let len: usize = self.segments.iter().map(|s| s.re.len()).sum();
+        let mut sums = Sums::zero(len);
+        self.finish_segments().add_to(&mut sums);
+        sums
+    }
+
+    /// Finishes the sums, segment by segment, and lets the sources and moments go: the
+    /// sums stay in their segments until [`Finished::add_to`] adds them up (one copy of
+    /// the targets' sums less than concatenating them first).
+    pub fn finish_segments(mut self) -> Finished {
         let nc = self.nc;
         let bin = &self.bin;
         self.segments
             .par_iter_mut()
             .for_each(|seg| seg.finish(nc, bin));
-        let mut sums = Sums {
-            re: Vec::new(),
-            trunc: Vec::new(),
-            mass: Vec::new(),
-        };
-        for seg in self.segments {
-            sums.re.extend(seg.re);
-            sums.trunc.extend(seg.trunc);
-            sums.mass.extend(seg.mass);
+        Finished {
+            segments: self
+                .segments
+                .into_iter()
+                .map(|seg| [seg.re, seg.trunc, seg.mass])
+                .collect(),
         }
-        sums
+    }
+}
+
+/// The finished sums of [`Targets`], per segment (`[re, trunc, mass]`, in target order).
+pub struct Finished {
+    segments: Vec<[Vec<f64>; 3]>,
+}
+
+impl Finished {
+    /// Adds these sums to `sums` (of the same targets and channels).
+    pub fn add_to(&self, sums: &mut Sums) {
+        let mut at = 0;
+        for [re, trunc, mass] in &self.segments {
+            let range = at..at + re.len();
+            for (a, b) in [
+                (&mut sums.re[range.clone()], re),
+                (&mut sums.trunc[range.clone()], trunc),
+                (&mut sums.mass[range], mass),
+            ] {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+            }
+            at += re.len();
+        }
+    }
+}
+
+impl Sums {
+    /// Zero sums of `len` values (targets times channels).
+    pub fn zero(len: usize) -> Self {
+        Sums {
+            re: zeroed(len),
+            trunc: zeroed(len),
+            mass: zeroed(len),
+        }
     }
 }
 
@@ -681,6 +732,9 @@ impl Sources {
         build_sources(z, perm, 0, n, nodes);
         let gather = |v: &[f64], out: &mut Vec<f64>| {
             out.clear();
+            // (Reserved at once: grown pole by pole, a batch of this size is copied some
+            // twenty times over, into fresh pages each time.)
+            out.reserve(n * nc);
             for &i in perm.iter() {
                 out.extend_from_slice(&v[i * nc..(i + 1) * nc]);
             }
@@ -690,6 +744,7 @@ impl Sources {
         gather(mass, &mut self.mass);
         let mass = &self.mass;
         self.z.clear();
+        self.z.reserve(n);
         self.z.extend(perm.iter().map(|&i| z[i]));
         let node_mass = &mut self.node_mass;
         node_mass.clear();
