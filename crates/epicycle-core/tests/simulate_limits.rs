@@ -283,6 +283,26 @@ fn loads_beyond_the_linear_model_are_refused_with_the_rule() {
             "{e}"
         );
     }
+    // A transmission error beyond a module, the forced response's rule (one peak named
+    // alone, one of several by its harmonic).
+    let mut s = short(1500.0);
+    s.transmission_error = vec![2e-3];
+    let e = invalid(&g, &s);
+    assert!(
+        e.contains("transmission_error: the unloaded transmission error must be from 0 to the smallest module (1.917 mm), got 0.002 m"),
+        "{e}"
+    );
+    s.transmission_error = vec![1e-6, -1e-6];
+    assert!(
+        invalid(&g, &s).contains("transmission_error[2]"),
+        "{}",
+        invalid(&g, &s)
+    );
+    s.transmission_error = vec![1.9e-3];
+    assert!(
+        simulate::simulate(&g, &g.a, &s, &|_| {}).is_ok(),
+        "1.9 mm is in range"
+    );
     // Noise levels outside [-100, 300] dB mean nothing.
     for snr in [-101.0, -1e30, 301.0, f64::MAX] {
         let mut s = short(1500.0);

@@ -263,34 +263,7 @@ pub fn option_errors(g: &Gearbox, s: &AnalysisSettings, o: &ResponseOptions) -> 
             ),
         ));
     }
-    let te_limit = crate::simulate::deflection_limit(g);
-    let one = o.transmission_error.len() == 1;
-    for (l, a) in o.transmission_error.iter().enumerate() {
-        let path = if one {
-            "transmission_error".to_string()
-        } else {
-            format!("transmission_error[{}]", l + 1)
-        };
-        if !(a.is_finite() && (0.0..=te_limit).contains(a)) {
-            e.push(FieldError::new(
-                path,
-                format!("{} m", short_number(*a)),
-                format!(
-                    "the unloaded transmission error must be from 0 to the smallest module ({} mm)",
-                    crate::simulate::sig(te_limit * 1e3)
-                ),
-            ));
-        } else if l + 1 > o.harmonics && *a != 0.0 {
-            e.push(FieldError::new(
-                path,
-                format!("{} m at mesh harmonic {}", short_number(*a), l + 1),
-                format!(
-                    "above the {} mesh harmonics kept: raise the harmonics or leave it out",
-                    o.harmonics
-                ),
-            ));
-        }
-    }
+    crate::simulate::transmission_error_errors(g, &o.transmission_error, o.harmonics, &mut e);
     let q = s.mesh_variation.damage_period(g) as usize;
     if !(1..=MAX_HARMONICS).contains(&o.harmonics) {
         e.push(FieldError::new(

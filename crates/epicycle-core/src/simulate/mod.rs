@@ -93,6 +93,48 @@ pub fn deflection_limit(g: &Gearbox) -> f64 {
     g.sun.module().min(g.planet.module()).min(g.ring.module())
 }
 
+/// The errors of the unloaded transmission error's peaks at the mesh harmonics
+/// (`peaks[l]` at harmonic `l + 1`, m), the same for the forced response and the
+/// simulation: each from 0 to [`deflection_limit`], and none above the `harmonics` kept.
+/// A single peak is named `transmission_error`, one of several `transmission_error[l]`.
+pub(crate) fn transmission_error_errors(
+    g: &Gearbox,
+    peaks: &[f64],
+    harmonics: usize,
+    e: &mut Vec<FieldError>,
+) {
+    let limit = deflection_limit(g);
+    for (l, a) in peaks.iter().enumerate() {
+        let path = if peaks.len() == 1 {
+            "transmission_error".to_string()
+        } else {
+            format!("transmission_error[{}]", l + 1)
+        };
+        if !(a.is_finite() && (0.0..=limit).contains(a)) {
+            e.push(FieldError::new(
+                path,
+                format!("{} m", crate::gearbox::short_number(*a)),
+                format!(
+                    "the unloaded transmission error must be from 0 to the smallest module ({} mm)",
+                    sig(limit * 1e3)
+                ),
+            ));
+        } else if l + 1 > harmonics && *a != 0.0 {
+            e.push(FieldError::new(
+                path,
+                format!(
+                    "{} m at mesh harmonic {}",
+                    crate::gearbox::short_number(*a),
+                    l + 1
+                ),
+                format!(
+                    "above the {harmonics} mesh harmonics kept: raise the harmonics or leave it out"
+                ),
+            ));
+        }
+    }
+}
+
 const TAU: f64 = std::f64::consts::TAU;
 
 /// Stiffness states whose one-step maps are kept (in phase, a healthy gearbox has three or
@@ -622,7 +664,7 @@ fn settings_errors(
     let mut e = Vec::new();
     let (rate_ok, steps_ok) = run_length_errors(g, model, s, highest_natural_hz, &mut e);
     speed_errors(g, s, rate_ok && steps_ok, &mut e);
-    signal_errors(s, &mut e);
+    signal_errors(g, s, &mut e);
     fault_errors(g, model, s, &mut e);
     e
 }
@@ -753,21 +795,9 @@ fn speed_errors(g: &Gearbox, s: &SimulationSettings, rate_ok: bool, e: &mut Vec<
 }
 
 /// The input torque, the noise and the sensor.
-fn signal_errors(s: &SimulationSettings, e: &mut Vec<FieldError>) {
-    let one = s.transmission_error.len() == 1;
-    for (l, a) in s.transmission_error.iter().enumerate() {
-        if !(a.is_finite() && (0.0..1e-2).contains(a)) {
-            e.push(FieldError::new(
-                if one {
-                    "transmission_error".to_string()
-                } else {
-                    format!("transmission_error[{}]", l + 1)
-                },
-                format!("{} m", num(*a)),
-                "must be from 0 to 10 mm",
-            ));
-        }
-    }
+fn signal_errors(g: &Gearbox, s: &SimulationSettings, e: &mut Vec<FieldError>) {
+    // (Every harmonic of the simulated error is integrated: none is above those kept.)
+    transmission_error_errors(g, &s.transmission_error, usize::MAX, e);
     if let Some(b) = s.contact.and_then(|c| c.backlash) {
         if !(b.is_finite() && b > 0.0 && b < 1e-2) {
             e.push(FieldError::new(
