@@ -8,7 +8,9 @@ use epicycle_core::modal::rotating::{
 use epicycle_core::modal::{self, Modes};
 use epicycle_core::model::equations::{self, Equations};
 use epicycle_core::perturbation::{self, response::FrequencyResponse, ResonanceAnalysis};
-use epicycle_core::response::{self, ForcedResponse, ResponseOptions};
+use epicycle_core::response::{
+    self, ContactOptions, ContactResponse, ForcedResponse, ResponseOptions,
+};
 use epicycle_core::signal::{self, Spectrum};
 use epicycle_core::simulate::{self, Simulation, SimulationSettings};
 use epicycle_core::stability::{self, map::StabilityMap};
@@ -85,6 +87,11 @@ pub struct Results {
     /// The forced response under the simulation's torque over the stability map's speeds
     /// (`epicycle response`), or why it was left out.
     pub forced: Result<ForcedResponse, String>,
+    /// The periodic orbits with tooth contact loss over the same speeds
+    /// (`epicycle response --contact`), traced where the linear response loses contact at
+    /// some speed (its result does not hold there) or the simulation asks for contact;
+    /// `None` otherwise, and the reason where the continuation failed.
+    pub contact: Option<Result<ContactResponse, String>>,
     /// Load sharing with manufacturing errors (`epicycle load-sharing`), or why it was
     /// left out.
     pub load_sharing: Result<LoadSharingSummary, String>,
@@ -347,12 +354,13 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
     progress("modes against carrier speed", 0.9);
     let carrier_sweep = carrier_sweep(&model, g, s).map_err(analysis("carrier-speed sweep"))?;
     progress("forced response", 0.95);
-    let forced = forced(g, a, s, settings.input_torque)?;
+    let (forced, contact) = forced(g, a, s, &settings)?;
     let load_sharing = load_sharing(g, &model, settings.input_torque);
 
     Ok(Results {
         carrier_sweep,
         forced,
+        contact,
         load_sharing,
         gearbox: g.clone(),
         settings: a.clone(),
@@ -388,35 +396,60 @@ fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
 /// Speeds of the forced response.
 const FORCED_POINTS: usize = 400;
 
-/// The forced response over the stability map's speed range at `torque` (100 N m when the
-/// simulation runs unloaded), with the default harmonics; left out, with the reason, for a
-/// damaged tooth (its long base period makes the balance too large for a report).
+/// The forced response over the stability map's speed range under the simulation's torque
+/// (100 N m when the simulation runs unloaded) and transmission error, with the default
+/// harmonics; left out, with the reason, for a damaged tooth (its long base period makes
+/// the balance too large for a report). Where the linear response loses contact at some
+/// speed, or the simulation asks for contact, also the periodic orbits with contact loss
+/// (and the simulation's backlash) over the same range.
+#[allow(clippy::type_complexity)]
 fn forced(
     g: &Gearbox,
     a: &AnalysisSettings,
     s: &Settings,
-    torque: f64,
-) -> Result<Result<ForcedResponse, String>, ReportError> {
+    sim: &SimulationSettings,
+) -> Result<
+    (
+        Result<ForcedResponse, String>,
+        Option<Result<ContactResponse, String>>,
+    ),
+    ReportError,
+> {
     let q = a.mesh_variation.damage_period(g);
     if q > 1 {
-        return Ok(Err(format!(
-            "The damaged tooth makes the base period {q} mesh periods long, and the balance \
-             {q} times larger per harmonic: too large for the report. Run `epicycle response` \
-             with few harmonics (docs/forced-response.md)."
-        )));
+        return Ok((
+            Err(format!(
+                "The damaged tooth makes the base period {q} mesh periods long, and the balance \
+                 {q} times larger per harmonic: too large for the report. Run `epicycle response` \
+                 with few harmonics (docs/forced-response.md)."
+            )),
+            None,
+        ));
     }
-    let torque = if torque > 0.0 { torque } else { 100.0 };
+    let torque = if sim.input_torque > 0.0 {
+        sim.input_torque
+    } else {
+        100.0
+    };
     let o = ResponseOptions {
         torque,
+        transmission_error: sim.transmission_error.clone(),
         ..ResponseOptions::new(linspace(
             s.stability_rpm.0,
             s.stability_rpm.1,
             FORCED_POINTS,
         ))
     };
-    response::forced_response(g, a, &o, &|_| {})
-        .map(Ok)
-        .map_err(analysis("forced response"))
+    let linear =
+        response::forced_response(g, a, &o, &|_| {}).map_err(analysis("forced response"))?;
+    let contact = (sim.contact.is_some() || linear.contact_loss.iter().any(|x| *x)).then(|| {
+        let c = ContactOptions {
+            backlash: sim.contact.and_then(|c| c.backlash),
+            ..ContactOptions::default()
+        };
+        response::contact_response(g, a, &o, &c).map_err(|e| e.to_string())
+    });
+    Ok((Ok(linear), contact))
 }
 
 /// The load factor of each kind of error alone ([`LOAD_SHARING_ERROR`] on planet 1, or the

@@ -969,8 +969,32 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
     };
     let sun = family(false);
     let ring = family(true);
-    let top = sun.iter().chain(&ring).map(|p| p.1).fold(1.0, f64::max);
-    let bottom = sun.iter().chain(&ring).map(|p| p.1).fold(1.0, f64::min);
+    // The orbits with contact loss, in branch order (a fold turns the line back).
+    let contact = match &r.contact {
+        Some(Ok(c)) => Some(c),
+        _ => None,
+    };
+    let branch: Vec<(f64, f64)> = contact
+        .map(|c| {
+            c.sun_rpm
+                .iter()
+                .zip(&c.dynamic_factor)
+                .map(|(s, k)| (*s, *k))
+                .collect()
+        })
+        .unwrap_or_default();
+    let top = sun
+        .iter()
+        .chain(&ring)
+        .chain(&branch)
+        .map(|p| p.1)
+        .fold(1.0, f64::max);
+    let bottom = sun
+        .iter()
+        .chain(&ring)
+        .chain(&branch)
+        .map(|p| p.1)
+        .fold(1.0, f64::min);
     let pad = 0.08 * (top - bottom).max(1e-6);
     let mut series = vec![
         Series {
@@ -986,6 +1010,26 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
             mark: Mark::Line,
         },
     ];
+    if let Some(c) = contact {
+        series.push(Series {
+            name: "with contact loss (largest mesh)".into(),
+            points: branch,
+            colour: 4,
+            mark: Mark::Line,
+        });
+        if !c.folds.is_empty() {
+            series.push(Series {
+                name: "folds (a sweep jumps)".into(),
+                points: c
+                    .folds
+                    .iter()
+                    .map(|x| (x.sun_rpm, x.dynamic_factor))
+                    .collect(),
+                colour: 5,
+                mark: Mark::Dot,
+            });
+        }
+    }
     if let Some(u) = &f.unstable {
         let points: Vec<(f64, f64)> = f
             .sun_rpm
@@ -1031,8 +1075,20 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
          the sun-planet and of the ring-planet meshes against sun speed, under {} N m \
          (`epicycle response`: harmonic balance of the time-varying mesh stiffness, {} mesh \
          harmonics, {} waveform, eps {}, damping ratio {}). Each labelled peak names the mode \
-         group and the mesh order that carry most of its dynamic deflection.",
-        f.torque_nm, f.harmonics, f.waveform, f.eps, f.damping_ratio
+         group and the mesh order that carry most of its dynamic deflection.{}",
+        f.torque_nm,
+        f.harmonics,
+        f.waveform,
+        f.eps,
+        f.damping_ratio,
+        if contact.is_some() {
+            " The linear response loses contact, so the periodic orbits with the contact law \
+             (a mesh carries force only in compression; `epicycle response --contact`) are \
+             drawn too, in branch order: where the branch folds back, an up-sweep and a \
+             down-sweep jump at different speeds."
+        } else {
+            ""
+        }
     );
     let first = (
         "Dynamic factor against speed".into(),

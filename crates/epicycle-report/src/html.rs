@@ -694,12 +694,18 @@ fn forced_response_section(o: &mut String, r: &Results) {
     let _ = writeln!(
         o,
         "<p>The steady periodic response under {} N m on the sun, at {} sun speeds from \
-         {lo:.0} to {hi:.0} rpm, by harmonic balance of the time-varying mesh stiffness \
+         {lo:.0} to {hi:.0} rpm, by harmonic balance of the time-varying mesh stiffness{} \
          ({} mesh harmonics, {} unknowns per speed; <code>epicycle response</code>, \
          docs/forced-response.md). The dynamic factor K_v is the largest dynamic mesh force \
          over the mean static force; the largest truncation estimate is {:.1e}.</p>",
         f.torque_nm,
         f.sun_rpm.len(),
+        epicycle_io::output::response::transmission_error_text(&f.transmission_error_harmonics_m)
+            .map(|t| format!(
+                " and the simulation's unloaded transmission error ({}) on every mesh",
+                esc(&t)
+            ))
+            .unwrap_or_default(),
         f.harmonics,
         f.unknowns,
         f.truncation.iter().copied().fold(0.0, f64::max)
@@ -775,6 +781,83 @@ fn forced_response_section(o: &mut String, r: &Results) {
             b.static_force_n,
             mx,
             f.sun_rpm[j]
+        );
+    }
+    o.push_str("</table>\n");
+    if let Some(c) = &r.contact {
+        contact_section(o, f, c);
+    }
+}
+
+/// The periodic orbits with tooth contact loss beside the linear response.
+fn contact_section(
+    o: &mut String,
+    linear: &epicycle_core::response::ForcedResponse,
+    c: &Result<epicycle_core::response::ContactResponse, String>,
+) {
+    o.push_str("<h3 id=\"contact\">Tooth contact loss</h3>\n");
+    let c = match c {
+        Ok(c) => c,
+        Err(why) => {
+            let _ = writeln!(o, "<p>The contact analysis failed: {}</p>", esc(why));
+            return;
+        }
+    };
+    let lost = linear.contact_loss.iter().filter(|x| **x).count();
+    let why = if lost > 0 {
+        format!(
+            "At {lost} of the linear response's speeds a mesh force falls below zero, so the \
+             periodic orbits were traced again"
+        )
+    } else {
+        "The simulation asks for contact, so the periodic orbits were traced again".into()
+    };
+    let separating = c.separated.iter().filter(|x| **x > 0.0).count();
+    let (j, top) = epicycle_core::response::largest(&c.dynamic_factor);
+    let worst: Vec<f64> = (0..linear.sun_rpm.len())
+        .map(|k| {
+            linear
+                .meshes
+                .iter()
+                .map(|m| m.dynamic_factor[k])
+                .fold(f64::NEG_INFINITY, f64::max)
+        })
+        .collect();
+    let (jl, top_linear) = epicycle_core::response::largest(&worst);
+    let _ = writeln!(
+        o,
+        "<p>{why} with the contact law: a mesh carries force only in compression{} \
+         (harmonic balance with arclength continuation from {:.0} to {:.0} rpm, {} samples a \
+         period, Floquet stability along the branch; <code>epicycle response --contact</code>, \
+         docs/forced-response.md). Of its {} orbits, {separating} have a mesh out of contact \
+         over part of the period. The largest K_v is {top:.4} at {:.0} rpm; the linear \
+         response's is {top_linear:.4} at {:.0} rpm.</p>",
+        match c.backlash_m {
+            Some(b) => format!(", the back flanks meeting after {:.1} um", b * 1e6),
+            None => ", with no back-flank contact".into(),
+        },
+        c.sun_rpm.first().copied().unwrap_or(0.0),
+        c.sun_rpm.last().copied().unwrap_or(0.0),
+        c.samples,
+        c.sun_rpm.len(),
+        c.sun_rpm[j],
+        linear.sun_rpm[jl],
+    );
+    if let Some(n) = epicycle_io::output::response::contact_unresolved_note(c) {
+        let _ = writeln!(o, "<p><strong>Note:</strong> {}</p>", esc(&n));
+    }
+    head(o, &["fold at sun rpm", "mesh Hz", "K_v", "the jump of"]);
+    if c.folds.is_empty() {
+        o.push_str("<tr><td colspan=\"4\">no fold: one orbit at every speed, no jump</td></tr>\n");
+    }
+    for f in &c.folds {
+        let _ = writeln!(
+            o,
+            "<tr><td>{:.1}</td><td>{:.2}</td><td>{:.4}</td><td>{}</td></tr>",
+            f.sun_rpm,
+            f.mesh_hz,
+            f.dynamic_factor,
+            esc(&f.sweep)
         );
     }
     o.push_str("</table>\n");

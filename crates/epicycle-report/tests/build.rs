@@ -65,6 +65,45 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
         .all(|(i, _)| r.html[i..].starts_with("http://www.w3.org/")));
     // The consistency warnings of Table 1 are listed.
     assert!(r.html.contains("ring.teeth: Z_r = 73"));
+    // The teeth stay in contact at every speed (eps 1e-3): no contact analysis.
+    assert!(!r.html.contains("Tooth contact loss"));
+}
+
+/// A gearbox whose linear response loses contact gets the periodic orbits with the contact
+/// law beside it: the paper's gearbox with a cosine variation of eps 0.2 and 2 % damping,
+/// whose branch folds at 164.0 rpm (down-sweep) and 211.5 rpm (up-sweep), the folds the
+/// contact validation finds on the same setting by its own continuation
+/// (`a_slow_sweep_shows_the_hysteresis_of_the_balance` in epicycle-io's validation).
+#[test]
+fn a_response_that_loses_contact_gets_its_orbits_with_contact_loss() {
+    let text = epicycle_io::examples::find("paper")
+        .unwrap()
+        .toml
+        .replace("damping_ratio = 0.01", "damping_ratio = 0.02")
+        + "\n[mesh_variation]\nwaveform = \"cosine\"\neps = 0.2\n";
+    let loaded = epicycle_io::load_str(&text, "light").unwrap();
+    let mut s = quick(&loaded);
+    s.range_rpm = (0.0, 300.0);
+    s.stability_rpm = Settings::stability_range(s.range_rpm);
+    let r = build(&loaded, &s, &|_, _| {}).unwrap();
+    let h = &r.html;
+    assert!(h.contains("<h3 id=\"contact\">Tooth contact loss</h3>"));
+    assert!(h.contains("a mesh force falls below zero, so the periodic orbits were traced again"));
+    for fold in [
+        "<tr><td>211.5</td><td>61.66</td>",
+        "<td>up-sweep</td>",
+        "<tr><td>164.0</td><td>47.82</td>",
+        "<td>down-sweep</td>",
+    ] {
+        assert!(h.contains(fold), "{fold}");
+    }
+    let figure = r
+        .figures
+        .iter()
+        .find(|f| f.name == "forced-response")
+        .unwrap();
+    assert!(figure.caption.contains("The linear response loses contact"));
+    assert!(h.contains("with contact loss (largest mesh)"));
 }
 
 #[test]

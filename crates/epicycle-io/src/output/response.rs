@@ -63,7 +63,7 @@ fn unstable_note(r: &ForcedResponse) -> Option<String> {
 
 /// `0.500 um (peak) at the mesh frequency` or `2.000, 0.500 um (peaks) at mesh harmonics 1,
 /// 2`; `None` without an error.
-fn transmission_error_text(peaks: &[f64]) -> Option<String> {
+pub fn transmission_error_text(peaks: &[f64]) -> Option<String> {
     if peaks.iter().all(|a| *a == 0.0) {
         return None;
     }
@@ -247,6 +247,20 @@ pub fn response_csv(p: &Provenance, r: &ForcedResponse) -> String {
 
 /// The table of `epicycle response --contact`: the settings, the folds (the jumps of an up-
 /// and a down-sweep) and about fifty orbits along the branch.
+/// The note on the orbits that lose contact with harmonics below the highest natural
+/// frequency (approximate there), if any.
+pub fn contact_unresolved_note(r: &ContactResponse) -> Option<String> {
+    let unresolved = r.resolved.iter().filter(|x| !**x).count();
+    (unresolved > 0).then(|| {
+        format!(
+            "{unresolved} of {} orbits lose contact with harmonics below the highest natural frequency ({:.0} Hz): each loss of contact rings every mode, and those orbits are approximate (on the paper's gearbox with 16 harmonics, within 0.3 % of the dynamic deflection of a time integration); raise --harmonics for the exact orbit, at a cost that grows as their cube",
+            r.sun_rpm.len(),
+            r.highest_natural_hz
+        )
+    })
+}
+
+/// The orbits with contact loss as a text table: settings, folds and about fifty orbits.
 pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
     let mut o = p.table_title(
         "periodic orbits with nonlinear contact (harmonic balance, arclength continuation)",
@@ -269,13 +283,8 @@ pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
             "unloaded transmission error {te} on every mesh (contact while the deflection exceeds it)\n"
         ));
     }
-    let unresolved = r.resolved.iter().filter(|x| !**x).count();
-    if unresolved > 0 {
-        o.push_str(&format!(
-            "note: {unresolved} of {} orbits lose contact with harmonics below the highest natural frequency ({:.0} Hz): each loss of contact rings every mode, and those orbits are approximate (on the paper's gearbox with 16 harmonics, within 0.3 % of the dynamic deflection of a time integration); raise --harmonics for the exact orbit, at a cost that grows as their cube\n",
-            r.sun_rpm.len(),
-            r.highest_natural_hz
-        ));
+    if let Some(note) = contact_unresolved_note(r) {
+        o.push_str(&format!("note: {note}\n"));
     }
     o.push_str("\nfolds (where a sweep jumps to the other stable branch):\n");
     if r.folds.is_empty() {
