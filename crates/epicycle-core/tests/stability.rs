@@ -675,8 +675,9 @@ fn pruned_combinations_give_the_same_prediction() {
                 "{f} Hz: {some} vs {all}"
             );
         }
-        // Measured: 30 % to 60 % of the combinations kept with damping (those of the
-        // slowest mode keep wide bands: they approach the slowest decay from above).
+        // Measured at a margin of 1e-12: 30 % to 60 % of the combinations kept with
+        // damping (those of the slowest mode keep wide bands: they approach the slowest
+        // decay from above).
         if zeta > 0.0 {
             assert!(
                 kept < relevant.combinations.len() * freqs.len(),

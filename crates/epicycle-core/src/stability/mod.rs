@@ -811,8 +811,11 @@ pub const SMOOTH_SWEEP_STEPS: usize = 64;
 
 /// Relative margin of [`ParametricSystem::combinations_near`]: a combination is left out
 /// at a speed where it cannot raise the predicted growth rate above the slowest modal
-/// decay by more than this fraction of it.
-pub const GROWTH_PRUNING: f64 = 1e-12;
+/// decay by more than this fraction of it. (The first-order prediction's own error is far
+/// larger; with a smaller margin the combinations of the slowest mode, which approach the
+/// slowest decay from above, keep bands over most of the speeds, at a sixth of a damaged
+/// map's time for nothing.)
+pub const GROWTH_PRUNING: f64 = 1e-6;
 
 /// Eigenvector matrices worse conditioned than this fall back to the matrix exponential.
 const SWEEP_CONDITION_LIMIT: f64 = 1e7;
