@@ -983,18 +983,11 @@ fn forced_response(r: &Results) -> Option<(Titled, Titled)> {
                 .collect()
         })
         .unwrap_or_default();
-    let top = sun
+    let (bottom, top) = sun
         .iter()
         .chain(&ring)
         .chain(&branch)
-        .map(|p| p.1)
-        .fold(1.0, f64::max);
-    let bottom = sun
-        .iter()
-        .chain(&ring)
-        .chain(&branch)
-        .map(|p| p.1)
-        .fold(1.0, f64::min);
+        .fold((1.0f64, 1.0f64), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
     let pad = 0.08 * (top - bottom).max(1e-6);
     let mut series = vec![
         Series {
