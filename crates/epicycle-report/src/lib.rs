@@ -61,6 +61,17 @@ pub struct Settings {
     pub sample_rate: f64,
     /// Faults of the simulation.
     pub faults: Vec<Fault>,
+    /// Input torque of the simulation and the forced response, N m: the file's
+    /// `[simulation]` torque, or the simulation's default (100 N m). (At 0 the simulation
+    /// runs unloaded and the forced response takes 100 N m.)
+    pub torque: f64,
+    /// Unloaded transmission error of every mesh at the mesh harmonics, m (peaks); from the
+    /// file's `[simulation]`.
+    pub transmission_error: Vec<f64>,
+    /// Nonlinear tooth contact in the simulation (and the forced response's orbits with
+    /// contact loss traced whatever the linear response does); from the file's
+    /// `[simulation]` `contact` and `backlash`.
+    pub contact: Option<epicycle_core::response::nonlinear::Contact>,
     /// Spectrum peaks to label.
     pub peaks: usize,
     /// FE results (`fe.json` of `epicycle fe -o DIR`), with the path they came from.
@@ -73,7 +84,8 @@ pub struct Settings {
 impl Settings {
     /// The defaults for a gearbox file: its operating speed (or 1500 rpm), its speed range
     /// (or 0 to 6000 rpm, at least twice the operating speed), eps 0 to 0.3 on a 60 x 60
-    /// grid, 5 mesh harmonics, 1 s of signal at 51.2 kHz without faults, 10 peaks.
+    /// grid, 5 mesh harmonics, 1 s of signal at 51.2 kHz without faults, 10 peaks; the
+    /// torque, transmission error and contact of the file's `[simulation]`.
     pub fn for_loaded(loaded: &Loaded, fe: Option<(PathBuf, serde_json::Value)>) -> Settings {
         let to_rpm = 60.0 / std::f64::consts::TAU;
         let speed = loaded.settings.speed;
@@ -103,6 +115,16 @@ impl Settings {
             duration: 1.0,
             sample_rate: 51_200.0,
             faults: Vec::new(),
+            torque: loaded
+                .simulation
+                .torque
+                .unwrap_or_else(|| SimulationSettings::new(speed_rpm).input_torque),
+            transmission_error: loaded.simulation.transmission_error.clone(),
+            contact: loaded.simulation.contact.unwrap_or(false).then_some(
+                epicycle_core::response::nonlinear::Contact {
+                    backlash: loaded.simulation.backlash,
+                },
+            ),
             peaks: 10,
             fe,
             diagnosis: None,
@@ -187,6 +209,9 @@ impl Settings {
         s.duration = self.duration;
         s.sample_rate = self.sample_rate;
         s.faults = self.faults.clone();
+        s.input_torque = self.torque;
+        s.transmission_error = self.transmission_error.clone();
+        s.contact = self.contact;
         s
     }
 }

@@ -69,6 +69,35 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
     assert!(!r.html.contains("Tooth contact loss"));
 }
 
+/// The report takes the file's `[simulation]` torque, transmission error and contact: the
+/// forced response says so, and with contact asked the orbits with contact loss are traced
+/// although the linear response keeps contact (one orbit at every speed, no fold).
+#[test]
+fn the_report_takes_the_files_load_transmission_error_and_contact() {
+    let text = epicycle_io::examples::find("paper")
+        .unwrap()
+        .toml
+        .to_string()
+        + "\n[simulation]\ntorque = \"200 N m\"\ntransmission_error = \"0.5 um\"\ncontact = true\n";
+    let loaded = epicycle_io::load_str(&text, "te").unwrap();
+    let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
+    assert!(r.html.contains(
+        "and the simulation's unloaded transmission error (0.500 um (peak) at the mesh frequency) on every mesh"
+    ));
+    assert!(r
+        .html
+        .contains("The steady periodic response under 200 N m on the sun"));
+    assert!(r
+        .html
+        .contains("The simulation asks for contact, so the periodic orbits were traced again"));
+    assert!(r
+        .html
+        .contains("no fold: one orbit at every speed, no jump"));
+    let plain = epicycle_io::examples::default_gearbox();
+    let p = build(&plain, &quick(&plain), &|_, _| {}).unwrap();
+    assert!(!p.html.contains("unloaded transmission error ("));
+}
+
 /// A gearbox whose linear response loses contact gets the periodic orbits with the contact
 /// law beside it: the paper's gearbox with a cosine variation of eps 0.2 and 2 % damping,
 /// whose branch folds at 164.0 rpm (down-sweep) and 211.5 rpm (up-sweep), the folds the
