@@ -803,6 +803,10 @@ fn contact_section(
             return;
         }
     };
+    if c.sun_rpm.is_empty() || linear.sun_rpm.is_empty() {
+        o.push_str("<p>The continuation gave no orbit.</p>\n");
+        return;
+    }
     let lost = linear.contact_loss.iter().filter(|x| **x).count();
     let why = if lost > 0 {
         format!(
