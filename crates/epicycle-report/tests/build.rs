@@ -10,6 +10,17 @@ fn quick(loaded: &epicycle_io::Loaded) -> Settings {
     s
 }
 
+/// The paper's example file, edited by `edit`, loaded under `name`.
+fn paper_file(name: &str, edit: impl FnOnce(String) -> String) -> epicycle_io::Loaded {
+    let text = edit(
+        epicycle_io::examples::find("paper")
+            .unwrap()
+            .toml
+            .to_string(),
+    );
+    epicycle_io::load_str(&text, name).unwrap()
+}
+
 #[test]
 fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
     let loaded = epicycle_io::examples::default_gearbox();
@@ -74,12 +85,9 @@ fn the_paper_case_has_every_figure_inline_and_the_papers_values_beside_ours() {
 /// although the linear response keeps contact (one orbit at every speed, no fold).
 #[test]
 fn the_report_takes_the_files_load_transmission_error_and_contact() {
-    let text = epicycle_io::examples::find("paper")
-        .unwrap()
-        .toml
-        .to_string()
-        + "\n[simulation]\ntorque = \"200 N m\"\ntransmission_error = \"0.5 um\"\ncontact = true\n";
-    let loaded = epicycle_io::load_str(&text, "te").unwrap();
+    let loaded = paper_file("te", |t| {
+        t + "\n[simulation]\ntorque = \"200 N m\"\ntransmission_error = \"0.5 um\"\ncontact = true\n"
+    });
     let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
     assert!(r.html.contains(
         "and the simulation's unloaded transmission error (0.500 um (peak) at the mesh frequency) on every mesh"
@@ -105,12 +113,10 @@ fn the_report_takes_the_files_load_transmission_error_and_contact() {
 /// (`a_slow_sweep_shows_the_hysteresis_of_the_balance` in epicycle-io's validation).
 #[test]
 fn a_response_that_loses_contact_gets_its_orbits_with_contact_loss() {
-    let text = epicycle_io::examples::find("paper")
-        .unwrap()
-        .toml
-        .replace("damping_ratio = 0.01", "damping_ratio = 0.02")
-        + "\n[mesh_variation]\nwaveform = \"cosine\"\neps = 0.2\n";
-    let loaded = epicycle_io::load_str(&text, "light").unwrap();
+    let loaded = paper_file("light", |t| {
+        t.replace("damping_ratio = 0.01", "damping_ratio = 0.02")
+            + "\n[mesh_variation]\nwaveform = \"cosine\"\neps = 0.2\n"
+    });
     let mut s = quick(&loaded);
     s.range_rpm = (0.0, 300.0);
     s.stability_rpm = Settings::stability_range(s.range_rpm);
@@ -259,12 +265,9 @@ fn the_spectrum_marks_the_family_of_the_simulated_fault() {
 
 /// The paper's gearbox with the tooth geometry (`[gears]`).
 fn geared() -> epicycle_io::Loaded {
-    let text = epicycle_io::examples::find("paper")
-        .unwrap()
-        .toml
-        .to_string()
-        + "\n[gears]\nface_width = \"20 mm\"\n[gears.ring]\ntip_shortening = 0.15\n";
-    epicycle_io::load_str(&text, "geared").unwrap()
+    paper_file("geared", |t| {
+        t + "\n[gears]\nface_width = \"20 mm\"\n[gears.ring]\ntip_shortening = 0.15\n"
+    })
 }
 
 /// The stiffness figure's illustrative damage: with the tooth geometry a 1 mm root crack
