@@ -431,7 +431,7 @@ fn forced(
     } else {
         100.0
     };
-    let o = ResponseOptions {
+    let mut o = ResponseOptions {
         torque,
         transmission_error: sim.transmission_error.clone(),
         ..ResponseOptions::new(linspace(
@@ -440,6 +440,10 @@ fn forced(
             FORCED_POINTS,
         ))
     };
+    // The balance keeps every harmonic of the simulation's transmission error (the
+    // simulation integrates them all).
+    let last = sim.transmission_error.iter().rposition(|a| *a != 0.0);
+    o.harmonics = o.harmonics.max(last.map_or(0, |l| l + 1));
     let linear =
         response::forced_response(g, a, &o, &|_| {}).map_err(analysis("forced response"))?;
     let contact = (sim.contact.is_some() || linear.contact_loss.iter().any(|x| *x)).then(|| {

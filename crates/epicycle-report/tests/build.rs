@@ -106,6 +106,26 @@ fn the_report_takes_the_files_load_transmission_error_and_contact() {
     assert!(!p.html.contains("unloaded transmission error ("));
 }
 
+/// A transmission error with more harmonics than the forced response keeps by default (12)
+/// raises the harmonics the report's balance keeps, rather than failing the report.
+#[test]
+fn the_report_keeps_every_harmonic_of_the_files_transmission_error() {
+    let peaks: Vec<String> = (1..=14)
+        .map(|l| format!("\"{} um\"", 0.1 / l as f64))
+        .collect();
+    let loaded = paper_file("te14", |t| {
+        t + &format!(
+            "\n[simulation]\ntransmission_error = [{}]\n",
+            peaks.join(", ")
+        )
+    });
+    let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
+    assert!(r.html.contains("(14 mesh harmonics,"), "harmonics kept");
+    assert!(r
+        .html
+        .contains("at mesh harmonics 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14"));
+}
+
 /// A gearbox whose linear response loses contact gets the periodic orbits with the contact
 /// law beside it: the paper's gearbox with a cosine variation of eps 0.2 and 2 % damping,
 /// whose branch folds at 164.0 rpm (down-sweep) and 211.5 rpm (up-sweep), the folds the
