@@ -120,11 +120,7 @@ impl Settings {
                 .torque
                 .unwrap_or_else(|| SimulationSettings::new(speed_rpm).input_torque),
             transmission_error: loaded.simulation.transmission_error.clone(),
-            contact: loaded.simulation.contact.unwrap_or(false).then_some(
-                epicycle_core::response::nonlinear::Contact {
-                    backlash: loaded.simulation.backlash,
-                },
-            ),
+            contact: loaded.simulation.contact_law(),
             peaks: 10,
             fe,
             diagnosis: None,

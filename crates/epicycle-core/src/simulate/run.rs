@@ -227,6 +227,14 @@ fn sense_of(d: f64) -> f64 {
     }
 }
 
+/// Every mesh's flanks' approach `d - e` at `x`, turned by its `sense`, into `out` (a
+/// buffer of the contact states, reused at every step).
+fn approach(meshes: &Meshes, sense: &[f64], x: &[f64], e: &[f64], out: &mut [f64]) {
+    for (o, (((_, form), sg), ei)) in out.iter_mut().zip(meshes.terms.iter().zip(sense).zip(e)) {
+        *o = sg * (form.iter().map(|&(i, a)| a * x[i]).sum::<f64>() - ei);
+    }
+}
+
 /// A flank state's weights in a step: the stiffness's (0 apart) and the back flanks'.
 fn weights(f: Flank) -> (f64, f64) {
     match f {
@@ -555,23 +563,10 @@ impl Contacts {
                 })
                 .collect(),
         };
-        c.d0 = c.approach(meshes, x0, e);
+        approach(meshes, &c.sense, x0, e, &mut c.d0);
         c.state = c.d0.iter().map(|&d| law.flank(d)).collect();
         c.pure();
         c
-    }
-
-    /// Every mesh's flanks' approach `d - e` at `x`, turned by its sense.
-    fn approach(&self, meshes: &Meshes, x: &[f64], e: &[f64]) -> Vec<f64> {
-        meshes
-            .terms
-            .iter()
-            .zip(&self.sense)
-            .zip(e)
-            .map(|(((_, form), sg), ei)| {
-                sg * (form.iter().map(|&(i, a)| a * x[i]).sum::<f64>() - ei)
-            })
-            .collect()
     }
 
     /// The weights of the current states.
@@ -616,8 +611,8 @@ impl Contacts {
     fn crossed(&mut self, integ: &mut Newmark, meshes: &Meshes, h: f64, e: &[f64]) -> bool {
         self.e0.copy_from_slice(&self.e1);
         self.e1.copy_from_slice(e);
-        self.d0 = self.approach(meshes, &self.saved[0], &self.e0);
-        self.d1 = self.approach(meshes, &integ.x, &self.e1);
+        approach(meshes, &self.sense, &self.saved[0], &self.e0, &mut self.d0);
+        approach(meshes, &self.sense, &integ.x, &self.e1, &mut self.d1);
         let law = self.law;
         let new: Vec<Flank> = self.d1.iter().map(|&d| law.flank(d)).collect();
         let apart = |f: Flank| if f == Flank::Drive { 0.0 } else { 1.0 };

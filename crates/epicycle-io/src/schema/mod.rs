@@ -87,6 +87,14 @@ pub struct SimulationDefaults {
 }
 
 impl SimulationDefaults {
+    /// The contact law the file asks for (`contact = true`, with its `backlash`), or
+    /// `None` for linear meshes.
+    pub fn contact_law(&self) -> Option<epicycle_core::response::nonlinear::Contact> {
+        (self.contact == Some(true)).then_some(epicycle_core::response::nonlinear::Contact {
+            backlash: self.backlash,
+        })
+    }
+
     /// The simulation these defaults describe for gearbox `g` at sun speed `speed` (the
     /// `run_up` when the section gives one): every value the section leaves out at its
     /// documented default (1 s at 51.2 kHz, 100 N m, no faults, no noise, seed 1, modal
@@ -118,10 +126,7 @@ impl SimulationDefaults {
         s.housing = self.housing_modes(g);
         s.ring_modes = self.ring_modes.clone();
         s.extra_sensor_angles = self.extra_sensor_angles.clone();
-        s.contact =
-            (self.contact == Some(true)).then_some(epicycle_core::response::nonlinear::Contact {
-                backlash: self.backlash,
-            });
+        s.contact = self.contact_law();
         s.transmission_error = self.transmission_error.clone();
         s
     }
