@@ -154,6 +154,20 @@ impl HarmonicBalance {
     /// `k0_m c_{m,k-j}`; for the nonlinear one's Newton step, the harmonics of the
     /// tangent stiffness less its mean).
     pub fn matrix(&self, g: &[Vec<Vec<C64>>], weight: &dyn Fn(usize, i64) -> C64) -> Mat<f64> {
+        let diagonal: Vec<(usize, usize)> = (0..self.meshes.len()).map(|m| (m, m)).collect();
+        self.matrix_with(g, &diagonal, weight)
+    }
+
+    /// [`HarmonicBalance::matrix`] with couplings between coordinates: term `t = (a, b)`
+    /// of `terms` puts `d_{b,j}` into coordinate `a`'s force with `weight(t, k - j)` (a
+    /// two-dimensional spring, as a planet bearing with clearance, couples its two
+    /// directions).
+    pub fn matrix_with(
+        &self,
+        g: &[Vec<Vec<C64>>],
+        terms: &[(usize, usize)],
+        weight: &dyn Fn(usize, i64) -> C64,
+    ) -> Mat<f64> {
         let nm = self.meshes.len();
         let h = self.harmonics;
         let size = self.unknowns();
@@ -166,10 +180,10 @@ impl HarmonicBalance {
                 if k > 0 {
                     a[(row_im, self.col_im(nr, k))] += 1.0;
                 }
-                for m in 0..nm {
-                    let gk = g[k][nr][m];
+                for (t, &(mf, m)) in terms.iter().enumerate() {
+                    let gk = g[k][nr][mf];
                     // d_{m,0} is real.
-                    let a0 = gk * weight(m, ki);
+                    let a0 = gk * weight(t, ki);
                     a[(row_re, self.col_re(m, 0))] += a0.re;
                     if k > 0 {
                         a[(row_im, self.col_re(m, 0))] += a0.im;
@@ -177,8 +191,8 @@ impl HarmonicBalance {
                     for j in 1..=h {
                         let ji = j as i64;
                         // d_j = u + i v, d_-j = u - i v.
-                        let plus = gk * weight(m, ki - ji);
-                        let minus = gk * weight(m, ki + ji);
+                        let plus = gk * weight(t, ki - ji);
+                        let minus = gk * weight(t, ki + ji);
                         let cu = plus + minus;
                         let cv = (plus - minus) * C64::new(0.0, 1.0);
                         a[(row_re, self.col_re(m, j))] += cu.re;

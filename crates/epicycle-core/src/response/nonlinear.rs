@@ -95,6 +95,51 @@ pub struct NonlinearBalance<'a> {
     /// Per mesh, the unloaded transmission error at each sample, m (`[m][s]`; empty:
     /// none): the flanks are in contact while `d - e >= 0`.
     offset: Vec<Vec<f64>>,
+    /// The system's coordinates that are meshes (the first ones; the rest are planet
+    /// bearings with a clearance).
+    meshes: usize,
+    /// The planet bearings with a radial clearance, if any.
+    clearance: Option<Clearance>,
+    /// The couplings of the Newton step: `(force coordinate, deflection coordinate)`,
+    /// every coordinate with itself, then the two directions of each bearing both ways.
+    terms: Vec<(usize, usize)>,
+}
+
+/// Planet bearings with a radial clearance: the planet's centre moves freely within
+/// `radius` of its pin's centre, and beyond it the bearing's springs act on the
+/// deflection past the clearance, along the deflection.
+#[derive(Debug, Clone)]
+struct Clearance {
+    /// Radial clearance, m.
+    radius: f64,
+    /// Per bearing, the system's coordinates of its two orthogonal directions.
+    pairs: Vec<[usize; 2]>,
+}
+
+/// The force and tangent stiffness of a two-direction spring (stiffnesses `k`, N/m, along
+/// two orthogonal directions) with a round clearance `c`, m, at deflection `d`, m: with
+/// `r = |d|`, no force while `r <= c`, and `f_a = k_a d_a (1 - c / r)` beyond, whose
+/// tangent is `k_a ((1 - c / r) delta_ab + c d_a d_b / r^3)`. It is continuous at
+/// `r = c` and its tangent jumps there (an impact of the planet on its pin).
+pub fn clearance_law(k: [f64; 2], c: f64, d: [f64; 2]) -> ([f64; 2], [[f64; 2]; 2]) {
+    let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    if r <= c {
+        return ([0.0; 2], [[0.0; 2]; 2]);
+    }
+    let open = 1.0 - c / r;
+    let bend = c / (r * r * r);
+    let f = [k[0] * d[0] * open, k[1] * d[1] * open];
+    let t = [
+        [
+            k[0] * (open + bend * d[0] * d[0]),
+            k[0] * bend * d[0] * d[1],
+        ],
+        [
+            k[1] * bend * d[0] * d[1],
+            k[1] * (open + bend * d[1] * d[1]),
+        ],
+    ];
+    (f, t)
 }
 
 /// A periodic orbit.
@@ -111,6 +156,12 @@ pub struct Orbit {
     pub min_deflection: Vec<f64>,
     /// Largest fraction of the period any mesh spends out of contact.
     pub separated: f64,
+    /// Per planet bearing with a clearance, its largest force over the period, N (empty
+    /// without clearance).
+    pub bearing_force: Vec<f64>,
+    /// Largest fraction of the period any planet bearing spends within its clearance (the
+    /// planet off its pin; 0 without clearance).
+    pub bearing_free: f64,
     /// Floquet spectral radius, when computed.
     pub spectral_radius: Option<f64>,
     /// Newton iterations of its corrector.
@@ -171,10 +222,15 @@ impl<'a> NonlinearBalance<'a> {
         contact: Contact,
         samples: usize,
     ) -> Self {
-        let means: Vec<f64> = (0..hb.meshes.len()).map(|m| schedule.mean(m)).collect();
+        // Coordinates beyond the schedule's meshes (planet bearings) have a constant
+        // stiffness.
+        let nm = schedule.meshes.len();
+        let means: Vec<f64> = (0..hb.meshes.len())
+            .map(|m| if m < nm { schedule.mean(m) } else { 1.0 })
+            .collect();
         Self::with_signals(
             hb,
-            &|m, tau| schedule.value(m, tau),
+            &|m, tau| if m < nm { schedule.value(m, tau) } else { 1.0 },
             &means,
             contact,
             samples,
@@ -224,7 +280,36 @@ impl<'a> NonlinearBalance<'a> {
             phases,
             z,
             offset: Vec::new(),
+            meshes: hb.meshes.len(),
+            clearance: None,
+            terms: (0..hb.meshes.len()).map(|m| (m, m)).collect(),
         }
+    }
+
+    /// With planet bearings that have a radial clearance `radius`, m: the system's
+    /// coordinates from the first of `pairs` on are not meshes but the bearings' two
+    /// orthogonal directions (each pair one bearing, its springs' stiffness the
+    /// coordinate's `k0`, whose linear part the modes keep), and the bearing force is
+    /// [`clearance_law`]'s. The static load presses each planet through its clearance onto
+    /// its pin; where the dynamic load lifts it off, the planet flies free.
+    ///
+    /// # Panics
+    /// If a pair names a coordinate the system does not have.
+    pub fn with_bearing_clearance(mut self, radius: f64, pairs: Vec<[usize; 2]>) -> Self {
+        let total = self.hb.meshes.len();
+        assert!(pairs.iter().flatten().all(|&c| c < total));
+        self.meshes = pairs.iter().flatten().copied().min().unwrap_or(total);
+        for &[a, b] in &pairs {
+            self.terms.push((a, b));
+            self.terms.push((b, a));
+        }
+        self.clearance = Some(Clearance { radius, pairs });
+        self
+    }
+
+    /// Number of the system's coordinates that are meshes.
+    pub fn meshes(&self) -> usize {
+        self.meshes
     }
 
     /// With an unloaded transmission error on every mesh: `e_m(tau) = sum_l 2 Re{E_ml
@@ -290,24 +375,44 @@ impl<'a> NonlinearBalance<'a> {
     }
 
     /// The nonlinear forces' and the tangent stiffness's harmonics at `x`: `N[m][k]`
-    /// (k = 0..=H) and `kappa[m][h]` (h = 0..=2H).
-    fn forces(&self, x: &[f64]) -> (Vec<Vec<C64>>, Vec<Vec<C64>>) {
+    /// (k = 0..=H, per coordinate) and `kappa[t][h]` (h = 0..=2H, per term of the Newton
+    /// step), with the bearings' clearance scaled by `scale` (1: the clearance; below,
+    /// the homotopy of [`NonlinearBalance::solve`]).
+    fn forces(&self, x: &[f64], scale: f64) -> (Vec<Vec<C64>>, Vec<Vec<C64>>) {
         let h = self.hb.harmonics;
         let d = self.deflection_samples(x);
-        let mut nh = Vec::new();
-        let mut kh = Vec::new();
-        for (m, dm) in d.iter().enumerate() {
-            let (mut n, mut k) = (Vec::new(), Vec::new());
+        let count = self.samples();
+        let mut n = vec![vec![0.0; count]; d.len()];
+        let mut k = vec![vec![0.0; count]; self.terms.len()];
+        for (m, dm) in d.iter().enumerate().take(self.meshes) {
             for (s, &v) in dm.iter().enumerate() {
                 let (g, dg) = self.law(m, s, v);
                 let e = self.error_at(m, s);
-                n.push(self.stiffness[m][s] * (g + e) - self.mean[m] * v);
-                k.push(self.stiffness[m][s] * dg - self.mean[m]);
+                n[m][s] = self.stiffness[m][s] * (g + e) - self.mean[m] * v;
+                k[m][s] = self.stiffness[m][s] * dg - self.mean[m];
             }
-            nh.push(self.harmonics_of(&n, h));
-            kh.push(self.harmonics_of(&k, 2 * h));
         }
-        (nh, kh)
+        if let Some(c) = &self.clearance {
+            let radius = c.radius * scale;
+            for (p, &[a, b]) in c.pairs.iter().enumerate() {
+                let ks = [self.mean[a], self.mean[b]];
+                // Term `a` is coordinate `a` with itself; the cross terms follow them all.
+                let cross = self.hb.meshes.len() + 2 * p;
+                for s in 0..count {
+                    let (f, t) = clearance_law(ks, radius, [d[a][s], d[b][s]]);
+                    n[a][s] = f[0] - ks[0] * d[a][s];
+                    n[b][s] = f[1] - ks[1] * d[b][s];
+                    k[a][s] = t[0][0] - ks[0];
+                    k[b][s] = t[1][1] - ks[1];
+                    k[cross][s] = t[0][1];
+                    k[cross + 1][s] = t[1][0];
+                }
+            }
+        }
+        (
+            n.iter().map(|v| self.harmonics_of(v, h)).collect(),
+            k.iter().map(|v| self.harmonics_of(v, 2 * h)).collect(),
+        )
     }
 
     /// The modal state `[y, y']` at t = 0 of the orbit `x` at `mesh_hz` (elastic modal
@@ -333,7 +438,7 @@ impl<'a> NonlinearBalance<'a> {
     /// The orbit's elastic modal harmonics `Y[k][i]`, k = 0..=H (base harmonics; `-k` is
     /// the conjugate): the balance's modal response to its nonlinear mesh forces.
     pub fn modal_harmonics(&self, x: &[f64], mesh_hz: f64) -> Vec<Vec<C64>> {
-        let (nh, _) = self.forces(x);
+        let (nh, _) = self.forces(x, 1.0);
         self.hb.modal_response(self.hb.base_omega(mesh_hz), &nh)
     }
 
@@ -369,27 +474,51 @@ impl<'a> NonlinearBalance<'a> {
 
     /// The residual `R(x)` at mesh frequency `mesh_hz`, and its Jacobian.
     pub fn residual(&self, x: &[f64], mesh_hz: f64) -> (Vec<f64>, Mat<f64>) {
-        let (r, j, _) = self.residual_and_forces(x, mesh_hz);
+        let (r, j, _) = self.residual_and_forces(x, mesh_hz, 1.0);
         (r, j)
     }
 
-    /// As [`NonlinearBalance::residual`], with the nonlinear forces' harmonics it used.
-    fn residual_and_forces(&self, x: &[f64], mesh_hz: f64) -> (Vec<f64>, Mat<f64>, Vec<Vec<C64>>) {
+    /// As [`NonlinearBalance::residual`], with the nonlinear forces' harmonics it used
+    /// (the bearings' clearance scaled by `scale`).
+    fn residual_and_forces(
+        &self,
+        x: &[f64],
+        mesh_hz: f64,
+        scale: f64,
+    ) -> (Vec<f64>, Mat<f64>, Vec<Vec<C64>>) {
         let hb = self.hb;
         let w = hb.base_omega(mesh_hz);
         let g = hb.transfer(w);
-        let (nh, kh) = self.forces(x);
+        let (nh, kh) = self.forces(x, scale);
         let r = self.assemble_residual(x, w, &g, &nh);
-        let j = hb.matrix(&g, &|m, hh| harmonic(&kh[m], hh));
+        let j = hb.matrix_with(&g, &self.terms, &|t, hh| harmonic(&kh[t], hh));
         (r, j, nh)
     }
 
     /// Newton's method from `x0` at `mesh_hz`: the orbit, or `None` when it does not
-    /// converge in 60 steps (a step below 1e-10 of the largest unknown).
+    /// converge in 60 steps (a step below 1e-10 of the largest unknown). With bearing
+    /// clearance, when Newton's method from `x0` fails, the clearance is grown from 0 in
+    /// eight steps, each started from the last one's orbit (the static load pushes every
+    /// planet through its clearance, far from the linear start).
     pub fn solve(&self, mesh_hz: f64, x0: &[f64]) -> Option<(Vec<f64>, usize)> {
+        if let Some(found) = self.solve_scaled(mesh_hz, x0, 1.0) {
+            return Some(found);
+        }
+        self.clearance.as_ref()?;
+        let mut x = x0.to_vec();
+        let mut total = 0;
+        for step in 1..=8 {
+            let (next, it) = self.solve_scaled(mesh_hz, &x, f64::from(step) / 8.0)?;
+            x = next;
+            total += it;
+        }
+        Some((x, total))
+    }
+
+    fn solve_scaled(&self, mesh_hz: f64, x0: &[f64], scale: f64) -> Option<(Vec<f64>, usize)> {
         let mut x = x0.to_vec();
         for it in 1..=60 {
-            let (r, j) = self.residual(&x, mesh_hz);
+            let (r, j, _) = self.residual_and_forces(&x, mesh_hz, scale);
             let rhs = Mat::<f64>::from_fn(r.len(), 1, |i, _| r[i]);
             let dx = j.partial_piv_lu().solve(&rhs);
             let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
@@ -414,7 +543,7 @@ impl<'a> NonlinearBalance<'a> {
         let mut max_force = Vec::new();
         let mut min_deflection = Vec::new();
         let mut separated = 0.0f64;
-        for (m, dm) in d.iter().enumerate() {
+        for (m, dm) in d.iter().enumerate().take(self.meshes) {
             let mut hi = f64::NEG_INFINITY;
             let mut lo = f64::INFINITY;
             let mut out = 0usize;
@@ -430,6 +559,25 @@ impl<'a> NonlinearBalance<'a> {
             min_deflection.push(lo);
             separated = separated.max(out as f64 / dm.len() as f64);
         }
+        let mut bearing_force = Vec::new();
+        let mut bearing_free = 0.0f64;
+        if let Some(c) = &self.clearance {
+            for &[a, b] in &c.pairs {
+                let ks = [self.mean[a], self.mean[b]];
+                let mut hi = 0.0f64;
+                let mut free = 0usize;
+                for s in 0..self.samples() {
+                    let (f, _) = clearance_law(ks, c.radius, [d[a][s], d[b][s]]);
+                    let size = f[0].hypot(f[1]);
+                    hi = hi.max(size);
+                    if size == 0.0 {
+                        free += 1;
+                    }
+                }
+                bearing_force.push(hi);
+                bearing_free = bearing_free.max(free as f64 / self.samples() as f64);
+            }
+        }
         let spectral_radius = floquet.then(|| self.spectral_radius(&x, mesh_hz));
         Orbit {
             mesh_hz,
@@ -437,6 +585,8 @@ impl<'a> NonlinearBalance<'a> {
             max_force,
             min_deflection,
             separated,
+            bearing_force,
+            bearing_free,
             spectral_radius,
             iterations,
         }
@@ -467,7 +617,7 @@ impl<'a> NonlinearBalance<'a> {
                 a[(n + i, i)] = -w * h;
                 a[(n + i, n + i)] = -2.0 * hb.zeta * w * h;
             }
-            for (m, (_, b)) in hb.meshes.iter().enumerate() {
+            for (m, (_, b)) in hb.meshes.iter().enumerate().take(self.meshes) {
                 let kap = self.stiffness[m][s] * self.law(m, s, d[m][s]).1 - self.mean[m];
                 if kap == 0.0 {
                     continue;
@@ -475,6 +625,26 @@ impl<'a> NonlinearBalance<'a> {
                 for i in 0..n {
                     for j in 0..n {
                         a[(n + i, j)] -= kap * b[i] * b[j] / hb.omega[j] * h;
+                    }
+                }
+            }
+            if let Some(c) = &self.clearance {
+                for &pair in &c.pairs {
+                    let ks = [self.mean[pair[0]], self.mean[pair[1]]];
+                    let (_, t) = clearance_law(ks, c.radius, [d[pair[0]][s], d[pair[1]][s]]);
+                    for (p, &cp) in pair.iter().enumerate() {
+                        for (q, &cq) in pair.iter().enumerate() {
+                            let kap = t[p][q] - if p == q { ks[p] } else { 0.0 };
+                            if kap == 0.0 {
+                                continue;
+                            }
+                            let (bp, bq) = (&hb.meshes[cp].1, &hb.meshes[cq].1);
+                            for i in 0..n {
+                                for j in 0..n {
+                                    a[(n + i, j)] -= kap * bp[i] * bq[j] / hb.omega[j] * h;
+                                }
+                            }
+                        }
                     }
                 }
             }
@@ -586,7 +756,7 @@ impl<'a> NonlinearBalance<'a> {
         for it in 1..=12 {
             let x: Vec<f64> = v[..size].iter().map(|a| a * sx).collect();
             let f = v[size] * sf;
-            let (r, j, nh) = self.residual_and_forces(&x, f);
+            let (r, j, nh) = self.residual_and_forces(&x, f, 1.0);
             // dR/df by a forward difference (the balance depends on f through G(k)); the
             // nonlinear forces are those at `f`.
             let df = 1e-7 * f.abs().max(1e-3);
@@ -799,5 +969,177 @@ mod tests {
             );
         }
         assert!(large.1 - large.0 > 1.5 * (small.1 - small.0));
+    }
+}
+
+#[cfg(test)]
+mod bearing_clearance_tests {
+    use super::*;
+
+    const W: f64 = 100.0;
+    const ZETA: f64 = 0.05;
+    /// Radial clearance, m (the unit of length here).
+    const C: f64 = 1.0;
+    /// Rotating force per unit mass, as `W^2` times a deflection of 0.2 clearances.
+    const F: f64 = 0.2 * W * W * C;
+    /// A weak linear spring (`KAPPA^2` per unit mass) that centres the free circle: without
+    /// it the circle within the clearance may sit anywhere in it (a neutral mean).
+    const KAPPA: f64 = 0.1 * W;
+
+    /// The modes' natural frequency, rad/s: both springs.
+    fn wm() -> f64 {
+        (W * W + KAPPA * KAPPA).sqrt()
+    }
+
+    /// A mass on an isotropic two-direction spring with a round clearance, driven by a
+    /// force of constant size turning at the forcing frequency:
+    /// `z'' + 2 zeta Wm z' + KAPPA^2 z + W^2 (1 - C/|z|)^+ z = F e^{i Omega t}`
+    /// (`z = x + i y`, `Wm^2 = W^2 + KAPPA^2`), as a two-mode balance whose two
+    /// coordinates are one bearing.
+    fn rotor(h: usize) -> HarmonicBalance {
+        HarmonicBalance {
+            omega: vec![wm(), wm()],
+            zeta: ZETA,
+            meshes: vec![(W * W, vec![1.0, 0.0]), (W * W, vec![0.0, 1.0])],
+            variation: vec![vec![C64::new(0.0, 0.0); 2 * h + 1]; 2],
+            load: vec![0.0, 0.0],
+            harmonics: h,
+            period: 1,
+            // x = F cos(Omega t) = 2 Re{F/2 e^{i Omega t}}, y = F sin(Omega t).
+            forcing: vec![(1, vec![C64::new(0.5 * F, 0.0), C64::new(0.0, -0.5 * F)])],
+        }
+    }
+
+    /// The circular orbits' closed form: a centred circle of radius `R` turning with the
+    /// force solves the equation exactly when
+    /// `R |KAPPA^2 + W^2 (1 - C/R)^+ - Omega^2 + 2 i zeta Wm Omega| = F`. Its relative
+    /// residual at radius `r` and forcing `omega`, rad/s.
+    fn circle_residual(r: f64, omega: f64) -> f64 {
+        let spring = KAPPA * KAPPA + if r > C { W * W * (1.0 - C / r) } else { 0.0 };
+        let d = C64::new(spring - omega * omega, 2.0 * ZETA * wm() * omega);
+        (r * d.norm() - F).abs() / F
+    }
+
+    /// The radial clearance as a two-dimensional contact law: the orbits are the exact
+    /// circles of the closed form (the force on a circle is a pure first harmonic, so
+    /// the balance carries no truncation), the branch runs from the planet pressed onto
+    /// its pin at low frequency over a fold to the free circle within the clearance, and
+    /// the Floquet multipliers say which of the three coexisting circles are stable.
+    #[test]
+    fn round_clearance_rotor_follows_the_closed_form_through_its_folds() {
+        let h = 3;
+        let hb = rotor(h);
+        let nl = NonlinearBalance::with_signals(
+            &hb,
+            &|_, _| 1.0,
+            &[1.0, 1.0],
+            Contact { backlash: None },
+            64,
+        )
+        .with_bearing_clearance(C, vec![[0, 1]]);
+        assert_eq!(nl.meshes(), 0);
+        let (from, to) = (0.3 * W / TAU, 1.5 * W / TAU);
+        let branch = nl
+            .continuation(&ContinuationOptions {
+                from_hz: from,
+                to_hz: to,
+                max_step: 0.005,
+                max_points: 4000,
+                floquet_every: 1,
+            })
+            .unwrap();
+        let last = branch.orbits.last().unwrap();
+        assert!(last.mesh_hz >= to, "the branch ends at {} Hz", last.mesh_hz);
+        let mut worst = 0.0f64;
+        let mut harmonics = 0.0f64;
+        let radius = |o: &Orbit| {
+            let d = hb.deflections(&o.x);
+            (2.0 * d[0][1].norm(), d)
+        };
+        for o in &branch.orbits {
+            let (r, d) = radius(o);
+            worst = worst.max(circle_residual(r, TAU * o.mesh_hz));
+            // A circle: y lags x by a quarter period, nothing at other harmonics.
+            assert!((d[1][1] - d[0][1] * C64::new(0.0, -1.0)).norm() < 1e-9 * r);
+            for k in [0, 2, 3] {
+                harmonics = harmonics.max(d[0][k].norm().max(d[1][k].norm()) / r);
+            }
+        }
+        assert!(worst < 1e-9, "closed form residual {worst:e}");
+        assert!(harmonics < 1e-9, "other harmonics {harmonics:e}");
+        // Two folds: where the pressed circle's branch turns back (the discriminant of
+        // its quadratic in R vanishes), and where it meets the free circle at R = C
+        // (`C |KAPPA^2 - Omega^2 + i D Omega| = F`, `D = 2 zeta Wm`).
+        let damp = 2.0 * ZETA * wm();
+        assert_eq!(branch.folds.len(), 2, "folds {:?}", branch.folds);
+        let upper = {
+            // a R^2 + b R + c = 0 with a = S^2 + (D O)^2, S = Wm^2 - O^2,
+            // b = -2 S W^2 C, c = W^4 C^2 - F^2: the largest O with real roots.
+            let disc = |o: f64| {
+                let s = wm() * wm() - o * o;
+                let a = s * s + (damp * o).powi(2);
+                (2.0 * s * W * W * C).powi(2) - 4.0 * a * (W.powi(4) * C * C - F * F)
+            };
+            let (mut lo, mut hi) = (0.6 * W, W);
+            assert!(disc(lo) > 0.0 && disc(hi) < 0.0);
+            for _ in 0..100 {
+                let mid = 0.5 * (lo + hi);
+                if disc(mid) > 0.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo / TAU
+        };
+        let lower = {
+            // (K^2 - O^2)^2 + D^2 O^2 = (F / C)^2, a quadratic in u = O^2:
+            // u^2 + (D^2 - 2 K^2) u + K^4 - (F / C)^2 = 0.
+            let k2 = KAPPA * KAPPA;
+            let b = damp * damp - 2.0 * k2;
+            let c = k2 * k2 - (F / C).powi(2);
+            ((-b + (b * b - 4.0 * c).sqrt()) / 2.0).sqrt() / TAU
+        };
+        let (f1, f2) = (
+            branch.orbits[branch.folds[0]].mesh_hz,
+            branch.orbits[branch.folds[1]].mesh_hz,
+        );
+        // The folds found are orbits on either side of the turning point, one step of
+        // the continuation (at most 0.005 of the range) from it.
+        let step = 0.005 * (to - from);
+        assert!(
+            (f1 - upper).abs() < step,
+            "upper fold {f1} Hz, closed form {upper}"
+        );
+        assert!(
+            (f2 - lower).abs() < step,
+            "lower fold {f2} Hz, closed form {lower}"
+        );
+        // Stability: the pressed circle below the upper fold and the free circle are
+        // stable, the middle one between the folds is not.
+        let (i1, i2) = (branch.folds[0], branch.folds[1]);
+        assert!(i2 > i1 + 10, "the middle branch has {} orbits", i2 - i1 - 1);
+        let mut checked = [0usize; 2];
+        for (i, o) in branch.orbits.iter().enumerate() {
+            let near =
+                (o.mesh_hz - upper).abs() < 2.0 * step || (o.mesh_hz - lower).abs() < 2.0 * step;
+            if near {
+                continue;
+            }
+            let Some(stable) = o.stable() else { continue };
+            let middle = i > i1 && i < i2;
+            assert_eq!(
+                stable, !middle,
+                "orbit {i} at {} Hz (folds {i1}, {i2})",
+                o.mesh_hz
+            );
+            checked[usize::from(middle)] += 1;
+            let (r, _) = radius(o);
+            assert_eq!(o.bearing_free > 0.0, r <= C, "orbit {i}: radius {r}");
+        }
+        assert!(
+            checked[0] > 50 && checked[1] > 10,
+            "stability checked {checked:?}"
+        );
     }
 }
