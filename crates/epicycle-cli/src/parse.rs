@@ -257,20 +257,48 @@ pub(crate) fn backlash_flag(
     contact: bool,
     text: Option<&str>,
 ) -> Option<Option<f64>> {
+    contact_length_flag(pr, contact, "backlash", "the backlash", text)
+}
+
+/// `--bearing-clearance`: a positive length, only with `--contact` (as
+/// [`backlash_flag`]).
+pub(crate) fn bearing_clearance_flag(
+    pr: &mut crate::error::Problems,
+    contact: bool,
+    text: Option<&str>,
+) -> Option<Option<f64>> {
+    contact_length_flag(
+        pr,
+        contact,
+        "bearing-clearance",
+        "the planet-bearing clearance",
+        text,
+    )
+}
+
+/// A length flag of the contact analysis: `Some(None)` when absent, `Some(Some(v))` when
+/// positive and given with `--contact`, `None` after pushing the problem.
+fn contact_length_flag(
+    pr: &mut crate::error::Problems,
+    contact: bool,
+    flag: &str,
+    what: &str,
+    text: Option<&str>,
+) -> Option<Option<f64>> {
     let Some(t) = text else {
         return Some(None);
     };
     if !contact {
-        pr.push(format!("--backlash {t}: backlash needs --contact"));
+        pr.push(format!("--{flag} {t}: {flag} needs --contact"));
         return None;
     }
     // (Its bound, the gearbox's smallest module, is the core's rule, checked with the
     // gearbox.)
-    let v = pr.take(parse_value("backlash", t, units::Kind::Length))?;
+    let v = pr.take(parse_value(flag, t, units::Kind::Length))?;
     if v > 0.0 && v.is_finite() {
         Some(Some(v))
     } else {
-        pr.push(format!("--backlash {t}: the backlash must be positive"));
+        pr.push(format!("--{flag} {t}: {what} must be positive"));
         None
     }
 }

@@ -17,7 +17,8 @@ use epicycle_io::output::Provenance;
 use crate::error::{InputError, Problems};
 use crate::options::{Input, OutFormat, OutputFile, Quiet, TableFormat};
 use crate::parse::{
-    backlash_flag, parse_usize, speed_range, torque_flag, transmission_error_flag, TO_RPM,
+    backlash_flag, bearing_clearance_flag, parse_usize, speed_range, torque_flag,
+    transmission_error_flag, TO_RPM,
 };
 
 /// The options of `epicycle response`.
@@ -57,6 +58,12 @@ pub(crate) struct ResponseArgs {
     /// they never do.
     #[arg(long, allow_hyphen_values = true)]
     backlash: Option<String>,
+    /// With --contact: the radial clearance of every planet bearing (e.g. 20um): the
+    /// planet's centre moves freely that far from its pin's centre (half the bearing's
+    /// diametral internal clearance) before the bearing carries load. Not with the
+    /// torsional model.
+    #[arg(long, allow_hyphen_values = true)]
+    bearing_clearance: Option<String>,
     #[command(flatten)]
     format: TableFormat,
     #[command(flatten)]
@@ -88,11 +95,14 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
         None => Some(DEFAULT_HARMONICS),
     };
     let backlash = backlash_flag(&mut pr, args.contact, args.backlash.as_deref());
+    let bearing_clearance =
+        bearing_clearance_flag(&mut pr, args.contact, args.bearing_clearance.as_deref());
     let transmission_error = transmission_error_flag(&mut pr, &args.transmission_error);
     pr.push_some(args.out.problem());
     pr.finish("response options", false)?;
     let transmission_error = transmission_error.expect("checked");
     let backlash = backlash.expect("checked");
+    let bearing_clearance = bearing_clearance.expect("checked");
     let (Some((lo, hi)), Some(points), Some(torque), Some(harmonics)) =
         (range, points, torque, harmonics)
     else {
@@ -114,6 +124,7 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
     };
     let contact = ContactOptions {
         backlash,
+        bearing_clearance,
         floquet_every: if args.no_stability {
             0
         } else {
@@ -125,7 +136,7 @@ pub(crate) fn exec(args: ResponseArgs) -> Result<()> {
     // against the module), as flag errors.
     let mut errors = option_errors(g, a, &options);
     if args.contact {
-        errors.extend(contact_option_errors(g, &contact));
+        errors.extend(contact_option_errors(g, a, &options, &contact));
     }
     if !errors.is_empty() {
         let lines: Vec<String> = errors

@@ -233,6 +233,21 @@ impl HarmonicBalance {
         rhs
     }
 
+    /// The real unknowns holding the deflection harmonics `d[m][k]` (as many as both
+    /// keep; the rest zero): the inverse of [`HarmonicBalance::deflections`].
+    pub fn unknowns_of(&self, d: &[Vec<C64>]) -> Vec<f64> {
+        let mut x = vec![0.0; self.unknowns()];
+        for (m, dm) in d.iter().enumerate().take(self.meshes.len()) {
+            for (k, v) in dm.iter().enumerate().take(self.harmonics + 1) {
+                x[self.col_re(m, k)] = v.re;
+                if k > 0 {
+                    x[self.col_im(m, k)] = v.im;
+                }
+            }
+        }
+        x
+    }
+
     /// The deflection harmonics `d[m][k]`, k = 0..=H, from the real unknowns `x`.
     pub fn deflections(&self, x: &[f64]) -> Vec<Vec<C64>> {
         (0..self.meshes.len())

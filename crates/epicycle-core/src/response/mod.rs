@@ -1015,6 +1015,10 @@ fn check_finite(r: &ForcedResponse) -> Result<(), AnalysisError> {
 pub struct ContactOptions {
     /// Separation at which the back flanks meet, m (`None`: they never do).
     pub backlash: Option<f64>,
+    /// Radial clearance of every planet bearing, m: the planet's centre moves freely
+    /// within it of its pin's centre (half a bearing's diametral internal clearance;
+    /// `None`: the bearings are linear springs).
+    pub bearing_clearance: Option<f64>,
     /// Samples of the base period for the frequency-time transform.
     pub samples: usize,
     /// Floquet stability every this many orbits (and beside every fold; 0: none).
@@ -1025,6 +1029,7 @@ impl Default for ContactOptions {
     fn default() -> Self {
         ContactOptions {
             backlash: None,
+            bearing_clearance: None,
             samples: 512,
             floquet_every: 5,
         }
@@ -1062,6 +1067,8 @@ pub struct ContactResponse {
     pub harmonics: usize,
     /// Backlash, m (none: the back flanks never meet).
     pub backlash_m: Option<f64>,
+    /// Radial clearance of the planet bearings, m (none: linear bearings).
+    pub bearing_clearance_m: Option<f64>,
     /// The meshes' unloaded transmission error, its peaks at mesh harmonics 1, 2, ..., m
     /// (the flanks touch while the deflection exceeds it).
     pub transmission_error_m: TransmissionError,
@@ -1077,6 +1084,16 @@ pub struct ContactResponse {
     pub dynamic_factor: Vec<f64>,
     /// Largest fraction of the period a mesh is out of contact.
     pub separated: Vec<f64>,
+    /// With bearing clearance: per orbit, the largest fraction of the period a planet is
+    /// off its pin (its bearing within the clearance; empty without clearance).
+    pub bearing_free: Vec<f64>,
+    /// With bearing clearance: per orbit, the largest planet-bearing force over the
+    /// period and the planets, N (empty without clearance).
+    pub bearing_force_n: Vec<f64>,
+    /// With bearing clearance: the planet-bearing force of the quasi-static orbit
+    /// (mesh frequency 0) with the clearance, N (the same on every planet when they
+    /// share equally; 0 without clearance).
+    pub static_bearing_force_n: f64,
     /// Floquet spectral radius where computed.
     pub spectral_radius: Vec<Option<f64>>,
     /// Stable where computed.
@@ -1178,12 +1195,77 @@ fn quasi_static(p: &Prepared, ev: &Evaluator) -> Result<QuasiStatic, AnalysisErr
     })
 }
 
-/// The errors of the contact options `c` for gearbox `g` (the backlash: positive and at
-/// most the smallest module), beside [`option_errors`].
-pub fn contact_option_errors(g: &Gearbox, c: &ContactOptions) -> Vec<FieldError> {
+/// The errors of the contact options `c` for gearbox `g` under `s`, beside
+/// [`option_errors`]: the backlash and the planet-bearing clearance each positive and at
+/// most the smallest module (the largest deflection the model is run to), and the
+/// clearance only with a model whose planets sit on bearings (not the torsional one); the
+/// bearings' coordinates join the meshes' among the unknowns, under the same bound.
+pub fn contact_option_errors(
+    g: &Gearbox,
+    s: &AnalysisSettings,
+    o: &ResponseOptions,
+    c: &ContactOptions,
+) -> Vec<FieldError> {
     let mut errors = Vec::new();
     crate::simulate::backlash_errors(g, c.backlash, &mut errors);
+    if let Some(b) = c.bearing_clearance {
+        let limit = crate::simulate::deflection_limit(g);
+        if !(b.is_finite() && b > 0.0 && b <= limit) {
+            errors.push(FieldError::new(
+                "bearing_clearance",
+                format!("{} m", short_number(b)),
+                format!(
+                    "the planet-bearing clearance must be positive and at most the smallest module ({} mm)",
+                    short_number(limit * 1e3)
+                ),
+            ));
+        } else if s.model == crate::model::ModelKind::Torsional {
+            errors.push(FieldError::new(
+                "bearing_clearance",
+                format!("{} m", short_number(b)),
+                "the torsional model has no planet bearings: choose the paper or the planar model",
+            ));
+        } else if (1..=MAX_HARMONICS).contains(&o.harmonics) {
+            let q = s.mesh_variation.damage_period(g) as usize;
+            let coordinates = 4 * g.planet_count();
+            let unknowns = coordinates * (2 * o.harmonics * q + 1);
+            // (Without the bearings, within the bound: else option_errors said it.)
+            if unknowns > MAX_UNKNOWNS && unknowns / 2 <= MAX_UNKNOWNS {
+                let most = (MAX_UNKNOWNS / coordinates).saturating_sub(1) / (2 * q);
+                errors.push(FieldError::new(
+                    "harmonics",
+                    o.harmonics.to_string(),
+                    format!(
+                        "with the planet-bearing clearance, {coordinates} coordinates (the meshes and the bearings' two directions) over a base period of {q} mesh periods make {unknowns} unknowns at each speed, above the {MAX_UNKNOWNS} a dense solve takes in about a second: keep at most {most} harmonics"
+                    ),
+                ));
+            }
+        }
+    }
     errors
+}
+
+/// Adds the planet bearings of `p` to `system` as coordinates after its meshes (each
+/// bearing's two springs, with no stiffness variation), for a balance with bearing
+/// clearance; the pairs of coordinates, one per planet.
+pub fn add_planet_bearings(system: &mut HarmonicBalance, p: &Prepared) -> Vec<[usize; 2]> {
+    let len = system
+        .variation
+        .first()
+        .map_or(2 * system.harmonics + 1, Vec::len);
+    let mut pairs = Vec::new();
+    for (component, springs) in &p.bearings {
+        if !matches!(component, Component::PlanetBearing(_)) || springs.len() != 2 {
+            continue;
+        }
+        let first = system.meshes.len();
+        for spring in springs {
+            system.meshes.push(spring.clone());
+            system.variation.push(vec![C64::new(0.0, 0.0); len]);
+        }
+        pairs.push([first, first + 1]);
+    }
+    pairs
 }
 
 /// Traces the periodic orbits of `g` under `s` with nonlinear contact from the first to
@@ -1208,12 +1290,16 @@ pub fn contact_response(
             "the continuation runs between two speeds",
         ));
     }
-    errors.extend(contact_option_errors(g, c));
+    errors.extend(contact_option_errors(g, s, o, c));
     if !errors.is_empty() {
         return Err(InvalidGearbox { errors }.into());
     }
     let p = prepare(g, s, o.torque, o.harmonics)?.with_transmission_error(&o.transmission_error);
-    let (system, static_force, sense) = contact_system_turned(&p)?;
+    let (mut system, static_force, sense) = contact_system_turned(&p)?;
+    let pairs = match c.bearing_clearance {
+        Some(_) => add_planet_bearings(&mut system, &p),
+        None => Vec::new(),
+    };
     let mut nl = nonlinear::NonlinearBalance::new(
         &system,
         &p.schedule,
@@ -1224,6 +1310,29 @@ pub fn contact_response(
     );
     if !p.transmission_error.is_empty() {
         nl = nl.with_transmission_error(&p.transmission_error, &sense);
+    }
+    let mut static_bearing_force = 0.0;
+    if let Some(clearance) = c.bearing_clearance {
+        nl = nl.with_bearing_clearance(clearance, pairs);
+        // The quasi-static orbit with the clearance: each planet pressed onto its pin.
+        let start = system
+            .solve(0.0)
+            .ok_or_else(|| AnalysisError::SimulationFailed {
+                cause: "the quasi-static balance is singular".into(),
+            })?;
+        let x0 = system.unknowns_of(&start.deflection);
+        let (x, it) = nl
+            .solve(0.0, &x0)
+            .ok_or_else(|| AnalysisError::SimulationFailed {
+                cause: "the quasi-static orbit with the planet-bearing clearance did not converge"
+                    .into(),
+            })?;
+        static_bearing_force = nl
+            .orbit(0.0, x, it, false)
+            .bearing_force
+            .iter()
+            .copied()
+            .fold(0.0, f64::max);
     }
     let kin = Kinematics::of(g);
     let (lo, hi) = (o.sun_rpm[0], o.sun_rpm[o.sun_rpm.len() - 1]);
@@ -1265,6 +1374,7 @@ pub fn contact_response(
         torque_nm: o.torque,
         harmonics: o.harmonics,
         backlash_m: c.backlash,
+        bearing_clearance_m: c.bearing_clearance,
         transmission_error_m: o.transmission_error.clone(),
         samples: nl.samples(),
         static_force_n: static_force.clone(),
@@ -1276,12 +1386,22 @@ pub fn contact_response(
         mesh_hz: branch.orbits.iter().map(|x| x.mesh_hz).collect(),
         dynamic_factor: branch.orbits.iter().map(factor).collect(),
         separated: branch.orbits.iter().map(|x| x.separated).collect(),
+        bearing_free: match c.bearing_clearance {
+            Some(_) => branch.orbits.iter().map(|x| x.bearing_free).collect(),
+            None => Vec::new(),
+        },
+        bearing_force_n: branch
+            .orbits
+            .iter()
+            .filter_map(|x| x.bearing_force.iter().copied().reduce(f64::max))
+            .collect(),
+        static_bearing_force_n: static_bearing_force,
         spectral_radius: branch.orbits.iter().map(|x| x.spectral_radius).collect(),
         stable: branch.orbits.iter().map(|x| x.stable()).collect(),
         resolved: branch
             .orbits
             .iter()
-            .map(|x| p.resolved(x.mesh_hz, x.separated > 0.0))
+            .map(|x| p.resolved(x.mesh_hz, x.separated > 0.0 || x.bearing_free > 0.0))
             .collect(),
         highest_natural_hz: p.highest_natural_hz(),
         folds,

@@ -78,6 +78,15 @@ impl Contact {
     }
 }
 
+/// Euclidean distance of two states.
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f64>()
+        .sqrt()
+}
+
 /// The nonlinear balance of a [`HarmonicBalance`] system.
 pub struct NonlinearBalance<'a> {
     /// The linear system it extends.
@@ -496,41 +505,80 @@ impl<'a> NonlinearBalance<'a> {
     }
 
     /// Newton's method from `x0` at `mesh_hz`: the orbit, or `None` when it does not
-    /// converge in 60 steps (a step below 1e-10 of the largest unknown). With bearing
-    /// clearance, when Newton's method from `x0` fails, the clearance is grown from 0 in
-    /// eight steps, each started from the last one's orbit (the static load pushes every
-    /// planet through its clearance, far from the linear start).
+    /// converge in 60 steps (a step below 1e-10 of the largest unknown).
+    ///
+    /// With bearing clearance the start is first moved so that every planet is pressed
+    /// through its clearance along its mean deflection (the static load's way), and the
+    /// steps are damped (halved until the residual falls): within the clearance a planet
+    /// held by its two meshes alone is free to roll between the sun and the ring, so a
+    /// full step that lands a planet inside it can throw the iteration far off. If that
+    /// fails, the clearance is grown from 0 in eight steps, each started from the last
+    /// one's orbit.
     pub fn solve(&self, mesh_hz: f64, x0: &[f64]) -> Option<(Vec<f64>, usize)> {
-        if let Some(found) = self.solve_scaled(mesh_hz, x0, 1.0) {
+        let Some(c) = &self.clearance else {
+            return self.newton(mesh_hz, x0, 1.0, false);
+        };
+        let mut pressed = x0.to_vec();
+        for &[a, b] in &c.pairs {
+            let (ia, ib) = (self.hb.col_re(a, 0), self.hb.col_re(b, 0));
+            let r = pressed[ia].hypot(pressed[ib]);
+            if r > 0.0 {
+                let grow = (r + c.radius) / r;
+                pressed[ia] *= grow;
+                pressed[ib] *= grow;
+            }
+        }
+        if let Some(found) = self.newton(mesh_hz, &pressed, 1.0, true) {
             return Some(found);
         }
-        self.clearance.as_ref()?;
         let mut x = x0.to_vec();
         let mut total = 0;
         for step in 1..=8 {
-            let (next, it) = self.solve_scaled(mesh_hz, &x, f64::from(step) / 8.0)?;
+            let (next, it) = self.newton(mesh_hz, &x, f64::from(step) / 8.0, true)?;
             x = next;
             total += it;
         }
         Some((x, total))
     }
 
-    fn solve_scaled(&self, mesh_hz: f64, x0: &[f64], scale: f64) -> Option<(Vec<f64>, usize)> {
+    /// Newton's method with the bearings' clearance scaled by `scale`, its steps halved
+    /// (at most ten times) until the largest residual falls when `damped`.
+    fn newton(
+        &self,
+        mesh_hz: f64,
+        x0: &[f64],
+        scale: f64,
+        damped: bool,
+    ) -> Option<(Vec<f64>, usize)> {
+        let size = |r: &[f64]| r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let mut x = x0.to_vec();
         for it in 1..=60 {
             let (r, j, _) = self.residual_and_forces(&x, mesh_hz, scale);
             let rhs = Mat::<f64>::from_fn(r.len(), 1, |i, _| r[i]);
             let dx = j.partial_piv_lu().solve(&rhs);
-            let scale = x.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let dx: Vec<f64> = (0..x.len()).map(|i| dx[(i, 0)]).collect();
+            let largest = x.iter().fold(0.0f64, |a, v| a.max(v.abs())).max(1e-300);
+            let mut lambda = 1.0;
+            if damped {
+                let before = size(&r);
+                for _ in 0..10 {
+                    let trial: Vec<f64> = x.iter().zip(&dx).map(|(a, d)| a - lambda * d).collect();
+                    let (nh, _) = self.forces(&trial, scale);
+                    if size(&self.residual_at(&trial, mesh_hz, &nh)) < before {
+                        break;
+                    }
+                    lambda *= 0.5;
+                }
+            }
             let mut step = 0.0f64;
-            for (i, xi) in x.iter_mut().enumerate() {
-                *xi -= dx[(i, 0)];
-                step = step.max(dx[(i, 0)].abs());
+            for (xi, d) in x.iter_mut().zip(&dx) {
+                *xi -= lambda * d;
+                step = step.max((lambda * d).abs());
             }
             if !step.is_finite() {
                 return None;
             }
-            if step <= 1e-10 * scale {
+            if lambda == 1.0 && step <= 1e-10 * largest {
                 return Some((x, it));
             }
         }
@@ -669,15 +717,7 @@ impl<'a> NonlinearBalance<'a> {
         let start = hb
             .solve(o.from_hz)
             .ok_or_else(|| format!("the linear balance is singular at {} Hz", o.from_hz))?;
-        let mut x0 = vec![0.0; hb.unknowns()];
-        for (m, d) in start.deflection.iter().enumerate() {
-            for (k, v) in d.iter().enumerate() {
-                x0[hb.col_re(m, k)] = v.re;
-                if k > 0 {
-                    x0[hb.col_im(m, k)] = v.im;
-                }
-            }
-        }
+        let x0 = hb.unknowns_of(&start.deflection);
         let (x, it) = self
             .solve(o.from_hz, &x0)
             .ok_or_else(|| format!("no periodic orbit converged at {} Hz", o.from_hz))?;
@@ -689,13 +729,36 @@ impl<'a> NonlinearBalance<'a> {
             |x: &[f64], f: f64| -> Vec<f64> { x.iter().map(|v| v / sx).chain([f / sf]).collect() };
         let mut orbits = vec![self.orbit(o.from_hz, x.clone(), it, false)];
         let mut v = scaled(&x, o.from_hz);
+        // The first tangent: `dx/df = -J^-1 dR/df` at the first orbit (in the scaled
+        // state), towards the end of the range.
         let mut tangent = vec![0.0; size + 1];
         tangent[size] = range.signum();
+        {
+            let (r, j, nh) = self.residual_and_forces(&x, o.from_hz, 1.0);
+            let df = 1e-7 * o.from_hz.abs().max(1e-3);
+            let r2 = self.residual_at(&x, o.from_hz + df, &nh);
+            let rhs = Mat::<f64>::from_fn(size, 1, |i, _| -(r2[i] - r[i]) / df);
+            let z = j.partial_piv_lu().solve(&rhs);
+            let t: Vec<f64> = (0..size)
+                .map(|i| z[(i, 0)] * sf / sx * range.signum())
+                .chain([range.signum()])
+                .collect();
+            let norm = t.iter().map(|a| a * a).sum::<f64>().sqrt();
+            if norm.is_finite() {
+                tangent = t.iter().map(|a| a / norm).collect();
+            }
+        }
         let mut ds = 0.5 * o.max_step;
         let min_step = 1e-6;
         while orbits.len() < o.max_points {
             let pred: Vec<f64> = v.iter().zip(&tangent).map(|(a, t)| a + ds * t).collect();
-            match self.corrector(&pred, &tangent, sx, sf) {
+            // A corrected point more than four steps from the last one has left the
+            // branch for another part of it across a sharp turn (the corrector only keeps
+            // to the hyperplane through the prediction): the step is halved instead.
+            let corrected = self
+                .corrector(&pred, &tangent, sx, sf)
+                .filter(|(nv, _)| distance(nv, &v) <= 4.0 * ds);
+            match corrected {
                 Some((nv, iterations)) => {
                     let f = nv[size] * sf;
                     let step: Vec<f64> = nv.iter().zip(&v).map(|(a, b)| a - b).collect();

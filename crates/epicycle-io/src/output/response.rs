@@ -326,6 +326,13 @@ pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
             "unloaded transmission error {te} (contact while the deflection exceeds it)\n"
         ));
     }
+    if let Some(c) = r.bearing_clearance_m {
+        o.push_str(&format!(
+            "planet-bearing radial clearance {:.1} um (a planet flies free while within it); quasi-static bearing force {:.1} N\n",
+            c * 1e6,
+            r.static_bearing_force_n
+        ));
+    }
     if let Some(note) = contact_unresolved_note(r) {
         o.push_str(&format!("note: {note}\n"));
     }
@@ -347,22 +354,37 @@ pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
         .position(Option::is_some)
         .map_or(1, |i| i + 1);
     let step = (r.sun_rpm.len() / 50).max(1).div_ceil(every) * every;
+    let bearings = r.bearing_clearance_m.is_some();
     o.push_str(&format!(
-        "\n{} orbits along the branch (every {step}th):\n{:>10}  {:>10}  {:>8}  {:>10}  {:>10}\n",
+        "\n{} orbits along the branch (every {step}th):\n{:>10}  {:>10}  {:>8}  {:>10}{}  {:>10}\n",
         r.sun_rpm.len(),
         "sun rpm",
         "mesh Hz",
         "K_v",
         "separated",
+        if bearings {
+            format!("  {:>10}  {:>12}", "off pin", "bearing N")
+        } else {
+            String::new()
+        },
         "stability"
     ));
     for j in (0..r.sun_rpm.len()).step_by(step) {
         o.push_str(&format!(
-            "{:>10.2}  {:>10.3}  {:>8.4}  {:>9.1}%  {:>10}\n",
+            "{:>10.2}  {:>10.3}  {:>8.4}  {:>9.1}%{}  {:>10}\n",
             r.sun_rpm[j],
             r.mesh_hz[j],
             r.dynamic_factor[j],
             100.0 * r.separated[j],
+            if bearings {
+                format!(
+                    "  {:>9.1}%  {:>12.1}",
+                    100.0 * r.bearing_free[j],
+                    r.bearing_force_n[j]
+                )
+            } else {
+                String::new()
+            },
             match r.stable[j] {
                 Some(true) => "stable",
                 Some(false) => "UNSTABLE",
@@ -395,10 +417,22 @@ pub fn contact_csv(p: &Provenance, r: &ContactResponse) -> String {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    o.push_str("sun_rpm,mesh_hz,dynamic_factor,separated,spectral_radius,stable,resolved\n");
+    let bearings = r.bearing_clearance_m.is_some();
+    if let Some(c) = r.bearing_clearance_m {
+        o.push_str(&format!(
+            "# planet-bearing radial clearance {c} m; quasi-static bearing force {} N\n",
+            r.static_bearing_force_n
+        ));
+    }
+    o.push_str("sun_rpm,mesh_hz,dynamic_factor,separated,spectral_radius,stable,resolved");
+    o.push_str(if bearings {
+        ",bearing_free,bearing_force_n\n"
+    } else {
+        "\n"
+    });
     for j in 0..r.sun_rpm.len() {
         o.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{}",
             r.sun_rpm[j],
             r.mesh_hz[j],
             r.dynamic_factor[j],
@@ -407,6 +441,10 @@ pub fn contact_csv(p: &Provenance, r: &ContactResponse) -> String {
             r.stable[j].map_or(String::new(), |v| v.to_string()),
             r.resolved[j]
         ));
+        if bearings {
+            o.push_str(&format!(",{},{}", r.bearing_free[j], r.bearing_force_n[j]));
+        }
+        o.push('\n');
     }
     o
 }

@@ -324,7 +324,11 @@ fn rectangular_time_integration_converges_to_the_balance() {
 /// evaluated in time, not from harmonics, under the torque's modal load `load` alone),
 /// started from the orbit's state, and the orbit's mesh deflections, relative to its
 /// largest dynamic deflection. `error(m, tau)` is mesh `m`'s unloaded transmission error
-/// at `tau` mesh periods, in its turned sense (0: none).
+/// at `tau` mesh periods, in its turned sense (0: none). With `bearings` (a radial
+/// clearance and the pairs of the system's coordinates that are planet bearings), their
+/// forces are [`clearance_law`]'s and their deflections are compared too.
+///
+/// [`clearance_law`]: epicycle_core::response::nonlinear::clearance_law
 #[allow(clippy::too_many_arguments)]
 fn integrate_from_orbit(
     nl: &epicycle_core::response::nonlinear::NonlinearBalance,
@@ -335,11 +339,13 @@ fn integrate_from_orbit(
     periods: usize,
     load: &[f64],
     error: &dyn Fn(usize, f64) -> f64,
+    bearings: Option<(f64, &[[usize; 2]])>,
 ) -> f64 {
+    use epicycle_core::response::nonlinear::clearance_law;
     let sys = nl.hb;
     let n = sys.omega.len();
     let q = f64::from(sys.period);
-    let means: Vec<f64> = (0..sys.meshes.len()).map(|m| p.schedule.mean(m)).collect();
+    let means: Vec<f64> = (0..nl.meshes()).map(|m| p.schedule.mean(m)).collect();
     let d = sys.deflections(x);
     let mut state = nl.modal_state(x, mesh_hz);
     let rhs = |t: f64, z: &[f64]| -> Vec<f64> {
@@ -349,12 +355,26 @@ fn integrate_from_orbit(
                 load[j] - 2.0 * sys.zeta * sys.omega[j] * z[n + j] - sys.omega[j].powi(2) * z[j]
             })
             .collect();
-        for (m, (k0, b)) in sys.meshes.iter().enumerate() {
+        for (m, (k0, b)) in sys.meshes.iter().enumerate().take(nl.meshes()) {
             let dm: f64 = (0..n).map(|j| b[j] * z[j]).sum();
             let force =
                 k0 * p.schedule.value(m, tau) * (dm - error(m, tau)).max(0.0) - k0 * means[m] * dm;
             for j in 0..n {
                 acc[j] -= b[j] * force;
+            }
+        }
+        if let Some((radius, pairs)) = bearings {
+            for &[a, c] in pairs {
+                let (ka, ba) = (&sys.meshes[a].0, &sys.meshes[a].1);
+                let (kc, bc) = (&sys.meshes[c].0, &sys.meshes[c].1);
+                let da: f64 = (0..n).map(|j| ba[j] * z[j]).sum();
+                let dc: f64 = (0..n).map(|j| bc[j] * z[j]).sum();
+                let (f, _) = clearance_law([*ka, *kc], radius, [da, dc]);
+                // The modes carry the springs' linear part.
+                let (fa, fc) = (f[0] - ka * da, f[1] - kc * dc);
+                for j in 0..n {
+                    acc[j] -= ba[j] * fa + bc[j] * fc;
+                }
             }
         }
         z[n..].iter().copied().chain(acc).collect()
@@ -477,8 +497,18 @@ fn nonlinear_orbits_are_periodic_solutions_of_the_time_integration() {
         let x0 = unknowns_of(&sysh, &sys16.deflections(&o.x));
         let (xh, _) = nlh.solve(o.mesh_hz, &x0).unwrap();
         let none = |_: usize, _: f64| 0.0;
-        let e16 = integrate_from_orbit(&nl16, &p16, &o.x, o.mesh_hz, 0.05, 10, &sys16.load, &none);
-        let eh = integrate_from_orbit(&nlh, &ph, &xh, o.mesh_hz, 0.05, 10, &sysh.load, &none);
+        let e16 = integrate_from_orbit(
+            &nl16,
+            &p16,
+            &o.x,
+            o.mesh_hz,
+            0.05,
+            10,
+            &sys16.load,
+            &none,
+            None,
+        );
+        let eh = integrate_from_orbit(&nlh, &ph, &xh, o.mesh_hz, 0.05, 10, &sysh.load, &none, None);
         println!(
             "orbit at {:.2} rpm, out of contact {:.0} % of the period: difference {e16:.2e} with 16 harmonics, {eh:.2e} with {h}",
             kin.sun_rpm(o.mesh_hz),
@@ -492,6 +522,124 @@ fn nonlinear_orbits_are_periodic_solutions_of_the_time_integration() {
         checked >= 2,
         "{checked} stable orbits with contact loss checked"
     );
+}
+
+/// Planet bearings with a radial clearance: with the planets pressed on their pins by the
+/// torque (on the paper's gearbox, 1562 N a bearing at 50 N m against 20 um of clearance)
+/// and the meshes in contact, the bearing forces are smooth and the balance converges as
+/// fast as the linear one: its orbits are periodic solutions of a time integration with
+/// the same two contact laws (meshes in compression only, the round clearance), for the
+/// meshes' and the bearings' deflections alike, on the paper model and the planar one.
+/// Near the resonance the meshes lose contact (a kink), and there the orbits with 16
+/// harmonics are approximate, as without clearance.
+#[test]
+fn bearing_clearance_orbits_are_periodic_solutions_of_the_time_integration() {
+    use epicycle_core::response::nonlinear::{Contact, ContinuationOptions, NonlinearBalance};
+    let clearance = 20e-6;
+    for (name, model, range) in [
+        ("paper", ModelKind::Paper, (120.0, 230.0)),
+        ("lin_parker_1999_n3", ModelKind::Planar, (300.0, 900.0)),
+    ] {
+        let (mut g, mut a) = light_paper();
+        if name != "paper" {
+            g = example(name);
+            g.damping_ratio = 0.02;
+            a.model = model;
+        }
+        let kin = epicycle_core::geometry::Kinematics::of(&g);
+        let h = 16;
+        let p = response::prepare(&g, &a, 50.0, h).unwrap();
+        let (mut sys, _, _) = response::contact_system_turned(&p).unwrap();
+        let pairs = response::add_planet_bearings(&mut sys, &p);
+        assert_eq!(pairs.len(), g.planet_count(), "{name}");
+        let nl = NonlinearBalance::new(&sys, &p.schedule, Contact { backlash: None }, 8 * h + 64)
+            .with_bearing_clearance(clearance, pairs.clone());
+        let branch = nl
+            .continuation(&ContinuationOptions {
+                from_hz: kin.mesh_hz(range.0),
+                to_hz: kin.mesh_hz(range.1),
+                floquet_every: 0,
+                ..Default::default()
+            })
+            .unwrap();
+        let (mut smooth, mut kinked) = (Vec::new(), Vec::new());
+        for o in branch.orbits.iter().step_by(25) {
+            if nl.spectral_radius(&o.x, o.mesh_hz) >= 1.0 {
+                continue;
+            }
+            let e = integrate_from_orbit(
+                &nl,
+                &p,
+                &o.x,
+                o.mesh_hz,
+                0.05,
+                10,
+                &sys.load,
+                &|_, _| 0.0,
+                Some((clearance, &pairs)),
+            );
+            println!(
+                "{name} at {:.1} rpm: separated {:.0} %, off the pin {:.0} %, bearing force up to {:.0} N: difference {e:.2e}",
+                kin.sun_rpm(o.mesh_hz),
+                100.0 * o.separated,
+                100.0 * o.bearing_free,
+                o.bearing_force.iter().copied().fold(0.0, f64::max)
+            );
+            if o.separated == 0.0 && o.bearing_free == 0.0 {
+                smooth.push(e);
+            } else {
+                kinked.push((o, e));
+            }
+        }
+        assert!(
+            smooth.len() >= 3,
+            "{name}: {} smooth orbits checked",
+            smooth.len()
+        );
+        let worst = smooth.iter().copied().fold(0.0, f64::max);
+        assert!(worst < 1e-6, "{name}: smooth orbits differ by {worst:e}");
+        // An orbit that loses contact, again with harmonics reaching 1.25 times the
+        // highest natural frequency: then it is the time integration's.
+        let top_hz = sys.omega.iter().copied().fold(0.0, f64::max) / std::f64::consts::TAU;
+        // (On the paper's gearbox; the planar range here stays below its resonances.)
+        assert_eq!(!kinked.is_empty(), name == "paper", "{name}");
+        let Some((o, e16)) = kinked
+            .iter()
+            .max_by(|a, b| a.0.mesh_hz.total_cmp(&b.0.mesh_hz))
+            .map(|&(o, e)| (o.clone(), e))
+        else {
+            continue;
+        };
+        let hh = ((1.25 * top_hz / o.mesh_hz).ceil() as usize).min(100);
+        let ph = response::prepare(&g, &a, 50.0, hh).unwrap();
+        let (mut sysh, _, _) = response::contact_system_turned(&ph).unwrap();
+        let pairs_h = response::add_planet_bearings(&mut sysh, &ph);
+        let nlh =
+            NonlinearBalance::new(&sysh, &ph.schedule, Contact { backlash: None }, 8 * hh + 64)
+                .with_bearing_clearance(clearance, pairs_h.clone());
+        let (xh, _) = nlh
+            .solve(o.mesh_hz, &sysh.unknowns_of(&sys.deflections(&o.x)))
+            .unwrap();
+        let eh = integrate_from_orbit(
+            &nlh,
+            &ph,
+            &xh,
+            o.mesh_hz,
+            0.05,
+            10,
+            &sysh.load,
+            &|_, _| 0.0,
+            Some((clearance, &pairs_h)),
+        );
+        println!(
+            "{name} at {:.1} rpm with {hh} harmonics: difference {eh:.2e} (16: {e16:.2e})",
+            kin.sun_rpm(o.mesh_hz)
+        );
+        assert!(
+            eh < 5e-4 && eh < 0.1 * e16,
+            "{name}: {eh:e} with {hh}, {e16:e} with 16"
+        );
+    }
 }
 
 /// An unloaded transmission error without stiffness variation (eps = 0) is a plain
@@ -691,7 +839,7 @@ fn contact_with_a_transmission_error_is_the_linear_balance_until_the_flanks_open
         let error = |m: usize, tau: f64| {
             sense[m] * 2.0 * (te[m][0] * C64::from_polar(1.0, std::f64::consts::TAU * tau)).re
         };
-        let diff = integrate_from_orbit(&nl, &p, &x, f, 0.05, 10, &plain_h.load, &error);
+        let diff = integrate_from_orbit(&nl, &p, &x, f, 0.05, 10, &plain_h.load, &error, None);
         println!(
             "transmission error {:.3} um (static deflection {:.3} um) at {rpm} rpm, {h} harmonics: out of contact {:.0} % of the period, spectral radius {:.4}, difference from the time integration {diff:.2e}",
             big * 1e6,
