@@ -574,6 +574,12 @@ class ContactResponse(_Result):
     epicycle_version: str
     """The epicycle version that computed it."""
     _document: str
+    bearing_free: Optional[FloatArray] = None
+    """With ``bearing_clearance``: the largest fraction of the period a planet is off its
+    pin, shape ``(o,)`` (else None)."""
+    bearing_force_n: Optional[FloatArray] = None
+    """With ``bearing_clearance``: the largest planet-bearing force over the period, N,
+    shape ``(o,)`` (else None)."""
 
     def _summary(self) -> str:
         return f"{len(self.sun_rpm)} orbits, {len(self.folds)} folds, model {self.model}"
@@ -587,6 +593,11 @@ class ContactResponse(_Result):
             "separated": self.separated,
             "stable": self.stable,
             "resolved": self.resolved,
+            **(
+                {"bearing_free": self.bearing_free, "bearing_force_n": self.bearing_force_n}
+                if self.bearing_free is not None
+                else {}
+            ),
         }
 
 
@@ -1624,6 +1635,7 @@ class Gearbox:
         backlash: Optional[Quantity] = None,
         stability: bool = True,
         transmission_error: Optional[TransmissionErrorArg] = None,
+        bearing_clearance: Optional[Quantity] = None,
     ) -> ContactResponse:
         """The periodic orbits with tooth separation (and back-flank contact after
         ``backlash``) between the two sun speeds ``speeds_rpm`` (rpm), traced by arclength
@@ -1631,9 +1643,17 @@ class Gearbox:
         --contact``; docs/forced-response.md); ``transmission_error`` (e.g. ``"2 um"``, a
         list of peaks at mesh harmonics 1, 2, ..., or a dict of each kind of mesh's, as
         :meth:`response` takes it) adds the meshes' unloaded transmission error, the flanks
-        touching while the deflection exceeds it."""
+        touching while the deflection exceeds it; ``bearing_clearance`` (e.g. ``"20 um"``)
+        gives every planet bearing that radial clearance (``--bearing-clearance``; not with
+        the torsional model)."""
         d = self._core.contact_response(
-            speeds_rpm, torque, harmonics, backlash, bool(stability), transmission_error
+            speeds_rpm,
+            torque,
+            harmonics,
+            backlash,
+            bool(stability),
+            transmission_error,
+            bearing_clearance,
         )
         doc = json.loads(d["document"])
         r = doc["contact_response"]
@@ -1647,6 +1667,8 @@ class Gearbox:
             folds=r["folds"],
             model=doc["model"],
             _document=d["document"],
+            bearing_free=d.get("bearing_free"),
+            bearing_force_n=d.get("bearing_force_n"),
             **_provenance(doc),
         )
 

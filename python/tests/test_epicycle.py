@@ -379,6 +379,21 @@ def test_contact_response_equals_the_cli_json(cli: str, tmp_path: Any) -> None:
     r = epicycle.load(str(path)).contact_response([190.0, 200.0], None, None, None, False, "1 um")
     assert r.to_dict() == json.loads(json.dumps(json.loads(proc.stdout)))
     assert r.to_dict()["contact_response"]["transmission_error_m"] == {"sun_planet": [1e-6], "ring_planet": [1e-6]}
+    # With planet-bearing clearance, as the command.
+    proc = subprocess.run([cli, "response", str(path), "--contact", "--speed", "190rpm..195rpm",
+                           "--bearing-clearance", "20um", "--no-stability", "--format", "json"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    r = epicycle.load(str(path)).contact_response([190.0, 195.0], None, None, None, False, None,
+                                                  "20 um")
+    assert r.to_dict() == json.loads(json.dumps(json.loads(proc.stdout)))
+    assert r.to_dict()["contact_response"]["bearing_clearance_m"] == 2e-5
+    assert r.bearing_force_n is not None and len(r.bearing_force_n) == len(r.sun_rpm)
+    assert r.bearing_force_n.min() > 0.0 and r.bearing_free is not None
+    with pytest.raises(InputError) as info:
+        epicycle.example("paper").contact_response([190.0, 195.0], None, None, None, False, None,
+                                                   "-1 um")
+    assert "bearing_clearance" in {p for p, _, _ in info.value.errors}
 
 
 def test_paper_modes_match_the_pinned_values() -> None:

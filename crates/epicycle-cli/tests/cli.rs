@@ -527,6 +527,41 @@ fn contact_response_folds_and_jumps() {
         "-1um",
     ]);
     assert!(err.contains("--backlash -1um"), "{err}");
+    // Planet-bearing clearance: in the table's settings and columns; refused without
+    // --contact, for the torsional model (no planet bearings) and beyond the module.
+    let out = ok(&[
+        "response",
+        path.to_str().unwrap(),
+        "--contact",
+        "--speed",
+        "190rpm..195rpm",
+        "--bearing-clearance",
+        "20um",
+        "--no-stability",
+    ]);
+    assert!(
+        out.contains("planet-bearing radial clearance 20.0 um") && out.contains("off pin"),
+        "{out}"
+    );
+    let err = fails(&["response", "--bearing-clearance", "20um"]);
+    assert!(err.contains("bearing-clearance needs --contact"), "{err}");
+    let p = path.to_str().unwrap();
+    let err = fails(&[
+        "response",
+        p,
+        "--contact",
+        "--model",
+        "torsional",
+        "--bearing-clearance",
+        "20um",
+    ]);
+    assert!(
+        err.contains("--bearing-clearance")
+            && err.contains("the torsional model has no planet bearings"),
+        "{err}"
+    );
+    let err = fails(&["response", p, "--contact", "--bearing-clearance", "1m"]);
+    assert!(err.contains("at most the smallest module"), "{err}");
     std::fs::remove_file(&path).ok();
 }
 

@@ -1698,8 +1698,9 @@ impl GearboxCore {
     }
 
     /// The periodic orbits with tooth separation between two sun speeds by arclength
-    /// continuation (as `epicycle response --contact`).
-    #[pyo3(signature = (speeds_rpm, torque=None, harmonics=None, backlash=None, stability=true, transmission_error=None))]
+    /// continuation (as `epicycle response --contact`); `bearing_clearance`, a length, is the
+    /// radial clearance of every planet bearing (as `--bearing-clearance`).
+    #[pyo3(signature = (speeds_rpm, torque=None, harmonics=None, backlash=None, stability=true, transmission_error=None, bearing_clearance=None))]
     #[allow(clippy::too_many_arguments)]
     fn contact_response<'py>(
         &self,
@@ -1710,6 +1711,7 @@ impl GearboxCore {
         backlash: Option<&Bound<'py, PyAny>>,
         stability: bool,
         transmission_error: Option<&Bound<'py, PyAny>>,
+        bearing_clearance: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         use epicycle_core::response::{self, ContactOptions, ResponseOptions, DEFAULT_HARMONICS};
         use epicycle_io::output::response::contact_json;
@@ -1736,6 +1738,12 @@ impl GearboxCore {
             &mut errors,
         );
         let backlash = opt_quantity(backlash, "backlash", units::Kind::Length, &mut errors);
+        let bearing_clearance = opt_quantity(
+            bearing_clearance,
+            "bearing_clearance",
+            units::Kind::Length,
+            &mut errors,
+        );
         let te = transmission_error_arg(transmission_error, &mut errors);
         if let Some(e) = &te {
             // Its range rule, whatever the other arguments (the harmonics it needs are
@@ -1765,6 +1773,7 @@ impl GearboxCore {
         };
         let c = ContactOptions {
             backlash: backlash.expect("checked"),
+            bearing_clearance: bearing_clearance.expect("checked"),
             floquet_every: if stability {
                 ContactOptions::default().floquet_every
             } else {
@@ -1783,6 +1792,10 @@ impl GearboxCore {
         d.set_item("mesh_hz", arr1(py, r.mesh_hz.clone()))?;
         d.set_item("dynamic_factor", arr1(py, r.dynamic_factor.clone()))?;
         d.set_item("separated", arr1(py, r.separated.clone()))?;
+        if r.bearing_clearance_m.is_some() {
+            d.set_item("bearing_free", arr1(py, r.bearing_free.clone()))?;
+            d.set_item("bearing_force_n", arr1(py, r.bearing_force_n.clone()))?;
+        }
         d.set_item("document", document)?;
         Ok(d)
     }

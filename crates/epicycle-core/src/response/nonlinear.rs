@@ -78,6 +78,39 @@ impl Contact {
     }
 }
 
+/// The smallest frequency excursion, relative to the range, that makes a turn of the
+/// branch a fold: where the branch runs nearly perpendicular to the frequency axis
+/// (at a fold, with short steps) the corrector's last digits can turn it back and forth
+/// by far less.
+const FOLD_EXCURSION: f64 = 1e-4;
+
+/// The indices of the turning points of `hz` (in order along the branch, starting
+/// towards rising or falling values as its first move goes): an extreme counts once the
+/// values have gone back from it by more than `tolerance`.
+fn turning_points(hz: &[f64], tolerance: f64) -> Vec<usize> {
+    let mut folds = Vec::new();
+    let Some(first) = hz.windows(2).map(|w| w[1] - w[0]).find(|d| *d != 0.0) else {
+        return folds;
+    };
+    let mut rising = first > 0.0;
+    let mut extreme = 0;
+    for (i, &f) in hz.iter().enumerate().skip(1) {
+        let ahead = if rising {
+            f - hz[extreme]
+        } else {
+            hz[extreme] - f
+        };
+        if ahead > 0.0 {
+            extreme = i;
+        } else if -ahead > tolerance {
+            folds.push(extreme);
+            rising = !rising;
+            extreme = i;
+        }
+    }
+    folds
+}
+
 /// Euclidean distance of two states.
 fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
@@ -507,17 +540,21 @@ impl<'a> NonlinearBalance<'a> {
     /// Newton's method from `x0` at `mesh_hz`: the orbit, or `None` when it does not
     /// converge in 60 steps (a step below 1e-10 of the largest unknown).
     ///
-    /// With bearing clearance the start is first moved so that every planet is pressed
-    /// through its clearance along its mean deflection (the static load's way), and the
-    /// steps are damped (halved until the residual falls): within the clearance a planet
+    /// With bearing clearance, if that fails, the start is moved so that every planet is
+    /// pressed through its clearance along its mean deflection (the static load's way),
+    /// and the steps are damped (halved until the residual falls): within the clearance a planet
     /// held by its two meshes alone is free to roll between the sun and the ring, so a
     /// full step that lands a planet inside it can throw the iteration far off. If that
     /// fails, the clearance is grown from 0 in eight steps, each started from the last
-    /// one's orbit.
+    /// one's orbit (each step plain, then damped).
     pub fn solve(&self, mesh_hz: f64, x0: &[f64]) -> Option<(Vec<f64>, usize)> {
+        let plain = self.newton(mesh_hz, x0, 1.0, false);
         let Some(c) = &self.clearance else {
-            return self.newton(mesh_hz, x0, 1.0, false);
+            return plain;
         };
+        if plain.is_some() {
+            return plain;
+        }
         let mut pressed = x0.to_vec();
         for &[a, b] in &c.pairs {
             let (ia, ib) = (self.hb.col_re(a, 0), self.hb.col_re(b, 0));
@@ -534,7 +571,10 @@ impl<'a> NonlinearBalance<'a> {
         let mut x = x0.to_vec();
         let mut total = 0;
         for step in 1..=8 {
-            let (next, it) = self.newton(mesh_hz, &x, f64::from(step) / 8.0, true)?;
+            let scale = f64::from(step) / 8.0;
+            let (next, it) = self
+                .newton(mesh_hz, &x, scale, false)
+                .or_else(|| self.newton(mesh_hz, &x, scale, true))?;
             x = next;
             total += it;
         }
@@ -614,8 +654,8 @@ impl<'a> NonlinearBalance<'a> {
                 let ks = [self.mean[a], self.mean[b]];
                 let mut hi = 0.0f64;
                 let mut free = 0usize;
-                for s in 0..self.samples() {
-                    let (f, _) = clearance_law(ks, c.radius, [d[a][s], d[b][s]]);
+                for (&da, &db) in d[a].iter().zip(&d[b]) {
+                    let (f, _) = clearance_law(ks, c.radius, [da, db]);
                     let size = f[0].hypot(f[1]);
                     hi = hi.max(size);
                     if size == 0.0 {
@@ -790,13 +830,8 @@ impl<'a> NonlinearBalance<'a> {
                 }
             }
         }
-        let folds: Vec<usize> = (1..orbits.len().saturating_sub(1))
-            .filter(|&i| {
-                let a = orbits[i].mesh_hz - orbits[i - 1].mesh_hz;
-                let b = orbits[i + 1].mesh_hz - orbits[i].mesh_hz;
-                a * b < 0.0
-            })
-            .collect();
+        let hz: Vec<f64> = orbits.iter().map(|x| x.mesh_hz).collect();
+        let folds = turning_points(&hz, FOLD_EXCURSION * range.abs());
         if o.floquet_every > 0 {
             // The orbits' Floquet products are independent: on rayon's pool.
             use rayon::prelude::*;
@@ -919,6 +954,16 @@ mod tests {
             }
         }
         (lo, hi)
+    }
+
+    #[test]
+    fn folds_are_turns_beyond_the_tolerance() {
+        // Up to 5, back to 2 (a wiggle of 1e-6 on the way), up to 9.
+        let hz = [0.0, 1.0, 5.0, 4.0, 3.0, 3.000001, 2.999999, 2.0, 4.0, 9.0];
+        assert_eq!(turning_points(&hz, 1e-3), vec![2, 7]);
+        assert_eq!(turning_points(&hz, 1e-9), vec![2, 4, 5, 7]);
+        assert!(turning_points(&[1.0, 2.0, 3.0], 1e-3).is_empty());
+        assert!(turning_points(&[1.0], 1e-3).is_empty());
     }
 
     #[test]

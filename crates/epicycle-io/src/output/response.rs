@@ -290,13 +290,14 @@ pub fn response_csv(p: &Provenance, r: &ForcedResponse) -> String {
 
 /// The table of `epicycle response --contact`: the settings, the folds (the jumps of an up-
 /// and a down-sweep) and about fifty orbits along the branch.
-/// The note on the orbits that lose contact with harmonics below the highest natural
-/// frequency (approximate there), if any.
+/// The note on the orbits whose forces kink (a stiffness that jumps, a loss of contact, a
+/// planet lifting off its pin) with harmonics below the highest natural frequency
+/// (approximate there), if any.
 pub fn contact_unresolved_note(r: &ContactResponse) -> Option<String> {
     let unresolved = r.resolved.iter().filter(|x| !**x).count();
     (unresolved > 0).then(|| {
         format!(
-            "{unresolved} of {} orbits lose contact with harmonics below the highest natural frequency ({:.0} Hz): each loss of contact rings every mode, and those orbits are approximate (on the paper's gearbox with 16 harmonics, within 0.3 % of the dynamic deflection of a time integration); raise --harmonics for the exact orbit, at a cost that grows as their cube",
+            "{unresolved} of {} orbits have kinks in their forces (a stiffness that jumps, a loss of contact, or a planet lifting off its pin) with harmonics below the highest natural frequency ({:.0} Hz): each kink rings every mode, and those orbits are approximate (on the paper's gearbox with 16 harmonics, where the teeth separate, within 0.3 % of the dynamic deflection of a time integration, and 1 to 8 % with 20 um of bearing clearance); raise --harmonics for the exact orbit, at a cost that grows as their cube",
             r.sun_rpm.len(),
             r.highest_natural_hz
         )
