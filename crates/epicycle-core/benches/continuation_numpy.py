@@ -176,13 +176,23 @@ def main() -> None:
         sx = max(np.abs(x).max(), 1e-300)
         sf = abs(rng)
         v = np.append(x / sx, lo / sf)
-        t = np.zeros(size + 1)
-        t[size] = np.sign(rng)
+        # The first tangent: dx/df = -J^-1 dR/df at the first orbit, scaled.
+        g = transfer(lo)
+        nh, kh = forces(x)
+        r = assemble_residual(x, g, nh, linear(lo))
+        df = 1e-7 * max(abs(lo), 1e-3)
+        r2 = assemble_residual(x, transfer(lo + df), nh, linear(lo + df))
+        z = np.linalg.solve(jacobian(g, kh), -(r2 - r) / df)
+        t = np.append(z * sf / sx * np.sign(rng), np.sign(rng))
+        t /= np.linalg.norm(t)
         ds = 0.5 * d["max_step"]
         freqs = [lo]
         while len(freqs) < d["max_points"]:
             pred = v + ds * t
             out = corrector(pred, t, sx, sf)
+            # A corrected point more than four steps away left the branch: halve the step.
+            if out is not None and np.linalg.norm(out[0] - v) > 4.0 * ds:
+                out = None
             if out is None:
                 ds *= 0.5
                 if ds < 1e-6:
@@ -200,8 +210,18 @@ def main() -> None:
                 ds = min(ds * 1.5, d["max_step"])
             elif iterations > 6:
                 ds *= 0.5
-        folds = [freqs[i] for i in range(1, len(freqs) - 1)
-                 if (freqs[i] - freqs[i - 1]) * (freqs[i + 1] - freqs[i]) < 0.0]
+        # Folds: turns of the frequency by more than 1e-4 of the range.
+        folds = []
+        tol = 1e-4 * abs(rng)
+        moves = [b - a for a, b in zip(freqs, freqs[1:]) if b != a]
+        rising, extreme = (moves[0] > 0.0 if moves else True), 0
+        for i in range(1, len(freqs)):
+            ahead = freqs[i] - freqs[extreme] if rising else freqs[extreme] - freqs[i]
+            if ahead > 0.0:
+                extreme = i
+            elif -ahead > tol:
+                folds.append(freqs[extreme])
+                rising, extreme = not rising, i
         return freqs, folds
 
     # Warm-up: the first orbit's Newton solve (numpy's and LAPACK's first calls).
