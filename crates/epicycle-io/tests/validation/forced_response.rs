@@ -524,6 +524,64 @@ fn nonlinear_orbits_are_periodic_solutions_of_the_time_integration() {
     );
 }
 
+/// The static load with planet-bearing clearance, in closed form: on equally spaced
+/// identical planets each planet carries its share whatever its bearing, so the meshes'
+/// forces, hence their deflections, and the bearings' forces are those without
+/// clearance, and each planet sits the clearance further along its bearing force
+/// (isotropic bearings: `|d| = |d_lin| + c`, the same direction). Without stiffness
+/// variation, on the paper model and the planar one.
+#[test]
+fn the_static_load_presses_each_planet_its_clearance_further_along_its_bearing_force() {
+    use epicycle_core::response::nonlinear::{Contact, NonlinearBalance};
+    for (name, model) in [
+        ("paper", ModelKind::Paper),
+        ("lin_parker_1999_n3", ModelKind::Planar),
+    ] {
+        let g = example(name);
+        let mut a = AnalysisSettings::with_model(model);
+        a.mesh_variation.amplitude = 0.0;
+        let p = response::prepare(&g, &a, 100.0, 4).unwrap();
+        let (mut sys, _, _) = response::contact_system_turned(&p).unwrap();
+        let pairs = response::add_planet_bearings(&mut sys, &p);
+        let lin = sys.solve(0.0).unwrap();
+        for c in [5e-6, 20e-6, 100e-6] {
+            let nl = NonlinearBalance::new(&sys, &p.schedule, Contact { backlash: None }, 64)
+                .with_bearing_clearance(c, pairs.clone());
+            let (x, it) = nl.solve(0.0, &sys.unknowns_of(&lin.deflection)).unwrap();
+            let d = sys.deflections(&x);
+            let orbit = nl.orbit(0.0, x, it, false);
+            for m in 0..nl.meshes() {
+                let (got, want) = (d[m][0].re, lin.deflection[m][0].re);
+                assert!(
+                    (got - want).abs() < 1e-9 * want.abs(),
+                    "{name} mesh {m}: {got} {want}"
+                );
+            }
+            for (i, &[ia, ib]) in pairs.iter().enumerate() {
+                let (la, lb) = (lin.deflection[ia][0].re, lin.deflection[ib][0].re);
+                let (da, db) = (d[ia][0].re, d[ib][0].re);
+                let (r_lin, r) = (la.hypot(lb), da.hypot(db));
+                assert!(
+                    (r - (r_lin + c)).abs() < 1e-9 * r,
+                    "{name} planet {i}: {r} against {r_lin} + {c}"
+                );
+                assert!(
+                    (la * db - lb * da).abs() < 1e-9 * r * r_lin,
+                    "{name} planet {i}: turned"
+                );
+                let k = sys.meshes[ia].0;
+                let f_lin = k * r_lin;
+                let f = orbit.bearing_force[i];
+                assert!(
+                    (f - f_lin).abs() < 1e-9 * f_lin,
+                    "{name} planet {i}: {f} N against {f_lin} N"
+                );
+            }
+            assert_eq!(orbit.bearing_free, 0.0);
+        }
+    }
+}
+
 /// Planet bearings with a radial clearance: with the planets pressed on their pins by the
 /// torque (on the paper's gearbox, 1562 N a bearing at 50 N m against 20 um of clearance)
 /// and the meshes in contact, the bearing forces are smooth and the balance converges as
