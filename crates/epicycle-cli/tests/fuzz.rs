@@ -742,6 +742,12 @@ fn commands() -> Vec<(&'static str, Vec<&'static str>, Vec<&'static str>)> {
             ],
             vec!["--points", "20", "--no-stability"],
         ),
+        // The contact analysis's own lengths (backlash, planet-bearing clearance).
+        (
+            "response",
+            vec!["--backlash", "--bearing-clearance"],
+            vec!["--contact", "--speed", "190rpm..195rpm", "--no-stability"],
+        ),
         ("example", vec![], vec![]),
     ]
 }
