@@ -186,13 +186,21 @@ def main() -> None:
         t = np.append(z * sf / sx * np.sign(rng), np.sign(rng))
         t /= np.linalg.norm(t)
         ds = 0.5 * d["max_step"]
+        far = None
         freqs = [lo]
         while len(freqs) < d["max_points"]:
             pred = v + ds * t
             out = corrector(pred, t, sx, sf)
-            # A corrected point more than four steps away left the branch: halve the step.
-            if out is not None and np.linalg.norm(out[0] - v) > 4.0 * ds:
-                out = None
+            # A corrected point more than four steps away left the branch: halve the step,
+            # unless halving it halved that distance too (a corner of the branch).
+            if out is not None:
+                ratio = np.linalg.norm(out[0] - v) / ds
+                corner = far is not None and abs(ratio / far - 1.0) < 0.1
+                far = ratio if ratio > 4.0 and not corner else None
+                if ratio > 4.0 and not corner:
+                    out = None
+            else:
+                far = None
             if out is None:
                 ds *= 0.5
                 if ds < 1e-6:

@@ -790,14 +790,28 @@ impl<'a> NonlinearBalance<'a> {
         }
         let mut ds = 0.5 * o.max_step;
         let min_step = 1e-6;
+        // The last refused point's distance over the step, if the last try was refused.
+        let mut far: Option<f64> = None;
         while orbits.len() < o.max_points {
             let pred: Vec<f64> = v.iter().zip(&tangent).map(|(a, t)| a + ds * t).collect();
             // A corrected point more than four steps from the last one has left the
             // branch for another part of it across a sharp turn (the corrector only keeps
-            // to the hyperplane through the prediction): the step is halved instead.
-            let corrected = self
-                .corrector(&pred, &tangent, sx, sf)
-                .filter(|(nv, _)| distance(nv, &v) <= 4.0 * ds);
+            // to the hyperplane through the prediction): the step is halved instead. But
+            // where halving the step halves that distance too (within 10 %), the points
+            // close in on the last one: the branch itself turns a corner there (a contact
+            // law's kink can make it), and the point is taken.
+            let corrected = match self.corrector(&pred, &tangent, sx, sf) {
+                Some((nv, it)) => {
+                    let ratio = distance(&nv, &v) / ds;
+                    let corner = far.is_some_and(|r| (ratio / r - 1.0).abs() < 0.1);
+                    far = (ratio > 4.0 && !corner).then_some(ratio);
+                    (ratio <= 4.0 || corner).then_some((nv, it))
+                }
+                None => {
+                    far = None;
+                    None
+                }
+            };
             match corrected {
                 Some((nv, iterations)) => {
                     let f = nv[size] * sf;
