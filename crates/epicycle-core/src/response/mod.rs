@@ -1406,6 +1406,14 @@ pub fn contact_response(
         highest_natural_hz: p.highest_natural_hz(),
         folds,
     };
+    if let Some(j) = out.bearing_force_n.iter().position(|v| !v.is_finite()) {
+        return Err(AnalysisError::SimulationFailed {
+            cause: format!(
+                "the planet-bearing force at {} rpm is not a finite number",
+                short_number(out.sun_rpm[j])
+            ),
+        });
+    }
     if let Some(j) = out.dynamic_factor.iter().position(|v| !v.is_finite()) {
         return Err(AnalysisError::SimulationFailed {
             cause: format!(

@@ -550,8 +550,8 @@ fn the_static_load_presses_each_planet_its_clearance_further_along_its_bearing_f
             let (x, it) = nl.solve(0.0, &sys.unknowns_of(&lin.deflection)).unwrap();
             let d = sys.deflections(&x);
             let orbit = nl.orbit(0.0, x, it, false);
-            for m in 0..nl.meshes() {
-                let (got, want) = (d[m][0].re, lin.deflection[m][0].re);
+            for (m, (dm, lm)) in d.iter().zip(&lin.deflection).enumerate().take(nl.meshes()) {
+                let (got, want) = (dm[0].re, lm[0].re);
                 assert!(
                     (got - want).abs() < 1e-9 * want.abs(),
                     "{name} mesh {m}: {got} {want}"
