@@ -375,21 +375,37 @@ pub fn option_errors(g: &Gearbox, s: &AnalysisSettings, o: &ResponseOptions) -> 
         ));
     } else {
         let meshes = 2 * g.planet_count();
-        let unknowns = meshes * (2 * o.harmonics * q + 1);
-        if unknowns > MAX_UNKNOWNS {
-            let most = (MAX_UNKNOWNS / meshes).saturating_sub(1) / (2 * q);
-            e.push(FieldError::new(
-                "harmonics",
-                o.harmonics.to_string(),
-                format!(
-                    "{meshes} meshes over a base period of {q} mesh periods with {} mesh harmonics make {unknowns} unknowns at each speed, above the {MAX_UNKNOWNS} a dense solve takes in about a second: keep at most {most} harmonics{}",
-                    o.harmonics,
-                    if q > 1 { " (the damaged tooth makes the period long)" } else { "" }
-                ),
-            ));
-        }
+        e.extend(unknowns_error(
+            meshes,
+            q,
+            o.harmonics,
+            &format!("{meshes} meshes"),
+        ));
     }
     e
+}
+
+/// The error of `coordinates` unknown deflections (named by `what`) over a base period of
+/// `q` mesh periods with `harmonics` mesh harmonics, when their real unknowns exceed
+/// [`MAX_UNKNOWNS`].
+fn unknowns_error(
+    coordinates: usize,
+    q: usize,
+    harmonics: usize,
+    what: &str,
+) -> Option<FieldError> {
+    let unknowns = coordinates * (2 * harmonics * q + 1);
+    (unknowns > MAX_UNKNOWNS).then(|| {
+        let most = (MAX_UNKNOWNS / coordinates).saturating_sub(1) / (2 * q);
+        FieldError::new(
+            "harmonics",
+            harmonics.to_string(),
+            format!(
+                "{what} over a base period of {q} mesh periods with {harmonics} mesh harmonics make {unknowns} unknowns at each speed, above the {MAX_UNKNOWNS} a dense solve takes in about a second: keep at most {most} harmonics{}",
+                if q > 1 { " (the damaged tooth makes the period long)" } else { "" }
+            ),
+        )
+    })
 }
 
 /// Every mesh's complex amplitudes `E_ml = (A_l / 2) e^{-i 2 pi l gamma_m}` of the
@@ -1227,17 +1243,15 @@ pub fn contact_option_errors(
             ));
         } else if (1..=MAX_HARMONICS).contains(&o.harmonics) {
             let q = s.mesh_variation.damage_period(g) as usize;
-            let coordinates = 4 * g.planet_count();
-            let unknowns = coordinates * (2 * o.harmonics * q + 1);
-            // (Without the bearings, within the bound: else option_errors said it.)
-            if unknowns > MAX_UNKNOWNS && unknowns / 2 <= MAX_UNKNOWNS {
-                let most = (MAX_UNKNOWNS / coordinates).saturating_sub(1) / (2 * q);
-                errors.push(FieldError::new(
-                    "harmonics",
-                    o.harmonics.to_string(),
-                    format!(
-                        "with the planet-bearing clearance, {coordinates} coordinates (the meshes and the bearings' two directions) over a base period of {q} mesh periods make {unknowns} unknowns at each speed, above the {MAX_UNKNOWNS} a dense solve takes in about a second: keep at most {most} harmonics"
-                    ),
+            let meshes = 2 * g.planet_count();
+            // (Only where the meshes alone are within the bound: else option_errors said it.)
+            if unknowns_error(meshes, q, o.harmonics, "").is_none() {
+                let coordinates = 2 * meshes;
+                errors.extend(unknowns_error(
+                    coordinates,
+                    q,
+                    o.harmonics,
+                    &format!("with the planet-bearing clearance, {coordinates} coordinates (the meshes and the bearings' two directions)"),
                 ));
             }
         }

@@ -349,6 +349,12 @@ impl<'a> NonlinearBalance<'a> {
         self
     }
 
+    /// [`clearance_law`] of the bearing on coordinates `pair` at deflection `d`, with a
+    /// clearance of `radius` (the bearing's springs are the coordinates' mean stiffness).
+    fn bearing_law(&self, pair: [usize; 2], radius: f64, d: [f64; 2]) -> ([f64; 2], [[f64; 2]; 2]) {
+        clearance_law([self.mean[pair[0]], self.mean[pair[1]]], radius, d)
+    }
+
     /// Number of the system's coordinates that are meshes.
     pub fn meshes(&self) -> usize {
         self.meshes
@@ -441,7 +447,7 @@ impl<'a> NonlinearBalance<'a> {
                 // Term `a` is coordinate `a` with itself; the cross terms follow them all.
                 let cross = self.hb.meshes.len() + 2 * p;
                 for s in 0..count {
-                    let (f, t) = clearance_law(ks, radius, [d[a][s], d[b][s]]);
+                    let (f, t) = self.bearing_law([a, b], radius, [d[a][s], d[b][s]]);
                     n[a][s] = f[0] - ks[0] * d[a][s];
                     n[b][s] = f[1] - ks[1] * d[b][s];
                     k[a][s] = t[0][0] - ks[0];
@@ -512,6 +518,21 @@ impl<'a> NonlinearBalance<'a> {
             }
         }
         r
+    }
+
+    /// `dR/df` at `x` and `mesh_hz` by a forward difference from the residual `r` there
+    /// (the balance depends on the frequency through `G(k)` only, so the nonlinear
+    /// forces' harmonics `nh` at `x` serve both ends).
+    fn frequency_derivative(
+        &self,
+        x: &[f64],
+        mesh_hz: f64,
+        r: &[f64],
+        nh: &[Vec<C64>],
+    ) -> Vec<f64> {
+        let df = 1e-7 * mesh_hz.abs().max(1e-3);
+        let r2 = self.residual_at(x, mesh_hz + df, nh);
+        r2.iter().zip(r).map(|(b, a)| (b - a) / df).collect()
     }
 
     /// The residual `R(x)` at mesh frequency `mesh_hz`, and its Jacobian.
@@ -651,11 +672,10 @@ impl<'a> NonlinearBalance<'a> {
         let mut bearing_free = 0.0f64;
         if let Some(c) = &self.clearance {
             for &[a, b] in &c.pairs {
-                let ks = [self.mean[a], self.mean[b]];
                 let mut hi = 0.0f64;
                 let mut free = 0usize;
                 for (&da, &db) in d[a].iter().zip(&d[b]) {
-                    let (f, _) = clearance_law(ks, c.radius, [da, db]);
+                    let (f, _) = self.bearing_law([a, b], c.radius, [da, db]);
                     let size = f[0].hypot(f[1]);
                     hi = hi.max(size);
                     if size == 0.0 {
@@ -705,33 +725,28 @@ impl<'a> NonlinearBalance<'a> {
                 a[(n + i, i)] = -w * h;
                 a[(n + i, n + i)] = -2.0 * hb.zeta * w * h;
             }
-            for (m, (_, b)) in hb.meshes.iter().enumerate().take(self.meshes) {
-                let kap = self.stiffness[m][s] * self.law(m, s, d[m][s]).1 - self.mean[m];
+            // The tangent stiffness less its mean, `kap`, between the forms `bp` and `bq`.
+            let mut couple = |kap: f64, bp: &[f64], bq: &[f64]| {
                 if kap == 0.0 {
-                    continue;
+                    return;
                 }
                 for i in 0..n {
                     for j in 0..n {
-                        a[(n + i, j)] -= kap * b[i] * b[j] / hb.omega[j] * h;
+                        a[(n + i, j)] -= kap * bp[i] * bq[j] / hb.omega[j] * h;
                     }
                 }
+            };
+            for (m, (_, b)) in hb.meshes.iter().enumerate().take(self.meshes) {
+                let kap = self.stiffness[m][s] * self.law(m, s, d[m][s]).1 - self.mean[m];
+                couple(kap, b, b);
             }
             if let Some(c) = &self.clearance {
                 for &pair in &c.pairs {
-                    let ks = [self.mean[pair[0]], self.mean[pair[1]]];
-                    let (_, t) = clearance_law(ks, c.radius, [d[pair[0]][s], d[pair[1]][s]]);
+                    let (_, t) = self.bearing_law(pair, c.radius, [d[pair[0]][s], d[pair[1]][s]]);
                     for (p, &cp) in pair.iter().enumerate() {
                         for (q, &cq) in pair.iter().enumerate() {
-                            let kap = t[p][q] - if p == q { ks[p] } else { 0.0 };
-                            if kap == 0.0 {
-                                continue;
-                            }
-                            let (bp, bq) = (&hb.meshes[cp].1, &hb.meshes[cq].1);
-                            for i in 0..n {
-                                for j in 0..n {
-                                    a[(n + i, j)] -= kap * bp[i] * bq[j] / hb.omega[j] * h;
-                                }
-                            }
+                            let mean = if p == q { self.mean[cp] } else { 0.0 };
+                            couple(t[p][q] - mean, &hb.meshes[cp].1, &hb.meshes[cq].1);
                         }
                     }
                 }
@@ -775,9 +790,8 @@ impl<'a> NonlinearBalance<'a> {
         tangent[size] = range.signum();
         {
             let (r, j, nh) = self.residual_and_forces(&x, o.from_hz, 1.0);
-            let df = 1e-7 * o.from_hz.abs().max(1e-3);
-            let r2 = self.residual_at(&x, o.from_hz + df, &nh);
-            let rhs = Mat::<f64>::from_fn(size, 1, |i, _| -(r2[i] - r[i]) / df);
+            let dr = self.frequency_derivative(&x, o.from_hz, &r, &nh);
+            let rhs = Mat::<f64>::from_fn(size, 1, |i, _| -dr[i]);
             let z = j.partial_piv_lu().solve(&rhs);
             let t: Vec<f64> = (0..size)
                 .map(|i| z[(i, 0)] * sf / sx * range.signum())
@@ -869,17 +883,14 @@ impl<'a> NonlinearBalance<'a> {
             let x: Vec<f64> = v[..size].iter().map(|a| a * sx).collect();
             let f = v[size] * sf;
             let (r, j, nh) = self.residual_and_forces(&x, f, 1.0);
-            // dR/df by a forward difference (the balance depends on f through G(k)); the
-            // nonlinear forces are those at `f`.
-            let df = 1e-7 * f.abs().max(1e-3);
-            let r2 = self.residual_at(&x, f + df, &nh);
+            let dr = self.frequency_derivative(&x, f, &r, &nh);
             let mut a = Mat::<f64>::zeros(size + 1, size + 1);
             let mut rhs = Mat::<f64>::zeros(size + 1, 1);
             for i in 0..size {
                 for k in 0..size {
                     a[(i, k)] = j[(i, k)] * sx;
                 }
-                a[(i, size)] = (r2[i] - r[i]) / df * sf;
+                a[(i, size)] = dr[i] * sf;
                 rhs[(i, 0)] = r[i];
             }
             let mut c = 0.0;
@@ -988,13 +999,7 @@ mod tests {
         let nl = balance(&hb);
         let f = 3.0;
         let lin = hb.solve(f).unwrap();
-        let mut x0 = vec![0.0; hb.unknowns()];
-        for (k, v) in lin.deflection[0].iter().enumerate() {
-            x0[hb.col_re(0, k)] = v.re;
-            if k > 0 {
-                x0[hb.col_im(0, k)] = v.im;
-            }
-        }
+        let x0 = hb.unknowns_of(&lin.deflection);
         let (x, _) = nl.solve(f, &x0).unwrap();
         for (a, b) in x.iter().zip(&x0) {
             assert!((a - b).abs() < 1e-12, "{a} {b}");

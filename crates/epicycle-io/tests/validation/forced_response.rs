@@ -420,22 +420,24 @@ fn integrate_from_orbit(
     err / scale
 }
 
-/// The real unknowns of `sys` holding the deflection harmonics `d` (`d[m][k]`, as many as
-/// both keep): a balance's start from another's orbit or from the linear response.
-fn unknowns_of(
-    sys: &response::HarmonicBalance,
-    d: &[Vec<epicycle_core::response::nonlinear::C64>],
-) -> Vec<f64> {
-    let mut x = vec![0.0; sys.unknowns()];
-    for (m, dm) in d.iter().enumerate() {
-        for (k, v) in dm.iter().enumerate().take(sys.harmonics + 1) {
-            x[sys.col_re(m, k)] = v.re;
-            if k > 0 {
-                x[sys.col_im(m, k)] = v.im;
-            }
-        }
-    }
-    x
+/// The contact system of `g` under `a` at `torque` with `h` mesh harmonics, each mesh
+/// turned to compress positively, with its planet bearings added as coordinates (for a
+/// balance with bearing clearance): the prepared gearbox, the system and the bearings'
+/// pairs of coordinates.
+fn with_planet_bearings(
+    g: &Gearbox,
+    a: &AnalysisSettings,
+    torque: f64,
+    h: usize,
+) -> (
+    response::Prepared,
+    response::HarmonicBalance,
+    Vec<[usize; 2]>,
+) {
+    let p = response::prepare(g, a, torque, h).unwrap();
+    let (mut sys, _, _) = response::contact_system_turned(&p).unwrap();
+    let pairs = response::add_planet_bearings(&mut sys, &p);
+    (p, sys, pairs)
 }
 
 /// The least static mesh deflection of `g` under `a` at 100 N m (each mesh in its sense of
@@ -494,7 +496,7 @@ fn nonlinear_orbits_are_periodic_solutions_of_the_time_integration() {
         let (sysh, _) = response::contact_system(&ph).unwrap();
         let nlh =
             NonlinearBalance::new(&sysh, &ph.schedule, Contact { backlash: None }, 8 * h + 64);
-        let x0 = unknowns_of(&sysh, &sys16.deflections(&o.x));
+        let x0 = sysh.unknowns_of(&sys16.deflections(&o.x));
         let (xh, _) = nlh.solve(o.mesh_hz, &x0).unwrap();
         let none = |_: usize, _: f64| 0.0;
         let e16 = integrate_from_orbit(
@@ -540,9 +542,7 @@ fn the_static_load_presses_each_planet_its_clearance_further_along_its_bearing_f
         let g = example(name);
         let mut a = AnalysisSettings::with_model(model);
         a.mesh_variation.amplitude = 0.0;
-        let p = response::prepare(&g, &a, 100.0, 4).unwrap();
-        let (mut sys, _, _) = response::contact_system_turned(&p).unwrap();
-        let pairs = response::add_planet_bearings(&mut sys, &p);
+        let (p, sys, pairs) = with_planet_bearings(&g, &a, 100.0, 4);
         let lin = sys.solve(0.0).unwrap();
         for c in [5e-6, 20e-6, 100e-6] {
             let nl = NonlinearBalance::new(&sys, &p.schedule, Contact { backlash: None }, 64)
@@ -606,9 +606,7 @@ fn bearing_clearance_orbits_are_periodic_solutions_of_the_time_integration() {
         }
         let kin = epicycle_core::geometry::Kinematics::of(&g);
         let h = 16;
-        let p = response::prepare(&g, &a, 50.0, h).unwrap();
-        let (mut sys, _, _) = response::contact_system_turned(&p).unwrap();
-        let pairs = response::add_planet_bearings(&mut sys, &p);
+        let (p, sys, pairs) = with_planet_bearings(&g, &a, 50.0, h);
         assert_eq!(pairs.len(), g.planet_count(), "{name}");
         let nl = NonlinearBalance::new(&sys, &p.schedule, Contact { backlash: None }, 8 * h + 64)
             .with_bearing_clearance(clearance, pairs.clone());
@@ -669,9 +667,7 @@ fn bearing_clearance_orbits_are_periodic_solutions_of_the_time_integration() {
             continue;
         };
         let hh = ((1.25 * top_hz / o.mesh_hz).ceil() as usize).min(100);
-        let ph = response::prepare(&g, &a, 50.0, hh).unwrap();
-        let (mut sysh, _, _) = response::contact_system_turned(&ph).unwrap();
-        let pairs_h = response::add_planet_bearings(&mut sysh, &ph);
+        let (ph, sysh, pairs_h) = with_planet_bearings(&g, &a, 50.0, hh);
         let nlh =
             NonlinearBalance::new(&sysh, &ph.schedule, Contact { backlash: None }, 8 * hh + 64)
                 .with_bearing_clearance(clearance, pairs_h.clone());
@@ -885,7 +881,7 @@ fn contact_with_a_transmission_error_is_the_linear_balance_until_the_flanks_open
         let (sys, _, sense) = response::contact_system_turned(&p).unwrap();
         let nl = NonlinearBalance::new(&sys, &p.schedule, Contact { backlash: None }, 8 * h + 64)
             .with_transmission_error(&p.transmission_error, &sense);
-        let x0 = unknowns_of(&sys, &sys.solve(f).unwrap().deflection);
+        let x0 = sys.unknowns_of(&sys.solve(f).unwrap().deflection);
         let (x, _) = nl.solve(f, &x0).unwrap();
         let orbit = nl.orbit(f, x.clone(), 0, true);
         assert!(orbit.separated > 0.05, "{}", orbit.separated);
@@ -994,7 +990,7 @@ fn the_mesh_phasing_rule_persists_when_the_flanks_separate() {
         let mut checked = 0;
         for &(rpm, _) in &pulling {
             let f = kin.mesh_hz(rpm);
-            let x0 = unknowns_of(&sys, &sys.solve(f).unwrap().deflection);
+            let x0 = sys.unknowns_of(&sys.solve(f).unwrap().deflection);
             // (Newton from the linear response; an orbit it does not reach is skipped.)
             let Some((x, _)) = nl.solve(f, &x0) else {
                 continue;
@@ -1336,7 +1332,7 @@ fn the_simulation_with_contact_loss_settles_on_the_balanced_orbit() {
     ] {
         let nlh = NonlinearBalance::new(&sysh, &ph.schedule, law, 8 * h + 64);
         let (xh, _) = nlh
-            .solve(o.mesh_hz, &unknowns_of(&sysh, &sys16.deflections(&o.x)))
+            .solve(o.mesh_hz, &sysh.unknowns_of(&sys16.deflections(&o.x)))
             .unwrap();
         assert!(nlh.spectral_radius(&xh, o.mesh_hz) < 1.0, "a stable orbit");
         let orbit = nlh.orbit(o.mesh_hz, xh.clone(), 0, false);
