@@ -260,8 +260,10 @@ pub(crate) fn backlash_flag(
     contact_length_flag(pr, contact, "backlash", "the backlash", text)
 }
 
-/// `--bearing-clearance`: a positive length, only with `--contact` (as
-/// [`backlash_flag`]).
+/// `--bearing-clearance`: a positive length; where `contact` is false (the response
+/// without `--contact`, whose linear balance cannot take it), refused as needing
+/// `--contact` (as [`backlash_flag`]). The simulation passes `true`: its bearings can be
+/// loose with linear meshes.
 pub(crate) fn bearing_clearance_flag(
     pr: &mut crate::error::Problems,
     contact: bool,

@@ -1224,36 +1224,23 @@ pub fn contact_option_errors(
 ) -> Vec<FieldError> {
     let mut errors = Vec::new();
     crate::simulate::backlash_errors(g, c.backlash, &mut errors);
-    if let Some(b) = c.bearing_clearance {
-        let limit = crate::simulate::deflection_limit(g);
-        if !(b.is_finite() && b > 0.0 && b <= limit) {
-            errors.push(FieldError::new(
-                "bearing_clearance",
-                format!("{} m", short_number(b)),
-                format!(
-                    "the planet-bearing clearance must be positive and at most the smallest module ({} mm)",
-                    short_number(limit * 1e3)
-                ),
+    let before = errors.len();
+    crate::simulate::bearing_clearance_errors(g, s.model, c.bearing_clearance, &mut errors);
+    if c.bearing_clearance.is_some()
+        && errors.len() == before
+        && (1..=MAX_HARMONICS).contains(&o.harmonics)
+    {
+        let q = s.mesh_variation.damage_period(g) as usize;
+        let meshes = 2 * g.planet_count();
+        // (Only where the meshes alone are within the bound: else option_errors said it.)
+        if unknowns_error(meshes, q, o.harmonics, "").is_none() {
+            let coordinates = 2 * meshes;
+            errors.extend(unknowns_error(
+                coordinates,
+                q,
+                o.harmonics,
+                &format!("with the planet-bearing clearance, {coordinates} coordinates (the meshes and the bearings' two directions)"),
             ));
-        } else if s.model == crate::model::ModelKind::Torsional {
-            errors.push(FieldError::new(
-                "bearing_clearance",
-                format!("{} m", short_number(b)),
-                "the torsional model has no planet bearings: choose the paper or the planar model",
-            ));
-        } else if (1..=MAX_HARMONICS).contains(&o.harmonics) {
-            let q = s.mesh_variation.damage_period(g) as usize;
-            let meshes = 2 * g.planet_count();
-            // (Only where the meshes alone are within the bound: else option_errors said it.)
-            if unknowns_error(meshes, q, o.harmonics, "").is_none() {
-                let coordinates = 2 * meshes;
-                errors.extend(unknowns_error(
-                    coordinates,
-                    q,
-                    o.harmonics,
-                    &format!("with the planet-bearing clearance, {coordinates} coordinates (the meshes and the bearings' two directions)"),
-                ));
-            }
         }
     }
     errors

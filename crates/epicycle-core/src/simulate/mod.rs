@@ -22,6 +22,7 @@
 
 pub mod analysis;
 pub mod antialias;
+mod clearance;
 pub mod housing;
 pub mod newmark;
 pub mod rng;
@@ -37,6 +38,7 @@ use crate::model::{Component, Model, ModelKind};
 use crate::settings::AnalysisSettings;
 use crate::stiffness::{Damage, DamagedGear, MeshVariation};
 
+pub use clearance::BearingContact;
 pub use newmark::Newmark;
 
 /// The memory one simulation may take with the analyses of its signal
@@ -109,6 +111,37 @@ pub(crate) fn backlash_errors(g: &Gearbox, b: Option<f64>, e: &mut Vec<FieldErro
                 "the backlash must be positive and at most the smallest module ({} mm)",
                 sig(limit * 1e3)
             ),
+        ));
+    }
+}
+
+/// The error of a planet-bearing clearance `c` (m), the same for the contact analysis and
+/// the simulation: positive, at most [`deflection_limit`], and only with a model whose
+/// planets sit on bearings (not the torsional one).
+pub(crate) fn bearing_clearance_errors(
+    g: &Gearbox,
+    model: ModelKind,
+    c: Option<f64>,
+    e: &mut Vec<FieldError>,
+) {
+    let Some(c) = c else {
+        return;
+    };
+    let limit = deflection_limit(g);
+    if !(c.is_finite() && c > 0.0 && c <= limit) {
+        e.push(FieldError::new(
+            "bearing_clearance",
+            format!("{} m", crate::gearbox::short_number(c)),
+            format!(
+                "the planet-bearing clearance must be positive and at most the smallest module ({} mm)",
+                crate::gearbox::short_number(limit * 1e3)
+            ),
+        ));
+    } else if model == ModelKind::Torsional {
+        e.push(FieldError::new(
+            "bearing_clearance",
+            format!("{} m", crate::gearbox::short_number(c)),
+            "the torsional model has no planet bearings: choose the paper or the planar model",
         ));
     }
 }
@@ -444,6 +477,11 @@ pub struct SimulationSettings {
     /// `k0 s(t) g(d)` with the law of [`crate::response::nonlinear::Contact`] (no force
     /// while its flanks are apart) instead of `k0 s(t) d`. `None`: linear meshes.
     pub contact: Option<crate::response::nonlinear::Contact>,
+    /// Radial clearance of every planet bearing, m ([`crate::response::nonlinear::clearance_law`]:
+    /// the planet's centre free within it of its pin's centre; beyond it the bearing's
+    /// springs act on the deflection past it). `None`: linear bearings. The run starts from
+    /// the static deflection with the clearance (each planet pressed onto its pin).
+    pub bearing_clearance: Option<f64>,
     /// The meshes' unloaded transmission error ([`crate::response::TransmissionError`]:
     /// peaks at mesh harmonics 1, 2, ... per kind of mesh, none by default): `e_m(tau) =
     /// sum_l A_l cos(2 pi l (tau - gamma_m))` along the mesh's deflection, in its own
@@ -558,6 +596,7 @@ impl SimulationSettings {
             extra_sensor_angles: Vec::new(),
             keep_coordinates: false,
             contact: None,
+            bearing_clearance: None,
             transmission_error: crate::response::TransmissionError::default(),
         }
     }
@@ -663,6 +702,9 @@ pub struct Simulation {
     /// With [`SimulationSettings::contact`]: per mesh, how long and how often its flanks
     /// were apart.
     pub separation: Vec<Separation>,
+    /// With [`SimulationSettings::bearing_clearance`]: per planet, how long it was off its
+    /// pin and its largest bearing force.
+    pub bearing_contact: Vec<BearingContact>,
 }
 
 /// How long and how often one mesh's flanks were apart in a run with contact loss.
@@ -708,6 +750,7 @@ fn settings_errors(
     let (rate_ok, steps_ok) = run_length_errors(g, model, s, highest_natural_hz, &mut e);
     speed_errors(g, s, rate_ok && steps_ok, &mut e);
     signal_errors(g, s, &mut e);
+    bearing_clearance_errors(g, model, s.bearing_clearance, &mut e);
     fault_errors(g, model, s, &mut e);
     e
 }
@@ -1185,7 +1228,7 @@ fn setup(
         .map(|m| m.frequency_hz)
         .fold(0.0, f64::max);
     let mut errors = settings_errors(g, a.model, settings, highest);
-    let (load, x0, static_sun) = static_solution(&model, &modes, settings.input_torque);
+    let (load, mut x0, mut static_sun) = static_solution(&model, &modes, settings.input_torque);
     let limit = deflection_limit(g);
     if settings.input_torque.is_finite() && (static_sun.is_nan() || static_sun > limit) {
         errors.push(FieldError::new(
@@ -1200,6 +1243,23 @@ fn setup(
     }
     if !errors.is_empty() {
         return Err(InvalidGearbox { errors }.into());
+    }
+    if let Some(c) = settings.bearing_clearance {
+        x0 = clearance::Clearance::new(&model, c)
+            .static_deflection(&modes, &load, &x0)
+            .ok_or_else(|| AnalysisError::SimulationFailed {
+                cause: format!(
+                    "the static deflection with the planet-bearing clearance ({} um) did not converge",
+                    num(c * 1e6)
+                ),
+            })?;
+        static_sun = model
+            .terms
+            .iter()
+            .find(|t| t.component == Component::SunPlanetMesh(0))
+            .map_or(0.0, |t| {
+                model.numeric_form(t).iter().map(|&(i, a)| a * x0[i]).sum()
+            });
     }
     // A tooth fault is the mesh stiffness's damage window.
     let mut a = a.clone();

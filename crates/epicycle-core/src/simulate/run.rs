@@ -2,6 +2,7 @@
 //! bearing faults' impacts, the Newmark steps (with the one-step maps of recurring
 //! stiffness states reused) and the sensor recording each sample.
 
+use super::clearance::Clearance;
 use super::newmark::{self, Newmark};
 use super::{
     deflection_limit, dense, rng, sig, BearingFault, Setup, Simulation, SimulationSettings,
@@ -474,6 +475,7 @@ fn empty_output(
         highest_natural_hz: setup.highest,
         static_sun_mesh_deflection_m: setup.static_sun,
         separation: Vec::new(),
+        bearing_contact: Vec::new(),
     }
 }
 
@@ -728,8 +730,16 @@ pub(super) fn integrate(
         let w = contacts.as_ref().map(|c| c.factor.as_slice());
         add_error_force(meshes, &tracker.values, w, &sensor.error, &mut f_step);
     }
+    let mut clearance = settings
+        .bearing_clearance
+        .map(|c| Clearance::new(&setup.model, c));
+    let mut relieved = f_step.clone();
+    if let Some(cl) = clearance.as_mut() {
+        cl.start(&setup.x0);
+        cl.add_relief(&setup.x0, &mut relieved);
+    }
     integ
-        .init(&setup.x0, &vec![0.0; n], &k, &f_step)
+        .init(&setup.x0, &vec![0.0; n], &k, &relieved)
         .map_err(bad)?;
     // M, C and K are finite and M is positive definite (the modal analysis checked them),
     // so an effective stiffness that fails its factorisation is one rounding has broken.
@@ -750,8 +760,11 @@ pub(super) fn integrate(
     // each state's one-step map is reused.
     // (Not with contact loss: its states follow the motion; nor with a transmission error,
     // whose force changes at every step.)
-    let reuse =
-        faults.is_empty() && schedule.piecewise_constant() && contacts.is_none() && te.is_none();
+    let reuse = faults.is_empty()
+        && schedule.piecewise_constant()
+        && contacts.is_none()
+        && te.is_none()
+        && clearance.is_none();
     let mut cache: Vec<(Vec<u64>, newmark::Propagator)> = Vec::new();
     let mut key: Vec<u64> = vec![0; meshes.terms.len()];
     let mut current: Option<usize> = None;
@@ -808,7 +821,7 @@ pub(super) fn integrate(
         if let Some(te) = &te {
             te.at(tau, &mut sensor.error);
         }
-        if contacts.is_some() || te.is_some() {
+        if contacts.is_some() || te.is_some() || clearance.is_some() {
             // The step in the contact states it starts in, and again with the states mixed
             // where a mesh crossed a flank within it; the transmission error's force at
             // the step's end.
@@ -829,9 +842,23 @@ pub(super) fn integrate(
             if let Some(c) = contacts.as_mut() {
                 c.save(&integ);
             }
-            integ
-                .step(&k, changed || mixed, &f_step)
-                .map_err(bad_step)?;
+            let mut take = |integ: &mut Newmark, k: &[f64], refactor: bool, f: &[f64]| {
+                match clearance
+                .as_mut()
+            {
+                None => integ.step(k, refactor, f).map_err(bad_step),
+                Some(cl) => match cl.step(integ, k, refactor, f, &mut relieved) {
+                    Ok(true) => Ok(()),
+                    Ok(false) => Err(AnalysisError::SimulationFailed {
+                        cause: format!(
+                            "at {t:.6} s the planet bearings' clearance did not settle within one integration step: raise the steps per sample"
+                        ),
+                    }),
+                    Err(e) => Err(bad_step(e)),
+                },
+            }
+            };
+            take(&mut integ, &k, changed || mixed, &f_step)?;
             let redo = match contacts.as_mut() {
                 Some(c) => c.crossed(&mut integ, meshes, h, error),
                 None => false,
@@ -839,9 +866,12 @@ pub(super) fn integrate(
             if redo {
                 build(s, &contacts, &mut eff, &mut k);
                 step_force(&contacts, &mut f_step);
-                integ.step(&k, true, &f_step).map_err(bad_step)?;
+                take(&mut integ, &k, true, &f_step)?;
                 contacts.as_mut().expect("a redo has contacts").pure();
                 contact_changed = true;
+            }
+            if let Some(cl) = clearance.as_mut() {
+                cl.tally(&integ.x, h);
             }
         } else {
             match current {
@@ -886,6 +916,9 @@ pub(super) fn integrate(
     sensor.finish(&mut out);
     if let Some(c) = contacts {
         out.separation = c.stats;
+    }
+    if let Some(c) = clearance {
+        out.bearing_contact = c.stats;
     }
     progress(1.0);
     Ok(out)

@@ -82,6 +82,8 @@ pub struct SimulationDefaults {
     pub contact: Option<bool>,
     /// With contact loss: where the back flanks meet, m.
     pub backlash: Option<f64>,
+    /// Radial clearance of every planet bearing, m (`bearing_clearance = "20 um"`).
+    pub bearing_clearance: Option<f64>,
     /// The meshes' unloaded transmission error, peaks at mesh harmonics 1, 2, ..., m, per
     /// kind of mesh.
     pub transmission_error: epicycle_core::response::TransmissionError,
@@ -128,6 +130,7 @@ impl SimulationDefaults {
         s.ring_modes = self.ring_modes.clone();
         s.extra_sensor_angles = self.extra_sensor_angles.clone();
         s.contact = self.contact_law();
+        s.bearing_clearance = self.bearing_clearance;
         s.transmission_error = self.transmission_error.clone();
         s
     }

@@ -106,6 +106,7 @@ impl Reader {
                 "extra_sensors",
                 "contact",
                 "backlash",
+                "bearing_clearance",
                 "transmission_error",
             ],
         );
@@ -117,6 +118,14 @@ impl Reader {
             sensor_width: self.quantity(p, t, "sensor_width", Kind::Angle, Sign::Positive, false),
             snr_db: self.quantity(p, t, "snr_db", Kind::Number, Sign::Any, false),
             backlash: self.quantity(p, t, "backlash", Kind::Length, Sign::Positive, false),
+            bearing_clearance: self.quantity(
+                p,
+                t,
+                "bearing_clearance",
+                Kind::Length,
+                Sign::Positive,
+                false,
+            ),
             ..Default::default()
         };
         match t.get("contact") {

@@ -1211,22 +1211,42 @@ fn paper_branch(
     (branch, a.min(b), a.max(b))
 }
 
-/// The settled run of [`simulate::simulate`] with contact law `law` at the orbit `x` of
-/// `nl` (mesh frequency `mesh_hz`, prepared as `p`) against it: per step count of
-/// `steps`, the largest difference of the mesh deflections over 20 mesh periods relative
-/// to the orbit's largest dynamic deflection, and the largest fraction of those samples
-/// any mesh spent between its flanks; with the losses and back-flank contacts the run
-/// reported.
+/// A settled run against an orbit ([`run_against_orbit`]).
+#[derive(Debug, Clone, Copy)]
+struct AgainstOrbit {
+    /// The largest difference of the mesh deflections, relative to the orbit's largest
+    /// dynamic deflection.
+    difference: f64,
+    /// The largest fraction of the compared samples any mesh spent between its flanks.
+    apart: f64,
+    /// Losses of contact and back-flank contacts the run reported.
+    losses: usize,
+    back: usize,
+    /// With a planet-bearing clearance: the largest fraction of the compared samples any
+    /// planet spent off its pin.
+    free: f64,
+}
+
+/// The settled run of [`simulate::simulate`] with contact law `law` (and the planet-bearing
+/// `clearance`, m, if any) at the orbit `x` of a balance of `p` (with the planet bearings
+/// added when there is a clearance; mesh frequency `mesh_hz`) against it, per step count
+/// of `steps`, over 20 mesh periods.
+#[allow(clippy::too_many_arguments)]
 fn run_against_orbit(
     g: &Gearbox,
     a: &AnalysisSettings,
     p: &response::Prepared,
-    law: epicycle_core::response::nonlinear::Contact,
+    law: Option<epicycle_core::response::nonlinear::Contact>,
+    clearance: Option<f64>,
+    torque: f64,
     x: &[f64],
     mesh_hz: f64,
     steps: &[usize],
-) -> Vec<(f64, f64, usize, usize)> {
-    let (sys, _, sense) = response::contact_system_turned(p).unwrap();
+) -> Vec<AgainstOrbit> {
+    let (mut sys, _, sense) = response::contact_system_turned(p).unwrap();
+    if clearance.is_some() {
+        response::add_planet_bearings(&mut sys, p);
+    }
     let d = sys.deflections(x);
     let kin = epicycle_core::geometry::Kinematics::of(g);
     let model = Model::new(g, a.model);
@@ -1241,9 +1261,10 @@ fn run_against_orbit(
             s.sample_rate = rate;
             s.steps_per_sample = steps;
             s.duration = settle + 20.0 / mesh_hz;
-            s.input_torque = 100.0;
+            s.input_torque = torque;
             s.keep_coordinates = true;
-            s.contact = Some(law);
+            s.contact = law;
+            s.bearing_clearance = clearance;
             let sim = simulate::simulate(g, a, &s, &|_| {}).unwrap();
             let coords = sim.coordinates.as_ref().unwrap();
             let first = (settle * rate) as usize;
@@ -1259,15 +1280,40 @@ fn run_against_orbit(
                     worst = worst.max((integrated - balanced).abs());
                     scale = scale.max((balanced - d[m][0].re).abs());
                     // (Apart: between the flanks, not on the back ones.)
-                    let back = law.backlash.is_some_and(|b| integrated < -b);
+                    let back = law.is_some_and(|l| l.backlash.is_some_and(|b| integrated < -b));
                     apart += usize::from(integrated < 0.0 && !back);
                 }
                 most = most.max(apart);
             }
-            let losses = sim.separation.iter().map(|s| s.losses).sum();
-            let back = sim.separation.iter().map(|s| s.back_contacts).sum();
             let window = (sim.time_s.len() - first) as f64;
-            (worst / scale, most as f64 / window, losses, back)
+            // Each planet's bearing deflection from its two springs' forms.
+            let mut free = 0.0f64;
+            if let Some(c) = clearance {
+                for i in 0..g.planet_count() {
+                    let forms: Vec<Vec<(usize, f64)>> = model
+                        .terms
+                        .iter()
+                        .filter(|t| t.component == Component::PlanetBearing(i))
+                        .map(|t| model.numeric_form(t))
+                        .filter(|f| f.iter().any(|&(j, _)| !model.coordinates[j].rotation))
+                        .collect();
+                    assert_eq!(forms.len(), 2);
+                    let along = |f: &[(usize, f64)], k: usize| {
+                        f.iter().map(|&(j, w)| w * coords[j][k]).sum::<f64>()
+                    };
+                    let off = (first..sim.time_s.len())
+                        .filter(|&k| along(&forms[0], k).hypot(along(&forms[1], k)) <= c)
+                        .count();
+                    free = free.max(off as f64 / window);
+                }
+            }
+            AgainstOrbit {
+                difference: worst / scale,
+                apart: most as f64 / window,
+                losses: sim.separation.iter().map(|s| s.losses).sum(),
+                back: sim.separation.iter().map(|s| s.back_contacts).sum(),
+                free,
+            }
         })
         .collect()
 }
@@ -1336,26 +1382,36 @@ fn the_simulation_with_contact_loss_settles_on_the_balanced_orbit() {
             .unwrap();
         assert!(nlh.spectral_radius(&xh, o.mesh_hz) < 1.0, "a stable orbit");
         let orbit = nlh.orbit(o.mesh_hz, xh.clone(), 0, false);
-        let runs = run_against_orbit(&g, &a, &ph, law, &xh, o.mesh_hz, &[1, 2, 4]);
+        let runs = run_against_orbit(
+            &g,
+            &a,
+            &ph,
+            Some(law),
+            None,
+            100.0,
+            &xh,
+            o.mesh_hz,
+            &[1, 2, 4],
+        );
         for (steps, r) in [1, 2, 4].iter().zip(&runs) {
             println!(
                 "{law:?}, {h} harmonics, {steps} steps per sample: difference {:.2e} of the dynamic deflection; apart {:.1} % (the orbit {:.1} %), {} losses of contact, {} back-flank contacts",
-                r.0,
-                100.0 * r.1,
+                r.difference,
+                100.0 * r.apart,
                 100.0 * orbit.separated,
-                r.2,
-                r.3
+                r.losses,
+                r.back
             );
             assert!(
-                (r.1 - orbit.separated).abs() < 0.01,
+                (r.apart - orbit.separated).abs() < 0.01,
                 "{} {}",
-                r.1,
+                r.apart,
                 orbit.separated
             );
-            assert!(r.2 > 0, "the run reports its losses of contact");
-            assert_eq!(r.3 > 0, law.backlash.is_some(), "back-flank contacts");
+            assert!(r.losses > 0, "the run reports its losses of contact");
+            assert_eq!(r.back > 0, law.backlash.is_some(), "back-flank contacts");
         }
-        let e: Vec<f64> = runs.iter().map(|r| r.0).collect();
+        let e: Vec<f64> = runs.iter().map(|r| r.difference).collect();
         assert!(e[2] < 1e-4, "{e:?}");
         assert!(e[0] > 1.5 * e[2], "the step's error shrinks: {e:?}");
     }
@@ -1589,4 +1645,137 @@ fn the_simulated_transmission_error_is_the_balanced_one() {
             assert!(errors[1] < 0.4 * errors[0], "second order: {errors:?}");
         }
     }
+}
+
+/// Planet-bearing clearance in the time integration (`SimulationSettings::bearing_clearance`:
+/// Newmark steps of the physical equations with the clearance's force iterated to each
+/// step's end, started from the static deflection with the planets pressed on their pins)
+/// against the nonlinear balance with the same round clearance, an independent method, on
+/// the paper's gearbox at 50 N m with 20 um. Where the branch has one stable orbit, the
+/// settled mesh deflections must be the orbit's:
+/// - with the meshes in contact (a smooth orbit), to the integrator's own error, which
+///   falls by about four times when the step is halved (second order);
+/// - where the teeth separate (the branch beyond its upper fold), against the orbit with
+///   harmonics to 1.6 times the highest natural frequency, with the time apart the
+///   orbit's.
+#[test]
+fn the_simulation_with_bearing_clearance_settles_on_the_balanced_orbit() {
+    use epicycle_core::response::nonlinear::{Contact, ContinuationOptions, NonlinearBalance};
+    let (g, a) = light_paper();
+    let kin = epicycle_core::geometry::Kinematics::of(&g);
+    let (clearance, torque, h) = (20e-6, 50.0, 16);
+    let open = Contact { backlash: None };
+    let (p, sys, pairs) = with_planet_bearings(&g, &a, torque, h);
+    let nl = NonlinearBalance::new(&sys, &p.schedule, open, 8 * h + 64)
+        .with_bearing_clearance(clearance, pairs.clone());
+    let branch = nl
+        .continuation(&ContinuationOptions {
+            from_hz: kin.mesh_hz(120.0),
+            to_hz: kin.mesh_hz(260.0),
+            floquet_every: 0,
+            ..Default::default()
+        })
+        .unwrap();
+    assert_eq!(branch.folds.len(), 2, "{:?}", branch.folds);
+    let folds: Vec<f64> = branch
+        .folds
+        .iter()
+        .map(|&i| branch.orbits[i].mesh_hz)
+        .collect();
+    let (lo, hi) = (folds[0].min(folds[1]), folds[0].max(folds[1]));
+    println!(
+        "folds at {:.2} and {:.2} rpm",
+        kin.sun_rpm(lo),
+        kin.sun_rpm(hi)
+    );
+    let unique = |o: &&epicycle_core::response::nonlinear::Orbit| {
+        (o.mesh_hz < lo - 0.05 * (hi - lo) || o.mesh_hz > hi + 0.05 * (hi - lo))
+            && nl.spectral_radius(&o.x, o.mesh_hz) < 1.0
+    };
+    // Smooth orbits at three speeds.
+    for rpm in [125.0, 150.0, 250.0] {
+        let o = branch
+            .orbits
+            .iter()
+            .filter(unique)
+            .filter(|o| o.separated == 0.0 && o.bearing_free == 0.0)
+            .min_by(|x, y| {
+                let off = |o: &epicycle_core::response::nonlinear::Orbit| {
+                    (kin.sun_rpm(o.mesh_hz) - rpm).abs()
+                };
+                off(x).total_cmp(&off(y))
+            })
+            .expect("a smooth stable orbit");
+        let runs = run_against_orbit(
+            &g,
+            &a,
+            &p,
+            Some(open),
+            Some(clearance),
+            torque,
+            &o.x,
+            o.mesh_hz,
+            &[1, 2],
+        );
+        println!(
+            "smooth orbit at {:.2} rpm: difference {:.2e} (1 step a sample), {:.2e} (2)",
+            kin.sun_rpm(o.mesh_hz),
+            runs[0].difference,
+            runs[1].difference
+        );
+        for r in &runs {
+            assert_eq!(r.apart, 0.0);
+            assert_eq!(r.free, 0.0);
+            assert_eq!(r.losses, 0);
+        }
+        // (Measured 4.8e-7 to 3.1e-6: the faster the mesh, the fewer steps a period.)
+        assert!(runs[1].difference < 1e-5, "{runs:?}");
+        let ratio = runs[0].difference / runs[1].difference;
+        assert!((3.0..5.0).contains(&ratio), "second order: {ratio}");
+    }
+    // The stable orbit that loses contact furthest beyond the folds.
+    let o = branch
+        .orbits
+        .iter()
+        .filter(unique)
+        .filter(|o| o.separated > 0.05)
+        .max_by(|x, y| x.mesh_hz.total_cmp(&y.mesh_hz))
+        .expect("a stable orbit with contact loss beyond the folds");
+    let top_hz = sys.omega.iter().copied().fold(0.0, f64::max) / std::f64::consts::TAU;
+    let hh = ((1.6 * top_hz / o.mesh_hz).ceil() as usize).min(100);
+    let (ph, sysh, pairs_h) = with_planet_bearings(&g, &a, torque, hh);
+    let nlh = NonlinearBalance::new(&sysh, &ph.schedule, open, 8 * hh + 64)
+        .with_bearing_clearance(clearance, pairs_h);
+    let (xh, _) = nlh
+        .solve(o.mesh_hz, &sysh.unknowns_of(&sys.deflections(&o.x)))
+        .unwrap();
+    let orbit = nlh.orbit(o.mesh_hz, xh.clone(), 0, false);
+    let runs = run_against_orbit(
+        &g,
+        &a,
+        &ph,
+        Some(open),
+        Some(clearance),
+        torque,
+        &xh,
+        o.mesh_hz,
+        &[1, 2, 4],
+    );
+    for (steps, r) in [1, 2, 4].iter().zip(&runs) {
+        println!(
+            "orbit at {:.2} rpm, {hh} harmonics, {steps} steps a sample: difference {:.2e}; apart {:.1} % (the orbit {:.1} %), off the pins {:.1} % (the orbit {:.1} %)",
+            kin.sun_rpm(o.mesh_hz),
+            r.difference,
+            100.0 * r.apart,
+            100.0 * orbit.separated,
+            100.0 * r.free,
+            100.0 * orbit.bearing_free
+        );
+        assert!((r.apart - orbit.separated).abs() < 0.01, "{r:?}");
+        assert!((r.free - orbit.bearing_free).abs() < 0.01, "{r:?}");
+        assert!(r.losses > 0);
+    }
+    let e: Vec<f64> = runs.iter().map(|r| r.difference).collect();
+    assert!(e[2] < 1e-4, "{e:?}");
+    assert!(e[0] > 1.5 * e[2], "the step's error shrinks: {e:?}");
 }

@@ -213,6 +213,7 @@ impl Run<'_> {
             "wav_full_scale_m_per_s2": full_scale,
             "rms_m_per_s2": signal::rms(x),
             "separation": sim.separation,
+            "bearing_contact": sim.bearing_contact,
             "files": files,
         });
         Ok(format!("{}\n", serde_json::to_string_pretty(&summary)?))
@@ -265,6 +266,23 @@ impl Run<'_> {
                 } else {
                     apart.join("; ")
                 }
+            );
+        }
+        if let Some(c) = self.settings.bearing_clearance {
+            let bearings: Vec<String> = sim
+                .bearing_contact
+                .iter()
+                .map(|b| {
+                    format!(
+                        "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
+                        b.planet, b.free_s, b.lift_offs, b.max_force_n
+                    )
+                })
+                .collect();
+            outln!(
+                "planet-bearing clearance {:.1} um: {}",
+                c * 1e6,
+                bearings.join("; ")
             );
         }
         outln!(

@@ -91,6 +91,12 @@ pub(crate) struct SimulateArgs {
     /// they never do.
     #[arg(long, allow_hyphen_values = true)]
     backlash: Option<String>,
+    /// Radial clearance of every planet bearing (e.g. 20um): the planet's centre moves
+    /// freely that far from its pin's centre (half the bearing's diametral internal
+    /// clearance) before the bearing carries load; the run starts with each planet pressed
+    /// onto its pin by the load. Not with the torsional model.
+    #[arg(long, allow_hyphen_values = true)]
+    bearing_clearance: Option<String>,
     /// Unloaded transmission error, each mesh in its own mesh phase: of every mesh, the
     /// peak at the mesh frequency (e.g. 2um) or the peaks at mesh harmonics 1, 2, ...
     /// (2um,0.5um); or, repeated, of each kind of mesh (sun-planet:2um,

@@ -12,7 +12,8 @@ use epicycle_io::{units, Loaded};
 use super::{DampingArg, SimulateArgs, WindowArg};
 use crate::error::Problems;
 use crate::parse::{
-    backlash_flag, parse_count, parse_usize, parse_value, speed_range, transmission_error_flag,
+    backlash_flag, bearing_clearance_flag, parse_count, parse_usize, parse_value, speed_range,
+    transmission_error_flag,
 };
 
 /// Where a setting came from: `name` is what an error about it calls it; a rule about a
@@ -49,6 +50,7 @@ struct Sources {
     width: Source,
     transmission_error: Source,
     backlash: Source,
+    bearing_clearance: Source,
 }
 
 impl Sources {
@@ -64,6 +66,7 @@ impl Sources {
             "sensor_angle" => Some(&self.angle),
             "sensor_width" => Some(&self.width),
             "backlash" => Some(&self.backlash),
+            "bearing_clearance" => Some(&self.bearing_clearance),
             // (`transmission_error` or, with several peaks, `transmission_error[l]`.)
             p if p.starts_with("transmission_error") => Some(&self.transmission_error),
             _ => None,
@@ -293,6 +296,18 @@ fn gather(
         )
     };
     let backlash = flag_backlash.flatten().or(file.backlash);
+    // (The bearings' clearance needs no contact loss in the meshes.)
+    let flag_clearance = bearing_clearance_flag(pr, true, args.bearing_clearance.as_deref());
+    let clearance_source = Source {
+        parsed: flag_clearance.is_some(),
+        ..Source::of(
+            "bearing-clearance",
+            &args.bearing_clearance,
+            "bearing_clearance",
+            file.bearing_clearance.is_some(),
+        )
+    };
+    let bearing_clearance = flag_clearance.flatten().or(file.bearing_clearance);
     let transmission_error = if args.transmission_error.is_empty() {
         file.transmission_error.clone()
     } else {
@@ -329,6 +344,7 @@ fn gather(
         extra_sensor_angles: m.extra.clone(),
         keep_coordinates: false,
         contact: contact.then_some(epicycle_core::response::nonlinear::Contact { backlash }),
+        bearing_clearance,
         transmission_error,
     };
     let sources = Sources {
@@ -348,6 +364,7 @@ fn gather(
             !file.transmission_error.is_zero(),
         ),
         backlash: backlash_source,
+        bearing_clearance: clearance_source,
     };
     (settings, sources, peaks)
 }
