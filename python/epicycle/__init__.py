@@ -1044,6 +1044,10 @@ class Simulation(_Result):
     separation: List[Dict[str, Any]]
     """With ``contact=True``: per mesh, ``mesh``, ``separated_s`` (the time its flanks were
     apart), ``losses`` (of contact) and ``back_contacts``; else empty."""
+    bearing_contact: List[Dict[str, Any]]
+    """With ``bearing_clearance``: per planet, ``planet``, ``free_s`` (the time it was off
+    its pin, within the clearance), ``lift_offs`` and ``max_force_n`` (its largest bearing
+    force, N); else empty."""
     sensor: str
     """The path from the meshes to the sensor that ran, in words (where the sensor sits,
     its window, what the forces are divided by)."""
@@ -1817,6 +1821,7 @@ class Gearbox:
         contact: Optional[bool] = None,
         backlash: Optional[Quantity] = None,
         transmission_error: Optional[TransmissionErrorArg] = None,
+        bearing_clearance: Optional[Quantity] = None,
     ) -> Simulation:
         """Simulates the accelerometer signal on the ring housing (``epicycle simulate``).
 
@@ -1846,6 +1851,10 @@ class Gearbox:
         was apart. ``transmission_error`` (``"2 um"``, a list of peaks at mesh harmonics 1,
         2, ..., or a dict of each kind of mesh's, as :meth:`response` takes it) adds the
         meshes' unloaded transmission error, each in its own phase.
+        ``bearing_clearance`` (a length, ``"20 um"``) gives every planet bearing that radial
+        clearance (not with the torsional model): the run starts with each planet pressed on
+        its pin by the load, and ``Simulation.bearing_contact`` says how long each planet
+        was off its pin and its largest bearing force.
         """
         d = self._core.simulate(
             speed,
@@ -1867,9 +1876,11 @@ class Gearbox:
             contact,
             backlash,
             transmission_error,
+            bearing_clearance,
         )
         d["settings"] = json.loads(d["settings"])
         d["separation"] = json.loads(d["separation"])
+        d["bearing_contact"] = json.loads(d["bearing_contact"])
         doc = json.loads(d["document"])
         d["_document"] = d.pop("document")
         d["integration_step_s"] = d.pop("step_s")

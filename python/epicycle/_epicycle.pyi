@@ -151,6 +151,7 @@ class GearboxCore:
         contact: Optional[Any] = None,
         backlash: Optional[Any] = None,
         transmission_error: Optional[Any] = None,
+        bearing_clearance: Optional[Any] = None,
     ) -> Dict[str, Any]: ...
 
 def load_file(path: Any, model: Optional[Any] = None) -> GearboxCore: ...

@@ -592,6 +592,43 @@ def test_simulation_with_contact_loss_equals_the_cli(cli: str, tmp_path: Path) -
     assert sorted(p for p, _, _ in info.value.errors) == ["backlash", "seed"]
 
 
+def test_simulation_with_bearing_clearance_equals_the_cli(cli: str, tmp_path: Path) -> None:
+    # With no torque the planets start free in their clearance and a transmission error
+    # makes them rattle: the time off the pins and the lift-offs are the CLI's, and the
+    # file's [simulation] bearing_clearance is what the argument gives.
+    g = epicycle.example("paper")
+    options = dict(speed="1000 rpm", duration="0.05 s", sample_rate="20 kHz", torque="0 N m")
+    options.update(contact=True, transmission_error="5 um")
+    sim = g.simulate(bearing_clearance="20 um", **options)
+    assert sim.settings["bearing_clearance"] == 2e-5
+    assert [b["planet"] for b in sim.bearing_contact] == ["planet 1", "planet 2", "planet 3"]
+    assert all(b["free_s"] > 0 and b["lift_offs"] > 0 for b in sim.bearing_contact)
+    out = tmp_path / "run"
+    args = [cli, "simulate", "--speed", "1000rpm", "--duration", "0.05s", "--sample-rate", "20kHz"]
+    args += ["--torque", "0Nm", "--contact", "--transmission-error", "5um"]
+    args += ["--bearing-clearance", "20um", "--quiet", "-o", str(out)]
+    proc = subprocess.run(args, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    for ours, theirs in zip(sim.bearing_contact, summary["bearing_contact"]):
+        assert ours["planet"] == theirs["planet"] and ours["lift_offs"] == theirs["lift_offs"]
+        assert close(ours["free_s"], theirs["free_s"])
+        assert close(ours["max_force_n"], theirs["max_force_n"])
+    path = tmp_path / "clearance.toml"
+    text = EXAMPLES["paper"].read_text()
+    path.write_text(text + '\n[simulation]\nbearing_clearance = "20 um"\n')
+    from_file = epicycle.load(path).simulate(**options)
+    assert from_file.bearing_contact == sim.bearing_contact
+    # Linear bearings report none; the torsional model has no planet bearings.
+    assert g.simulate(**options).bearing_contact == []
+    with pytest.raises(InputError) as info:
+        g.replace(model="torsional").simulate(bearing_clearance="20 um", **options)
+    assert [p for p, _, _ in info.value.errors] == ["bearing_clearance"]
+    with pytest.raises(InputError) as info:
+        epicycle.load(path).simulate(**{**options, "torque": "-1 N m"}, bearing_clearance="-1 um")
+    assert sorted(p for p, _, _ in info.value.errors) == ["bearing_clearance", "torque"]
+
+
 def test_simulation_with_a_transmission_error() -> None:
     g = epicycle.example("paper")
     options = dict(speed="1500 rpm", duration="0.1 s", sample_rate="20 kHz")

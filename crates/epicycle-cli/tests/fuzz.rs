@@ -484,6 +484,7 @@ fn analyses(loaded: &Loaded) -> Result<bool, String> {
             },
         ),
         transmission_error: file.transmission_error.clone(),
+        bearing_clearance: file.bearing_clearance,
     };
     match timed("simulate", || simulate::simulate(g, a, &settings, &|_| {})) {
         Ok(s) => finite_or("simulate", &s)?,

@@ -801,3 +801,172 @@ fn further_sensors_record_what_a_sensor_there_would() {
         }
     }
 }
+
+/// Each planet's bearing deflection `(tangential, radial)` at every kept sample of `sim`.
+fn bearing_deflections(model: &Model, sim: &simulate::Simulation, planet: usize) -> Vec<[f64; 2]> {
+    use epicycle_core::model::Component;
+    let coords = sim.coordinates.as_ref().expect("coordinates kept");
+    let forms: Vec<Vec<(usize, f64)>> = model
+        .terms
+        .iter()
+        .filter(|t| t.component == Component::PlanetBearing(planet))
+        .map(|t| model.numeric_form(t))
+        .filter(|f| f.iter().any(|&(j, _)| !model.coordinates[j].rotation))
+        .collect();
+    assert_eq!(forms.len(), 2);
+    let along = |f: &[(usize, f64)], k: usize| f.iter().map(|&(j, w)| w * coords[j][k]).sum();
+    (0..sim.time_s.len())
+        .map(|k| [along(&forms[0], k), along(&forms[1], k)])
+        .collect()
+}
+
+/// Closed form of the planet-bearing clearance at rest: without stiffness variation the
+/// static load holds, and on equally spaced identical planets each carries its share
+/// whatever its bearing. So the mesh deflections and bearing forces are those without
+/// clearance, and each planet sits the clearance further along its bearing force
+/// (`|d| = |d_lin| + c`, the same direction), and the run stays there. On the paper's gear
+/// set and Lin & Parker's with three and four planets.
+#[test]
+fn bearing_clearance_presses_each_planet_its_clearance_further_and_holds_it_there() {
+    for mut g in [
+        common::paper(),
+        common::lin_parker(3),
+        common::lin_parker(4),
+    ] {
+        g.a.mesh_variation.amplitude = 0.0;
+        let model = g.model();
+        let mut s = SimulationSettings::new(1500.0);
+        s.duration = 0.01;
+        s.keep_coordinates = true;
+        let linear = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
+        for c in [5e-6, 20e-6, 100e-6] {
+            s.bearing_clearance = Some(c);
+            let sim = simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap();
+            let (xl, xc) = (
+                linear.coordinates.as_ref().unwrap(),
+                sim.coordinates.as_ref().unwrap(),
+            );
+            let scale = xc.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
+            let still = xc
+                .iter()
+                .flat_map(|x| x.iter().map(move |v| (v - x[0]).abs()))
+                .fold(0.0, f64::max);
+            assert!(still < 1e-9 * scale, "{}: moved {still:e}", g.name);
+            let mesh = |sim: &simulate::Simulation| sim.ring_mesh_force.clone();
+            for (a, b) in mesh(&linear).iter().zip(&mesh(&sim)) {
+                assert!(
+                    (a[0] - b[0]).abs() < 1e-9 * a[0].abs(),
+                    "{}: ring mesh force",
+                    g.name
+                );
+            }
+            assert!(xl.len() == xc.len());
+            for i in 0..g.planet_count() {
+                let (dl, dc) = (
+                    bearing_deflections(&model, &linear, i)[0],
+                    bearing_deflections(&model, &sim, i)[0],
+                );
+                let (rl, rc) = (dl[0].hypot(dl[1]), dc[0].hypot(dc[1]));
+                assert!(
+                    (rc - (rl + c)).abs() < 1e-9 * rc,
+                    "{} planet {i}: {rc} against {rl} + {c}",
+                    g.name
+                );
+                assert!(
+                    (dl[0] * dc[1] - dl[1] * dc[0]).abs() < 1e-9 * rl * rc,
+                    "{} planet {i}: turned",
+                    g.name
+                );
+                let b = &sim.bearing_contact[i];
+                assert_eq!((b.free_s, b.lift_offs), (0.0, 0), "{}", g.name);
+                let k = g.planet_bearing.radial;
+                assert_eq!(k, g.planet_bearing.tangential, "isotropic bearings");
+                assert!(
+                    (b.max_force_n - k * rl).abs() < 1e-9 * k * rl,
+                    "{} planet {i}: {} N against {} N",
+                    g.name,
+                    b.max_force_n,
+                    k * rl
+                );
+            }
+        }
+    }
+}
+
+/// With no torque the planets start free within their clearance, and an unloaded
+/// transmission error with contact loss makes them rattle between pin and teeth: an
+/// impact-driven motion with no periodic solution to compare against. The integrator must
+/// still converge as its step shrinks: over the first 20 ms, the coordinates at 1, 2, 4
+/// and 8 steps a sample approach each other, each halving of the step reducing the
+/// difference.
+#[test]
+fn a_rattling_planet_converges_with_the_step() {
+    let g = common::paper();
+    let mut s = SimulationSettings::new(1000.0);
+    s.duration = 0.02;
+    s.input_torque = 0.0;
+    s.keep_coordinates = true;
+    s.contact = Some(epicycle_core::response::nonlinear::Contact { backlash: None });
+    s.transmission_error.sun_planet = vec![5e-6];
+    s.transmission_error.ring_planet = vec![5e-6];
+    s.bearing_clearance = Some(20e-6);
+    let runs: Vec<simulate::Simulation> = [1, 2, 4, 8]
+        .iter()
+        .map(|&steps| {
+            s.steps_per_sample = steps;
+            simulate::simulate(&g, &g.a, &s, &|_| {}).unwrap()
+        })
+        .collect();
+    let diff = |a: &simulate::Simulation, b: &simulate::Simulation| {
+        let (xa, xb) = (
+            a.coordinates.as_ref().unwrap(),
+            b.coordinates.as_ref().unwrap(),
+        );
+        xa.iter()
+            .zip(xb)
+            .flat_map(|(p, q)| p.iter().zip(q).map(|(u, v)| (u - v).abs()))
+            .fold(0.0, f64::max)
+    };
+    let d: Vec<f64> = runs.windows(2).map(|w| diff(&w[0], &w[1])).collect();
+    for r in &runs {
+        let lifts: usize = r.bearing_contact.iter().map(|b| b.lift_offs).sum();
+        let free: f64 = r.bearing_contact.iter().map(|b| b.free_s).sum();
+        println!(
+            "lift-offs {lifts}, free {free:.5} s, losses {}",
+            r.separation.iter().map(|m| m.losses).sum::<usize>()
+        );
+    }
+    let size = runs[3]
+        .coordinates
+        .as_ref()
+        .unwrap()
+        .iter()
+        .flat_map(|x| x.iter().map(|v| v.abs()))
+        .fold(0.0, f64::max);
+    println!("differences between step counts: {d:?}, of coordinates up to {size:e}");
+    assert!(d[1] < d[0] && d[2] < d[1], "{d:?}");
+}
+
+/// A planet-bearing clearance that is not positive, exceeds the smallest module, or is
+/// asked of the torsional model (no planet bearings) is refused, naming the setting.
+#[test]
+fn a_bad_bearing_clearance_is_refused_with_the_rule() {
+    let paper = common::paper();
+    let mut torsional = common::paper();
+    torsional.a.model = epicycle_core::ModelKind::Torsional;
+    for (g, c, rule) in [
+        (&paper, -1e-6, "must be positive"),
+        (&paper, 0.0, "must be positive"),
+        (&paper, f64::NAN, "must be positive"),
+        (&paper, 0.1, "at most the smallest module"),
+        (&torsional, 20e-6, "no planet bearings"),
+    ] {
+        let mut s = SimulationSettings::new(1500.0);
+        s.bearing_clearance = Some(c);
+        let e = simulate::check(g, &g.a, &s).unwrap_err().to_string();
+        assert!(
+            e.contains("bearing_clearance") && e.contains(rule),
+            "{c}: {e}"
+        );
+    }
+}

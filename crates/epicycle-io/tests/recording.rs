@@ -412,6 +412,7 @@ fn simulation(fs: f64, n: usize) -> Simulation {
         highest_natural_hz: 5000.0,
         static_sun_mesh_deflection_m: 1e-5,
         separation: Vec::new(),
+        bearing_contact: Vec::new(),
     }
 }
 

@@ -2249,7 +2249,7 @@ impl GearboxCore {
         faults=None, snr_db=None, seed=None, damping=None, steps_per_sample=None,
         sensor_angle=None, sensor_window=None, sensor_width=None, housing=None,
         keep_coordinates=None, progress=None, contact=None, backlash=None,
-        transmission_error=None))]
+        transmission_error=None, bearing_clearance=None))]
     #[allow(clippy::too_many_arguments)]
     fn simulate<'py>(
         &self,
@@ -2273,6 +2273,7 @@ impl GearboxCore {
         contact: Option<&Bound<'py, PyAny>>,
         backlash: Option<&Bound<'py, PyAny>>,
         transmission_error: Option<&Bound<'py, PyAny>>,
+        bearing_clearance: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let g = self.g();
         let file = &self.loaded.simulation;
@@ -2405,6 +2406,13 @@ impl GearboxCore {
         let contact = flag(contact, "contact", &mut errors);
         let backlash = opt_quantity(backlash, "backlash", units::Kind::Length, &mut errors);
         let te = transmission_error_arg(transmission_error, &mut errors);
+        let clearance_given = given(bearing_clearance).is_some();
+        let clearance = opt_quantity(
+            bearing_clearance,
+            "bearing_clearance",
+            units::Kind::Length,
+            &mut errors,
+        );
         // The arguments, else the file's `[simulation]` contact, backlash and error.
         let te_given = given(transmission_error).is_some();
         let contact_on = |c: Option<bool>| c.unwrap_or(file.contact == Some(true));
@@ -2495,6 +2503,7 @@ impl GearboxCore {
                     backlash: backlash.expect("checked").or(file.backlash),
                 },
             ),
+            bearing_clearance: clearance.expect("checked").or(file.bearing_clearance),
             transmission_error: if te_given {
                 te.expect("checked")
             } else {
@@ -2530,6 +2539,7 @@ impl GearboxCore {
                     }
                 }
                 "snr" => named("snr_db", o_snr),
+                "bearing_clearance" if !clearance_given => "simulation.bearing_clearance".into(),
                 "fault" if faults_given => "faults".to_string(),
                 "fault" => "simulation.faults".to_string(),
                 "speed" if matches!(settings.speed, SpeedProfile::RunUp { .. }) => {
@@ -2589,6 +2599,11 @@ impl GearboxCore {
                 .map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
         )?;
         d.set_item(
+            "bearing_contact",
+            serde_json::to_string(&sim.bearing_contact)
+                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
+        )?;
+        d.set_item(
             "settings",
             serde_json::to_string(&settings).map_err(|e| PyRuntimeError::new_err(e.to_string()))?,
         )?;
@@ -2611,6 +2626,7 @@ impl GearboxCore {
             "bearing_impacts": impacts,
             "rms_m_per_s2": rms,
             "separation": sim.separation,
+            "bearing_contact": sim.bearing_contact,
         })
         .to_string();
         d.set_item("document", document)?;

@@ -400,8 +400,9 @@ const FORCED_POINTS: usize = 400;
 /// (100 N m when the simulation runs unloaded) and transmission error, with the default
 /// harmonics; left out, with the reason, for a damaged tooth (its long base period makes
 /// the balance too large for a report). Where the linear response loses contact at some
-/// speed, or the simulation asks for contact, also the periodic orbits with contact loss
-/// (and the simulation's backlash) over the same range.
+/// speed, or the simulation asks for contact or a planet-bearing clearance, also the
+/// periodic orbits with contact loss (and the simulation's backlash and clearance) over
+/// the same range.
 #[allow(clippy::type_complexity)]
 fn forced(
     g: &Gearbox,
@@ -445,9 +446,11 @@ fn forced(
     o.harmonics = o.harmonics.max(sim.transmission_error.highest_harmonic());
     let linear =
         response::forced_response(g, a, &o, &|_| {}).map_err(analysis("forced response"))?;
-    let contact = (sim.contact.is_some() || linear.contact_loss.iter().any(|x| *x)).then(|| {
+    let asked = sim.contact.is_some() || sim.bearing_clearance.is_some();
+    let contact = (asked || linear.contact_loss.iter().any(|x| *x)).then(|| {
         let c = ContactOptions {
             backlash: sim.contact.and_then(|c| c.backlash),
+            bearing_clearance: sim.bearing_clearance,
             ..ContactOptions::default()
         };
         response::contact_response(g, a, &o, &c).map_err(|e| e.to_string())

@@ -814,7 +814,23 @@ fn contact_section(
              periodic orbits were traced again"
         )
     } else {
-        "The simulation asks for contact, so the periodic orbits were traced again".into()
+        "The simulation asks for contact or a planet-bearing clearance, so the periodic \
+         orbits were traced again"
+            .into()
+    };
+    let clearance = match c.bearing_clearance_m {
+        Some(b) => {
+            let off = c.bearing_free.iter().filter(|x| **x > 0.0).count();
+            let most = c.bearing_force_n.iter().copied().fold(0.0, f64::max);
+            format!(
+                " Every planet bearing has a radial clearance of {:.1} um (each planet pressed \
+                 on its pin by {:.0} N at rest): on {off} orbits a planet leaves its pin over \
+                 part of the period, and the largest bearing force is {most:.0} N.",
+                b * 1e6,
+                c.static_bearing_force_n
+            )
+        }
+        None => String::new(),
     };
     let separating = c.separated.iter().filter(|x| **x > 0.0).count();
     let (j, top) = epicycle_core::response::largest(&c.dynamic_factor);
@@ -834,8 +850,8 @@ fn contact_section(
          (harmonic balance with arclength continuation from {:.0} to {:.0} rpm, {} samples a \
          period, Floquet stability along the branch; <code>epicycle response --contact</code>, \
          docs/forced-response.md). Of its {} orbits, {separating} have a mesh out of contact \
-         over part of the period. The largest K_v is {top:.4} at {:.0} rpm; the linear \
-         response's is {top_linear:.4} at {:.0} rpm.</p>",
+         over part of the period.{clearance} The largest K_v is {top:.4} at {:.0} rpm; the \
+         linear response's is {top_linear:.4} at {:.0} rpm.</p>",
         match c.backlash_m {
             Some(b) => format!(", the back flanks meeting after {:.1} um", b * 1e6),
             None => ", with no back-flank contact".into(),
@@ -848,6 +864,9 @@ fn contact_section(
         linear.sun_rpm[jl],
     );
     if let Some(n) = epicycle_io::output::response::contact_unresolved_note(c) {
+        let _ = writeln!(o, "<p><strong>Note:</strong> {}</p>", esc(&n));
+    }
+    if let Some(n) = epicycle_io::output::response::contact_branch_note(c) {
         let _ = writeln!(o, "<p><strong>Note:</strong> {}</p>", esc(&n));
     }
     head(o, &["fold at sun rpm", "mesh Hz", "K_v", "the jump of"]);

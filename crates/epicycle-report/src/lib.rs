@@ -72,6 +72,10 @@ pub struct Settings {
     /// contact loss traced whatever the linear response does); from the file's
     /// `[simulation]` `contact` and `backlash`.
     pub contact: Option<epicycle_core::response::nonlinear::Contact>,
+    /// Radial clearance of every planet bearing in the simulation (and the forced
+    /// response's orbits then traced with it), m; from the file's `[simulation]`
+    /// `bearing_clearance`.
+    pub bearing_clearance: Option<f64>,
     /// Spectrum peaks to label.
     pub peaks: usize,
     /// FE results (`fe.json` of `epicycle fe -o DIR`), with the path they came from.
@@ -85,7 +89,8 @@ impl Settings {
     /// The defaults for a gearbox file: its operating speed (or 1500 rpm), its speed range
     /// (or 0 to 6000 rpm, at least twice the operating speed), eps 0 to 0.3 on a 60 x 60
     /// grid, 5 mesh harmonics, 1 s of signal at 51.2 kHz without faults, 10 peaks; the
-    /// torque, transmission error and contact of the file's `[simulation]`.
+    /// torque, transmission error, contact and planet-bearing clearance of the file's
+    /// `[simulation]`.
     pub fn for_loaded(loaded: &Loaded, fe: Option<(PathBuf, serde_json::Value)>) -> Settings {
         let to_rpm = 60.0 / std::f64::consts::TAU;
         let speed = loaded.settings.speed;
@@ -121,6 +126,7 @@ impl Settings {
                 .unwrap_or_else(|| SimulationSettings::new(speed_rpm).input_torque),
             transmission_error: loaded.simulation.transmission_error.clone(),
             contact: loaded.simulation.contact_law(),
+            bearing_clearance: loaded.simulation.bearing_clearance,
             peaks: 10,
             fe,
             diagnosis: None,
@@ -208,6 +214,7 @@ impl Settings {
         s.input_torque = self.torque;
         s.transmission_error = self.transmission_error.clone();
         s.contact = self.contact;
+        s.bearing_clearance = self.bearing_clearance;
         s
     }
 }

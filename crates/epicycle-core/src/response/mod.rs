@@ -1122,6 +1122,11 @@ pub struct ContactResponse {
     pub highest_natural_hz: f64,
     /// The folds.
     pub folds: Vec<Fold>,
+    /// Where the branch, having turned back, left the speed range through its start, sun
+    /// rpm (at zero speed, or further beyond the start than the range is long); the orbits
+    /// past it are not traced, and the range's end is not reached
+    /// ([`nonlinear::Branch::left_range`]). `None` when the branch reached the end.
+    pub left_range_rpm: Option<f64>,
 }
 
 /// The system of `p` with every mesh turned to deflect positively in compression (the
@@ -1406,6 +1411,7 @@ pub fn contact_response(
             .collect(),
         highest_natural_hz: p.highest_natural_hz(),
         folds,
+        left_range_rpm: branch.left_range.map(|f| kin.sun_rpm(f)),
     };
     if let Some(j) = out.bearing_force_n.iter().position(|v| !v.is_finite()) {
         return Err(AnalysisError::SimulationFailed {

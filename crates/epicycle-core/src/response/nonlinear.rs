@@ -253,6 +253,15 @@ pub struct Branch {
     pub orbits: Vec<Orbit>,
     /// Indices of the orbits where the mesh frequency turns back (folds).
     pub folds: Vec<usize>,
+    /// Where the branch, having turned back, left the range through its start: the mesh
+    /// frequency of its last orbit, Hz. It stops when the next orbit would lie at or below
+    /// zero frequency or further beyond the start than the range is long: a branch that
+    /// leans back that far is not the range's (seen on the paper's gearbox with 20 um of
+    /// planet-bearing clearance from 100 rpm: a fold at 108 rpm, then the branch back
+    /// through a fold near 51 rpm towards zero speed, where before this rule it went on
+    /// into negative frequencies). `None` when it reached the range's end (or its most
+    /// orbits).
+    pub left_range: Option<f64>,
 }
 
 impl<'a> NonlinearBalance<'a> {
@@ -806,6 +815,7 @@ impl<'a> NonlinearBalance<'a> {
         let min_step = 1e-6;
         // The last refused point's distance over the step, if the last try was refused.
         let mut far: Option<f64> = None;
+        let mut left_range = None;
         while orbits.len() < o.max_points {
             let pred: Vec<f64> = v.iter().zip(&tangent).map(|(a, t)| a + ds * t).collect();
             // A corrected point more than four steps from the last one has left the
@@ -829,6 +839,12 @@ impl<'a> NonlinearBalance<'a> {
             match corrected {
                 Some((nv, iterations)) => {
                     let f = nv[size] * sf;
+                    if f * o.from_hz.signum() <= 0.0
+                        || (o.from_hz - f) * range.signum() > range.abs()
+                    {
+                        left_range = Some(v[size] * sf);
+                        break;
+                    }
                     let step: Vec<f64> = nv.iter().zip(&v).map(|(a, b)| a - b).collect();
                     let norm = step.iter().map(|s| s * s).sum::<f64>().sqrt();
                     if norm == 0.0 {
@@ -871,7 +887,11 @@ impl<'a> NonlinearBalance<'a> {
                 }
             });
         }
-        Ok(Branch { orbits, folds })
+        Ok(Branch {
+            orbits,
+            folds,
+            left_range,
+        })
     }
 
     /// Newton's method on the balance plus the arclength condition

@@ -81,9 +81,12 @@ pub(super) struct Clearance {
     pub(super) most_iterations: usize,
 }
 
+/// A spring's stiffness (N/m) and its deflection as a linear form of the coordinates.
+type Spring = (f64, Vec<(usize, f64)>);
+
 /// The planet bearings of `model` (a planet's two translational springs), in planet order.
 fn bearings(model: &Model) -> Vec<(usize, Bearing)> {
-    let mut found: Vec<(usize, Vec<(f64, Vec<(usize, f64)>)>)> = Vec::new();
+    let mut found: Vec<(usize, Vec<Spring>)> = Vec::new();
     for t in &model.terms {
         let (EnergyKind::Strain, Component::PlanetBearing(i)) = (t.kind, t.component) else {
             continue;

@@ -304,6 +304,16 @@ pub fn contact_unresolved_note(r: &ContactResponse) -> Option<String> {
     })
 }
 
+/// The note on a branch that turned back and left the speed range through its start
+/// ([`ContactResponse::left_range_rpm`]), if it did.
+pub fn contact_branch_note(r: &ContactResponse) -> Option<String> {
+    let at = r.left_range_rpm?;
+    let end = r.sun_rpm.first().map_or(0.0, |s| *s);
+    Some(format!(
+        "the branch turned back and left the speed range through its start (its last orbit at {at:.1} rpm, beyond {end:.1} rpm), so the orbits towards the range's end were not traced; start the range above the branch's folds to trace the rest"
+    ))
+}
+
 /// The orbits with contact loss as a text table: settings, folds and about fifty orbits.
 pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
     let mut o = p.table_title(
@@ -335,6 +345,9 @@ pub fn contact_table(p: &Provenance, r: &ContactResponse) -> String {
         ));
     }
     if let Some(note) = contact_unresolved_note(r) {
+        o.push_str(&format!("note: {note}\n"));
+    }
+    if let Some(note) = contact_branch_note(r) {
         o.push_str(&format!("note: {note}\n"));
     }
     o.push_str("\nfolds (where a sweep jumps to the other stable branch):\n");
@@ -424,6 +437,9 @@ pub fn contact_csv(p: &Provenance, r: &ContactResponse) -> String {
             "# planet-bearing radial clearance {c} m; quasi-static bearing force {} N\n",
             r.static_bearing_force_n
         ));
+    }
+    if let Some(note) = contact_branch_note(r) {
+        o.push_str(&format!("# note: {note}\n"));
     }
     o.push_str("sun_rpm,mesh_hz,dynamic_factor,separated,spectral_radius,stable,resolved");
     o.push_str(if bearings {

@@ -1779,3 +1779,49 @@ fn the_simulation_with_bearing_clearance_settles_on_the_balanced_orbit() {
     assert!(e[2] < 1e-4, "{e:?}");
     assert!(e[0] > 1.5 * e[2], "the step's error shrinks: {e:?}");
 }
+
+/// A branch that turns back and leaves the speed range through its start stops there and
+/// says so (`Branch::left_range`), instead of going on to zero and negative frequencies: on
+/// the paper's gearbox as shipped (100 N m, 12 harmonics) with 20 um of planet-bearing
+/// clearance, the branch from 100 rpm folds back at 108 rpm and heads for zero speed. Every
+/// orbit kept lies at a positive frequency and no further below the start than the range
+/// is long; from 200 rpm the branch reaches the range's end.
+#[test]
+fn a_branch_that_leaves_the_range_through_its_start_stops_there() {
+    use epicycle_core::response::nonlinear::{Contact, ContinuationOptions, NonlinearBalance};
+    let g = example("paper");
+    let a = AnalysisSettings::with_model(ModelKind::Paper);
+    let kin = epicycle_core::geometry::Kinematics::of(&g);
+    let (p, sys, pairs) = with_planet_bearings(&g, &a, 100.0, 12);
+    let nl = NonlinearBalance::new(&sys, &p.schedule, Contact { backlash: None }, 512)
+        .with_bearing_clearance(20e-6, pairs);
+    for (from_rpm, leaves) in [(100.0, true), (200.0, false)] {
+        let (from, to) = (kin.mesh_hz(from_rpm), kin.mesh_hz(6035.0));
+        let branch = nl
+            .continuation(&ContinuationOptions {
+                from_hz: from,
+                to_hz: to,
+                floquet_every: 0,
+                ..Default::default()
+            })
+            .unwrap();
+        let last = branch.orbits.last().unwrap().mesh_hz;
+        println!(
+            "from {from_rpm} rpm: {} orbits, the last at {:.1} rpm; left the range: {:?}",
+            branch.orbits.len(),
+            kin.sun_rpm(last),
+            branch.left_range.map(|f| kin.sun_rpm(f))
+        );
+        assert!(branch
+            .orbits
+            .iter()
+            .all(|o| o.mesh_hz > 0.0 && o.mesh_hz >= from - (to - from)));
+        assert_eq!(branch.left_range.is_some(), leaves);
+        if leaves {
+            assert_eq!(branch.left_range, Some(last));
+            assert!(last < from);
+        } else {
+            assert!(last >= to);
+        }
+    }
+}
