@@ -882,3 +882,118 @@ fn simulate_takes_contact_and_the_transmission_error_from_the_file() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--bearing-clearance`: under load every planet stays pressed on its pin and the run says
+/// so, with the bearing's largest force; unloaded, with a transmission error and contact,
+/// the planets rattle in the clearance and the run counts the lift-offs. The file's
+/// `[simulation] bearing_clearance` does the same, and the refusals name the flag or key.
+#[test]
+fn simulate_with_a_planet_bearing_clearance() {
+    let dir = temp_dir("sim-test", "clearance");
+    let args = ["--speed", "1500rpm", "--duration", "0.05s"];
+    let (out, s) = simulate_summary(
+        &dir.join("loaded"),
+        &[&args[..], &["--bearing-clearance", "20um"]].concat(),
+    );
+    assert_eq!(s["settings"]["bearing_clearance"].as_f64(), Some(2e-5));
+    let bearings = s["bearing_contact"].as_array().unwrap();
+    assert_eq!(bearings.len(), 3, "{bearings:?}");
+    // 100 N m on the paper's sun (pitch radius 22.85 mm, three planets): each planet's two
+    // mesh forces, 100 / (3 x 0.02285) = 1459 N along lines of action 20 deg either side of
+    // the tangent, add to 2 x 1459 x cos 20 deg = 2742 N on its pin. The largest force of
+    // the run is the static one and the vibration about it: at least 2742 N, and not far
+    // beyond at this speed.
+    let static_force = 2.0 * 100.0 / (3.0 * 0.02285) * 20f64.to_radians().cos();
+    for b in bearings {
+        assert_eq!(b["lift_offs"].as_u64(), Some(0), "{b}");
+        assert_eq!(b["free_s"].as_f64(), Some(0.0), "{b}");
+        let f = b["max_force_n"].as_f64().unwrap();
+        assert!(f > static_force && f < 1.1 * static_force, "{b}");
+    }
+    assert!(
+        out.contains(
+            "planet-bearing clearance 20.0 um: planet 1 on its pin throughout, force up to"
+        ),
+        "{out}"
+    );
+    // Without the clearance: no bearing entry.
+    let (out, s) = simulate_summary(&dir.join("plain"), &args);
+    assert_eq!(s["bearing_contact"].as_array().unwrap().len(), 0);
+    assert_eq!(s["settings"]["bearing_clearance"], serde_json::Value::Null);
+    assert!(!out.contains("planet-bearing clearance"), "{out}");
+    // Unloaded and excited by a transmission error, the planets leave their pins.
+    let (out, s) = simulate_summary(
+        &dir.join("rattle"),
+        &[
+            "--speed",
+            "1000rpm",
+            "--duration",
+            "0.02s",
+            "--torque",
+            "0Nm",
+            "--transmission-error",
+            "5um",
+            "--contact",
+            "--bearing-clearance",
+            "20um",
+        ],
+    );
+    for b in s["bearing_contact"].as_array().unwrap() {
+        assert!(b["lift_offs"].as_u64().unwrap() > 0, "{b}");
+        let free = b["free_s"].as_f64().unwrap();
+        assert!(free > 0.0 && free <= 0.02, "{b}");
+    }
+    assert!(out.contains("lift-offs"), "{out}");
+    // From the file.
+    let paper = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/paper.toml"
+    ))
+    .unwrap();
+    let write = |name: &str, value: &str| {
+        let f = dir.join(name);
+        std::fs::write(
+            &f,
+            format!("{paper}\n[simulation]\nbearing_clearance = \"{value}\"\n"),
+        )
+        .unwrap();
+        f.to_str().unwrap().to_string()
+    };
+    let file = write("clearance.toml", "20 um");
+    let (_, s) = simulate_summary(&dir.join("file"), &[&[file.as_str()], &args[..]].concat());
+    assert_eq!(s["settings"]["bearing_clearance"].as_f64(), Some(2e-5));
+    assert_eq!(s["bearing_contact"].as_array().unwrap().len(), 3);
+    let bad = write("bad.toml", "-2 um");
+    let err = fails(&["simulate", &bad, "--speed", "1500rpm", "--quiet"]);
+    assert!(
+        err.contains("simulation.bearing_clearance: must be positive"),
+        "{err}"
+    );
+    // The refusals, together with the others.
+    let err = fails(&[
+        "simulate",
+        "--model",
+        "torsional",
+        "--bearing-clearance",
+        "20um",
+        "--seed",
+        "x",
+        "--quiet",
+    ]);
+    assert!(
+        err.contains("--bearing-clearance 20um: the torsional model has no planet bearings"),
+        "{err}"
+    );
+    assert!(err.contains("--seed x"), "{err}");
+    let err = fails(&["simulate", "--bearing-clearance", "-1um", "--quiet"]);
+    assert!(
+        err.contains("--bearing-clearance -1um: the planet-bearing clearance must be positive"),
+        "{err}"
+    );
+    let err = fails(&["simulate", "--bearing-clearance", "5mm", "--quiet"]);
+    assert!(
+        err.contains("--bearing-clearance 5mm: the planet-bearing clearance must be positive and at most the smallest module (1.917 mm), got 0.005 m"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -134,7 +134,7 @@ pub(crate) fn bearing_clearance_errors(
             format!("{} m", crate::gearbox::short_number(c)),
             format!(
                 "the planet-bearing clearance must be positive and at most the smallest module ({} mm)",
-                crate::gearbox::short_number(limit * 1e3)
+                sig(limit * 1e3)
             ),
         ));
     } else if model == ModelKind::Torsional {

@@ -273,10 +273,17 @@ impl Run<'_> {
                 .bearing_contact
                 .iter()
                 .map(|b| {
-                    format!(
-                        "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
-                        b.planet, b.free_s, b.lift_offs, b.max_force_n
-                    )
+                    if b.lift_offs == 0 {
+                        format!(
+                            "{} on its pin throughout, force up to {:.0} N",
+                            b.planet, b.max_force_n
+                        )
+                    } else {
+                        format!(
+                            "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
+                            b.planet, b.free_s, b.lift_offs, b.max_force_n
+                        )
+                    }
                 })
                 .collect();
             outln!(
