@@ -698,6 +698,8 @@ def option_cases() -> Iterator[Case]:
         yield case(f"contact_response(backlash={v!r:.50})", lambda v=v: paper.contact_response([1500.0, 1510.0], 100, 2, v, False), ["backlash"])
     for v in numbers(2e-6) + NOT_NUMBERS + ["2 um", "1 kg", "-5 um", "nan m", "1e308 m", "1 m"]:
         yield case(f"contact_response(transmission_error={v!r:.50})", lambda v=v: paper.contact_response([1500.0, 1510.0], 100, 2, None, False, v), ["transmission_error"])
+    for v in numbers(2e-5) + NOT_NUMBERS + ["20 um", "1 kg", "-5 um", "nan m", "1e308 m", "1 m"]:
+        yield case(f"contact_response(bearing_clearance={v!r:.50})", lambda v=v: paper.contact_response([1500.0, 1510.0], 100, 2, None, False, bearing_clearance=v), ["bearing_clearance"])
     for v in arrays + [[0.0], [-5.0], [1e300]]:
         yield case(f"response(speeds_rpm={v!r:.50})", lambda v=v: paper.response(v, 100, 2, False), ["speeds_rpm"])
     for v in speeds:
@@ -723,6 +725,7 @@ def option_cases() -> Iterator[Case]:
         "sample_rate": numbers(20000.0) + NOT_NUMBERS + ["20 kHz", "1 kg", "1e308 Hz"],
         "torque": numbers(100.0) + NOT_NUMBERS + ["100 N m", "100 kg", "1e308 N m"],
         "sensor_angle": numbers(0.5) + NOT_NUMBERS + ["90 deg", "1 kg", "1e308 deg"],
+        "bearing_clearance": numbers(2e-5) + NOT_NUMBERS + ["20 um", "1 kg", "-5 um", "nan m", "1e308 m", "1 m", "1e-300 m"],
     }
     for name, values in quantity_args.items():
         for v in values:

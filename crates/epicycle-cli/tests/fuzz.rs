@@ -695,11 +695,13 @@ fn commands() -> Vec<(&'static str, Vec<&'static str>, Vec<&'static str>)> {
                 "--quiet",
             ],
         ),
-        // With contact loss: the same short run with the teeth free to separate.
+        // With contact loss: the same short run with the teeth free to separate (and the
+        // planets, given a clearance, free on their pins).
         (
             "simulate",
             vec![
                 "--backlash",
+                "--bearing-clearance",
                 "--torque",
                 "--speed",
                 "--run-up",

@@ -146,6 +146,8 @@ pub struct SimulationSummary {
     pub rms: f64,
     /// Highest natural frequency of the model, Hz.
     pub highest_natural_hz: f64,
+    /// With a planet-bearing clearance, how each planet's bearing fared (empty without).
+    pub bearing_contact: Vec<simulate::BearingContact>,
 }
 
 fn analysis(what: &'static str) -> impl Fn(AnalysisError) -> ReportError {
@@ -349,6 +351,7 @@ pub fn run(loaded: &Loaded, s: &Settings, progress: Progress) -> Result<Results,
         step_s: sim.step_s,
         rms: signal::rms(x),
         highest_natural_hz: sim.highest_natural_hz,
+        bearing_contact: sim.bearing_contact.clone(),
     };
 
     progress("modes against carrier speed", 0.9);

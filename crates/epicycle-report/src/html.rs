@@ -350,6 +350,16 @@ pub fn page(r: &Results, s: &Settings, figures: &[Figure]) -> String {
         );
     }
     o.push_str("</table>\n");
+    if let Some(c) = r.simulation_settings.bearing_clearance {
+        let _ = writeln!(
+            o,
+            "<p>The simulation's {}.</p>",
+            esc(&epicycle_io::output::signals::bearing_contact_line(
+                c,
+                &r.simulation.bearing_contact
+            ))
+        );
+    }
     if let Some(i) = fig("sensor-path") {
         figure_html(&mut o, &figures[i], i + 1);
     }
@@ -814,18 +824,24 @@ fn contact_section(
              periodic orbits were traced again"
         )
     } else {
-        "The simulation asks for contact or a planet-bearing clearance, so the periodic \
-         orbits were traced again"
-            .into()
+        format!(
+            "The simulation asks for {}, so the periodic orbits were traced again",
+            if c.bearing_clearance_m.is_some() {
+                "a planet-bearing clearance"
+            } else {
+                "contact"
+            }
+        )
     };
     let clearance = match c.bearing_clearance_m {
         Some(b) => {
             let off = c.bearing_free.iter().filter(|x| **x > 0.0).count();
             let most = c.bearing_force_n.iter().copied().fold(0.0, f64::max);
             format!(
-                " Every planet bearing has a radial clearance of {:.1} um (each planet pressed \
-                 on its pin by {:.0} N at rest): on {off} orbits a planet leaves its pin over \
-                 part of the period, and the largest bearing force is {most:.0} N.",
+                " Every planet bearing has a radial clearance of {:.1} um (the quasi-static \
+                 orbit presses each planet on its pin with up to {:.0} N over a mesh period): \
+                 on {off} orbits a planet leaves its pin over part of the period, and the \
+                 largest bearing force is {most:.0} N.",
                 b * 1e6,
                 c.static_bearing_force_n
             )
@@ -856,8 +872,10 @@ fn contact_section(
             Some(b) => format!(", the back flanks meeting after {:.1} um", b * 1e6),
             None => ", with no back-flank contact".into(),
         },
-        c.sun_rpm.first().copied().unwrap_or(0.0),
-        c.sun_rpm.last().copied().unwrap_or(0.0),
+        // The range asked (the linear response's speeds); a branch that left it says so
+        // in its note below.
+        linear.sun_rpm[0],
+        linear.sun_rpm[linear.sun_rpm.len() - 1],
         c.samples,
         c.sun_rpm.len(),
         c.sun_rpm[j],

@@ -371,3 +371,38 @@ fn the_torsional_model_has_no_carrier_speed_figure_and_says_why() {
     assert!(!r.figures.iter().any(|f| f.name == "carrier-speed"));
     assert!(r.html.contains("The torsional model has no translations"));
 }
+
+/// The file's `[simulation] bearing_clearance` reaches the report's simulation and its
+/// contact analysis: the orbits are traced although the linear response keeps contact, the
+/// clearance and its bearing forces are stated, and the simulation says each planet stayed
+/// on its pin (100 N m presses it there with about 2742 N).
+#[test]
+fn the_report_takes_the_files_bearing_clearance() {
+    let loaded = paper_file("clearance", |t| {
+        t + "\n[simulation]\nbearing_clearance = \"20 um\"\n"
+    });
+    let r = build(&loaded, &quick(&loaded), &|_, _| {}).unwrap();
+    assert!(
+        r.html
+            .contains("The simulation asks for a planet-bearing clearance, so the periodic orbits were traced again"),
+        "contact analysis traced"
+    );
+    assert!(r
+        .html
+        .contains("Every planet bearing has a radial clearance of 20.0 um"));
+    // From the map's first speed (100 rpm) this branch turns back at 108 rpm and heads for
+    // zero speed (`a_branch_that_leaves_the_range_through_its_start_stops_there`): the
+    // report says so, and states the range asked, not the branch's.
+    assert!(r
+        .html
+        .contains("the branch turned back and left the speed range through its start"));
+    assert!(r
+        .html
+        .contains("arclength continuation from 100 to 6000 rpm"));
+    assert!(r.html.contains(
+        "The simulation's planet-bearing clearance 20.0 um: planet 1 on its pin throughout, force up to"
+    ));
+    let plain = epicycle_io::examples::default_gearbox();
+    let p = build(&plain, &quick(&plain), &|_, _| {}).unwrap();
+    assert!(!p.html.contains("planet-bearing clearance"));
+}

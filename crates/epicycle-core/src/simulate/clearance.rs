@@ -28,7 +28,8 @@ use crate::response::nonlinear::clearance_law;
 /// Fixed-point iterations per step before the step is refused.
 const MAX_ITERATIONS: usize = 100;
 /// A step has converged when no bearing deflection moves by more than this fraction of
-/// the clearance from one iteration to the next.
+/// the clearance (or of the largest bearing deflection, where that is larger) from one
+/// iteration to the next.
 const TOLERANCE: f64 = 1e-9;
 /// Newton iterations of the static start.
 const STATIC_ITERATIONS: usize = 50;
@@ -202,7 +203,17 @@ impl Clearance {
         self.guess.clear();
         self.guess
             .extend(integ.x.iter().zip(&integ.v).map(|(x, v)| x + h * v));
-        let tol = TOLERANCE * self.radius;
+        // A fraction of the clearance, or of the bearings' deflection where that is larger
+        // (a clearance far below the deflection cannot be resolved beyond its rounding).
+        let largest = self
+            .bearings
+            .iter()
+            .map(|b| {
+                let d = b.deflection(&self.saved[0]);
+                d[0].hypot(d[1])
+            })
+            .fold(self.radius, f64::max);
+        let tol = TOLERANCE * largest;
         for it in 0..MAX_ITERATIONS {
             buf.clear();
             buf.extend_from_slice(f);

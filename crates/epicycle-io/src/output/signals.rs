@@ -4,7 +4,7 @@
 use std::io::{self, Write};
 
 use epicycle_core::signal::{OrderSpectrum, Psd, Spectrogram, Spectrum};
-use epicycle_core::simulate::Simulation;
+use epicycle_core::simulate::{BearingContact, Simulation};
 
 use super::{csv_field, Provenance};
 
@@ -321,4 +321,32 @@ mod tests {
             .unwrap()
             .contains("at most"));
     }
+}
+
+/// What the planets did in a run with a planet-bearing clearance of `clearance` m, in one
+/// line: per planet whether it stayed on its pin or how long it was off it and how often it
+/// lifted off, and its largest bearing force (`epicycle simulate`'s printout and the
+/// report's simulation).
+pub fn bearing_contact_line(clearance: f64, bearings: &[BearingContact]) -> String {
+    let each: Vec<String> = bearings
+        .iter()
+        .map(|b| {
+            if b.lift_offs == 0 {
+                format!(
+                    "{} on its pin throughout, force up to {:.0} N",
+                    b.planet, b.max_force_n
+                )
+            } else {
+                format!(
+                    "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
+                    b.planet, b.free_s, b.lift_offs, b.max_force_n
+                )
+            }
+        })
+        .collect();
+    format!(
+        "planet-bearing clearance {:.1} um: {}",
+        clearance * 1e6,
+        each.join("; ")
+    )
 }

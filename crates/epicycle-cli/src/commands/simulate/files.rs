@@ -269,27 +269,9 @@ impl Run<'_> {
             );
         }
         if let Some(c) = self.settings.bearing_clearance {
-            let bearings: Vec<String> = sim
-                .bearing_contact
-                .iter()
-                .map(|b| {
-                    if b.lift_offs == 0 {
-                        format!(
-                            "{} on its pin throughout, force up to {:.0} N",
-                            b.planet, b.max_force_n
-                        )
-                    } else {
-                        format!(
-                            "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
-                            b.planet, b.free_s, b.lift_offs, b.max_force_n
-                        )
-                    }
-                })
-                .collect();
             outln!(
-                "planet-bearing clearance {:.1} um: {}",
-                c * 1e6,
-                bearings.join("; ")
+                "{}",
+                epicycle_io::output::signals::bearing_contact_line(c, &sim.bearing_contact)
             );
         }
         outln!(
