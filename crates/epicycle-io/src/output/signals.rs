@@ -266,6 +266,34 @@ pub fn peaks_text(peaks: &[LabelledPeak], axis: &str, unit: &str) -> (String, St
     (t, c)
 }
 
+/// What the planets did in a run with a planet-bearing clearance of `clearance` m, in one
+/// line: per planet whether it stayed on its pin or how long it was off it and how often it
+/// lifted off, and its largest bearing force (`epicycle simulate`'s printout and the
+/// report's simulation).
+pub fn bearing_contact_line(clearance: f64, bearings: &[BearingContact]) -> String {
+    let each: Vec<String> = bearings
+        .iter()
+        .map(|b| {
+            if b.lift_offs == 0 {
+                format!(
+                    "{} on its pin throughout, force up to {:.0} N",
+                    b.planet, b.max_force_n
+                )
+            } else {
+                format!(
+                    "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
+                    b.planet, b.free_s, b.lift_offs, b.max_force_n
+                )
+            }
+        })
+        .collect();
+    format!(
+        "planet-bearing clearance {:.1} um: {}",
+        clearance * 1e6,
+        each.join("; ")
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -321,32 +349,4 @@ mod tests {
             .unwrap()
             .contains("at most"));
     }
-}
-
-/// What the planets did in a run with a planet-bearing clearance of `clearance` m, in one
-/// line: per planet whether it stayed on its pin or how long it was off it and how often it
-/// lifted off, and its largest bearing force (`epicycle simulate`'s printout and the
-/// report's simulation).
-pub fn bearing_contact_line(clearance: f64, bearings: &[BearingContact]) -> String {
-    let each: Vec<String> = bearings
-        .iter()
-        .map(|b| {
-            if b.lift_offs == 0 {
-                format!(
-                    "{} on its pin throughout, force up to {:.0} N",
-                    b.planet, b.max_force_n
-                )
-            } else {
-                format!(
-                    "{} off its pin {:.4} s ({} lift-offs), force up to {:.0} N",
-                    b.planet, b.free_s, b.lift_offs, b.max_force_n
-                )
-            }
-        })
-        .collect();
-    format!(
-        "planet-bearing clearance {:.1} um: {}",
-        clearance * 1e6,
-        each.join("; ")
-    )
 }
