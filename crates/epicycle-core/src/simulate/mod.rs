@@ -95,23 +95,36 @@ pub fn deflection_limit(g: &Gearbox) -> f64 {
     g.sun.module().min(g.planet.module()).min(g.ring.module())
 }
 
-/// The error of a backlash `b` (m), the same for the contact analysis and the simulation:
-/// positive and at most [`deflection_limit`] (a backlash is a fraction of the module; the
-/// contact law's deflections stay well below a module).
-pub(crate) fn backlash_errors(g: &Gearbox, b: Option<f64>, e: &mut Vec<FieldError>) {
-    let Some(b) = b else {
-        return;
-    };
+/// The error of a contact law's length `value` (m) under `field`, named `what` in the
+/// rule: positive and at most [`deflection_limit`] (the contact laws' deflections stay
+/// well below a module). `false` when it broke the rule.
+fn contact_length_errors(
+    g: &Gearbox,
+    field: &str,
+    what: &str,
+    value: f64,
+    e: &mut Vec<FieldError>,
+) -> bool {
     let limit = deflection_limit(g);
-    if !(b.is_finite() && b > 0.0 && b <= limit) {
+    let good = value.is_finite() && value > 0.0 && value <= limit;
+    if !good {
         e.push(FieldError::new(
-            "backlash",
-            format!("{} m", crate::gearbox::short_number(b)),
+            field,
+            format!("{} m", crate::gearbox::short_number(value)),
             format!(
-                "the backlash must be positive and at most the smallest module ({} mm)",
+                "the {what} must be positive and at most the smallest module ({} mm)",
                 sig(limit * 1e3)
             ),
         ));
+    }
+    good
+}
+
+/// The error of a backlash `b` (m), the same for the contact analysis and the simulation:
+/// positive and at most [`deflection_limit`] (a backlash is a fraction of the module).
+pub(crate) fn backlash_errors(g: &Gearbox, b: Option<f64>, e: &mut Vec<FieldError>) {
+    if let Some(b) = b {
+        contact_length_errors(g, "backlash", "backlash", b, e);
     }
 }
 
@@ -127,17 +140,9 @@ pub(crate) fn bearing_clearance_errors(
     let Some(c) = c else {
         return;
     };
-    let limit = deflection_limit(g);
-    if !(c.is_finite() && c > 0.0 && c <= limit) {
-        e.push(FieldError::new(
-            "bearing_clearance",
-            format!("{} m", crate::gearbox::short_number(c)),
-            format!(
-                "the planet-bearing clearance must be positive and at most the smallest module ({} mm)",
-                sig(limit * 1e3)
-            ),
-        ));
-    } else if model == ModelKind::Torsional {
+    if contact_length_errors(g, "bearing_clearance", "planet-bearing clearance", c, e)
+        && model == ModelKind::Torsional
+    {
         e.push(FieldError::new(
             "bearing_clearance",
             format!("{} m", crate::gearbox::short_number(c)),
