@@ -310,7 +310,7 @@ pub fn contact_branch_note(r: &ContactResponse) -> Option<String> {
     let at = r.left_range_rpm?;
     let end = r.sun_rpm.first().map_or(0.0, |s| *s);
     Some(format!(
-        "the branch turned back and left the speed range through its start (its last orbit at {at:.1} rpm, beyond {end:.1} rpm), so the orbits towards the range's end were not traced; start the range above the branch's folds to trace the rest"
+        "the branch turned back and left the speed range through its start (its last orbit at {at:.1} rpm, beyond {end:.1} rpm), so the orbits towards the range's end were not traced; the continuation's longest step is a hundredth of the range, and a long step past a sharp peak can land on the branch below the start: trace a shorter range, or start above the turn, for the rest"
     ))
 }
 

@@ -1783,9 +1783,11 @@ fn the_simulation_with_bearing_clearance_settles_on_the_balanced_orbit() {
 /// A branch that turns back and leaves the speed range through its start stops there and
 /// says so (`Branch::left_range`), instead of going on to zero and negative frequencies: on
 /// the paper's gearbox as shipped (100 N m, 12 harmonics) with 20 um of planet-bearing
-/// clearance, the branch from 100 rpm folds back at 108 rpm and heads for zero speed. Every
-/// orbit kept lies at a positive frequency and no further below the start than the range
-/// is long; from 200 rpm the branch reaches the range's end.
+/// clearance, the branch from 100 rpm over 100 to 6000 rpm turns back at 108 rpm and heads
+/// for zero speed (a long step, a hundredth of the range, lands it on the branch below the
+/// start; over 100 to 1000 rpm it passes 108 rpm). Every orbit kept lies at a positive
+/// frequency and no further below the start than the range is long; from 200 rpm the
+/// branch reaches the range's end.
 #[test]
 fn a_branch_that_leaves_the_range_through_its_start_stops_there() {
     use epicycle_core::response::nonlinear::{Contact, ContinuationOptions, NonlinearBalance};
