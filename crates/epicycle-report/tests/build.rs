@@ -390,15 +390,17 @@ fn the_report_takes_the_files_bearing_clearance() {
     assert!(r
         .html
         .contains("Every planet bearing has a radial clearance of 20.0 um"));
-    // From the map's first speed (100 rpm) this branch turns back at 108 rpm and heads for
-    // zero speed (`a_branch_that_leaves_the_range_through_its_start_stops_there`): the
-    // report says so, and states the range asked, not the branch's.
-    assert!(r
-        .html
-        .contains("the branch turned back and left the speed range through its start"));
+    // From the map's first speed (100 rpm) the continuation's first trace turns back at
+    // 108 rpm, a long step landing below the start; the finer trace that follows reaches
+    // the range's end (`a_branch_that_leaves_the_range_through_its_start_stops_there`),
+    // so there is no note of a branch that left the range.
     assert!(r
         .html
         .contains("arclength continuation from 100 to 6000 rpm"));
+    assert!(!r.html.contains("left the speed range through its start"));
+    assert!(r
+        .html
+        .contains("no fold: one orbit at every speed, no jump"));
     assert!(r.html.contains(
         "The simulation's planet-bearing clearance 20.0 um: planet 1 on its pin throughout, force up to"
     ));

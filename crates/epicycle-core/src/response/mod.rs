@@ -1342,14 +1342,35 @@ pub fn contact_response(
     }
     let kin = Kinematics::of(g);
     let (lo, hi) = (o.sun_rpm[0], o.sun_rpm[o.sun_rpm.len() - 1]);
-    let branch = nl
-        .continuation(&nonlinear::ContinuationOptions {
-            from_hz: kin.mesh_hz(lo),
-            to_hz: kin.mesh_hz(hi),
+    let (from_hz, to_hz) = (kin.mesh_hz(lo), kin.mesh_hz(hi));
+    let trace = |max_step: f64| {
+        nl.continuation(&nonlinear::ContinuationOptions {
+            from_hz,
+            to_hz,
+            max_step,
             floquet_every: c.floquet_every,
             ..Default::default()
         })
-        .map_err(|cause| AnalysisError::SimulationFailed { cause })?;
+    };
+    let coarse = nonlinear::ContinuationOptions::default().max_step;
+    let mut branch = trace(coarse).map_err(|cause| AnalysisError::SimulationFailed { cause })?;
+    // A branch that left the range through its start has so far always been a long step
+    // past a sharp peak landing on the branch below the start (the paper's gearbox with
+    // 20 um of clearance over 100 to 6000 rpm: from 108 to 85 rpm in one step), so it is
+    // traced once more with steps ten times shorter, and kept if that gets further.
+    if branch.left_range.is_some() {
+        let reach = |b: &nonlinear::Branch| {
+            b.orbits
+                .iter()
+                .map(|o| (o.mesh_hz - from_hz) / (to_hz - from_hz))
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        if let Ok(fine) = trace(0.1 * coarse) {
+            if reach(&fine) > reach(&branch) {
+                branch = fine;
+            }
+        }
+    }
     let factor = |orbit: &nonlinear::Orbit| {
         orbit
             .max_force

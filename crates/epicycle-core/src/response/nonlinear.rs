@@ -257,10 +257,10 @@ pub struct Branch {
     /// frequency of its last orbit, Hz. It stops when the next orbit would lie at or below
     /// zero frequency or further beyond the start than the range is long: a branch that
     /// leans back that far is not the range's (seen on the paper's gearbox with 20 um of
-    /// planet-bearing clearance from 100 rpm: a fold at 108 rpm, then the branch back
-    /// through a fold near 51 rpm towards zero speed, where before this rule it went on
-    /// into negative frequencies). `None` when it reached the range's end (or its most
-    /// orbits).
+    /// planet-bearing clearance over 100 to 6000 rpm: a long step from 108 to 85 rpm onto
+    /// the branch below the start, then on towards zero speed, where before this rule it
+    /// went on into negative frequencies). `None` when it reached the range's end (or its
+    /// most orbits).
     pub left_range: Option<f64>,
 }
 

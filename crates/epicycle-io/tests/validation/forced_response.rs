@@ -1787,7 +1787,9 @@ fn the_simulation_with_bearing_clearance_settles_on_the_balanced_orbit() {
 /// for zero speed (a long step, a hundredth of the range, lands it on the branch below the
 /// start; over 100 to 1000 rpm it passes 108 rpm). Every orbit kept lies at a positive
 /// frequency and no further below the start than the range is long; from 200 rpm the
-/// branch reaches the range's end.
+/// branch reaches the range's end. The user's call (`response::contact_response`) traces
+/// such a branch again with steps ten times shorter: over 100 to 6000 rpm it then passes
+/// 108 rpm without a fold and reaches the range's end.
 #[test]
 fn a_branch_that_leaves_the_range_through_its_start_stops_there() {
     use epicycle_core::response::nonlinear::{Contact, ContinuationOptions, NonlinearBalance};
@@ -1826,4 +1828,24 @@ fn a_branch_that_leaves_the_range_through_its_start_stops_there() {
             assert!(last >= to);
         }
     }
+    let o = epicycle_core::response::ResponseOptions {
+        stability: false,
+        ..epicycle_core::response::ResponseOptions::new(vec![100.0, 6000.0])
+    };
+    let c = epicycle_core::response::ContactOptions {
+        bearing_clearance: Some(20e-6),
+        floquet_every: 0,
+        ..Default::default()
+    };
+    let r = epicycle_core::response::contact_response(&g, &a, &o, &c).unwrap();
+    let top = r.sun_rpm.iter().copied().fold(0.0, f64::max);
+    let bottom = r.sun_rpm.iter().copied().fold(f64::INFINITY, f64::min);
+    println!(
+        "the user's call: {} orbits from {bottom:.1} to {top:.1} rpm, folds {:?}",
+        r.sun_rpm.len(),
+        r.folds.iter().map(|f| f.sun_rpm).collect::<Vec<_>>()
+    );
+    assert_eq!(r.left_range_rpm, None);
+    assert!(top >= 6000.0 && bottom >= 100.0 - 1e-9, "{bottom} {top}");
+    assert!(r.folds.is_empty(), "{:?}", r.folds);
 }
