@@ -807,12 +807,11 @@ fn bearing_deflections(model: &Model, sim: &simulate::Simulation, planet: usize)
     use epicycle_core::model::Component;
     let coords = sim.coordinates.as_ref().expect("coordinates kept");
     let forms: Vec<Vec<(usize, f64)>> = model
-        .terms
-        .iter()
-        .filter(|t| t.component == Component::PlanetBearing(planet))
-        .map(|t| model.numeric_form(t))
-        .filter(|f| f.iter().any(|&(j, _)| !model.coordinates[j].rotation))
-        .collect();
+        .bearing_springs()
+        .into_iter()
+        .find(|(c, _)| *c == Component::PlanetBearing(planet))
+        .map(|(_, springs)| springs.into_iter().map(|(_, f)| f).collect())
+        .unwrap_or_default();
     assert_eq!(forms.len(), 2);
     let along = |f: &[(usize, f64)], k: usize| f.iter().map(|&(j, w)| w * coords[j][k]).sum();
     (0..sim.time_s.len())

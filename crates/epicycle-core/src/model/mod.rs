@@ -368,6 +368,30 @@ impl Model {
         self.numeric(&term.form)
     }
 
+    /// Each bearing's translational springs, grouped by its component in term order: per
+    /// spring its stiffness (N/m) and its deflection as a linear form of the coordinates.
+    /// The strain terms that are not meshes, less the torsional springs (forms on rotations
+    /// only, which carry a torque rather than a bearing force).
+    #[allow(clippy::type_complexity)]
+    pub fn bearing_springs(&self) -> Vec<(Component, Vec<(f64, Vec<(usize, f64)>)>)> {
+        let mut bearings: Vec<(Component, Vec<(f64, Vec<(usize, f64)>)>)> = Vec::new();
+        for t in &self.terms {
+            if t.kind != EnergyKind::Strain || t.component.is_mesh() {
+                continue;
+            }
+            let form = self.numeric_form(t);
+            if form.iter().all(|&(i, _)| self.coordinates[i].rotation) {
+                continue;
+            }
+            let k = t.coefficient.eval(&self.symbols);
+            match bearings.iter_mut().find(|(c, _)| *c == t.component) {
+                Some((_, springs)) => springs.push((k, form)),
+                None => bearings.push((t.component, vec![(k, form)])),
+            }
+        }
+        bearings
+    }
+
     /// A linear form's numbers.
     pub fn numeric(&self, form: &[(usize, Monomial)]) -> Vec<(usize, f64)> {
         form.iter()

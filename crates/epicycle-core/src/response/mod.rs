@@ -37,7 +37,7 @@ use crate::error::{AnalysisError, FieldError, InvalidGearbox};
 use crate::gearbox::{short_number, Gearbox};
 use crate::geometry::Kinematics;
 use crate::modal::ModeClass;
-use crate::model::{Component, EnergyKind, Model};
+use crate::model::{Component, Model};
 use crate::perturbation::{self, Coupling};
 use crate::settings::AnalysisSettings;
 pub use hb::{HarmonicBalance, Periodic};
@@ -574,23 +574,17 @@ pub fn prepare(
             .collect()
     };
     let modal_load = modal_row(&load.iter().copied().enumerate().collect::<Vec<_>>());
-    let mut bearings: Vec<(Component, Springs)> = Vec::new();
-    for t in &model.terms {
-        if t.kind != EnergyKind::Strain || t.component.is_mesh() {
-            continue;
-        }
-        let form = model.numeric_form(t);
-        // Torsional springs (forms on rotations only) carry a torque, not a bearing force.
-        if form.iter().all(|&(i, _)| model.coordinates[i].rotation) {
-            continue;
-        }
-        let k = t.coefficient.eval(&model.symbols);
-        let row = modal_row(&form);
-        match bearings.iter_mut().find(|(c, _)| *c == t.component) {
-            Some((_, springs)) => springs.push((k, row)),
-            None => bearings.push((t.component, vec![(k, row)])),
-        }
-    }
+    let bearings: Vec<(Component, Springs)> = model
+        .bearing_springs()
+        .into_iter()
+        .map(|(c, springs)| {
+            let rows = springs
+                .iter()
+                .map(|(k, form)| (*k, modal_row(form)))
+                .collect();
+            (c, rows)
+        })
+        .collect();
     let mode_group = elastic
         .iter()
         .map(|md| (md.group, md.frequency_hz))

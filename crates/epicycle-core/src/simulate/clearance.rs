@@ -22,7 +22,7 @@ use faer::linalg::solvers::Solve;
 
 use super::newmark::{Newmark, NotPositiveDefinite};
 use crate::modal::{self, ModeClass};
-use crate::model::{Component, EnergyKind, Model};
+use crate::model::{Component, Model};
 use crate::response::nonlinear::clearance_law;
 
 /// Fixed-point iterations per step before the step is refused.
@@ -82,41 +82,31 @@ pub(super) struct Clearance {
     pub(super) most_iterations: usize,
 }
 
-/// A spring's stiffness (N/m) and its deflection as a linear form of the coordinates.
-type Spring = (f64, Vec<(usize, f64)>);
-
 /// The planet bearings of `model` (a planet's two translational springs), in planet order.
 fn bearings(model: &Model) -> Vec<(usize, Bearing)> {
-    let mut found: Vec<(usize, Vec<Spring>)> = Vec::new();
-    for t in &model.terms {
-        let (EnergyKind::Strain, Component::PlanetBearing(i)) = (t.kind, t.component) else {
-            continue;
-        };
-        let form = model.numeric_form(t);
-        if form.iter().all(|&(j, _)| model.coordinates[j].rotation) {
-            continue;
-        }
-        let k = t.coefficient.eval(&model.symbols);
-        match found.iter_mut().find(|(p, _)| *p == i) {
-            Some((_, springs)) => springs.push((k, form)),
-            None => found.push((i, vec![(k, form)])),
-        }
-    }
-    found
+    model
+        .bearing_springs()
         .into_iter()
-        .filter(|(_, s)| s.len() == 2)
-        .map(|(i, mut s)| {
-            let (k1, f1) = s.pop().expect("two springs");
-            let (k0, f0) = s.pop().expect("two springs");
-            (
+        .filter_map(|(c, springs)| match (c, <[_; 2]>::try_from(springs)) {
+            (Component::PlanetBearing(i), Ok([(k0, f0), (k1, f1)])) => Some((
                 i,
                 Bearing {
                     k: [k0, k1],
                     forms: [f0, f1],
                 },
-            )
+            )),
+            _ => None,
         })
         .collect()
+}
+
+/// The error of a step at time `t` (s) whose clearance force did not settle.
+pub(super) fn unsettled(t: f64) -> crate::AnalysisError {
+    crate::AnalysisError::SimulationFailed {
+        cause: format!(
+            "at {t:.6} s the planet bearings' clearance did not settle within one integration step: raise the steps per sample"
+        ),
+    }
 }
 
 impl Clearance {

@@ -1186,6 +1186,17 @@ struct Setup {
     static_sun: f64,
 }
 
+/// The first sun-planet mesh's deflection at coordinates `x`, m (0 without one).
+fn sun_mesh_deflection(model: &Model, x: &[f64]) -> f64 {
+    model
+        .terms
+        .iter()
+        .find(|t| t.component == Component::SunPlanetMesh(0))
+        .map_or(0.0, |t| {
+            model.numeric_form(t).iter().map(|&(i, a)| a * x[i]).sum()
+        })
+}
+
 /// The load of `torque` on the sun with the balancing carrier load, its static
 /// deflection in the elastic subspace, and the first sun-planet mesh's static deflection
 /// (the signs turned so that it presses the teeth together).
@@ -1199,13 +1210,7 @@ pub(crate) fn static_solution(
         .map(|f| torque * f)
         .collect();
     let mut x0 = elastic_deflection(modes, &load);
-    let first_mesh = model
-        .terms
-        .iter()
-        .find(|t| t.component == Component::SunPlanetMesh(0))
-        .map(|t| model.numeric_form(t))
-        .unwrap_or_default();
-    let mut static_sun = first_mesh.iter().map(|&(i, a)| a * x0[i]).sum::<f64>();
+    let mut static_sun = sun_mesh_deflection(model, &x0);
     // The torque acts in the direction that presses the teeth together (a positive mesh
     // deflection in the model's convention), whatever the sign convention of the angles.
     if static_sun < 0.0 {
@@ -1258,13 +1263,7 @@ fn setup(
                     num(c * 1e6)
                 ),
             })?;
-        static_sun = model
-            .terms
-            .iter()
-            .find(|t| t.component == Component::SunPlanetMesh(0))
-            .map_or(0.0, |t| {
-                model.numeric_form(t).iter().map(|&(i, a)| a * x0[i]).sum()
-            });
+        static_sun = sun_mesh_deflection(&model, &x0);
     }
     // A tooth fault is the mesh stiffness's damage window.
     let mut a = a.clone();

@@ -842,21 +842,19 @@ pub(super) fn integrate(
             if let Some(c) = contacts.as_mut() {
                 c.save(&integ);
             }
+            // A step, with the clearance's force iterated to its end where there is one.
             let mut take = |integ: &mut Newmark, k: &[f64], refactor: bool, f: &[f64]| {
-                match clearance
-                .as_mut()
-            {
-                None => integ.step(k, refactor, f).map_err(bad_step),
-                Some(cl) => match cl.step(integ, k, refactor, f, &mut relieved) {
-                    Ok(true) => Ok(()),
-                    Ok(false) => Err(AnalysisError::SimulationFailed {
-                        cause: format!(
-                            "at {t:.6} s the planet bearings' clearance did not settle within one integration step: raise the steps per sample"
-                        ),
-                    }),
-                    Err(e) => Err(bad_step(e)),
-                },
-            }
+                let Some(cl) = clearance.as_mut() else {
+                    return integ.step(k, refactor, f).map_err(bad_step);
+                };
+                if cl
+                    .step(integ, k, refactor, f, &mut relieved)
+                    .map_err(bad_step)?
+                {
+                    Ok(())
+                } else {
+                    Err(super::clearance::unsettled(t))
+                }
             };
             take(&mut integ, &k, changed || mixed, &f_step)?;
             let redo = match contacts.as_mut() {

@@ -1291,12 +1291,11 @@ fn run_against_orbit(
             if let Some(c) = clearance {
                 for i in 0..g.planet_count() {
                     let forms: Vec<Vec<(usize, f64)>> = model
-                        .terms
-                        .iter()
-                        .filter(|t| t.component == Component::PlanetBearing(i))
-                        .map(|t| model.numeric_form(t))
-                        .filter(|f| f.iter().any(|&(j, _)| !model.coordinates[j].rotation))
-                        .collect();
+                        .bearing_springs()
+                        .into_iter()
+                        .find(|(c, _)| *c == Component::PlanetBearing(i))
+                        .map(|(_, springs)| springs.into_iter().map(|(_, f)| f).collect())
+                        .unwrap_or_default();
                     assert_eq!(forms.len(), 2);
                     let along = |f: &[(usize, f64)], k: usize| {
                         f.iter().map(|&(j, w)| w * coords[j][k]).sum::<f64>()
